@@ -1,0 +1,24 @@
+# The paper's observer-based run: the controller uses the backstepping observer's
+# estimate (paper (38)), the observer starting at 1.5x the plant's initial shape.
+model:
+  eps: 1.0          # shear parameter ε = EI/(κGA L²)
+  base_mass: 0.05   # m
+grid:
+  dx: 0.025         # 41 nodes
+time:
+  dt: 0.01          # CFL: dt <= dx*sqrt(eps)
+  duration: 10.0
+control:
+  c0: 1.0           # spring
+  c1: 1.75          # damper
+  force_limit: 100.0  # |U| saturation; far above the paper's peak force
+observer:
+  c0_tilde: 0.75
+  enabled: true
+  initial_scale: 1.5 # observer starts at 1.5x the plant shape, as in the paper
+initial:
+  shape_amplitude: 0.1
+  velocity: zero    # zero reproduces the paper's 6.42 s; paper_wt reads (45) as w_t
+sim:
+  scheme: paper     # paper = (39)-(41); energy = P1 elements + implicit midpoint
+  base: controlled  # controlled | free | clamped

@@ -1,0 +1,320 @@
+"""Run configuration: YAML → typed, frozen dataclasses, validated once at start-up.
+
+Every key is checked when the file is loaded: unknown keys, missing keys, wrong
+types, non-positive parameters and an unstable time step are errors that name the
+key (``grid.dx``, ``time.dt`` …) and, where there is one, the bound.  Nothing
+downstream re-validates.
+
+All numbers are in the paper's nondimensional model units; ``model.physical``
+(optional) ties them to SI, see :mod:`beamrig.units`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin
+
+import yaml
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class PhysicalConfig:
+    """SI beam and stage data; they fix ε, m and the time/force/length units."""
+
+    length: float  #: L [m]
+    rho_A: float  #: mass per length ρA [kg/m]
+    kappa_G_A: float  #: shear stiffness κGA [N]
+    EI: float  #: bending stiffness EI [N m²]
+    base_mass: float  #: moving-stage mass M [kg]
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Give either ``eps`` and ``base_mass`` or a ``physical`` block."""
+
+    eps: float | None = None
+    base_mass: float | None = None
+    physical: PhysicalConfig | None = None
+
+    def __post_init__(self) -> None:
+        if self.physical is None:
+            for key in ("eps", "base_mass"):
+                if getattr(self, key) is None:
+                    raise ConfigError(f"model.{key}: missing (or give a model.physical block)")
+            return
+        if self.eps is not None or self.base_mass is not None:
+            raise ConfigError("model: give either eps/base_mass or physical, not both")
+        p = self.physical
+        eps = p.EI / (p.kappa_G_A * p.length**2)
+        object.__setattr__(self, "eps", eps)
+        object.__setattr__(self, "base_mass", eps * p.base_mass / (p.rho_A * p.length))
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    dx: float  #: node spacing Δx; 1/Δx must be an integer
+
+
+@dataclass(frozen=True)
+class TimeConfig:
+    dt: float  #: time step Δt (CFL: Δt ≤ Δx·√ε)
+    duration: float  #: simulated time T
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """Passivity law U = −c0·W − c1·W_t, saturated at ±force_limit (model units)."""
+
+    c0: float
+    c1: float
+    force_limit: float
+
+
+@dataclass(frozen=True)
+class ChannelNoise:
+    """Per-measurement values (σ of Gaussian noise, or quantisation step); 0 = off."""
+
+    w0: float = 0.0
+    phi0: float = 0.0
+    W: float = 0.0
+
+
+@dataclass(frozen=True)
+class ObserverConfig:
+    c0_tilde: float
+    enabled: bool = False  #: run the controller on the observer's estimate
+    variant: Literal["complete", "paper"] = "complete"
+    kernel_method: Literal["march", "characteristics"] = "march"
+    initial_scale: float = 1.5  #: observer starts at this × the plant's initial shape
+    tip_velocity: Literal["estimated", "measured"] = "estimated"
+    max_gain: float = 1.0e3  #: refuse kernels with max |p|, |p_y| above this
+    noise: ChannelNoise = field(default_factory=ChannelNoise)
+    quantisation: ChannelNoise = field(default_factory=ChannelNoise)
+    noise_seed: int = 0
+
+
+@dataclass(frozen=True)
+class InitialConfig:
+    shape_amplitude: float  #: A in w(x,0) = A (1−x)² sin(1.6π(1−x))
+    #: ``zero``: both first time rows from the displacement (reproduces the paper);
+    #: ``paper_wt``: paper (45) read as w_t(x,0) = −A (1−x)² sin(1.6π(1−x)).
+    velocity: Literal["zero", "paper_wt"]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    scheme: Literal["paper", "energy"]
+    base: Literal["controlled", "free", "clamped"]
+
+
+@dataclass(frozen=True)
+class Config:
+    model: ModelConfig
+    grid: GridConfig
+    time: TimeConfig
+    control: ControlConfig
+    observer: ObserverConfig
+    initial: InitialConfig
+    sim: SimConfig
+
+    @property
+    def nodes(self) -> int:
+        """Number of grid nodes, tip (x=0) to base (x=1) inclusive."""
+        return round(1.0 / self.grid.dx) + 1
+
+    @property
+    def steps(self) -> int:
+        return round(self.time.duration / self.time.dt)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+# Keys whose value must be > 0 (checked after the tree is built).
+_POSITIVE = (
+    "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
+    "control.force_limit", "observer.c0_tilde", "observer.initial_scale",
+    "observer.max_gain",
+    "model.physical.length", "model.physical.rho_A", "model.physical.kappa_G_A",
+    "model.physical.EI", "model.physical.base_mass",
+)
+_NON_NEGATIVE = (
+    "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
+    "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
+)
+
+
+def _lookup(cfg: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        if cfg is None:
+            return None
+        cfg = getattr(cfg, part)
+    return cfg
+
+
+def _validate(cfg: Config) -> None:
+    for key in ("model.eps", "model.base_mass"):
+        value = _lookup(cfg, key)
+        if not value > 0:
+            raise ConfigError(f"{key}: must be > 0, got {value}")
+    for key in _POSITIVE:
+        value = _lookup(cfg, key)
+        if value is not None and not value > 0:
+            raise ConfigError(f"{key}: must be > 0, got {value}")
+    for key in _NON_NEGATIVE:
+        value = _lookup(cfg, key)
+        if not value >= 0:
+            raise ConfigError(f"{key}: must be >= 0, got {value}")
+    cells = 1.0 / cfg.grid.dx
+    if abs(cells - round(cells)) > 1e-9 * cells or round(cells) < 4:
+        raise ConfigError(f"grid.dx: 1/dx must be an integer >= 4, got 1/{cfg.grid.dx} = {cells:g}")
+    bound = cfg.grid.dx * math.sqrt(cfg.model.eps)
+    if cfg.time.dt > bound * (1 + 1e-12):
+        raise ConfigError(
+            f"time.dt: {cfg.time.dt} exceeds the stability bound dx*sqrt(eps) = {bound:.6g}"
+        )
+    if cfg.time.duration < cfg.time.dt:
+        raise ConfigError(f"time.duration: must be >= time.dt ({cfg.time.dt}), got {cfg.time.duration}")
+
+
+# ---------------------------------------------------------------- tree building
+
+def _build(tp: Any, value: Any, key: str) -> Any:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        options = [a for a in get_args(tp) if a is not type(None)]
+        if value is None:
+            if len(options) < len(get_args(tp)):
+                return None
+            raise ConfigError(f"{key}: must not be empty")
+        return _build(options[0], value, key)
+    if origin is Literal:
+        choices = get_args(tp)
+        if value not in choices:
+            raise ConfigError(f"{key}: must be one of {', '.join(map(str, choices))}; got {value!r}")
+        return value
+    if dataclasses.is_dataclass(tp):
+        return _build_dataclass(tp, value, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: must be a number, got {value!r}")
+        value = float(value)
+        if math.isnan(value):
+            raise ConfigError(f"{key}: must be a number, got NaN")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: must be a string, got {value!r}")
+        return value
+    raise TypeError(f"config type {tp!r} at {key} is not supported")  # programming error
+
+
+def _build_dataclass(cls: type, data: Any, key: str) -> Any:
+    where = f"{key}: " if key else ""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}must be a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name in data:
+        if name not in fields:
+            full = f"{key}.{name}" if key else str(name)
+            raise ConfigError(f"{full}: unknown key (known here: {', '.join(fields)})")
+    kwargs = {}
+    for name, f in fields.items():
+        full = f"{key}.{name}" if key else name
+        if name in data:
+            kwargs[name] = _build(hints[name], data[name], full)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{full}: missing")
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        if key and not str(exc).startswith(key):
+            raise ConfigError(f"{key}.{exc}") from None
+        raise
+
+
+# ---------------------------------------------------------------- public API
+
+def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """Apply ``key.path=value`` strings (value parsed as YAML) to a raw config tree."""
+    for item in overrides:
+        path, sep, raw = item.partition("=")
+        if not sep or not path:
+            raise ConfigError(f"--set {item!r}: expected key.path=value")
+        node = data
+        parts = path.split(".")
+        for i, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ConfigError(f"--set {path}: {'.'.join(parts[: i + 1])} is not a section")
+            node = child
+        try:
+            node[parts[-1]] = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {path}: value {raw!r} is not valid YAML") from exc
+    return data
+
+
+def from_dict(data: Any) -> Config:
+    """Build and validate a :class:`Config` from a raw (already parsed) tree."""
+    cfg = _build_dataclass(Config, data, "")
+    _validate(cfg)
+    return cfg
+
+
+def read_raw(path: str | Path) -> dict[str, Any]:
+    """Parse a YAML file into a raw tree; ``embedded:NAME`` reads a shipped config."""
+    text = _read_text(path)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: top level must be a mapping")
+    return data
+
+
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read, override and validate a config file (see :func:`read_raw`)."""
+    data = apply_overrides(read_raw(path), overrides)
+    try:
+        return from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def embedded_names() -> list[str]:
+    return sorted(p.name[:-5] for p in resources.files("beamrig").joinpath("configs").iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+def _read_text(path: str | Path) -> str:
+    name = str(path)
+    if name.startswith("embedded:"):
+        res = resources.files("beamrig").joinpath("configs", name[len("embedded:"):] + ".yaml")
+        if not res.is_file():
+            raise ConfigError(f"{name}: no such embedded config (have: {', '.join(embedded_names())})")
+        return res.read_text()
+    try:
+        return Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read config: {exc.strerror}") from exc

@@ -1,0 +1,21 @@
+"""One exception tree for beamrig: the CLI turns any of these into ``error: …``."""
+
+
+class BeamrigError(Exception):
+    """Base of every error beamrig raises on purpose (bad input, unsafe state)."""
+
+
+class ConfigError(BeamrigError, ValueError):
+    """A configuration key is unknown, missing, mistyped or out of its bounds."""
+
+
+class NumericsError(BeamrigError):
+    """A parameter set would make the numerics unstable or ill-conditioned."""
+
+
+class ProtocolError(BeamrigError):
+    """A CAN frame or bus specification is invalid."""
+
+
+class LogFormatError(BeamrigError):
+    """A log file is corrupt, truncated beyond use or not a beamrig log."""

@@ -1,0 +1,35 @@
+"""``beamrig simulate CONFIG``: the offline closed-loop simulation."""
+
+from __future__ import annotations
+
+import argparse
+
+from .common import add_config_arguments, load_config, print_json, print_table
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate", help="run the offline simulation (paper scheme or energy scheme)",
+        description="Simulate the shear beam on its moving base under the configured law.")
+    add_config_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..offline import simulate_configured  # numba import deferred to here
+
+    cfg = load_config(args)
+    result = simulate_configured(cfg)
+    summary = result.summary()
+    if args.plot:
+        from ..offline import plot_configured
+        summary["figures"] = [str(p) for p in plot_configured(result, args.plot)]
+    if args.json:
+        print_json(summary)
+    else:
+        print_table({k: v for k, v in summary.items() if k != "figures"})
+        if args.plot:
+            print(f"figures written to {args.plot}/")
+    return 0

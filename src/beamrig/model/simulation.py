@@ -1,0 +1,154 @@
+"""Offline closed-loop simulation: a plant scheme, the control law, the quantities.
+
+The plant classes (:class:`PaperScheme`, :class:`EnergyScheme`) share one
+stepping interface, so the simulated plant node and replay drive them the same
+way: read ``tip_displacement``, ``tip_rotation``, ``base_position``,
+``base_velocity``; call ``step(force)`` once per Δt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+import numpy as np
+
+from ..config import Config
+from .beam import grid_norm, scaled_norm, settling_time
+from .energy_scheme import EnergyScheme
+from .fem import assemble, storage
+from .paper_scheme import PaperScheme
+
+Plant = Union[PaperScheme, EnergyScheme]
+
+
+def make_plant(cfg: Config, base: str | None = None, scheme: str | None = None) -> Plant:
+    """The plant for ``sim.scheme`` (or ``scheme``), with ``sim.base`` (or ``base``)."""
+    kind = scheme or cfg.sim.scheme
+    return (PaperScheme if kind == "paper" else EnergyScheme)(cfg, base=base)
+
+
+@dataclass
+class SimulationResult:
+    """Histories (rows = time levels t_j = jΔt) and the derived quantities."""
+
+    config: Config
+    scheme: str
+    base: str
+    t: np.ndarray
+    w: np.ndarray  #: displacement, (levels, N)
+    wt: np.ndarray  #: velocity, (levels, N)
+    force: np.ndarray  #: force applied over [t_j, t_{j+1}); last entry repeats
+    extra: dict = field(default_factory=dict)  #: observer traces etc.
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, self.w.shape[1])
+
+    @property
+    def tip(self) -> np.ndarray:
+        return self.w[:, 0]
+
+    @property
+    def base_position(self) -> np.ndarray:
+        return self.w[:, -1]
+
+    @property
+    def base_velocity(self) -> np.ndarray:
+        return self.wt[:, -1]
+
+    @property
+    def storage(self) -> np.ndarray:
+        """Storage function V (paper (9)) on the element energy of :mod:`.fem`."""
+        cfg = self.config
+        mats = assemble(cfg.model.eps, cfg.model.base_mass, self.w.shape[1])
+        return storage(mats, self.w, self.wt)
+
+    @property
+    def lyapunov(self) -> np.ndarray:
+        """V + c0 W²/2, non-increasing under the passivity law."""
+        return self.storage + 0.5 * self.config.control.c0 * self.base_position**2
+
+    @property
+    def norm(self) -> np.ndarray:
+        return grid_norm(self.w)
+
+    @property
+    def scaled_norm(self) -> np.ndarray:
+        return scaled_norm(self.w, self.config.grid.dx)
+
+    @property
+    def settling_time(self) -> float:
+        return round(settling_time(self.t, self.norm), 10)
+
+    def summary(self) -> dict:
+        """The JSON summary ``beamrig simulate --json`` prints."""
+        energy = self.storage
+        lyap = self.lyapunov
+        out = {
+            "scheme": self.scheme,
+            "base": self.base,
+            "steps": int(self.t.size - 1),
+            "nodes": int(self.w.shape[1]),
+            "dt": self.config.time.dt,
+            "dx": self.config.grid.dx,
+            "settling_time_s": _finite_or_none(self.settling_time),
+            "final_l2_norm": float(self.norm[-1]),
+            "final_scaled_l2_norm": float(self.scaled_norm[-1]),
+            "max_l2_norm": float(self.norm.max()),
+            "max_abs_force": float(np.max(np.abs(self.force))),
+            "max_abs_tip": float(np.max(np.abs(self.tip))),
+            "energy_initial": float(energy[0]),
+            "energy_final": float(energy[-1]),
+            "lyapunov_initial": float(lyap[0]),
+            "lyapunov_final": float(lyap[-1]),
+        }
+        out.update({k: v for k, v in self.extra.items() if not isinstance(v, np.ndarray)})
+        return out
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
+             observer_run=None) -> SimulationResult:
+    """Run the configured scenario for ``time.duration``.
+
+    ``observer_run`` (internal) is a callable ``(plant) -> force`` used instead of
+    the collocated law, and optionally a ``finish(result)`` hook; see
+    :mod:`beamrig.model.observed`.
+    """
+    plant = make_plant(cfg, base=base, scheme=scheme)
+    steps = cfg.steps
+    n_nodes = cfg.nodes
+    w = np.empty((steps + 1, n_nodes))
+    wt = np.full((steps + 1, n_nodes), np.nan)
+    force = np.zeros(steps + 1)
+    has_velocity = isinstance(plant, EnergyScheme)
+    if isinstance(plant, PaperScheme):
+        w[0] = plant.w_previous
+    w[plant.n] = plant.w
+    if has_velocity:
+        wt[plant.n] = plant.wt
+    c = cfg.control
+    while plant.n < steps:
+        j = plant.n
+        if observer_run is not None:
+            u = observer_run(plant)
+            plant.step(u)
+        elif plant.base == "controlled":
+            u = plant.step_collocated(c.c0, c.c1, c.force_limit)
+        else:
+            u = 0.0
+            plant.step(0.0)
+        force[j] = u
+        w[plant.n] = plant.w
+        if has_velocity:
+            wt[plant.n] = plant.wt
+    force[-1] = force[-2]
+    if not has_velocity:
+        wt = np.gradient(w, cfg.time.dt, axis=0)  # second order inside, first at the ends
+    t = np.arange(steps + 1) * cfg.time.dt
+    return SimulationResult(config=cfg, scheme=plant.scheme, base=plant.base, t=t, w=w, wt=wt,
+                            force=force)

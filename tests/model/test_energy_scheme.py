@@ -1,0 +1,52 @@
+"""The structure-preserving scheme's discrete energy identity holds to round-off."""
+
+import numpy as np
+import pytest
+
+from beamrig import config
+from beamrig.model.energy_scheme import EnergyScheme
+
+
+def _cfg(path, *overrides):
+    return config.load(path, ["sim.scheme=energy", *overrides])
+
+
+@pytest.mark.parametrize("base", ["free", "clamped"])
+@pytest.mark.parametrize("velocity", ["zero", "paper_wt"])
+def test_energy_conserved_without_force(paper_config_path, base, velocity):
+    plant = EnergyScheme(_cfg(paper_config_path, f"sim.base={base}", f"initial.velocity={velocity}"))
+    e0 = plant.storage()
+    drift = 0.0
+    for _ in range(1000):
+        plant.step(0.0)
+        drift = max(drift, abs(plant.storage() - e0))
+    assert drift / e0 < 1e-12
+
+
+def test_controlled_dissipation_identity(paper_config_path):
+    """[V + c0 W²/2]^{n+1} − [·]^n = −Δt c1 (W_t^{n+½})² step by step."""
+    cfg = _cfg(paper_config_path)
+    c0, c1, dt = cfg.control.c0, cfg.control.c1, cfg.time.dt
+    plant = EnergyScheme(cfg)
+    lyap = lambda: plant.storage() + 0.5 * c0 * plant.base_position**2  # noqa: E731
+    scale = lyap()
+    worst = 0.0
+    for _ in range(1000):
+        before, v_old = lyap(), plant.base_velocity
+        plant.step_collocated(c0, c1, np.inf)
+        v_mid = 0.5 * (v_old + plant.base_velocity)
+        worst = max(worst, abs((lyap() - before) + dt * c1 * v_mid**2))
+    assert worst / scale < 1e-13
+
+
+def test_external_force_power_identity(paper_config_path):
+    """With a given force U held over the step: V^{n+1} − V^n = Δt U W_t^{n+½}."""
+    plant = EnergyScheme(_cfg(paper_config_path))
+    rng = np.random.default_rng(0)
+    scale = plant.storage()
+    for _ in range(300):
+        u = rng.normal(scale=0.1)
+        before, v_old = plant.storage(), plant.base_velocity
+        plant.step(u)
+        power = plant.dt * u * 0.5 * (v_old + plant.base_velocity)
+        assert abs(plant.storage() - before - power) < 1e-13 * scale

@@ -116,6 +116,21 @@ class SimConfig:
 
 
 @dataclass(frozen=True)
+class RigConfig:
+    """The live loop (``beamrig control``/``plant``/``demo``); all optional."""
+
+    rate_hz: float = 1000.0  #: loop rate; the rig's observer/plant step is 1/rate in model time
+    collect_window: float = 0.5  #: sensor frames are awaited until this fraction of the period
+    spin_us: float = 300.0  #: busy-wait before each deadline (sleep-then-spin)
+    sensor_timeout_cycles: int = 5  #: no valid tip or encoder frame for this many cycles → fault
+    slew_limit: float = 1.0e3  #: max |dU/dt| of the command, model force per model time
+    travel_limit: float = 0.5  #: |W| beyond this (model length) → fault
+    realtime_priority: int | None = None  #: SCHED_FIFO priority of the loop thread (needs root)
+    cpu: int | None = None  #: pin the loop thread to this CPU
+    lock_memory: bool = False  #: mlockall before the loop starts
+
+
+@dataclass(frozen=True)
 class Config:
     model: ModelConfig
     grid: GridConfig
@@ -124,6 +139,7 @@ class Config:
     observer: ObserverConfig
     initial: InitialConfig
     sim: SimConfig
+    rig: RigConfig = field(default_factory=RigConfig)
 
     @property
     def nodes(self) -> int:
@@ -142,11 +158,13 @@ class Config:
 _POSITIVE = (
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
     "control.force_limit", "observer.c0_tilde", "observer.initial_scale",
-    "observer.max_gain",
+    "observer.max_gain", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
+    "rig.slew_limit", "rig.travel_limit",
     "model.physical.length", "model.physical.rho_A", "model.physical.kappa_G_A",
     "model.physical.EI", "model.physical.base_mass",
 )
 _NON_NEGATIVE = (
+    "rig.spin_us",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
 )
@@ -181,6 +199,8 @@ def _validate(cfg: Config) -> None:
         raise ConfigError(
             f"time.dt: {cfg.time.dt} exceeds the stability bound dx*sqrt(eps) = {bound:.6g}"
         )
+    if cfg.rig.collect_window >= 1.0:
+        raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
     if cfg.time.duration < cfg.time.dt:
         raise ConfigError(f"time.duration: must be >= time.dt ({cfg.time.dt}), got {cfg.time.duration}")
 

@@ -1,0 +1,58 @@
+import time
+
+import can
+import pytest
+
+from beamrig.errors import ConfigError
+from beamrig.rig.faults import FaultInjector, FaultPlan
+from beamrig.rig.scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+
+
+def test_timer_keeps_absolute_deadlines_and_skips_missed_cycles():
+    timer = PeriodicTimer(2_000_000, spin_ns=200_000)
+    t0 = timer.start()
+    deadlines = [timer.wait()[0] for _ in range(5)]
+    assert deadlines == [t0 + k * 2_000_000 for k in range(1, 6)]
+    time.sleep(0.0071)  # overrun: deadlines 6, 7, 8 (and 9 if late) are behind us
+    deadline, late = timer.wait()
+    assert timer.skipped >= 3
+    assert deadline == t0 + (6 + timer.skipped) * 2_000_000  # next deadline ahead, no burst
+    assert late < 2_000_000
+
+
+def test_realtime_settings_report_and_never_raise():
+    report = apply_realtime(RealtimeRequest(priority=None, cpu=0, timer_slack_ns=1))
+    assert any(line.startswith("timer slack") for line in report)
+    assert any(line.startswith("CPU affinity 0") for line in report)
+
+
+def test_fault_plan_parse_and_errors():
+    plan = FaultPlan.parse("drop=0.5,seed=3,silent_after_s=2")
+    assert (plan.drop, plan.seed, plan.silent_after_s) == (0.5, 3, 2.0)
+    with pytest.raises(ConfigError, match="drop"):
+        FaultPlan.parse("drop=2")
+    with pytest.raises(ConfigError, match="expected one of"):
+        FaultPlan.parse("explode=1")
+
+
+def test_fault_injector_drops_corrupts_duplicates():
+    with can.Bus(interface="virtual", channel="faults-test", receive_own_messages=False) as tx, \
+            can.Bus(interface="virtual", channel="faults-test") as rx:
+        inj = FaultInjector(tx, FaultPlan(drop=0.3, corrupt=0.3, duplicate=0.3, seed=1))
+        payload = bytes(range(8))
+        for _ in range(200):
+            inj.send(can.Message(arbitration_id=0x10, data=payload, is_extended_id=False))
+        received = []
+        while (msg := rx.recv(0.0)) is not None:
+            received.append(bytes(msg.data))
+        c = inj.counts
+        assert 30 < c["dropped"] < 90 and c["corrupted"] > 20 and c["duplicated"] > 20
+        assert len(received) == c["sent"] == 200 - c["dropped"] + c["duplicated"]
+        assert sum(r != payload for r in received) >= c["corrupted"]
+
+
+def test_fault_injector_goes_silent():
+    with can.Bus(interface="virtual", channel="silent-test") as tx:
+        inj = FaultInjector(tx, FaultPlan(silent_after_s=0.0))
+        inj.send(can.Message(arbitration_id=1, data=b"\x00"))
+        assert inj.counts["silenced"] == 1 and inj.counts["sent"] == 0

@@ -1,0 +1,458 @@
+"""MCAP logging off the real-time path: a writer process fed through a shared-memory ring.
+
+Measured on this machine, ``mcap.Writer.add_message`` on the loop thread ruins 1 kHz
+timing (a chunk close stalls 4–36 ms) and a writer *thread* still holds the GIL for
+milliseconds.  So the loop thread only packs records (precompiled ``struct``) into a
+slot of a shared-memory ring; every ``batch_period_s`` it publishes the slot with a
+12-byte note over a socket pair and moves on to the next free slot.  A separate
+process (``spawn``) owns the ``mcap.Writer``: it copies each published slot out,
+frees it, writes the messages and flushes every ``flush_period_s``, so a SIGKILL of
+everything loses at most about one batch plus one flush period.
+
+The hand-off never blocks: at most ``n_slots`` notes are ever in flight (far below
+the socket buffer), and when no slot is free the record is dropped and counted
+(:attr:`LogWriter.dropped`).  The writer process logs the count as ``/events`` and in
+the final ``beamrig.close`` metadata.
+
+Record framing inside a slot: ``<QIH`` = log time [ns], payload length, topic id
+(index in :data:`~beamrig.log.schema.TOPICS`), then the payload.
+
+Ordering assumption: the loop's stores into the slot happen before the ``send``
+system call that publishes it, and the writer reads the slot only after receiving
+that note; the writer frees a slot (``consumed`` counter, one aligned 8-byte store)
+only after copying it out.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import multiprocessing.connection
+import operator
+import signal
+import struct
+import time
+from collections.abc import Mapping
+from multiprocessing import shared_memory
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .metadata import config_dict, flatten, run_metadata
+from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS,
+                     STEP_NAMES, STEP_STRUCT, TOPIC_ID, TOPICS, ShapeLayout, dropped_message,
+                     encode_log)
+
+#: Record header inside a slot: log time ns, payload length, topic id.
+RECORD_HEADER = struct.Struct("<QIH")
+_STEP_RECORD = struct.Struct(RECORD_HEADER.format + STEP_STRUCT.format[1:])
+_FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
+#: Note loop → writer: slot index, bytes used, messages dropped so far.
+_NOTE = struct.Struct("<IIQ")
+_CLOSE = b"close"
+_READY = b"ready"
+_RING_HEADER = 64  # bytes before the first slot; word 0 = slots consumed by the writer
+
+_STEP_SIZE = STEP_STRUCT.size
+_FRAME_SIZE = FRAME_STRUCT.size
+_TOPIC_STEP = TOPIC_ID["/step"]
+_TOPIC_SHAPE = TOPIC_ID["/observer/shape"]
+_TOPIC_EVENTS = TOPIC_ID["/events"]
+_FRAME_TOPIC = {"rx": TOPIC_ID["/can/rx"], "tx": TOPIC_ID["/can/tx"]}
+_step_values = operator.itemgetter(*STEP_NAMES)
+
+
+class LogWriter:
+    """Log a run to ``path`` (MCAP) from a real-time loop without ever blocking it.
+
+    Parameters
+    ----------
+    path
+        Output ``.mcap`` file (overwritten).
+    config
+        The run's config (a ``Config`` or a mapping): written as the first ``/config``
+        message, as the ``config.json`` attachment and as ``config`` metadata.
+    shape_x
+        Grid positions of the observer's ŵ vector, needed by :meth:`shape`.
+    metadata
+        Extra ``beamrig`` metadata (e.g. ``kernel_cache_key``, ``bus``).
+    batch_period_s
+        How often the loop thread publishes its batch (10–50 ms).
+    flush_period_s
+        How often the writer process flushes the file (100–250 ms).
+    ring_bytes, slot_bytes
+        Shared-memory ring size and slot (batch) size: the ring absorbs
+        ``ring_bytes / bytes per second`` of writer stall before dropping.
+    compression
+        ``"zstd"``, ``"lz4"`` or ``"none"`` (chunk compression, in the writer process).
+    start_timeout_s
+        How long to wait for the writer process to have the file's head on disk.
+
+    Notes
+    -----
+    The per-cycle methods (:meth:`step`, :meth:`frame`, :meth:`shape`, :meth:`event`)
+    take ``t_ns``, a ``time.monotonic_ns()`` reading (default: now); the log time is
+    that reading shifted to the wall clock of the start.  They are meant for one
+    thread.  Use as a context manager; :meth:`close` is idempotent.
+    """
+
+    def __init__(self, path: str | Path, config: Any, *, shape_x: np.ndarray | None = None,
+                 metadata: Mapping[str, str] | None = None, batch_period_s: float = 0.02,
+                 flush_period_s: float = 0.1, ring_bytes: int = 8 << 20,
+                 slot_bytes: int = 256 << 10, compression: str = "zstd",
+                 start_timeout_s: float = 30.0) -> None:
+        if not 0 < batch_period_s <= flush_period_s:
+            raise ValueError("need 0 < batch_period_s <= flush_period_s")
+        if compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"compression must be zstd, lz4 or none, not {compression!r}")
+        self.path = Path(path)
+        self._shape = None if shape_x is None else ShapeLayout(np.asarray(shape_x, float))
+        self._n_slots = max(2, ring_bytes // slot_bytes)
+        self._slot_bytes = slot_bytes
+        self._period_ns = int(batch_period_s * 1e9)
+        self._closed = False
+        self._dead = False  # writer process gone: everything from now on is dropped
+        self.dropped = 0  #: messages dropped because the hand-off was full
+        self.logged = 0  #: messages accepted into the hand-off
+        self._batch_count = 0
+
+        start_wall_ns = time.time_ns()
+        self._clock_offset_ns = start_wall_ns - time.monotonic_ns()
+        self._shm = shared_memory.SharedMemory(
+            create=True, size=_RING_HEADER + self._n_slots * slot_bytes)
+        self._buf = self._shm.buf
+        self._words = self._buf[:_RING_HEADER].cast("Q")
+        self._words[0] = 0
+        self._published = 0
+        self._slot_base = self._pos = self._end = 0
+        self._batch_t0 = time.monotonic_ns()
+
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child_conn = ctx.Pipe(duplex=True)
+        setup = _Setup(path=str(self.path), shm_name=self._shm.name, n_slots=self._n_slots,
+                       slot_bytes=slot_bytes, config_json=json.dumps(config_dict(config)),
+                       metadata=dict(metadata or {}), start_time_ns=start_wall_ns,
+                       flush_period_s=flush_period_s, compression=compression)
+        self._process = ctx.Process(target=_writer_main, args=(setup, child_conn),
+                                    name="beamrig-log-writer", daemon=False)
+        try:
+            self._process.start()
+            child_conn.close()
+            self._await_ready(start_timeout_s)
+        except BaseException:
+            self._abort()
+            raise
+        self._acquire_slot()
+
+    # -- the loop thread's API ---------------------------------------------------
+    def step(self, t_ns: int | None = None, **fields: float) -> None:
+        """Log one ``/step`` record; ``fields`` are exactly :data:`~beamrig.log.schema.STEP_NAMES`."""
+        now = time.monotonic_ns() if t_ns is None else t_ns
+        pos = self._reserve(_STEP_RECORD.size, now)
+        if pos < 0:
+            return
+        if len(fields) != len(STEP_NAMES):
+            self._unreserve(pos)
+            raise TypeError(f"step() needs exactly the fields {STEP_NAMES}; "
+                            f"unknown: {sorted(set(fields) - set(STEP_NAMES))}")
+        try:
+            _STEP_RECORD.pack_into(self._buf, pos, now + self._clock_offset_ns, _STEP_SIZE,
+                                   _TOPIC_STEP, CDR_HEADER, *_step_values(fields))
+        except (KeyError, struct.error) as exc:
+            self._unreserve(pos)
+            raise TypeError(f"step(): bad or missing field: {exc}") from exc
+
+    def frame(self, direction: str, msg: Any, t_ns: int | None = None) -> None:
+        """Log a raw CAN frame (a ``can.Message``) on ``/can/rx`` or ``/can/tx``.
+
+        ``header.stamp`` is the frame's own timestamp (the driver's clock), or the
+        log time when it has none.  Payloads beyond 8 bytes are truncated.
+        """
+        topic = _FRAME_TOPIC[direction]
+        now = time.monotonic_ns() if t_ns is None else t_ns
+        pos = self._reserve(_FRAME_RECORD.size, now)
+        if pos < 0:
+            return
+        log_time = now + self._clock_offset_ns
+        stamp = msg.timestamp
+        if stamp:
+            sec = int(stamp)
+            nsec = int((stamp - sec) * 1e9)
+        else:
+            sec, nsec = divmod(log_time, 1_000_000_000)
+        _FRAME_RECORD.pack_into(self._buf, pos, log_time, _FRAME_SIZE, topic, CDR_HEADER,
+                                sec, nsec, 1, b"", msg.arbitration_id, msg.is_remote_frame,
+                                msg.is_extended_id, msg.is_error_frame, msg.dlc, msg.data)
+
+    def shape(self, w_hat: np.ndarray, t_ns: int | None = None) -> None:
+        """Log the observer's ŵ (float64, one value per node of ``shape_x``) on ``/observer/shape``."""
+        layout = self._shape
+        if layout is None:
+            raise TypeError("shape() needs LogWriter(..., shape_x=grid)")
+        data = memoryview(w_hat)
+        if data.format != "d" or data.nbytes != 8 * layout.n:
+            raise ValueError(f"w_hat must be {layout.n} contiguous float64 values")
+        now = time.monotonic_ns() if t_ns is None else t_ns
+        pos = self._reserve(RECORD_HEADER.size + layout.size, now)
+        if pos < 0:
+            return
+        buf = self._buf
+        RECORD_HEADER.pack_into(buf, pos, now + self._clock_offset_ns, layout.size, _TOPIC_SHAPE)
+        pos += RECORD_HEADER.size
+        buf[pos:pos + 12] = layout.prefix
+        pos += 12
+        buf[pos:pos + data.nbytes] = data.cast("B")
+        pos += data.nbytes
+        buf[pos:pos + len(layout.suffix)] = layout.suffix
+
+    def event(self, level: str | int, name: str, message: str, t_ns: int | None = None) -> None:
+        """Log a fault or rare event on ``/events`` (foxglove.Log; level name or 0–5)."""
+        level_no = LOG_LEVELS[level] if isinstance(level, str) else int(level)
+        if level_no not in LEVEL_NAMES:
+            raise ValueError(f"unknown log level {level!r}")
+        now = time.monotonic_ns() if t_ns is None else t_ns
+        log_time = now + self._clock_offset_ns
+        payload = encode_log(log_time, level_no, name, message)
+        pos = self._reserve(RECORD_HEADER.size + len(payload), now)
+        if pos < 0:
+            return
+        RECORD_HEADER.pack_into(self._buf, pos, log_time, len(payload), _TOPIC_EVENTS)
+        start = pos + RECORD_HEADER.size
+        self._buf[start:start + len(payload)] = payload
+
+    def handoff(self) -> None:
+        """Publish the current batch now (it is also published every ``batch_period_s``)."""
+        self._handoff(time.monotonic_ns())
+
+    @property
+    def writer_alive(self) -> bool:
+        """Whether the writer process is still running (a system call: not per cycle)."""
+        return not self._dead and self._process.is_alive()
+
+    # -- the ring ----------------------------------------------------------------
+    def _reserve(self, size: int, now: int) -> int:
+        """Offset for a record of ``size`` bytes in the current slot, or -1 (dropped)."""
+        if now - self._batch_t0 >= self._period_ns or self._pos + size > self._end:
+            self._handoff(now)
+            if self._pos + size > self._end:
+                self.dropped += 1
+                return -1
+        pos = self._pos
+        self._pos = pos + size
+        self._batch_count += 1
+        self.logged += 1
+        return pos
+
+    def _unreserve(self, pos: int) -> None:
+        self._pos = pos
+        self._batch_count -= 1
+        self.logged -= 1
+
+    def _handoff(self, now: int) -> None:
+        self._batch_t0 = now
+        if self._pos > self._slot_base:  # publish a non-empty batch
+            try:
+                self._conn.send_bytes(_NOTE.pack(self._published % self._n_slots,
+                                                 self._pos - self._slot_base, self.dropped))
+            except OSError:  # the writer process is gone
+                self._dead = True
+                self.dropped += self._batch_count
+                self.logged -= self._batch_count
+            self._published += 1
+            self._slot_base = self._pos = self._end = 0
+            self._batch_count = 0
+        if self._end == 0:
+            self._acquire_slot()
+
+    def _acquire_slot(self) -> None:
+        if self._dead or self._published - self._words[0] >= self._n_slots:
+            return  # ring full: records are dropped until the writer frees a slot
+        base = _RING_HEADER + (self._published % self._n_slots) * self._slot_bytes
+        self._slot_base = self._pos = base
+        self._end = base + self._slot_bytes
+
+    # -- life cycle --------------------------------------------------------------
+    def _await_ready(self, timeout_s: float) -> None:
+        if not self._conn.poll(timeout_s):
+            raise TimeoutError(f"log writer for {self.path} did not start within {timeout_s} s")
+        try:
+            reply = self._conn.recv_bytes()
+        except EOFError:
+            raise OSError(f"log writer for {self.path} exited at start "
+                          f"(exit code {self._process.exitcode})") from None
+        if reply != _READY:
+            raise OSError(f"cannot log to {self.path}: {reply.decode(errors='replace')}")
+
+    def close(self, timeout_s: float = 60.0) -> None:
+        """Publish the last batch, let the writer finish the file, and wait for it."""
+        if self._closed:
+            return
+        self._closed = True
+        error = None
+        try:
+            self._handoff(time.monotonic_ns())
+            self._conn.send_bytes(_CLOSE + struct.pack("<Q", self.dropped))
+            self._process.join(timeout_s)
+            if self._conn.poll(0):
+                reply = self._conn.recv_bytes()
+                if reply != _READY:
+                    error = reply.decode(errors="replace")
+        except (OSError, EOFError) as exc:
+            error = str(exc)
+        finally:
+            self._abort()
+        if error or self._process.exitcode:
+            raise OSError(f"log writer for {self.path} failed: "
+                          f"{error or f'exit code {self._process.exitcode}'}")
+
+    def _abort(self) -> None:
+        """Release the process, pipe and ring, whatever state they are in."""
+        self._closed = True
+        if self._process.is_alive():
+            self._process.terminate()
+            self._process.join(5)
+        self._conn.close()
+        self._words.release()
+        self._buf = None
+        self._shm.close()
+        self._shm.unlink()
+
+    def __enter__(self) -> "LogWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# ---------------------------------------------------------------- writer process --
+class _Setup:
+    """Everything the writer process needs (pickled across ``spawn``)."""
+
+    def __init__(self, **fields: Any) -> None:
+        self.__dict__.update(fields)
+
+
+def _writer_main(setup: _Setup, conn: multiprocessing.connection.Connection) -> None:
+    """Entry point of the writer process: own the mcap.Writer until told to close."""
+    # Ctrl-C reaches the whole process group: the parent decides when the log ends.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
+    try:
+        sink = _McapSink(setup)
+    except Exception as exc:  # report why the file could not be started, then exit
+        conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
+        return
+    shm = shared_memory.SharedMemory(name=setup.shm_name)
+    words = shm.buf[:_RING_HEADER].cast("Q")
+    parent = multiprocessing.parent_process()
+    try:
+        conn.send_bytes(_READY)
+        reason = sink.run(conn, shm.buf, words, parent.sentinel, stop)
+        sink.finish(reason)
+        try:
+            conn.send_bytes(_READY)
+        except OSError:
+            pass  # parent gone: nobody to tell
+    except Exception as exc:
+        try:
+            conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
+        except OSError:
+            pass
+        raise
+    finally:
+        words.release()
+        shm.close()  # the parent unlinks it (or its resource tracker, if it died)
+
+
+class _McapSink:
+    """The writer process's side: slots → ``mcap.Writer``."""
+
+    def __init__(self, setup: _Setup) -> None:
+        from mcap.writer import CompressionType, Writer
+
+        from .. import __version__
+
+        self.setup = setup
+        self.file = open(setup.path, "wb")
+        self.writer = Writer(self.file, chunk_size=4 << 20,
+                             compression=CompressionType[setup.compression.upper()])
+        self.writer.start(profile="", library=f"beamrig {__version__}")
+        self.channels = []
+        for topic in TOPICS:
+            schema_id = self.writer.register_schema(topic.schema_name, topic.schema_encoding,
+                                                    topic.schema.encode())
+            self.channels.append(self.writer.register_channel(
+                topic.topic, topic.message_encoding, schema_id))
+        t0 = setup.start_time_ns
+        self.writer.add_message(self.channels[TOPIC_ID["/config"]], t0,
+                                setup.config_json.encode(), t0)
+        config = json.loads(setup.config_json)
+        self.writer.add_attachment(t0, t0, "config.json", "application/json",
+                                   setup.config_json.encode())
+        self.writer.add_metadata("beamrig", run_metadata(t0, setup.metadata))
+        self.writer.add_metadata("config", flatten(config))
+        self.writer.flush()  # schemas, channels and config on disk before the first cycle
+        self.messages = 0
+        self.dropped = 0
+        self.dropped_reported = 0
+        self.last_report_ns = 0
+
+    def run(self, conn, buf, words, parent_sentinel, stop: list) -> str:
+        """Consume notes until close; returns why the log ended."""
+        period = self.setup.flush_period_s
+        slot_bytes, next_flush = self.setup.slot_bytes, time.monotonic() + period
+        while not stop:
+            ready = multiprocessing.connection.wait(
+                [conn, parent_sentinel], max(0.0, next_flush - time.monotonic()))
+            while conn in ready or conn.poll(0):
+                try:
+                    note = conn.recv_bytes()
+                except EOFError:
+                    return "parent exited without closing the log"
+                if note.startswith(_CLOSE):
+                    self._note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
+                    return "closed"
+                slot, used, dropped = _NOTE.unpack(note)
+                start = _RING_HEADER + slot * slot_bytes
+                batch = bytes(buf[start:start + used])
+                words[0] += 1  # free the slot before the slow part
+                self._write_batch(batch)
+                self._note_dropped(dropped)
+                ready = ()
+            if parent_sentinel in ready and not conn.poll(0):
+                return "parent exited without closing the log"
+            if time.monotonic() >= next_flush:
+                self.writer.flush()
+                next_flush = time.monotonic() + period
+        return f"writer process got {stop[0]}"
+
+    def _write_batch(self, batch: bytes) -> None:
+        add, channels = self.writer.add_message, self.channels
+        pos, header, n = 0, RECORD_HEADER.size, len(batch)
+        while pos < n:
+            log_time, length, topic = RECORD_HEADER.unpack_from(batch, pos)
+            pos += header
+            add(channels[topic], log_time, batch[pos:pos + length], log_time)
+            pos += length
+            self.messages += 1
+
+    def _note_dropped(self, dropped: int, force: bool = False) -> None:
+        """Log the drop count as an event, at most once a second (and at the end)."""
+        self.dropped = dropped
+        now = time.time_ns()
+        if dropped > self.dropped_reported and (force or now - self.last_report_ns >= 1e9):
+            self.writer.add_message(self.channels[_TOPIC_EVENTS], now,
+                                    encode_log(now, LOG_LEVELS["warning"], DROPPED_EVENT,
+                                               dropped_message(dropped)), now)
+            self.dropped_reported, self.last_report_ns = dropped, now
+
+    def finish(self, reason: str) -> None:
+        self._note_dropped(self.dropped, force=True)
+        end = time.time_ns()
+        self.writer.add_metadata("beamrig.close", {
+            "reason": reason, "dropped_messages": str(self.dropped),
+            "messages": str(self.messages), "end_time_ns": str(end)})
+        self.writer.finish()
+        self.file.close()

@@ -1,0 +1,184 @@
+r"""The backstepping observer: tip measurements in, the whole beam's estimate out.
+
+The complete observer (``shared/notes/model-and-observer.md``; the paper's (25)
+lacks the last term, ``variant="paper"`` omits it):
+
+.. math::
+
+    \varepsilon\hat w_{tt} = \hat w_{xx} + b^2\hat w + b^3\int_0^x\sinh(b(x-y))\hat w\,dy
+      - b^2\cosh(bx)\,w(0) - b\sinh(bx)\,\varphi(0)
+      + p_y(x,0)\,\tilde w(0) - \tilde c_0\,p(x,0)\,\tilde w_t(0),
+
+    \hat w_x(0) = \varphi(0) + p(0,0)\,\tilde w(0) - \tilde c_0\,\tilde w_t(0),\qquad
+    \hat w(1) = W,
+
+with w̃ = w − ŵ.  Discretisation: :mod:`.step` (explicit, CFL Δt ≤ Δx√ε).
+
+Time levels
+-----------
+The observer holds two rows, ŵ^{j−1} and ŵ^j, and the measurements of level j.
+``step(w0, phi0, W, wt0)`` takes the measurements of the *next* level j+1 —
+w(0, t_{j+1}), φ(0, t_{j+1}) (for the paper plant: (w_1 − w_0)/Δx of the row
+w^{j+1}), W = w(1, t_{j+1}) and optionally w_t(0, t_{j+1}) — and advances to
+ŵ^{j+1}: the interior from ŵ^j, ŵ^{j−1} and the level-j measurements (remembered
+from the previous call), the tip and base from the new ones.  So after every call
+``shape`` is the estimate at the time of the measurements just passed.
+
+The initial condition is two equal rows (zero velocity), ``initial_shape``.  The
+first call after construction or :meth:`Observer.reset` passes the measurements
+*at that initial level*: it records them, sets ŵ(1) = W, and does not advance.
+With the paper plant (rows w^0 = w^1 from the data, current row w^1) prime with
+the plant's current row, then call once after every plant step.
+
+The law U = −c0 ŵ(1) − c1 ŵ_t(1) equals the collocated law because ŵ(1) ≡ W.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from ..errors import ConfigError
+from .kernel import Kernel, solve_kernel
+from .step import MEAS_WT0, PRIMED, _observer_step, coefficients
+from .storage import _storage_energy, factorise
+
+Variant = Literal["complete", "paper"]
+VARIANTS: tuple[str, ...] = ("complete", "paper")
+
+
+class Observer:
+    """Backstepping observer on the kernel's grid, stepped once per sample period.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Gains from :func:`beamrig.observer.kernel.solve_kernel` (same ε and Δx).
+    eps : float
+        Shear parameter ε of the plant model.
+    dt, dx : float
+        Sample period and grid spacing; Δt ≤ Δx√ε.
+    c0_tilde : float
+        Output-injection gain c̃0 > 0 (the target's boundary damping).
+    variant : {"complete", "paper"}
+        ``complete`` (default) includes the tip-velocity injection −c̃0 p(x,0) w̃_t(0);
+        ``paper`` is the paper's literal (25).
+    initial_shape : array_like, optional
+        ŵ at the initial level (both rows); default zeros.
+
+    Notes
+    -----
+    :meth:`step` allocates nothing and makes one numba call.  ``energy`` is
+    computed when read (O(N), no allocation), not every step.
+    """
+
+    def __init__(self, kernel: Kernel, *, eps: float, dt: float, dx: float, c0_tilde: float,
+                 variant: Variant = "complete", initial_shape: np.ndarray | None = None) -> None:
+        if variant not in VARIANTS:
+            raise ConfigError(f"observer.variant: must be one of {', '.join(VARIANTS)}; got {variant!r}")
+        if not (eps > 0 and math.isclose(eps, kernel.eps, rel_tol=1e-12)):
+            raise ConfigError(f"model.eps: {eps} does not match the kernel's eps = {kernel.eps}")
+        if not math.isclose(dx, kernel.dx, rel_tol=1e-9):
+            raise ConfigError(f"grid.dx: {dx} does not match the kernel's dx = {kernel.dx}")
+        if not c0_tilde > 0:
+            raise ConfigError(f"observer.c0_tilde: must be > 0, got {c0_tilde}")
+        bound = dx * math.sqrt(eps)
+        if not 0 < dt <= bound * (1 + 1e-12):
+            raise ConfigError(f"time.dt: {dt} must be in (0, dx*sqrt(eps) = {bound:.6g}]")
+        self.kernel = kernel
+        self.variant = variant
+        self.eps, self.dt, self.dx, self.c0_tilde = float(eps), float(dt), float(dx), float(c0_tilde)
+        nodes = kernel.nodes
+        self._coef, self._consts = coefficients(
+            kernel.x, kernel.p_x0, kernel.py_x0, kernel.p00, eps=self.eps, dt=self.dt,
+            dx=self.dx, c0_tilde=self.c0_tilde, complete=variant == "complete")
+        self._rows = np.zeros((3, nodes))
+        self._memory = np.zeros(4)
+        self._factors = factorise(nodes, self.dx, self.eps)
+        self._scratch = np.empty(nodes - 1)
+        self._shape = self._rows[0].view()
+        self._shape.flags.writeable = False
+        self._previous = self._rows[1].view()
+        self._previous.flags.writeable = False
+        self.reset(initial_shape)
+
+    @classmethod
+    def from_config(cls, cfg, initial_shape: np.ndarray | None = None, *,
+                    kernel: Kernel | None = None, cache_dir=None) -> "Observer":
+        """Observer for a validated :class:`beamrig.config.Config` (kernel solved or cached)."""
+        if kernel is None:
+            kernel = solve_kernel(cfg.model.eps, cfg.grid.dx, cfg.observer.kernel_method,
+                                  max_gain=cfg.observer.max_gain, cache_dir=cache_dir)
+        return cls(kernel, eps=cfg.model.eps, dt=cfg.time.dt, dx=cfg.grid.dx,
+                   c0_tilde=cfg.observer.c0_tilde, variant=cfg.observer.variant,
+                   initial_shape=initial_shape)
+
+    def reset(self, initial_shape: np.ndarray | None = None) -> None:
+        """Restart from ŵ = ``initial_shape`` (zeros if None) at rest; next call primes."""
+        if initial_shape is None:
+            self._rows[:2] = 0.0
+        else:
+            shape = np.asarray(initial_shape, dtype=float)
+            if shape.shape != (self.kernel.nodes,):
+                raise ConfigError(f"initial_shape: expected {self.kernel.nodes} nodes, got shape {shape.shape}")
+            if not np.all(np.isfinite(shape)):
+                raise ConfigError("initial_shape: must be finite")
+            self._rows[0] = shape
+            self._rows[1] = shape
+        self._rows[2] = 0.0
+        self._memory[:] = 0.0
+
+    def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
+        """Take the measurements of the next level (see the module notes) and advance.
+
+        Parameters
+        ----------
+        w0, phi0, W : float
+            Tip displacement w(0), tip rotation φ(0), base position W = w(1).
+        wt0 : float, optional
+            Measured tip velocity w_t(0); NaN (default) estimates it as
+            (w0 − previous w0)/Δt.
+        """
+        _observer_step(self._rows, self._coef, self._consts, self._memory, w0, phi0, W, wt0)
+
+    @property
+    def primed(self) -> bool:
+        """True once the first measurement after a reset has been taken."""
+        return self._memory[PRIMED] != 0.0
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.kernel.x
+
+    @property
+    def shape(self) -> np.ndarray:
+        """ŵ(x) at the current level (read-only view; it changes with every step)."""
+        return self._shape
+
+    @property
+    def previous_shape(self) -> np.ndarray:
+        """ŵ(x) one level earlier (read-only view)."""
+        return self._previous
+
+    @property
+    def base_position(self) -> float:
+        """ŵ(1) (≡ W, the encoder)."""
+        return float(self._shape[-1])
+
+    @property
+    def base_velocity(self) -> float:
+        """ŵ_t(1) = (ŵ_n^j − ŵ_n^{j−1})/Δt, the backward difference of the paper's base law."""
+        return float((self._shape[-1] - self._previous[-1]) / self.dt)
+
+    @property
+    def tip_velocity_measured(self) -> float:
+        """The tip velocity w_t(0) used at the current level (estimated or passed)."""
+        return float(self._memory[MEAS_WT0])
+
+    @property
+    def energy(self) -> float:
+        """V̂: storage function of the estimate (ŵ_t by backward difference); O(N) per read."""
+        return float(_storage_energy(self._shape, self._previous, self._factors,
+                                     self.dt, self.dx, self.eps, self._scratch))

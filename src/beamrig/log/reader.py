@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from mcap.exceptions import InvalidMagic
+from mcap.exceptions import InvalidMagic, RecordLengthLimitExceeded
 from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
@@ -146,6 +146,8 @@ class RecordScan:
 def _describe(exc: BaseException) -> str:
     if isinstance(exc, InvalidMagic):
         return "bad magic after the footer"
+    if isinstance(exc, RecordLengthLimitExceeded):  # the limit is the file size
+        return "truncated (the last record extends past the end of the file)"
     kind = "truncated" if type(exc).__name__ in ("EndOfFile", "error") else "corrupt"
     return f"{kind} ({type(exc).__name__}: {exc})" if str(exc) else f"{kind} ({type(exc).__name__})"
 

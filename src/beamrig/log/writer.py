@@ -450,6 +450,7 @@ class _McapSink:
 
     def finish(self, reason: str) -> None:
         self._note_dropped(self.dropped, force=True)
+        self.writer.flush()  # the last chunk goes before the close record, not after it
         end = time.time_ns()
         self.writer.add_metadata("beamrig.close", {
             "reason": reason, "dropped_messages": str(self.dropped),

@@ -1,0 +1,94 @@
+"""``beamrig log info|recover|export``: inspect, repair and export MCAP run logs."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import LogFormatError
+from .common import print_json, print_table
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "log", help="inspect, recover and export MCAP run logs",
+        description="Inspect, recover and export beamrig MCAP logs (complete or truncated).")
+    actions = parser.add_subparsers(title="actions", dest="log_action", metavar="ACTION",
+                                    required=True)
+
+    info = actions.add_parser("info", help="channels, counts, duration, events, clean close",
+                              description="Summarise a log, complete or truncated.")
+    info.add_argument("file", metavar="FILE")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=run_info)
+
+    recover = actions.add_parser("recover", help="rewrite a truncated log into an indexed one",
+                                 description="Copy every complete record of FILE into OUT, "
+                                             "with index and summary.")
+    recover.add_argument("file", metavar="FILE")
+    recover.add_argument("-o", "--output", required=True, metavar="OUT")
+    recover.set_defaults(func=run_recover)
+
+    export = actions.add_parser("export", help="export signals (csv) or raw frames (candump, asc)",
+                                description="csv: one row per /step record; candump / asc: "
+                                            "/can/rx and /can/tx frames in time order.")
+    export.add_argument("file", metavar="FILE")
+    export.add_argument("--format", required=True, choices=("csv", "candump", "asc"))
+    export.add_argument("-o", "--output", metavar="OUT",
+                        help="output file (default: FILE with .csv, .log or .asc)")
+    export.set_defaults(func=run_export)
+
+
+def run_info(args: argparse.Namespace) -> int:
+    from ..log.info import log_info
+
+    summary = log_info(args.file)
+    if args.json:
+        print_json(summary)
+        return 0
+    state = "yes" if summary["clean"] else f"no — {summary['stopped_because'] or 'no footer'}"
+    print_table({
+        "file": summary["path"],
+        "closed cleanly": state,
+        "close reason": summary["close_reason"] or "(none: the writer never finished)",
+        "recovered from": summary["recovered_from"] or "-",
+        "start": summary["start_time"] or "?",
+        "duration_s": summary["duration_s"],
+        "steps": summary["steps"],
+        "dropped messages": summary["dropped_messages"],
+        "faults": summary["faults"],
+        "git revision": summary["git_revision"] or "?",
+        "host": summary["host"] or "?",
+    })
+    print("\nchannels:")
+    width = max((len(c["topic"]) for c in summary["channels"]), default=5)
+    for c in summary["channels"]:
+        print(f"  {c['topic']:<{width}}  {c['messages']:>9}  {c['schema']} ({c['encoding']})")
+    if summary["events"]:
+        print("\nevents:")
+        for e in summary["events"]:
+            print(f"  {e['t_s']:10.3f} s  {e['level']:<7}  {e['name']}: {e['message']}")
+    return 0
+
+
+def run_recover(args: argparse.Namespace) -> int:
+    from ..log.reader import recover
+
+    contents = recover(args.file, args.output)
+    recovery = contents.metadata["beamrig.recovery"]
+    print(f"wrote {args.output}: {recovery['messages']} messages, {contents.duration_s:.3f} s"
+          + ("" if recovery["source_clean"] == "True"
+             else f" (source stopped: {recovery['stopped_because']})"))
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from ..log.export import SUFFIX, export
+    from ..log.reader import read_log
+
+    out = Path(args.output) if args.output else Path(args.file).with_suffix(SUFFIX[args.format])
+    if out.resolve() == Path(args.file).resolve():
+        raise LogFormatError(f"{out}: export would overwrite its input")
+    count = export(read_log(args.file), args.format, out)
+    print(f"wrote {out}: {count} {'rows' if args.format == 'csv' else 'frames'}")
+    return 0

@@ -144,13 +144,14 @@ def _solve(eps: float, nodes: int, method: str) -> dict[str, np.ndarray]:
 def _checked_kernel(arrays: dict[str, np.ndarray], eps: float, nodes: int, method: str,
                     max_gain: float) -> Kernel:
     p, py0 = arrays["p"], arrays["py_x0"]
-    with np.errstate(invalid="ignore"):
-        gain = float(max(np.max(np.abs(p)), np.max(np.abs(py0))))
+    gain_p, gain_py = float(np.max(np.abs(p))), float(np.max(np.abs(py0)))
+    gain = max(gain_p, gain_py) if not math.isnan(gain_p + gain_py) else math.nan
     if not gain <= max_gain:  # NaN (overflow) is refused too
         raise NumericsError(
-            f"observer kernel gain max(|p|, |p_y|) = {gain:.4g} at eps = {eps:g} exceeds "
-            f"observer.max_gain = {max_gain:g} (gains grow like exp(1.9/sqrt(eps))); "
-            "increase eps or raise observer.max_gain if the sensors are that clean")
+            f"observer kernel gain {gain:.4g} (max |p| = {gain_p:.4g}, max |p_y(x,0)| = "
+            f"{gain_py:.4g}) at eps = {eps:g} exceeds observer.max_gain = {max_gain:g}; the "
+            "gains grow like exp(1.9/sqrt(eps)) and amplify sensor noise as much: increase "
+            "eps, or raise observer.max_gain if the measurements are that clean")
     x = np.linspace(0.0, 1.0, nodes)
     table = np.array(p)
     p_x0 = table[:, 0].copy()

@@ -226,6 +226,11 @@ class LogWriter:
         self._handoff(time.monotonic_ns())
 
     @property
+    def writer_pid(self) -> int | None:
+        """Process id of the writer process."""
+        return self._process.pid
+
+    @property
     def writer_alive(self) -> bool:
         """Whether the writer process is still running (a system call: not per cycle)."""
         return not self._dead and self._process.is_alive()

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .kernel import Kernel, solve_kernel
-from .step import MEAS_WT0, PRIMED, _observer_step, coefficients
+from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, _observer_step, allocate
 from .storage import _storage_energy, factorise
 
 Variant = Literal["complete", "paper"]
@@ -91,16 +91,14 @@ class Observer:
         self.variant = variant
         self.eps, self.dt, self.dx, self.c0_tilde = float(eps), float(dt), float(dx), float(c0_tilde)
         nodes = kernel.nodes
-        self._coef, self._consts = coefficients(
+        self._grid, self._scalars = allocate(
             kernel.x, kernel.p_x0, kernel.py_x0, kernel.p00, eps=self.eps, dt=self.dt,
             dx=self.dx, c0_tilde=self.c0_tilde, complete=variant == "complete")
-        self._rows = np.zeros((3, nodes))
-        self._memory = np.zeros(4)
         self._factors = factorise(nodes, self.dx, self.eps)
         self._scratch = np.empty(nodes - 1)
-        self._shape = self._rows[0].view()
+        self._shape = self._grid[CUR].view()
         self._shape.flags.writeable = False
-        self._previous = self._rows[1].view()
+        self._previous = self._grid[PREV].view()
         self._previous.flags.writeable = False
         self.reset(initial_shape)
 
@@ -117,18 +115,19 @@ class Observer:
 
     def reset(self, initial_shape: np.ndarray | None = None) -> None:
         """Restart from ŵ = ``initial_shape`` (zeros if None) at rest; next call primes."""
+        levels = self._grid[CUR:NEXT + 1]
         if initial_shape is None:
-            self._rows[:2] = 0.0
+            levels[:] = 0.0
         else:
             shape = np.asarray(initial_shape, dtype=float)
             if shape.shape != (self.kernel.nodes,):
                 raise ConfigError(f"initial_shape: expected {self.kernel.nodes} nodes, got shape {shape.shape}")
             if not np.all(np.isfinite(shape)):
                 raise ConfigError("initial_shape: must be finite")
-            self._rows[0] = shape
-            self._rows[1] = shape
-        self._rows[2] = 0.0
-        self._memory[:] = 0.0
+            levels[CUR] = shape
+            levels[PREV] = shape
+            levels[NEXT] = 0.0
+        self._scalars[MEAS_W0:PRIMED + 1] = 0.0
 
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next level (see the module notes) and advance.
@@ -141,12 +140,12 @@ class Observer:
             Measured tip velocity w_t(0); NaN (default) estimates it as
             (w0 − previous w0)/Δt.
         """
-        _observer_step(self._rows, self._coef, self._consts, self._memory, w0, phi0, W, wt0)
+        _observer_step(self._grid, self._scalars, w0, phi0, W, wt0)
 
     @property
     def primed(self) -> bool:
         """True once the first measurement after a reset has been taken."""
-        return self._memory[PRIMED] != 0.0
+        return self._scalars[PRIMED] != 0.0
 
     @property
     def x(self) -> np.ndarray:
@@ -175,7 +174,7 @@ class Observer:
     @property
     def tip_velocity_measured(self) -> float:
         """The tip velocity w_t(0) used at the current level (estimated or passed)."""
-        return float(self._memory[MEAS_WT0])
+        return float(self._scalars[MEAS_WT0])
 
     @property
     def energy(self) -> float:

@@ -29,89 +29,93 @@ import math
 import numba
 import numpy as np
 
-# rows of ``coef`` (per-node coefficients, all premultiplied by s)
-COSH, SINH, GAIN_W, GAIN_WT = 0, 1, 2, 3
-# entries of ``consts``
+# Two arrays only, because numba's dispatch costs ~60 ns per array argument (a
+# quarter of a 41-node step).  Rows of ``grid`` (N each): three time levels, then
+# per-node coefficients premultiplied by s.
+CUR, PREV, NEXT, COSH, SINH, GAIN_W, GAIN_WT = range(7)
+GRID_ROWS = 7
+# entries of ``scalars``: constants, then the measurements at the current level j
+# and whether there is one (the only mutable entries)
 Q, CENTRE, VOLTERRA, GROW, DECAY, DT, DX, P00, GAMMA, TIP_DENOM = range(10)
-# entries of ``memory``: the measurements at the current level j, and whether there is one
-MEAS_W0, MEAS_PHI0, MEAS_WT0, PRIMED = range(4)
+MEAS_W0, MEAS_PHI0, MEAS_WT0, PRIMED = range(10, 14)
+SCALARS = 14
 
 
 @numba.njit(cache=True)
-def _observer_step(rows, coef, consts, memory, w0, phi0, base, wt0):
-    """Advance rows[0] = ŵ^j, rows[1] = ŵ^{j−1} by one level (rows[2] is scratch).
+def _observer_step(grid, scalars, w0, phi0, base, wt0):
+    """Advance grid[CUR] = ŵ^j, grid[PREV] = ŵ^{j−1} by one level (grid[NEXT] is scratch).
 
     The first call after a reset only records the measurements of level j and
     imposes ŵ(1) = W on both rows.  ``wt0`` NaN means "estimate by backward
     difference" (0 on the first call: the tip assumed at rest before it).
     """
-    n = rows.shape[1] - 1
-    cur = rows[0]
-    prev = rows[1]
-    nxt = rows[2]
-    dt = consts[DT]
-    if memory[PRIMED] == 0.0:
+    n = grid.shape[1] - 1
+    cur = grid[CUR]
+    prev = grid[PREV]
+    nxt = grid[NEXT]
+    dt = scalars[DT]
+    if scalars[PRIMED] == 0.0:
         cur[n] = base
         prev[n] = base
-        memory[MEAS_W0] = w0
-        memory[MEAS_PHI0] = phi0
-        memory[MEAS_WT0] = 0.0 if math.isnan(wt0) else wt0
-        memory[PRIMED] = 1.0
+        scalars[MEAS_W0] = w0
+        scalars[MEAS_PHI0] = phi0
+        scalars[MEAS_WT0] = 0.0 if math.isnan(wt0) else wt0
+        scalars[PRIMED] = 1.0
         return
-    wt_new = (w0 - memory[MEAS_W0]) / dt if math.isnan(wt0) else wt0
-    w0_j = memory[MEAS_W0]
-    phi0_j = memory[MEAS_PHI0]
+    wt_new = (w0 - scalars[MEAS_W0]) / dt if math.isnan(wt0) else wt0
+    w0_j = scalars[MEAS_W0]
+    phi0_j = scalars[MEAS_PHI0]
     err_w = w0_j - cur[0]
-    err_wt = memory[MEAS_WT0] - (cur[0] - prev[0]) / dt
-    q = consts[Q]
-    centre = consts[CENTRE]
-    volterra = consts[VOLTERRA]
-    grow = consts[GROW]
-    decay = consts[DECAY]
+    err_wt = scalars[MEAS_WT0] - (cur[0] - prev[0]) / dt
+    q = scalars[Q]
+    centre = scalars[CENTRE]
+    volterra = scalars[VOLTERRA]
+    grow = scalars[GROW]
+    decay = scalars[DECAY]
     plus = grow * 0.5 * cur[0]
     minus = decay * 0.5 * cur[0]
     for i in range(1, n):
         nxt[i] = (centre * cur[i] - prev[i] + q * (cur[i + 1] + cur[i - 1])
                   + volterra * (plus - minus)
-                  - coef[COSH, i] * w0_j - coef[SINH, i] * phi0_j
-                  + coef[GAIN_W, i] * err_w - coef[GAIN_WT, i] * err_wt)
+                  - grid[COSH, i] * w0_j - grid[SINH, i] * phi0_j
+                  + grid[GAIN_W, i] * err_w - grid[GAIN_WT, i] * err_wt)
         plus = grow * (plus + cur[i])
         minus = decay * (minus + cur[i])
     nxt[n] = base
-    h = consts[DX]
-    gamma = consts[GAMMA]
-    nxt[0] = (nxt[1] - h * phi0 - h * consts[P00] * w0 + gamma * dt * wt_new
-              + gamma * cur[0]) / consts[TIP_DENOM]
+    h = scalars[DX]
+    gamma = scalars[GAMMA]
+    nxt[0] = (nxt[1] - h * phi0 - h * scalars[P00] * w0 + gamma * dt * wt_new
+              + gamma * cur[0]) / scalars[TIP_DENOM]
     for i in range(n + 1):
         prev[i] = cur[i]
         cur[i] = nxt[i]
-    memory[MEAS_W0] = w0
-    memory[MEAS_PHI0] = phi0
-    memory[MEAS_WT0] = wt_new
+    scalars[MEAS_W0] = w0
+    scalars[MEAS_PHI0] = phi0
+    scalars[MEAS_WT0] = wt_new
 
 
-def coefficients(x: np.ndarray, p_x0: np.ndarray, py_x0: np.ndarray, p00: float, *,
-                 eps: float, dt: float, dx: float, c0_tilde: float,
-                 complete: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Per-node ``coef`` (4×N) and scalar ``consts`` for :func:`_observer_step`."""
+def allocate(x: np.ndarray, p_x0: np.ndarray, py_x0: np.ndarray, p00: float, *,
+             eps: float, dt: float, dx: float, c0_tilde: float,
+             complete: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``grid`` (7×N, levels zeroed) and ``scalars`` (14, unprimed) for :func:`_observer_step`."""
     b = 1.0 / math.sqrt(eps)
     s = dt * dt / eps
     q = s / (dx * dx)
-    coef = np.empty((4, x.size))
-    coef[COSH] = s * b * b * np.cosh(b * x)
-    coef[SINH] = s * b * np.sinh(b * x)
-    coef[GAIN_W] = s * py_x0
-    coef[GAIN_WT] = s * c0_tilde * p_x0 if complete else 0.0
+    grid = np.zeros((GRID_ROWS, x.size))
+    grid[COSH] = s * b * b * np.cosh(b * x)
+    grid[SINH] = s * b * np.sinh(b * x)
+    grid[GAIN_W] = s * py_x0
+    grid[GAIN_WT] = s * c0_tilde * p_x0 if complete else 0.0
     gamma = c0_tilde * dx / dt
-    consts = np.empty(10)
-    consts[Q] = q
-    consts[CENTRE] = 2.0 - 2.0 * q + s * b * b
-    consts[VOLTERRA] = 0.5 * s * b**3 * dx
-    consts[GROW] = math.exp(b * dx)
-    consts[DECAY] = math.exp(-b * dx)
-    consts[DT] = dt
-    consts[DX] = dx
-    consts[P00] = p00
-    consts[GAMMA] = gamma
-    consts[TIP_DENOM] = 1.0 - dx * p00 + gamma
-    return coef, consts
+    scalars = np.zeros(SCALARS)
+    scalars[Q] = q
+    scalars[CENTRE] = 2.0 - 2.0 * q + s * b * b
+    scalars[VOLTERRA] = 0.5 * s * b**3 * dx
+    scalars[GROW] = math.exp(b * dx)
+    scalars[DECAY] = math.exp(-b * dx)
+    scalars[DT] = dt
+    scalars[DX] = dx
+    scalars[P00] = p00
+    scalars[GAMMA] = gamma
+    scalars[TIP_DENOM] = 1.0 - dx * p00 + gamma
+    return grid, scalars

@@ -118,12 +118,14 @@ def solve_kernel(eps: float, dx: float, method: Method = "march", *,
         raise ConfigError(f"observer.max_gain: must be > 0, got {max_gain!r}")
     nodes = nodes_for(dx)
     eps = float(eps)
+    if not cache:
+        return _checked_kernel(_solve(eps, nodes, method), eps, nodes, method, float(max_gain))
     path = kernel_cache.entry_path(Path(cache_dir) if cache_dir else kernel_cache.default_dir(),
                                    eps, nodes, method)
-    arrays = kernel_cache.load(path) if cache else None
+    arrays = kernel_cache.load(path)
     if arrays is None:
         arrays = _solve(eps, nodes, method)
-        if cache and all(np.all(np.isfinite(a)) for a in arrays.values()):
+        if all(np.all(np.isfinite(a)) for a in arrays.values()):  # overflowed: refused below
             kernel_cache.store(path, arrays)
     return _checked_kernel(arrays, eps, nodes, method, float(max_gain))
 

@@ -8,6 +8,7 @@ so a concurrent reader sees a complete file or none.  A damaged entry is a miss.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import tempfile
@@ -28,8 +29,9 @@ def default_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "beamrig" / "kernels"
 
 
+@functools.cache
 def code_version() -> str:
-    """Hash of the solvers' source files (12 hex digits)."""
+    """Hash of the solvers' source files (12 hex digits), computed once per process."""
     digest = hashlib.sha256()
     for module in _SOLVERS:
         digest.update(Path(module.__file__).read_bytes())

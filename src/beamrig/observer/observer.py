@@ -72,6 +72,16 @@ class Observer:
     -----
     :meth:`step` allocates nothing and makes one numba call.  ``energy`` is
     computed when read (O(N), no allocation), not every step.
+
+    Examples
+    --------
+    With the paper plant (:class:`beamrig.model.paper_scheme.PaperScheme`)::
+
+        obs = Observer.from_config(cfg, initial_shape=1.5 * plant.w)
+        obs.step(plant.tip_displacement, plant.tip_rotation, plant.base_position)  # prime
+        for _ in range(cfg.steps):
+            plant.step(-c0 * obs.base_position - c1 * obs.base_velocity)
+            obs.step(plant.tip_displacement, plant.tip_rotation, plant.base_position)
     """
 
     def __init__(self, kernel: Kernel, *, eps: float, dt: float, dx: float, c0_tilde: float,

@@ -37,6 +37,14 @@ def _number(value: float) -> str:
     return str(int(value)) if float(value).is_integer() else repr(float(value))
 
 
+def _lower(sig: F.Signal) -> float:
+    return sig.minimum if sig.minimum is not None else sig.physical_minimum
+
+
+def _upper(sig: F.Signal) -> float:
+    return sig.maximum if sig.maximum is not None else sig.physical_maximum
+
+
 def _e2e_signals(frame: F.Frame) -> list[F.Signal]:
     if not frame.protected:
         return []
@@ -66,7 +74,7 @@ def dbc_text() -> str:
             sign = "-" if sig.signed else "+"
             lines.append(
                 f" SG_ {sig.name} : {sig.start}|{sig.length}@1{sign} ({_number(sig.scale)},0) "
-                f"[{_number(sig.physical_minimum)}|{_number(sig.physical_maximum)}] "
+                f"[{_number(_lower(sig))}|{_number(_upper(sig))}] "
                 f'"{sig.unit}" {receivers}')
         lines.append("")
     for frame in F.FRAMES:

@@ -901,7 +901,7 @@ bool beamrig_tip_sensor_tip_rotation_is_in_range(int32_t value)
 
 bool beamrig_tip_sensor_tip_rotation_is_in_phys_range(double value)
 {
-    return ((value >= -1.5707959999999999) && (value <= 1.5707959999999999));
+    return ((value >= -1.570796) && (value <= 1.570796));
 }
 
 int beamrig_tip_rate_pack(

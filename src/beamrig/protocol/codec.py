@@ -94,6 +94,9 @@ def _member(table: dict[int, IntEnum], value: int, name: str) -> int:
 class Encoder:
     """Packs the frames one node sends; keeps that node's alive and heartbeat counters.
 
+    Build it once before the loop; each ``encode_*`` returns the payload bytes of one
+    frame (its ID: ``frames.<FRAME>.can_id``).
+
     Parameters
     ----------
     node
@@ -105,12 +108,15 @@ class Encoder:
         self.node = F.Node(node)
         self.emcy_id = F.EMCY[self.node].can_id
         self.heartbeat_id = F.HEARTBEAT[self.node].can_id
-        self._tip = E2EProtector(F.TIP_SENSOR.data_ids)
-        self._rate = E2EProtector(F.TIP_RATE.data_ids)
-        self._base = E2EProtector(F.BASE_ENCODER.data_ids)
-        self._command = E2EProtector(F.FORCE_COMMAND.data_ids)
-        self._status = E2EProtector(F.DRIVE_STATUS.data_ids)
-        self._control = E2EProtector(F.DRIVE_CONTROL.data_ids)
+        #: One alive counter per protected frame stream, by kind.
+        self.protectors: dict[F.FrameKind, E2EProtector] = {
+            frame.kind: E2EProtector(frame.data_ids) for frame in F.FRAMES if frame.protected}
+        self._tip = self.protectors[F.FrameKind.TIP_SENSOR]
+        self._rate = self.protectors[F.FrameKind.TIP_RATE]
+        self._base = self.protectors[F.FrameKind.BASE_ENCODER]
+        self._command = self.protectors[F.FrameKind.FORCE_COMMAND]
+        self._status = self.protectors[F.FrameKind.DRIVE_STATUS]
+        self._control = self.protectors[F.FrameKind.DRIVE_CONTROL]
         self._heartbeat_counter = 0
 
     # -- cyclic, protected -------------------------------------------------------

@@ -25,6 +25,7 @@ only after copying it out.
 
 from __future__ import annotations
 
+import atexit
 import json
 import multiprocessing
 import multiprocessing.connection
@@ -135,7 +136,9 @@ class LogWriter:
                        metadata=dict(metadata or {}), start_time_ns=start_wall_ns,
                        flush_period_s=flush_period_s, compression=compression)
         self._process = ctx.Process(target=_writer_main, args=(setup, child_conn),
-                                    name="beamrig-log-writer", daemon=False)
+                                    name="beamrig-log-writer", daemon=True)
+        # daemon: if close() is forgotten, exit terminates the writer, and SIGTERM
+        # makes it finish the file rather than hang the interpreter's exit.
         try:
             self._process.start()
             child_conn.close()
@@ -144,6 +147,7 @@ class LogWriter:
             self._abort()
             raise
         self._acquire_slot()
+        atexit.register(self.close)  # a forgotten close() still finishes the file
 
     # -- the loop thread's API ---------------------------------------------------
     def step(self, t_ns: int | None = None, **fields: float) -> None:
@@ -294,6 +298,7 @@ class LogWriter:
         if self._closed:
             return
         self._closed = True
+        atexit.unregister(self.close)
         error = None
         try:
             self._handoff(time.monotonic_ns())
@@ -393,45 +398,54 @@ class _McapSink:
         t0 = setup.start_time_ns
         self.writer.add_message(self.channels[TOPIC_ID["/config"]], t0,
                                 setup.config_json.encode(), t0)
+        self.writer.flush()  # first chunk: schemas, channels, /config
         config = json.loads(setup.config_json)
         self.writer.add_attachment(t0, t0, "config.json", "application/json",
                                    setup.config_json.encode())
         self.writer.add_metadata("beamrig", run_metadata(t0, setup.metadata))
         self.writer.add_metadata("config", flatten(config))
-        self.writer.flush()  # schemas, channels and config on disk before the first cycle
+        self.writer.flush()  # all of it on disk before the first cycle
         self.messages = 0
         self.dropped = 0
         self.dropped_reported = 0
         self.last_report_ns = 0
 
     def run(self, conn, buf, words, parent_sentinel, stop: list) -> str:
-        """Consume notes until close; returns why the log ended."""
+        """Consume notes until the log ends; returns why it ended."""
         period = self.setup.flush_period_s
-        slot_bytes, next_flush = self.setup.slot_bytes, time.monotonic() + period
-        while not stop:
+        next_flush = time.monotonic() + period
+        while True:
             ready = multiprocessing.connection.wait(
                 [conn, parent_sentinel], max(0.0, next_flush - time.monotonic()))
-            while conn in ready or conn.poll(0):
-                try:
-                    note = conn.recv_bytes()
-                except EOFError:
-                    return "parent exited without closing the log"
-                if note.startswith(_CLOSE):
-                    self._note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
-                    return "closed"
-                slot, used, dropped = _NOTE.unpack(note)
-                start = _RING_HEADER + slot * slot_bytes
-                batch = bytes(buf[start:start + used])
-                words[0] += 1  # free the slot before the slow part
-                self._write_batch(batch)
-                self._note_dropped(dropped)
-                ready = ()
-            if parent_sentinel in ready and not conn.poll(0):
+            ended = self._drain(conn, buf, words)
+            if ended:
+                return ended
+            if stop:
+                return f"writer process got {stop[0]}"
+            if parent_sentinel in ready:
                 return "parent exited without closing the log"
             if time.monotonic() >= next_flush:
                 self.writer.flush()
                 next_flush = time.monotonic() + period
-        return f"writer process got {stop[0]}"
+
+    def _drain(self, conn, buf, words) -> str | None:
+        """Write every published slot; returns why the log ends, if a note says so."""
+        slot_bytes = self.setup.slot_bytes
+        while conn.poll(0):
+            try:
+                note = conn.recv_bytes()
+            except EOFError:
+                return "parent exited without closing the log"
+            if note.startswith(_CLOSE):
+                self._note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
+                return "closed"
+            slot, used, dropped = _NOTE.unpack(note)
+            start = _RING_HEADER + slot * slot_bytes
+            batch = bytes(buf[start:start + used])
+            words[0] += 1  # free the slot before the slow part
+            self._write_batch(batch)
+            self._note_dropped(dropped)
+        return None
 
     def _write_batch(self, batch: bytes) -> None:
         add, channels = self.writer.add_message, self.channels

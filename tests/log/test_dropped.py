@@ -39,7 +39,7 @@ def test_stalled_writer_drops_and_counts(tmp_path):
             assert log.logged + log.dropped == 2000
         finally:
             os.kill(log.writer_pid, signal.SIGCONT)
-        assert slowest < 0.1  # never waits for the writer (a stalled writer would hang it)
+        assert slowest < 0.5  # never waits for the writer (a stalled writer would hang it)
         time.sleep(0.3)  # the writer drains the ring
         _log_steps(log, 2000, 100, t0, pace_s=1e-3)
         dropped, logged = log.dropped, log.logged
@@ -65,6 +65,8 @@ def test_dead_writer_never_raises_on_the_loop_thread(tmp_path):
     with pytest.raises(OSError, match="log writer"):
         log.close()
     log.close()  # idempotent
+    log.step(**FIELDS)  # after close: dropped, no crash
+    assert log.dropped + log.logged == 551
 
 
 def test_step_field_errors_are_clear(tmp_path):

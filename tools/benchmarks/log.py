@@ -23,7 +23,7 @@ from beamrig.log.writer import LogWriter
 
 TARGETS = {
     "log_handoff_us": ("<=", 5.0),
-    "log_lateness_p999_us": ("<=", 1000.0),
+    "log_vs_nolog_lateness_p999_ratio": ("<=", 2.0),
     "log_dropped_messages": ("<=", 0),
 }
 

@@ -319,6 +319,8 @@ class LogWriter:
     def _abort(self) -> None:
         """Release the process, pipe and ring, whatever state they are in."""
         self._closed = True
+        self._dead = True  # later calls on the loop thread drop and count, never crash
+        self._slot_base = self._pos = self._end = 0
         if self._process.is_alive():
             self._process.terminate()
             self._process.join(5)

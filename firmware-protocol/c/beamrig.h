@@ -117,6 +117,7 @@ extern "C" {
 #define BEAMRIG_ESTOP_REASON_DRIVE_FAULT_CHOICE (11u)
 #define BEAMRIG_ESTOP_REASON_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_ESTOP_REASON_INTERNAL_CHOICE (13u)
+#define BEAMRIG_ESTOP_REASON_SYNC_TIMEOUT_CHOICE (14u)
 
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_NONE_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_COMMAND_TIMEOUT_CHOICE (1u)
@@ -132,6 +133,7 @@ extern "C" {
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_DRIVE_FAULT_CHOICE (11u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_INTERNAL_CHOICE (13u)
+#define BEAMRIG_EMCY_CONTROLLER_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_WARNING_CHOICE (1u)
@@ -151,6 +153,7 @@ extern "C" {
 #define BEAMRIG_EMCY_DRIVE_FAULT_DRIVE_FAULT_CHOICE (11u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_INTERNAL_CHOICE (13u)
+#define BEAMRIG_EMCY_DRIVE_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_WARNING_CHOICE (1u)
@@ -170,6 +173,7 @@ extern "C" {
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_DRIVE_FAULT_CHOICE (11u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_INTERNAL_CHOICE (13u)
+#define BEAMRIG_EMCY_TIP_SENSOR_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_WARNING_CHOICE (1u)
@@ -193,6 +197,7 @@ extern "C" {
 #define BEAMRIG_DRIVE_STATUS_FAULT_DRIVE_FAULT_CHOICE (11u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_INTERNAL_CHOICE (13u)
+#define BEAMRIG_DRIVE_STATUS_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_ENABLE_CHOICE (1u)
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_DISABLE_CHOICE (2u)
@@ -306,7 +311,7 @@ struct beamrig_estop_t {
     /**
      * why the stop was asserted (out of range: reject)
      *
-     * Range: 0..13 (0..13 -)
+     * Range: 0..14 (0..14 -)
      * Scale: 1
      * Offset: 0
      */
@@ -351,7 +356,7 @@ struct beamrig_emcy_controller_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..13 (0..13 -)
+     * Range: 0..14 (0..14 -)
      * Scale: 1
      * Offset: 0
      */
@@ -396,7 +401,7 @@ struct beamrig_emcy_drive_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..13 (0..13 -)
+     * Range: 0..14 (0..14 -)
      * Scale: 1
      * Offset: 0
      */
@@ -441,7 +446,7 @@ struct beamrig_emcy_tip_sensor_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..13 (0..13 -)
+     * Range: 0..14 (0..14 -)
      * Scale: 1
      * Offset: 0
      */
@@ -747,7 +752,7 @@ struct beamrig_drive_status_t {
     /**
      * active fault (NONE unless state is FAULT) (out of range: reject)
      *
-     * Range: 0..13 (0..13 -)
+     * Range: 0..14 (0..14 -)
      * Scale: 1
      * Offset: 0
      */

@@ -87,6 +87,7 @@ class FaultCode(IntEnum):
     DRIVE_FAULT = 11  #: controller: the drive reported FAULT or stopped reporting
     ENABLE_REJECTED = 12  #: drive (EMCY warning only): ENABLE refused, detail = reason
     INTERNAL = 13  #: any: software error
+    SYNC_TIMEOUT = 14  #: drive: ENABLED and no SYNC for COMMAND_TIMEOUT_CYCLES
 
 
 class Severity(IntEnum):
@@ -110,10 +111,10 @@ HEARTBEAT_PERIOD_S = 0.100
 HEARTBEAT_TIMEOUT_S = 0.250
 ESTOP_REPEAT_S = 0.010  #: an asserted e-stop is resent this often
 ESTOP_CLEAR_S = 0.100  #: CLEAR_FAULT after an e-stop needs this long without e-stop frames
-#: Deadlines inside one cycle, as fractions of T after the start of SYNC.
+#: Deadlines inside one cycle (PROTOCOL.md, "Cycle timing"), fractions of T after SYNC is queued.
 SAMPLE_REPLY_S = 50e-6  #: sensor/drive queue their measurement frames ≤ 50 µs after SYNC
-COLLECT_DEADLINE = 0.5  #: controller stops waiting for this cycle's measurements
-COMMAND_DEADLINE = 0.6  #: controller has queued FORCE_COMMAND
+COLLECT_DEADLINE = 0.6  #: controller stops waiting for this cycle's measurements
+COMMAND_DEADLINE = 0.7  #: controller has queued FORCE_COMMAND
 
 
 # --------------------------------------------------------------------- table types

@@ -157,14 +157,14 @@ class Config:
 # Keys whose value must be > 0 (checked after the tree is built).
 _POSITIVE = (
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
-    "control.force_limit", "observer.c0_tilde", "observer.initial_scale",
+    "control.force_limit", "observer.c0_tilde",
     "observer.max_gain", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
     "rig.slew_limit", "rig.travel_limit",
     "model.physical.length", "model.physical.rho_A", "model.physical.kappa_G_A",
     "model.physical.EI", "model.physical.base_mass",
 )
 _NON_NEGATIVE = (
-    "rig.spin_us",
+    "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
 )
@@ -232,6 +232,11 @@ def _build(tp: Any, value: Any, key: str) -> Any:
             raise ConfigError(f"{key}: must be an integer, got {value!r}")
         return value
     if tp is float:
+        if isinstance(value, str):  # YAML 1.1 reads 1e-6 (no dot) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{key}: must be a number, got {value!r}")
         value = float(value)

@@ -23,7 +23,7 @@ def simulate_configured(cfg: Config) -> SimulationResult:
 def plot_configured(result: SimulationResult, outdir: str | Path) -> list[Path]:
     from .plots import plot_simulation
     written = plot_simulation(result, outdir)
-    if "observer_error_norm" in result.extra:
+    if "observer_w_hat" in result.extra:
         from .observed import plot_observer
         written += plot_observer(result, outdir)
     return written

@@ -112,12 +112,16 @@ def _finite_or_none(value: float) -> float | None:
 
 
 def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
-             observer_run=None) -> SimulationResult:
+             controller=None, after_step=None) -> SimulationResult:
     """Run the configured scenario for ``time.duration``.
 
-    ``observer_run`` (internal) is a callable ``(plant) -> force`` used instead of
-    the collocated law, and optionally a ``finish(result)`` hook; see
-    :mod:`beamrig.model.observed`.
+    Parameters
+    ----------
+    controller : callable, optional
+        ``controller(plant) -> force``, called before each step instead of the
+        collocated law (the observer-based runs of :mod:`beamrig.observed`).
+    after_step : callable, optional
+        ``after_step(plant)``, called after each step.
     """
     plant = make_plant(cfg, base=base, scheme=scheme)
     steps = cfg.steps
@@ -134,8 +138,8 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     c = cfg.control
     while plant.n < steps:
         j = plant.n
-        if observer_run is not None:
-            u = observer_run(plant)
+        if controller is not None:
+            u = controller(plant)
             plant.step(u)
         elif plant.base == "controlled":
             u = plant.step_collocated(c.c0, c.c1, c.force_limit)
@@ -143,6 +147,8 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
             u = 0.0
             plant.step(0.0)
         force[j] = u
+        if after_step is not None:
+            after_step(plant)
         w[plant.n] = plant.w
         if has_velocity:
             wt[plant.n] = plant.wt

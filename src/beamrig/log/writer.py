@@ -30,6 +30,7 @@ import json
 import multiprocessing
 import multiprocessing.connection
 import operator
+import os
 import signal
 import struct
 import time
@@ -53,6 +54,7 @@ _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
 _NOTE = struct.Struct("<IIQ")
 _CLOSE = b"close"
 _READY = b"ready"
+_WRITER_NICENESS = 5
 _RING_HEADER = 64  # bytes before the first slot; word 0 = slots consumed by the writer
 
 _STEP_SIZE = STEP_STRUCT.size
@@ -349,6 +351,8 @@ def _writer_main(setup: _Setup, conn: multiprocessing.connection.Connection) -> 
     """Entry point of the writer process: own the mcap.Writer until told to close."""
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Yield the CPU to the loop on a busy machine: the ring absorbs seconds of delay.
+    os.nice(_WRITER_NICENESS)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
     try:

@@ -116,15 +116,36 @@ def test_stage_modules_reports_a_missing_module(tmp_path, monkeypatch):
 @needs_vm
 def test_guest_binds_raw_can_sockets_and_output_is_only_the_commands():
     script = textwrap.dedent("""
-        import socket
+        import socket, tempfile
         for iface in ("vcan0", "vcan1"):
             s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
             s.bind((iface,))
             s.close()
+        # An open, unlinked, truncated file (pytest's capture) fails on 9p;
+        # TMPDIR must point at the guest's tmpfs.
+        with tempfile.TemporaryFile() as scratch:
+            scratch.write(b"x")
+            scratch.truncate(0)
         print("ok")
         """)
     result = _vcan_vm(PYTHON, "-c", script)
     assert (result.returncode, result.stdout) == (0, "ok\n"), result.stderr
+
+
+@pytest.mark.slow
+@needs_vm
+def test_vcan_up_in_the_guest_creates_and_repairs_interfaces():
+    # vcan1 starts classic-CAN sized and down; vcan2 does not exist yet.
+    script = (f"ip link set vcan1 down && ip link set vcan1 mtu 16 && {VCAN_UP} vcan2 && "
+              f"{VCAN_UP} vcan2 vcan1 && for i in vcan1 vcan2; do "
+              "echo $i $(cat /sys/class/net/$i/mtu) $(( $(cat /sys/class/net/$i/flags) & 1 )); done; "
+              f"{VCAN_UP} lo")
+    result = _vcan_vm("sh", "-c", script)
+    assert result.returncode == 1  # lo is refused
+    assert result.stdout.splitlines() == [
+        "vcan-up: vcan2 up (mtu 72)", "vcan-up: vcan2 up (mtu 72)", "vcan-up: vcan1 up (mtu 72)",
+        "vcan1 72 1", "vcan2 72 1"]
+    assert result.stderr == "vcan-up: lo exists but is not a CAN interface\n"
 
 
 @pytest.mark.slow

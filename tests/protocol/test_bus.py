@@ -5,7 +5,6 @@ from __future__ import annotations
 import socket
 import uuid
 
-import can
 import pytest
 
 from beamrig.errors import ProtocolError

@@ -48,7 +48,7 @@ def _case(frame: F.Frame) -> str:
               "        printf(\"status=%d raw=\", status);"]
     for i, s in enumerate(names):
         lines.append(f"        printf(\"{',' if i else ''}%lld\", (long long)msg.{s});")
-    lines += [f"        uint8_t out[8] = {{0}};",
+    lines += ["        uint8_t out[8] = {0};",
               f"        {name}_pack(out, &msg, sizeof out);",
               "        print_hex(\" repack=\", out, length);",
               f"        {name}_init(&again);"]
@@ -57,7 +57,7 @@ def _case(frame: F.Frame) -> str:
     lines += ["        uint8_t enc[8] = {0};",
               f"        {name}_pack(enc, &again, sizeof enc);"]
     if frame.protected:
-        lines += [f"        struct beamrig_e2e_sender tx;",
+        lines += ["        struct beamrig_e2e_sender tx;",
                   f"        beamrig_e2e_sender_init(&tx, {frame.e2e_index}u);",
                   "        tx.counter = data[1] & 0x0Fu;",
                   "        beamrig_e2e_protect(&tx, enc);"]

@@ -2,5 +2,6 @@
 
 ``firmware-protocol/PROTOCOL.md`` is the specification; :mod:`.frames` mirrors it as
 data, :mod:`.e2e` implements the profile-2 protection, :mod:`.codec` the fast
-encoders/decoders and :mod:`.bus` the ``--bus`` string.
+encoders/decoders, :mod:`.drive` the drive's state machine and :mod:`.bus` the
+``--bus`` string.
 """

@@ -52,16 +52,21 @@ _HEARTBEAT = struct.Struct("<BBB")
 _FLAG_A = 0x10  # byte 1 bit 4: first flag of the frame
 _FLAG_B = 0x20  # byte 1 bit 5: second flag
 
-_W_SCALE = 1e-6
-_W_LIMIT = F.LENGTH_LIMIT_M
-_V_LIMIT = F.VELOCITY_LIMIT_MPS
-_PHI_LIMIT = F.ANGLE_LIMIT_RAD
-_F_SCALE = 1e-3
-_F_LIMIT = F.FORCE_LIMIT_N
-_W_RAW = round(_W_LIMIT / _W_SCALE)
-_V_RAW = round(_V_LIMIT / _W_SCALE)
-_PHI_RAW = round(_PHI_LIMIT / _W_SCALE)
-_F_RAW = round(_F_LIMIT / _F_SCALE)
+
+def _signal(frame: F.Frame, name: str) -> F.Signal:
+    return next(sig for sig in frame.signals if sig.name == name)
+
+
+# Scales and limits from the frame table (the struct layouts above mirror its bit positions;
+# tests/protocol checks both against the DBC through cantools).
+_LENGTH = _signal(F.TIP_SENSOR, "tip_displacement")  # same for base_position
+_ANGLE = _signal(F.TIP_SENSOR, "tip_rotation")
+_VELOCITY = _signal(F.BASE_ENCODER, "base_velocity")  # same for tip_velocity
+_FORCE = _signal(F.FORCE_COMMAND, "force")  # same for applied_force
+_L_SCALE, _L_LIMIT, _L_RAW = _LENGTH.scale, _LENGTH.maximum, _LENGTH.raw_maximum
+_A_SCALE, _A_LIMIT, _A_RAW = _ANGLE.scale, _ANGLE.maximum, _ANGLE.raw_maximum
+_V_SCALE, _V_LIMIT, _V_RAW = _VELOCITY.scale, _VELOCITY.maximum, _VELOCITY.raw_maximum
+_F_SCALE, _F_LIMIT, _F_RAW = _FORCE.scale, _FORCE.maximum, _FORCE.raw_maximum
 
 
 def _lookup(enum: type[IntEnum]) -> dict[int, IntEnum]:
@@ -124,14 +129,14 @@ class Encoder:
     def encode_tip_sensor(self, displacement_m: float, rotation_rad: float) -> bytes:
         """TIP_SENSOR from w(0) [m] and φ(0) [rad]; both saturate (flagged)."""
         flags = 0
-        if not -_W_LIMIT <= displacement_m <= _W_LIMIT:
-            displacement_m = _saturate(displacement_m, _W_LIMIT, "tip_displacement")
+        if not -_L_LIMIT <= displacement_m <= _L_LIMIT:
+            displacement_m = _saturate(displacement_m, _L_LIMIT, "tip_displacement")
             flags |= _FLAG_A
-        if not -_PHI_LIMIT <= rotation_rad <= _PHI_LIMIT:
-            rotation_rad = _saturate(rotation_rad, _PHI_LIMIT, "tip_rotation")
+        if not -_A_LIMIT <= rotation_rad <= _A_LIMIT:
+            rotation_rad = _saturate(rotation_rad, _A_LIMIT, "tip_rotation")
             flags |= _FLAG_B
-        w = round(displacement_m / _W_SCALE)
-        phi = round(rotation_rad / _W_SCALE)
+        w = round(displacement_m / _L_SCALE)
+        phi = round(rotation_rad / _A_SCALE)
         protector = self._tip
         counter = protector.next_counter()
         body = _TWO_INT24.pack(counter | flags, w & 0xFFFF, w >> 16, phi & 0xFFFF, phi >> 16)
@@ -143,7 +148,7 @@ class Encoder:
         if not -_V_LIMIT <= velocity_mps <= _V_LIMIT:
             velocity_mps = _saturate(velocity_mps, _V_LIMIT, "tip_velocity")
             flags |= _FLAG_A
-        v = round(velocity_mps / _W_SCALE)
+        v = round(velocity_mps / _V_SCALE)
         protector = self._rate
         counter = protector.next_counter()
         return protector.seal(_ONE_INT24.pack(counter | flags, v & 0xFFFF, v >> 16), counter)
@@ -151,14 +156,14 @@ class Encoder:
     def encode_base_encoder(self, position_m: float, velocity_mps: float) -> bytes:
         """BASE_ENCODER from W [m] and W_t [m/s]; both saturate (flagged)."""
         flags = 0
-        if not -_W_LIMIT <= position_m <= _W_LIMIT:
-            position_m = _saturate(position_m, _W_LIMIT, "base_position")
+        if not -_L_LIMIT <= position_m <= _L_LIMIT:
+            position_m = _saturate(position_m, _L_LIMIT, "base_position")
             flags |= _FLAG_A
         if not -_V_LIMIT <= velocity_mps <= _V_LIMIT:
             velocity_mps = _saturate(velocity_mps, _V_LIMIT, "base_velocity")
             flags |= _FLAG_B
-        w = round(position_m / _W_SCALE)
-        v = round(velocity_mps / _W_SCALE)
+        w = round(position_m / _L_SCALE)
+        v = round(velocity_mps / _V_SCALE)
         protector = self._base
         counter = protector.next_counter()
         body = _TWO_INT24.pack(counter | flags, w & 0xFFFF, w >> 16, v & 0xFFFF, v >> 16)
@@ -292,9 +297,9 @@ class Decoder:
         _, flags, w_lo, w_hi, p_lo, p_hi = _TWO_INT24_FRAME.unpack(data)
         w = (w_hi << 16) | w_lo
         phi = (p_hi << 16) | p_lo
-        if status is not _REPEATED and not (-_W_RAW <= w <= _W_RAW and -_PHI_RAW <= phi <= _PHI_RAW):
+        if status is not _REPEATED and not (-_L_RAW <= w <= _L_RAW and -_A_RAW <= phi <= _A_RAW):
             status = _OUT_OF_RANGE
-        return kind, (w * _W_SCALE, phi * _W_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
+        return kind, (w * _L_SCALE, phi * _A_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
 
     def decode_tip_rate(self, data: bytes):
         """→ (w_t(0) [m/s], tip_velocity_saturated)."""
@@ -308,7 +313,7 @@ class Decoder:
         v = (v_hi << 16) | v_lo
         if status is not _REPEATED and not -_V_RAW <= v <= _V_RAW:
             status = _OUT_OF_RANGE
-        return kind, (v * _W_SCALE, bool(flags & _FLAG_A)), status
+        return kind, (v * _V_SCALE, bool(flags & _FLAG_A)), status
 
     def decode_base_encoder(self, data: bytes):
         """→ (W [m], W_t [m/s], base_position_saturated, base_velocity_saturated)."""
@@ -321,9 +326,9 @@ class Decoder:
         _, flags, w_lo, w_hi, v_lo, v_hi = _TWO_INT24_FRAME.unpack(data)
         w = (w_hi << 16) | w_lo
         v = (v_hi << 16) | v_lo
-        if status is not _REPEATED and not (-_W_RAW <= w <= _W_RAW and -_V_RAW <= v <= _V_RAW):
+        if status is not _REPEATED and not (-_L_RAW <= w <= _L_RAW and -_V_RAW <= v <= _V_RAW):
             status = _OUT_OF_RANGE
-        return kind, (w * _W_SCALE, v * _W_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
+        return kind, (w * _L_SCALE, v * _V_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
 
     def decode_force_command(self, data: bytes):
         """→ (force [N], cycle & 0xFFFF)."""

@@ -113,6 +113,7 @@ class DriveLogic:
             return
         if (self.last_command_s is None
                 or now_s - self.last_command_s > F.COMMAND_TIMEOUT_CYCLES * self.period_s):
-            self._raise(F.FaultCode.COMMAND_TIMEOUT)
+            gap_us = 0xFFFF if self.last_command_s is None else (now_s - self.last_command_s) * 1e6
+            self._raise(F.FaultCode.COMMAND_TIMEOUT, min(0xFFFF, round(gap_us)))  # detail: gap in µs
         elif abs(base_position_m) > self.travel_limit_m:
             self._raise(F.FaultCode.TRAVEL_LIMIT)

@@ -1,0 +1,96 @@
+"""``beamrig control --bus BUS``: the live control loop (bench rig or simulated plant)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .common import print_json
+from .live import add_live_arguments, log_path, run_in_thread, stop_on_signals, wait_with_status
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "control", help="run the fixed-rate control loop on a bus",
+        description="Each cycle: SYNC, collect tip sensor and encoder, step the observer, "
+                    "U = -c0*w^(1) - c1*w^_t(1), saturate, send the force command.")
+    add_live_arguments(parser)
+    parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
+    parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    parser.set_defaults(func=run)
+
+
+def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print):
+    """Open the bus and the log, run the loop with signal handling; return the summary."""
+    from ..log.writer import LogWriter
+    from ..protocol.bus import open_bus
+    from ..rig.controller import ControllerNode
+
+    with open_bus(bus_spec) as bus:
+        log = None
+        if log_file is not None:
+            log = LogWriter(log_file, cfg, shape_x=_grid(cfg),
+                            metadata={"bus": bus_spec, "node": "controller",
+                                      "kernel_cache_key": _kernel_key(cfg)})
+        try:
+            node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, log=log)
+            announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
+                     f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
+            with stop_on_signals(node.stop):
+                thread, box = run_in_thread(node.run, "control-loop")
+                wait_with_status(thread, lambda: _status_line(node))
+        finally:
+            if log is not None:
+                log.close()
+    if "error" in box:
+        raise box["error"]
+    summary = box["result"]
+    summary["events"] = [f"{e.t:8.3f} s {e.level:<7} {e.name}: {e.message}" for e in node.events]
+    if log is not None:
+        summary["log"] = str(log_file)
+        summary["log_dropped"] = log.dropped
+    return summary
+
+
+def _grid(cfg):
+    import numpy as np
+    return np.linspace(0.0, 1.0, cfg.nodes)
+
+
+def _kernel_key(cfg) -> str:
+    return f"eps={cfg.model.eps:.12g},nodes={cfg.nodes},method={cfg.observer.kernel_method}"
+
+
+def _status_line(node) -> str:
+    st = node.status
+    return (f"{st.phase:<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
+            f"late p99 {node.stats.percentile('lateness_us', 99):7.1f} us  "
+            f"U {st.u_n:+9.4f} N  V^ {st.v_hat:.3e}  lost {st.frames_lost}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import config
+
+    cfg = config.load(args.config, args.set)
+    announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
+                             log_file=log_path(args.log), announce=announce)
+    if args.json:
+        print_json(summary)
+    else:
+        print_summary(summary)
+    return 0 if summary["fault"] is None else 1
+
+
+def print_summary(summary: dict) -> None:
+    for line in summary["events"]:
+        print(line)
+    print(f"cycles {summary['cycles']}, missed {summary['missed_cycles']}, overruns {summary['overruns']}, "
+          f"frames ok {summary['frames_ok']} lost {summary['frames_lost']} bad {summary['frames_bad']}")
+    print(f"lateness p50/p99/p99.9/max {summary['lateness_p50_us']:.1f}/{summary['lateness_p99_us']:.1f}/"
+          f"{summary['lateness_p999_us']:.1f}/{summary['lateness_max_us']:.1f} us; "
+          f"sensor-to-command p50/p99 {summary['latency_p50_us']:.1f}/{summary['latency_p99_us']:.1f} us; "
+          f"compute p99 {summary['compute_p99_us']:.1f} us")
+    if summary.get("log"):
+        print(f"log: {summary['log']} (dropped {summary['log_dropped']})")
+    print("result: " + ("ok" if summary["fault"] is None else f"FAULT {summary['fault']}: {summary['fault_message']}"))

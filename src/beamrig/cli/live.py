@@ -1,0 +1,83 @@
+"""Shared plumbing of the live subcommands (control, plant, demo): signals, log paths, status."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+DEFAULT_RIG_CONFIG = "embedded:paper-observer"
+
+
+def add_live_arguments(parser, *, bus_required: bool = True) -> None:
+    if bus_required:
+        parser.add_argument("--bus", required=True,
+                            help="can0 / vcan0 (SocketCAN), virtual:NAME, udp_multicast[:PORT], "
+                                 "or INTERFACE:CHANNEL for any python-can interface")
+    parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
+                        help=f"config YAML or embedded:NAME (default {DEFAULT_RIG_CONFIG})")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                        help="override one config key (repeatable)")
+    parser.add_argument("--rate", type=float, default=None, metavar="HZ",
+                        help="loop rate (default: rig.rate_hz of the config)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="run time in seconds (default: until Ctrl-C)")
+
+
+def log_path(spec: str | None) -> Path | None:
+    """``--log FILE|DIR``: a directory (existing, or ending in /) gets a timestamped file."""
+    if spec is None:
+        return None
+    path = Path(spec)
+    if spec.endswith("/") or path.is_dir():
+        path.mkdir(parents=True, exist_ok=True)
+        return path / time.strftime("beamrig-%Y%m%d-%H%M%S.mcap")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@contextlib.contextmanager
+def stop_on_signals(stop):
+    """SIGINT/SIGTERM call ``stop()`` (a safe stop) instead of raising; restored after."""
+    previous = {}
+
+    def handler(signum, frame):
+        stop()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, handler)
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def run_in_thread(target, name: str) -> tuple[threading.Thread, dict]:
+    """Run ``target()`` in a thread; the dict receives ``result`` or ``error``."""
+    box: dict = {}
+
+    def body():
+        try:
+            box["result"] = target()
+        except BaseException as exc:  # re-raised in the main thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=body, name=name, daemon=True)
+    thread.start()
+    return thread, box
+
+
+def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3) -> None:
+    """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second."""
+    tty = sys.stderr.isatty()
+    while thread.is_alive():
+        thread.join(refresh_s)
+        if tty and thread.is_alive():
+            sys.stderr.write("\r" + status_line() + "\x1b[K")
+            sys.stderr.flush()
+    if tty:
+        sys.stderr.write("\r\x1b[K")

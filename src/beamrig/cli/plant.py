@@ -1,0 +1,75 @@
+"""``beamrig plant --bus BUS``: the simulated plant node (beam, tip sensor, encoder, drive)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .common import print_json
+from .live import add_live_arguments, run_in_thread, stop_on_signals
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "plant", help="run the simulated plant node on a bus",
+        description="Simulated plant: runs the beam model and acts as tip sensor, encoder and "
+                    "drive per firmware-protocol/PROTOCOL.md.")
+    add_live_arguments(parser)
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                        help="lockstep: one period per SYNC (deterministic); realtime: own clock")
+    parser.add_argument("--scheme", choices=("energy", "paper"), default="energy",
+                        help="plant discretisation (default energy)")
+    parser.add_argument("--faults", default="", metavar="SPEC",
+                        help="fault injection on sent frames, e.g. drop=0.01,corrupt=0.001,"
+                             "duplicate=0.01,delay=0.01,delay_s=0.002,silent_after_s=3,seed=1")
+    parser.add_argument("--noise", default="0,0,0", metavar="W0,PHI0,W",
+                        help="sensor noise σ in SI: tip m, tip rad, base m (default 0,0,0)")
+    parser.add_argument("--tip-rate", action="store_true", help="also send TIP_RATE (measured w_t(0))")
+    parser.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    parser.set_defaults(func=run)
+
+
+def _noise(text: str) -> tuple[float, float, float]:
+    from ..errors import ConfigError
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or any(v < 0 for v in values):
+        raise ConfigError(f"--noise {text!r}: expected three non-negative numbers W0,PHI0,W")
+    return values
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import config
+    from ..protocol.bus import open_bus
+    from ..rig.faults import FaultPlan
+    from ..rig.plant_node import PlantNode
+
+    cfg = config.load(args.config, args.set)
+    if args.rate is not None:
+        cfg = config.from_dict({**cfg.to_dict(), "rig": {**cfg.to_dict()["rig"], "rate_hz": args.rate}})
+    plan = FaultPlan.parse(args.faults)
+    noise = _noise(args.noise)
+    with open_bus(args.bus) as bus:
+        node = PlantNode(cfg, bus, mode=args.mode, faults=plan, noise=noise, scheme=args.scheme,
+                         send_tip_rate=args.tip_rate)
+        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
+              f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
+        with stop_on_signals(node.stop):
+            thread, box = run_in_thread(lambda: node.run(args.duration), "plant")
+            while thread.is_alive():
+                thread.join(0.2)
+        if "error" in box:
+            raise box["error"]
+    summary = node.summary()
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"plant: {summary['cycles']} cycles, drive {summary['drive_state']} ({summary['drive_fault']}), "
+              f"commands ok {summary['commands_ok']} bad {summary['commands_bad']}, "
+              f"settling {summary['settling_time_s']} s")
+        for event in node.events:
+            print(f"  {event}")
+    return 0

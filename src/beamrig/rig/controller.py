@@ -1,0 +1,389 @@
+"""The controller node: one fixed-rate loop, SYNC → measurements → observer → force command.
+
+Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md``):
+
+1. wake at the absolute deadline (sleep-then-spin), send SYNC;
+2. collect this cycle's TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS until
+   ``rig.collect_window``·T, each E2E-checked by the decoder;
+3. step the observer with w(0), φ(0), W (model units; a missing sample holds the
+   last one so the observer stays on the clock);
+4. U = −c0·ŵ(1) − c1·ŵ_t(1), slew-limited and saturated; send FORCE_COMMAND;
+5. record lateness, sensor-to-command latency, compute time, frame counts.
+
+Phases: ``arming`` (zero commands until the drive is armed, then ENABLE until it
+reports ENABLED), ``running``, ``stopping`` (zero force, DISABLE until the drive
+confirms), ``done``.  Faults (sensor timeout, non-finite state, travel limit,
+drive fault, e-stop, enable refused, bus error) are events with a cause; each
+moves the loop to ``stopping``.
+
+Nothing on the loop thread allocates beyond small temporaries, compiles, prints
+or touches disk: the kernel is solved (or loaded) and the observer JIT-compiled
+in the constructor, codecs are built there, and logging goes through
+:class:`beamrig.log.writer.LogWriter`'s non-blocking hand-off.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import can
+import numpy as np
+
+from ..config import Config
+from ..control import PassivityLaw
+from ..model.beam import initial_shape
+from ..observer import Observer
+from ..protocol import frames as F
+from ..protocol.bus import frame_message
+from ..protocol.codec import Decoder, Encoder
+from ..protocol.e2e import FrameStatus
+from ..units import Scaling
+from .cycle_stats import CycleStats
+from .plant_node import rig_config
+from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+
+_USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
+ENABLE_TIMEOUT_S = 2.0  #: arming + enabling (first samples, armed, ENABLED) must finish in this time
+STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
+
+
+@dataclass(frozen=True)
+class Event:
+    t: float  #: seconds since the loop started
+    level: str  #: "info", "warning", "error"
+    name: str
+    message: str
+
+
+@dataclass
+class Counters:
+    frames_ok: int = 0
+    frames_lost: int = 0
+    frames_bad: int = 0
+    sensor_misses: int = 0
+    send_errors: int = 0
+
+
+@dataclass
+class LiveStatus:
+    """What the CLI's status line shows; written by the loop, read by the main thread."""
+
+    cycle: int = 0
+    phase: str = "arming"
+    u_n: float = 0.0
+    v_hat: float = 0.0
+    frames_lost: int = 0
+    events: deque = field(default_factory=lambda: deque(maxlen=1000))
+
+
+class ControllerNode:
+    """The live loop on ``bus``; :meth:`run` blocks until the run ends.
+
+    Parameters
+    ----------
+    cfg : Config
+        Run config; the loop runs at ``rate_hz`` (default ``rig.rate_hz``) and the
+        observer's Δt is one period in model units.
+    bus : can.BusABC
+    duration_s : float, optional
+        Run this long after the drive is enabled (None: until :meth:`stop`).
+    log : LogWriter, optional
+        Receives every frame, one ``/step`` record and the ŵ shape per cycle, events.
+    """
+
+    def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
+                 duration_s: float | None = None, log=None, kernel_cache_dir=None) -> None:
+        self.cfg = rig_config(cfg, rate_hz)
+        self.bus = bus
+        self.log = log
+        self.duration_s = duration_s
+        self.scale = Scaling.from_config(self.cfg)
+        self.rate_hz = self.cfg.rig.rate_hz
+        self.period_ns = round(1e9 / self.rate_hz)
+        self.period_us = round(self.period_ns / 1000)
+        if not 1 <= self.period_us <= 0xFFFF:
+            from ..errors import ConfigError
+            raise ConfigError(f"rig.rate_hz: {self.rate_hz} gives a period outside 1..65535 µs")
+        x = np.linspace(0.0, 1.0, self.cfg.nodes)
+        self._initial = self.cfg.observer.initial_scale * initial_shape(
+            x, self.cfg.initial.shape_amplitude)
+        self.observer = Observer.from_config(self.cfg, initial_shape=self._initial,
+                                             cache_dir=kernel_cache_dir)
+        self._warm_up()
+        c = self.cfg.control
+        self.law = PassivityLaw(c.c0, c.c1, c.force_limit, self.cfg.rig.slew_limit, self.cfg.time.dt)
+        self.encoder = Encoder(F.Node.CONTROLLER)
+        self.decoder = Decoder()
+        self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
+        self._sync_msg = frame_message(F.SYNC.can_id, bytes(6))
+        self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
+        self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
+        self._enable_timeout_cycles = round(ENABLE_TIMEOUT_S * self.rate_hz)
+        cycles = (duration_s or 600.0) * self.rate_hz + self._enable_timeout_cycles + STOP_CYCLES
+        self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
+        self.counters = Counters()
+        self.status = LiveStatus()
+        self.events: list[Event] = []
+        self.fault: Event | None = None
+        self._stop = threading.Event()
+        self._t0_ns = 0
+        self.realtime_report: list[str] = []
+        # latest decoded measurements (SI) and drive state
+        self._w0 = self._phi0 = self._base = 0.0
+        self._wt0 = math.nan
+        self._drive_state = -1
+        self._drive_fault = 0
+        self._drive_armed = False
+        self._status_age = 0
+        self._missing = 0
+        self._sampling = False  # the sensor timeout starts counting after the first sample
+
+    def _warm_up(self) -> None:
+        """JIT-compile the observer step (and V̂), exercise the codecs, then reset."""
+        self.observer.step(0.0, 0.0, 0.0)
+        self.observer.step(0.0, 0.0, 0.0)
+        _ = self.observer.energy
+        self.observer.reset(self._initial)
+        sensor, drive, me, decoder = (Encoder(F.Node.TIP_SENSOR), Encoder(F.Node.DRIVE),
+                                      Encoder(F.Node.CONTROLLER), Decoder())
+        for can_id, data in ((F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(0.0, 0.0)),
+                             (F.BASE_ENCODER.can_id, drive.encode_base_encoder(0.0, 0.0)),
+                             (F.DRIVE_STATUS.can_id, drive.encode_drive_status(0, 0, 0.0)),
+                             (F.SYNC.can_id, me.encode_sync(1, 1000)),
+                             (F.FORCE_COMMAND.can_id, me.encode_force_command(0.0, 1))):
+            decoder.decode(can_id, data)
+
+    # ------------------------------------------------------------------ events
+
+    def _event(self, level: str, name: str, message: str) -> None:
+        t = (time.monotonic_ns() - self._t0_ns) / 1e9 if self._t0_ns else 0.0
+        ev = Event(t, level, name, message)
+        self.events.append(ev)
+        self.status.events.append(ev)
+        if self.log is not None:
+            self.log.event(level, name, message)
+
+    def _fail(self, code: F.FaultCode, message: str) -> None:
+        if self.fault is None:
+            self._event("error", code.name, message)
+            self.fault = self.events[-1]
+        self.status.phase = "stopping"
+
+    def stop(self) -> None:
+        """Request a safe stop (zero force, disable); safe to call from any thread."""
+        self._stop.set()
+
+    # ------------------------------------------------------------------ bus I/O
+
+    def _send(self, can_id: int, data: bytes) -> None:
+        msg = frame_message(can_id, data)
+        try:
+            self.bus.send(msg, timeout=0.0005)
+        except can.CanError as exc:
+            self.counters.send_errors += 1
+            if self.counters.send_errors == 1 or self.counters.send_errors % 1000 == 0:
+                self._event("warning", "SEND_ERROR", f"send of 0x{can_id:03X} failed: {exc}")
+            return
+        if self.log is not None:
+            self.log.frame("tx", msg)
+
+    def _collect(self, deadline_ns: int) -> tuple[bool, bool, int]:
+        """Receive until this cycle's frames are in or the collect deadline passes."""
+        got_tip = got_base = got_status = False
+        last_rx = 0
+        until = deadline_ns + self._collect_ns
+        bus, decoder, counters, log = self.bus, self.decoder, self.counters, self.log
+        while not (got_tip and got_base and got_status):
+            remaining = until - time.monotonic_ns()
+            if remaining <= 0:
+                break
+            msg = bus.recv(timeout=remaining / 1e9)
+            if msg is None:
+                break
+            if msg.is_error_frame:
+                counters.frames_bad += 1
+                self._event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
+                continue
+            can_id = msg.arbitration_id
+            if can_id not in self._consumed:
+                continue  # our own echo (udp_multicast) or a foreign frame
+            if log is not None:
+                log.frame("rx", msg)
+            kind, values, status = decoder.decode(can_id, bytes(msg.data))
+            if status in _USABLE:
+                counters.frames_ok += 1
+            elif kind in (F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS,
+                          F.FrameKind.TIP_RATE):
+                counters.frames_bad += 1
+                continue
+            if kind == F.FrameKind.TIP_SENSOR:
+                self._w0, self._phi0 = values[0], values[1]
+                got_tip = True
+                last_rx = time.monotonic_ns()
+            elif kind == F.FrameKind.BASE_ENCODER:
+                self._base = values[0]
+                got_base = True
+                last_rx = time.monotonic_ns()
+            elif kind == F.FrameKind.TIP_RATE:
+                self._wt0 = values[0]
+            elif kind == F.FrameKind.DRIVE_STATUS:
+                self._drive_state, self._drive_fault = int(values[0]), int(values[1])
+                self._drive_armed = bool(values[4])
+                got_status = True
+            elif kind == F.FrameKind.ESTOP:
+                self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
+            elif kind == F.FrameKind.EMCY and values is not None:
+                fault = F.FaultCode(values[0]) if values[0] in F.FaultCode._value2member_map_ else values[0]
+                self._event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {getattr(fault, 'name', fault)} "
+                            f"({F.Severity(values[1]).name.lower()})")
+        return got_tip and got_base, got_status, last_rx
+
+    # ------------------------------------------------------------------ the loop
+
+    def run(self) -> dict:
+        """Run until the duration ends, :meth:`stop` is called or a fault; return the summary."""
+        rt = self.cfg.rig
+        self.realtime_report = apply_realtime(RealtimeRequest(
+            priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
+        self._t0_ns = self.timer.start()
+        for line in self.realtime_report:
+            self._event("info", "REALTIME", line)
+        cycle = 0
+        run_start_cycle = None
+        stop_left = STOP_CYCLES
+        sensor_timeout = rt.sensor_timeout_cycles
+        travel_limit = rt.travel_limit
+        s = self.scale
+        obs, law, stats, counters, status, log = (self.observer, self.law, self.stats, self.counters,
+                                                  self.status, self.log)
+        while True:
+            deadline, late_ns = self.timer.wait()
+            cycle += 1
+            self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
+            fresh, got_status, last_rx = self._collect(deadline)
+            t_compute = time.monotonic_ns()
+            phase = status.phase
+            # ---- measurements → observer
+            if fresh:
+                self._missing = 0
+                self._sampling = True
+            else:
+                self._missing += 1
+                counters.sensor_misses += 1
+                counters.frames_lost += 1
+            self._status_age = 0 if got_status else self._status_age + 1
+            w0 = s.length_from_si(self._w0)
+            phi0 = self._phi0
+            base = s.length_from_si(self._base)
+            wt0 = s.velocity_from_si(self._wt0) if self._wt0 == self._wt0 else math.nan
+            obs.step(w0, phi0, base, wt0)
+            position, velocity = obs.base_position, obs.base_velocity
+            v_hat = obs.energy
+            # ---- supervision
+            if phase in ("arming", "running"):
+                if self._sampling and self._missing >= sensor_timeout:
+                    self._fail(F.FaultCode.SENSOR_TIMEOUT,
+                               f"no valid tip-sensor and encoder frames for {self._missing} cycles")
+                elif not (math.isfinite(position) and math.isfinite(velocity) and math.isfinite(v_hat)):
+                    self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
+                elif abs(base) > travel_limit:
+                    self._fail(F.FaultCode.TRAVEL_LIMIT,
+                               f"base at {self._base:+.6f} m beyond the travel limit "
+                               f"{s.length_to_si(travel_limit):.6f} m")
+                elif self._drive_state == F.DriveState.FAULT:
+                    self._fail(F.FaultCode.DRIVE_FAULT,
+                               f"drive reports FAULT {F.FaultCode(self._drive_fault).name}"
+                               if self._drive_fault in F.FaultCode._value2member_map_
+                               else f"drive reports FAULT {self._drive_fault}")
+                elif self._status_age >= F.STATUS_TIMEOUT_CYCLES and phase == "running":
+                    self._fail(F.FaultCode.DRIVE_FAULT,
+                               f"no drive status for {self._status_age} cycles")
+                elif self._stop.is_set():
+                    self._event("info", "STOP", "stop requested")
+                    status.phase = "stopping"
+            phase = status.phase
+            # ---- command
+            if phase == "running":
+                u = law(position, velocity)
+            else:
+                u = 0.0
+                law.reset()
+            u_n = s.force_to_si(u)
+            if abs(u_n) > F.FORCE_LIMIT_N:  # the wire range; config limits are tighter
+                u_n = math.copysign(F.FORCE_LIMIT_N, u_n)
+            t_computed = time.monotonic_ns()
+            self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(u_n, cycle))
+            t_sent = time.monotonic_ns()
+            # ---- phase transitions (drive enable / disable handshakes)
+            if phase == "arming":
+                if self._drive_state == F.DriveState.ENABLED:
+                    status.phase = "running"
+                    run_start_cycle = cycle
+                    self._event("info", "ENABLED", f"drive enabled at cycle {cycle}")
+                elif self._sampling and self._missing == 0 and self._drive_armed:
+                    self._send(F.DRIVE_CONTROL.can_id,
+                               self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
+                if cycle > self._enable_timeout_cycles and status.phase == "arming":
+                    self._fail(F.FaultCode.ENABLE_REJECTED,
+                               f"drive not enabled within {ENABLE_TIMEOUT_S:g} s "
+                               f"(state {self._drive_state}, samples {'yes' if self._sampling else 'none'})")
+            elif phase == "running":
+                if self.duration_s is not None and (cycle - run_start_cycle) >= self.duration_s * self.rate_hz:
+                    self._event("info", "DONE", f"duration {self.duration_s:g} s reached")
+                    status.phase = "stopping"
+            elif phase == "stopping":
+                if self._drive_state == F.DriveState.ENABLED:
+                    self._send(F.DRIVE_CONTROL.can_id,
+                               self.encoder.encode_drive_control(F.DriveRequest.DISABLE))
+                stop_left -= 1
+                if stop_left <= 0 or (self._drive_state != F.DriveState.ENABLED and stop_left < STOP_CYCLES - 2):
+                    status.phase = "done"
+            # ---- record
+            compute_us = (t_computed - t_compute) / 1e3
+            latency_us = (t_sent - last_rx) / 1e3 if fresh else math.nan
+            overrun = t_sent - deadline > self.period_ns
+            stats.record(late_ns / 1e3, latency_us, compute_us, overrun)
+            status.cycle, status.u_n, status.v_hat = cycle, u_n, v_hat
+            status.frames_lost = counters.frames_lost
+            if log is not None:
+                log.step(deadline, cycle=cycle, t=(deadline - self._t0_ns) / 1e9,
+                         w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, w0=w0, phi0=phi0,
+                         base_w=base, tip_velocity=obs.tip_velocity_measured,
+                         tip_status=0 if fresh else 1, encoder_status=0 if fresh else 1,
+                         drive_status=max(self._drive_state, 0), u=u, u_n=u_n,
+                         saturated=bool(law.flags & law.SATURATED),
+                         slew_limited=bool(law.flags & law.SLEW_LIMITED), w_hat_1=position,
+                         w_hat_t_1=velocity, v_hat=v_hat, lateness_us=late_ns / 1e3,
+                         latency_us=latency_us, compute_us=compute_us,
+                         frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
+                         frames_bad=counters.frames_bad, overrun=overrun)
+                log.shape(obs.shape)
+            if status.phase == "done":
+                break
+        return self.summary()
+
+    def summary(self) -> dict:
+        out = {
+            "rate_hz": self.rate_hz,
+            "cycles": self.stats.count,
+            "missed_cycles": self.timer.skipped,
+            "missed_cycle_fraction": self.timer.skipped / max(1, self.stats.count + self.timer.skipped),
+            "overruns": self.stats.overruns,
+            "frames_ok": self.counters.frames_ok,
+            "frames_lost": self.counters.frames_lost,
+            "frames_bad": self.counters.frames_bad,
+            "sensor_misses": self.counters.sensor_misses,
+            "send_errors": self.counters.send_errors,
+            "e2e_lost": sum(c.lost for c in self.decoder.checkers.values()),
+            "e2e_repeated": sum(c.repeated for c in self.decoder.checkers.values()),
+            "fault": None if self.fault is None else self.fault.name,
+            "fault_message": None if self.fault is None else self.fault.message,
+            "final_v_hat": self.status.v_hat,
+            "realtime": self.realtime_report,
+        }
+        out.update(self.stats.summary())
+        return out

@@ -1,0 +1,267 @@
+"""The simulated plant node: beam model + tip sensor + encoder + drive, on a CAN bus.
+
+It speaks exactly the protocol of ``firmware-protocol/PROTOCOL.md``, as the two
+real nodes would: on SYNC it samples and sends TIP_SENSOR (as the tip-sensor
+node), BASE_ENCODER and DRIVE_STATUS (as the drive); it consumes FORCE_COMMAND,
+DRIVE_CONTROL and ESTOP through the E2E checks and :class:`DriveLogic`; both
+nodes send heartbeats and EMCY frames.
+
+Modes
+-----
+``lockstep``
+    Each SYNC advances the model exactly one period (with the force applied over
+    the previous cycle), then the new state is sampled: deterministic, the same
+    trajectory as the offline simulation.
+``realtime``
+    The model advances on the node's own clock at the configured rate with a
+    zero-order hold of the drive's applied force; SYNC only samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+import time
+
+import can
+import numpy as np
+
+from ..config import Config
+from ..model.simulation import make_plant
+from ..protocol import frames as F
+from ..protocol.bus import frame_message
+from ..protocol.codec import Decoder, Encoder
+from ..protocol.e2e import FrameStatus
+from ..units import Scaling
+from .drive import DriveLogic
+from .faults import FaultInjector, FaultPlan
+from .scheduler import PeriodicTimer
+
+_USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
+
+
+def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
+    """The config with ``time.dt`` set to one loop period in model units (and validated)."""
+    from ..config import from_dict
+
+    rate = rate_hz or cfg.rig.rate_hz
+    dt = Scaling.from_config(cfg).time_from_si(1.0 / rate)
+    data = cfg.to_dict()
+    data["time"]["dt"] = dt
+    data["time"]["duration"] = max(cfg.time.duration, dt)
+    data["rig"]["rate_hz"] = rate
+    if data["model"]["physical"] is not None:
+        data["model"]["eps"] = data["model"]["base_mass"] = None
+    return from_dict(_drop_none_model(data))
+
+
+def _drop_none_model(data: dict) -> dict:
+    data["model"] = {k: v for k, v in data["model"].items() if v is not None}
+    return data
+
+
+@dataclasses.dataclass
+class PlantStats:
+    cycles: int = 0
+    commands_ok: int = 0
+    commands_bad: int = 0
+    syncs_missed: int = 0
+
+
+class PlantNode:
+    """Run the simulated plant on ``bus`` until :meth:`stop` or ``duration``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's config; ``rig.rate_hz`` fixes the model step.
+    bus : can.BusABC
+        Any python-can bus (see :func:`beamrig.protocol.bus.open_bus`).
+    mode : {"lockstep", "realtime"}
+    faults : FaultPlan, optional
+        Applied to every frame the node sends.
+    noise : tuple of float, optional
+        Gaussian σ (SI) added to w(0) [m], φ(0) [rad], W [m] before encoding.
+    scheme : {"energy", "paper"}
+        Plant discretisation (default: the energy-conserving one).
+    """
+
+    def __init__(self, cfg: Config, bus: can.BusABC, *, mode: str = "lockstep",
+                 faults: FaultPlan | None = None, noise: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 scheme: str = "energy", send_tip_rate: bool = False) -> None:
+        if mode not in ("lockstep", "realtime"):
+            raise ValueError(f"mode must be lockstep or realtime, got {mode!r}")
+        self.cfg = rig_config(cfg)
+        self.mode = mode
+        self.bus = bus
+        self.scale = Scaling.from_config(self.cfg)
+        self.period_s = 1.0 / self.cfg.rig.rate_hz
+        make_plant(self.cfg, base="controlled", scheme=scheme).step(0.0)  # JIT before serving
+        self.plant = make_plant(self.cfg, base="controlled", scheme=scheme)
+        self.drive = DriveLogic(self.period_s, F.FORCE_LIMIT_N,
+                                self.scale.length_to_si(self.cfg.rig.travel_limit))
+        self.sender = FaultInjector(bus, faults or FaultPlan())
+        self.noise = noise
+        self._rng = np.random.default_rng((faults or FaultPlan()).seed + 1)
+        self.send_tip_rate = send_tip_rate
+        self.tip_encoder = Encoder(F.Node.TIP_SENSOR)
+        self.drive_encoder = Encoder(F.Node.DRIVE)
+        self.decoder = Decoder()
+        self._consumed = frozenset(F.consumed_ids(F.Node.DRIVE) + F.consumed_ids(F.Node.TIP_SENSOR))
+        self._stop = threading.Event()
+        self._lock = threading.Lock()  # realtime: model stepping vs sampling
+        self._synced = False
+        self._last_sync_s: float | None = None
+        self._next_heartbeat_s = 0.0
+        self.stats = PlantStats()
+        self.events: list[str] = []
+        w = self.plant.w
+        self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
+
+    # ------------------------------------------------------------------ I/O helpers
+
+    def _send(self, can_id: int, data: bytes) -> None:
+        try:
+            self.sender.send(frame_message(can_id, data))
+        except can.CanError:
+            pass  # a full bus drops the frame; the receivers' E2E checks see the gap
+
+    def _heartbeats(self, now: float) -> None:
+        if now < self._next_heartbeat_s:
+            return
+        self._next_heartbeat_s = now + F.HEARTBEAT_PERIOD_S
+        state = F.NmtState.OPERATIONAL
+        self._send(self.drive_encoder.heartbeat_id, self.drive_encoder.encode_heartbeat(state))
+        self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(state))
+
+    def _flush_drive_events(self, cycle: int) -> None:
+        for fault, severity, detail in self.drive.events:
+            self.events.append(f"drive {severity.name.lower()}: {fault.name} (detail {detail})")
+            self._send(self.drive_encoder.emcy_id,
+                       self.drive_encoder.encode_emcy(fault, severity, detail, cycle))
+        self.drive.events.clear()
+
+    def _sample(self, cycle: int) -> None:
+        """Send TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS for the current model state."""
+        s = self.scale
+        with self._lock:
+            w0 = self.plant.tip_displacement
+            phi0 = self.plant.tip_rotation
+            wt0 = self.plant.tip_velocity
+            base = self.plant.base_position
+            base_v = self.plant.base_velocity
+        sw, sp, sb = self.noise
+        if sw or sp or sb:
+            dw, dp, db = self._rng.normal(size=3)
+            w0 += sw * dw / s.length_m
+            phi0 += sp * dp
+            base += sb * db / s.length_m
+        self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(
+            s.length_to_si(w0), phi0))
+        if self.send_tip_rate:
+            self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(s.velocity_to_si(wt0)))
+        self._send(F.BASE_ENCODER.can_id, self.drive_encoder.encode_base_encoder(
+            s.length_to_si(base), s.velocity_to_si(base_v)))
+        d = self.drive
+        self._send(F.DRIVE_STATUS.can_id, self.drive_encoder.encode_drive_status(
+            d.state, d.fault, d.applied_force_n, limited=d.limited, armed=d.armed))
+
+    def _advance(self) -> None:
+        force = self.scale.force_from_si(self.drive.applied_force_n)
+        with self._lock:
+            self.plant.step(force)
+            w = self.plant.w
+            self.norms.append(float(np.sqrt(w @ w)))
+        self.stats.cycles += 1
+
+    def summary(self) -> dict:
+        """The plant's own truth: settling of its grid norm (46), energy, drive state."""
+        from ..model.beam import settling_time
+
+        norms = np.array(self.norms)
+        t = np.arange(norms.size) * self.period_s
+        out = {
+            "cycles": self.stats.cycles,
+            "commands_ok": self.stats.commands_ok,
+            "commands_bad": self.stats.commands_bad,
+            "drive_state": self.drive.state.name,
+            "drive_fault": self.drive.fault.name,
+            "settling_time_s": settling_time(t, norms) if norms.size > 1 else None,
+            "initial_l2_norm": float(norms[0]) if norms.size else None,
+            "final_l2_norm": float(norms[-1]) if norms.size else None,
+            "faults_injected": dict(self.sender.counts),
+            "events": list(self.events),
+        }
+        if hasattr(self.plant, "storage"):
+            out["energy_final"] = self.plant.storage()
+        return out
+
+    # ------------------------------------------------------------------ frame handling
+
+    def _handle(self, msg: can.Message, now: float) -> None:
+        if msg.is_error_frame or msg.arbitration_id not in self._consumed:
+            return  # our own echo (udp_multicast) or someone else's frame
+        kind, values, status = self.decoder.decode(msg.arbitration_id, bytes(msg.data))
+        if kind == F.FrameKind.ESTOP:
+            self.drive.on_estop(now)
+        elif kind == F.FrameKind.SYNC:
+            if values is None:
+                return
+            cycle = values[0]
+            if self.mode == "lockstep":
+                if self._synced:
+                    self._advance()
+                self._synced = True
+            self._last_sync_s = now
+            self.drive.check(now, self.scale.length_to_si(self.plant.base_position))
+            self._flush_drive_events(cycle)
+            self._sample(cycle)
+        elif kind == F.FrameKind.FORCE_COMMAND:
+            force = values[0] if values is not None else None
+            self.drive.on_command(force, status, now)
+            if status in _USABLE:
+                self.stats.commands_ok += 1
+            else:
+                self.stats.commands_bad += 1
+        elif kind == F.FrameKind.DRIVE_CONTROL and status in _USABLE:
+            self.drive.on_control(values[0], now)
+
+    # ------------------------------------------------------------------ run
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def run(self, duration_s: float | None = None) -> PlantStats:
+        """Serve the bus until stopped, ``duration_s`` elapsed or the bus fails."""
+        t_end = None if duration_s is None else time.monotonic() + duration_s
+        stepper = None
+        if self.mode == "realtime":
+            stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
+            stepper.start()
+        try:
+            while not self._stop.is_set():
+                now = time.monotonic()
+                if t_end is not None and now >= t_end:
+                    break
+                self._heartbeats(now)
+                msg = self.bus.recv(timeout=0.01)
+                now = time.monotonic()
+                if msg is not None:
+                    self._handle(msg, now)
+                self.sender.flush_delayed(now)
+                # the watchdog runs on the node's own clock, SYNC or not
+                self.drive.check(now, self.scale.length_to_si(self.plant.base_position))
+                self._flush_drive_events(0)
+        finally:
+            self._stop.set()
+            if stepper is not None:
+                stepper.join(timeout=1.0)
+        return self.stats
+
+    def _realtime_steps(self) -> None:
+        timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
+        timer.start()
+        while not self._stop.is_set():
+            timer.wait()
+            self._advance()
+        self.stats.syncs_missed = timer.skipped

@@ -102,3 +102,53 @@ def plot_simulation(result, outdir: str | Path, prefix: str = "") -> list[Path]:
     _save(fig, outdir, f"{prefix}snapshots.png", written)
     plt.close("all")
     return written
+
+
+def plot_run(contents, outdir: str | Path) -> list[Path]:
+    """Figures of a live run from its log: tip and force, V̂, ŵ surface, loop timing."""
+    plt = _pyplot()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    steps = contents.steps.data
+    if steps.size == 0:
+        return written
+    t = steps["t"]
+
+    fig, ax1 = plt.subplots(figsize=(7, 4))
+    ax1.plot(t, steps["w0_m"] * 1e3, label="tip w(0) [mm]")
+    ax1.set_xlabel("t [s]")
+    ax1.set_ylabel("w(0) [mm]")
+    ax2 = ax1.twinx()
+    ax2.plot(t, steps["u_n"], color="C1", label="force command U [N]")
+    ax2.set_ylabel("U [N]")
+    fig.legend(loc="upper right", fontsize=8)
+    ax1.set_title("Live run: tip displacement and force command")
+    _save(fig, outdir, "run_tip_force.png", written)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.semilogy(t, np.maximum(steps["v_hat"], 1e-16))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("V̂ (model units)")
+    ax.set_title("Estimated storage function")
+    _save(fig, outdir, "run_energy.png", written)
+
+    if len(contents.shapes) and contents.shape_x is not None:
+        shapes = contents.shapes.data
+        ts = (contents.shapes.log_time_ns - contents.shapes.log_time_ns[0]) / 1e9
+        fig = plt.figure(figsize=(7, 5))
+        surface(fig.add_subplot(projection="3d"), contents.shape_x, ts, shapes,
+                "Observer estimate ŵ(x,t)", max(1, len(ts) // 200))
+        _save(fig, outdir, "run_estimate_surface.png", written)
+
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+    for ax, name, label in zip(axes, ("lateness_us", "latency_us", "compute_us"),
+                               ("wake-up lateness", "sensor → command", "compute")):
+        data = steps[name][np.isfinite(steps[name])]
+        if data.size:
+            ax.hist(data, bins=100, log=True)
+        ax.set_xlabel(f"{label} [µs]")
+    axes[0].set_ylabel("cycles")
+    _save(fig, outdir, "run_timing.png", written)
+    plt.close("all")
+    return written

@@ -10,13 +10,13 @@ from beamrig.protocol import frames as F
 from beamrig.protocol.drive import DriveStateMachine
 from beamrig.protocol.e2e import FrameStatus
 
-T = 1e-3
+T = 10e-3  # 100 Hz: 3 T = 30 ms is above TIMEOUT_FLOOR_S, so the cycle counts govern
 OK, SEQ, REP, CRC, RANGE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE, FrameStatus.REPEATED,
                             FrameStatus.WRONG_CRC, FrameStatus.OUT_OF_RANGE)
 
 
 class Rig:
-    """Drives the state machine cycle by cycle on a 1 kHz clock."""
+    """Drives the state machine cycle by cycle on a clock of period T."""
 
     def __init__(self, limit: float = 100.0) -> None:
         self.drive = DriveStateMachine(limit)
@@ -28,7 +28,7 @@ class Rig:
 
     def cycle(self, force: float | None = 0.0, status: FrameStatus = OK, *, sync: bool = True) -> None:
         if sync:
-            self.drive.on_sync(self.now, self.k, 1000)
+            self.drive.on_sync(self.now, self.k, round(T * 1e6))
         if force is not None:
             self.drive.on_command(self.now + 0.7 * T, status, force)
         self.k += 1
@@ -201,3 +201,24 @@ def test_enable_rejected_without_sync_or_with_another_protocol_version():
 def test_force_limit_is_validated():
     with pytest.raises(ProtocolError):
         DriveStateMachine(2 * F.FORCE_LIMIT_N)
+
+
+def test_timeouts_have_a_floor_at_high_rates():
+    """At 1 kHz 3 T = 3 ms would trip on scheduling noise: the watchdog waits 20 ms."""
+    from beamrig.protocol.drive import DriveStateMachine
+
+    assert F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) == F.TIMEOUT_FLOOR_S == 0.020
+    assert F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 10e-3) == pytest.approx(0.030)
+    drive = DriveStateMachine()
+    now = 0.0
+    for cycle in range(1, F.ARM_CYCLES + 2):
+        now = cycle * 1e-3
+        drive.on_sync(now, cycle, 1000)
+        drive.on_command(now, OK, 0.0)
+    drive.on_control(now, OK, F.DriveRequest.ENABLE)
+    assert drive.state is F.DriveState.ENABLED
+    drive.on_sync(now + 0.015, 99, 1000)
+    drive.poll(now + 0.015)  # 15 ms of silence: still inside the floor
+    assert drive.state is F.DriveState.ENABLED
+    drive.poll(now + 0.021)
+    assert drive.state is F.DriveState.FAULT and drive.fault is F.FaultCode.COMMAND_TIMEOUT

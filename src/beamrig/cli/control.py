@@ -23,10 +23,11 @@ def add_subparser(subparsers) -> None:
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print):
     """Open the bus and the log, run the loop with signal handling; return the summary."""
     from ..log.writer import LogWriter
-    from ..protocol.bus import open_bus
+    from ..protocol.bus import open_bus, receive_filters
+    from ..protocol.frames import Node
     from ..rig.controller import ControllerNode
 
-    with open_bus(bus_spec) as bus:
+    with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER)) as bus:
         log = None
         if log_file is not None:
             log = LogWriter(log_file, cfg, shape_x=_grid(cfg),

@@ -43,7 +43,8 @@ def _noise(text: str) -> tuple[float, float, float]:
 
 def run(args: argparse.Namespace) -> int:
     from .. import config
-    from ..protocol.bus import open_bus
+    from ..protocol.bus import open_bus, receive_filters
+    from ..protocol.frames import Node
     from ..rig.faults import FaultPlan
     from ..rig.plant_node import PlantNode
 
@@ -52,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
         cfg = config.from_dict({**cfg.to_dict(), "rig": {**cfg.to_dict()["rig"], "rate_hz": args.rate}})
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
-    with open_bus(args.bus) as bus:
+    filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
+    with open_bus(args.bus, filters=filters) as bus:
         node = PlantNode(cfg, bus, mode=args.mode, faults=plan, noise=noise, scheme=args.scheme,
                          send_tip_rate=args.tip_rate)
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "

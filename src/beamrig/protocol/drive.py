@@ -138,7 +138,7 @@ class DriveStateMachine:
         period = self._period_s
         if period is None:
             return
-        timeout = F.COMMAND_TIMEOUT_CYCLES * period
+        timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, period)
         sync_stale = self._last_sync_s is None or now_s - self._last_sync_s > timeout
         heartbeat_lost = (self._last_heartbeat_s is not None
                           and now_s - self._last_heartbeat_s > F.HEARTBEAT_TIMEOUT_S)

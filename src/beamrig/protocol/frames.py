@@ -106,6 +106,16 @@ COMMAND_TIMEOUT_CYCLES = 3  #: drive: ENABLED → FAULT after 3·T without a usa
 ARM_CYCLES = 10  #: drive: consecutive usable zero-force commands needed before ENABLE
 SENSOR_TIMEOUT_CYCLES = 5  #: controller: K cycles without usable tip or encoder → fault
 STATUS_TIMEOUT_CYCLES = 5  #: controller: cycles without usable drive status → fault
+#: No cycle-counted timeout is shorter than this: a controller on a general-purpose
+#: (non-RT) kernel stalls for milliseconds now and then (measured up to 2–9 ms on a
+#: loaded 2-core host), and a 3 ms watchdog would trip on scheduling noise, not on a
+#: dead peer.  At 1 kHz the command timeout is therefore 20 ms, at 100 Hz 30 ms.
+TIMEOUT_FLOOR_S = 0.020
+
+
+def timeout_s(cycles: int, period_s: float) -> float:
+    """A cycle-counted timeout in seconds: max(cycles·T, TIMEOUT_FLOOR_S)."""
+    return max(cycles * period_s, TIMEOUT_FLOOR_S)
 CONTROL_RETRY_CYCLES = 10  #: controller: resend a DRIVE_CONTROL request each cycle, at most this often
 HEARTBEAT_PERIOD_S = 0.100
 HEARTBEAT_TIMEOUT_S = 0.250

@@ -213,7 +213,7 @@ class ControllerNode:
                 continue  # our own echo (udp_multicast) or a foreign frame
             if log is not None:
                 log.frame("rx", msg)
-            kind, values, status = decoder.decode(can_id, bytes(msg.data))
+            kind, values, status = decoder.decode(can_id, msg.data)
             if status in _USABLE:
                 counters.frames_ok += 1
             elif kind in (F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS,
@@ -255,7 +255,12 @@ class ControllerNode:
         cycle = 0
         run_start_cycle = None
         stop_left = STOP_CYCLES
-        sensor_timeout = rt.sensor_timeout_cycles
+        # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
+        floor_cycles = math.ceil(F.TIMEOUT_FLOOR_S * self.rate_hz)
+        sensor_timeout = max(rt.sensor_timeout_cycles, floor_cycles)
+        status_timeout = max(F.STATUS_TIMEOUT_CYCLES, floor_cycles)
+        heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
+        heartbeat_id = self.encoder.heartbeat_id
         travel_limit = rt.travel_limit
         s = self.scale
         obs, law, stats, counters, status, log = (self.observer, self.law, self.stats, self.counters,
@@ -264,6 +269,8 @@ class ControllerNode:
             deadline, late_ns = self.timer.wait()
             cycle += 1
             self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
+            if cycle % heartbeat_every == 1:
+                self._send(heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
             fresh, got_status, last_rx = self._collect(deadline)
             t_compute = time.monotonic_ns()
             phase = status.phase
@@ -299,7 +306,7 @@ class ControllerNode:
                                f"drive reports FAULT {F.FaultCode(self._drive_fault).name}"
                                if self._drive_fault in F.FaultCode._value2member_map_
                                else f"drive reports FAULT {self._drive_fault}")
-                elif self._status_age >= F.STATUS_TIMEOUT_CYCLES and phase == "running":
+                elif self._status_age >= status_timeout and phase == "running":
                     self._fail(F.FaultCode.DRIVE_FAULT,
                                f"no drive status for {self._status_age} cycles")
                 elif self._stop.is_set():

@@ -2,9 +2,11 @@
 
 It speaks exactly the protocol of ``firmware-protocol/PROTOCOL.md``, as the two
 real nodes would: on SYNC it samples and sends TIP_SENSOR (as the tip-sensor
-node), BASE_ENCODER and DRIVE_STATUS (as the drive); it consumes FORCE_COMMAND,
-DRIVE_CONTROL and ESTOP through the E2E checks and :class:`DriveLogic`; both
-nodes send heartbeats and EMCY frames.
+node), BASE_ENCODER and DRIVE_STATUS (as the drive); it feeds FORCE_COMMAND,
+DRIVE_CONTROL, ESTOP and the controller's heartbeat through the E2E checks into
+the reference drive state machine
+(:class:`beamrig.protocol.drive.DriveStateMachine`), adding the stage's soft
+travel limit; both nodes send heartbeats and EMCY frames.
 
 Modes
 -----
@@ -31,9 +33,9 @@ from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
 from ..protocol.codec import Decoder, Encoder
+from ..protocol.drive import DriveStateMachine
 from ..protocol.e2e import FrameStatus
 from ..units import Scaling
-from .drive import DriveLogic
 from .faults import FaultInjector, FaultPlan
 from .scheduler import PeriodicTimer
 
@@ -65,7 +67,7 @@ class PlantStats:
     cycles: int = 0
     commands_ok: int = 0
     commands_bad: int = 0
-    syncs_missed: int = 0
+    steps_skipped: int = 0  #: realtime mode: model steps the node's clock skipped
 
 
 class PlantNode:
@@ -98,8 +100,8 @@ class PlantNode:
         self.period_s = 1.0 / self.cfg.rig.rate_hz
         make_plant(self.cfg, base="controlled", scheme=scheme).step(0.0)  # JIT before serving
         self.plant = make_plant(self.cfg, base="controlled", scheme=scheme)
-        self.drive = DriveLogic(self.period_s, F.FORCE_LIMIT_N,
-                                self.scale.length_to_si(self.cfg.rig.travel_limit))
+        self.drive = DriveStateMachine()
+        self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)
         self.sender = FaultInjector(bus, faults or FaultPlan())
         self.noise = noise
         self._rng = np.random.default_rng((faults or FaultPlan()).seed + 1)
@@ -111,7 +113,6 @@ class PlantNode:
         self._stop = threading.Event()
         self._lock = threading.Lock()  # realtime: model stepping vs sampling
         self._synced = False
-        self._last_sync_s: float | None = None
         self._next_heartbeat_s = 0.0
         self.stats = PlantStats()
         self.events: list[str] = []
@@ -134,14 +135,23 @@ class PlantNode:
         self._send(self.drive_encoder.heartbeat_id, self.drive_encoder.encode_heartbeat(state))
         self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(state))
 
-    def _flush_drive_events(self, cycle: int) -> None:
-        for fault, severity, detail in self.drive.events:
-            self.events.append(f"drive {severity.name.lower()}: {fault.name} (detail {detail})")
+    def _supervise(self, now: float) -> None:
+        """Drive timeouts and the stage's travel limit, on the node's own clock."""
+        self.drive.poll(now)
+        if abs(self.scale.length_to_si(self.plant.base_position)) > self.travel_limit_m:
+            self.drive.raise_fault(F.FaultCode.TRAVEL_LIMIT)
+        if self.drive.events:
+            self._flush_drive_events()
+
+    def _flush_drive_events(self) -> None:
+        for fault, severity, detail, at_cycle in self.drive.events:
+            self.events.append(f"drive {severity.name.lower()}: {fault.name} (detail {detail}, "
+                               f"cycle {at_cycle})")
             self._send(self.drive_encoder.emcy_id,
-                       self.drive_encoder.encode_emcy(fault, severity, detail, cycle))
+                       self.drive_encoder.encode_emcy(fault, severity, detail, at_cycle))
         self.drive.events.clear()
 
-    def _sample(self, cycle: int) -> None:
+    def _sample(self) -> None:
         """Send TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS for the current model state."""
         s = self.scale
         with self._lock:
@@ -162,12 +172,12 @@ class PlantNode:
             self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(s.velocity_to_si(wt0)))
         self._send(F.BASE_ENCODER.can_id, self.drive_encoder.encode_base_encoder(
             s.length_to_si(base), s.velocity_to_si(base_v)))
-        d = self.drive
+        state, fault, force, limited, armed = self.drive.status_values()
         self._send(F.DRIVE_STATUS.can_id, self.drive_encoder.encode_drive_status(
-            d.state, d.fault, d.applied_force_n, limited=d.limited, armed=d.armed))
+            state, fault, force, limited=limited, armed=armed))
 
     def _advance(self) -> None:
-        force = self.scale.force_from_si(self.drive.applied_force_n)
+        force = self.scale.force_from_si(self.drive.force_n)
         with self._lock:
             self.plant.step(force)
             w = self.plant.w
@@ -184,8 +194,8 @@ class PlantNode:
             "cycles": self.stats.cycles,
             "commands_ok": self.stats.commands_ok,
             "commands_bad": self.stats.commands_bad,
-            "drive_state": self.drive.state.name,
-            "drive_fault": self.drive.fault.name,
+            "drive_state": F.DriveState(self.drive.state).name,
+            "drive_fault": F.FaultCode(self.drive.fault).name,
             "settling_time_s": settling_time(t, norms) if norms.size > 1 else None,
             "initial_l2_norm": float(norms[0]) if norms.size else None,
             "final_l2_norm": float(norms[-1]) if norms.size else None,
@@ -201,30 +211,32 @@ class PlantNode:
     def _handle(self, msg: can.Message, now: float) -> None:
         if msg.is_error_frame or msg.arbitration_id not in self._consumed:
             return  # our own echo (udp_multicast) or someone else's frame
-        kind, values, status = self.decoder.decode(msg.arbitration_id, bytes(msg.data))
+        kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
+        drive = self.drive
         if kind == F.FrameKind.ESTOP:
-            self.drive.on_estop(now)
+            drive.on_estop(now)
         elif kind == F.FrameKind.SYNC:
             if values is None:
                 return
-            cycle = values[0]
+            cycle, period_us = values[0], values[1]
             if self.mode == "lockstep":
                 if self._synced:
                     self._advance()
                 self._synced = True
-            self._last_sync_s = now
-            self.drive.check(now, self.scale.length_to_si(self.plant.base_position))
-            self._flush_drive_events(cycle)
-            self._sample(cycle)
+            drive.on_sync(now, cycle, period_us)
+            self._supervise(now)
+            self._sample()
         elif kind == F.FrameKind.FORCE_COMMAND:
-            force = values[0] if values is not None else None
-            self.drive.on_command(force, status, now)
+            drive.on_command(now, status, values[0] if values is not None else 0.0)
             if status in _USABLE:
                 self.stats.commands_ok += 1
             else:
                 self.stats.commands_bad += 1
-        elif kind == F.FrameKind.DRIVE_CONTROL and status in _USABLE:
-            self.drive.on_control(values[0], now)
+        elif kind == F.FrameKind.DRIVE_CONTROL:
+            drive.on_control(now, status, values[0] if values is not None else 0)
+        elif kind == F.FrameKind.HEARTBEAT and values is not None \
+                and msg.arbitration_id == F.HEARTBEAT[F.Node.CONTROLLER].can_id:
+            drive.on_controller_heartbeat(now, status, values[1])
 
     # ------------------------------------------------------------------ run
 
@@ -234,6 +246,8 @@ class PlantNode:
     def run(self, duration_s: float | None = None) -> PlantStats:
         """Serve the bus until stopped, ``duration_s`` elapsed or the bus fails."""
         t_end = None if duration_s is None else time.monotonic() + duration_s
+        # wake at least twice a period so the watchdog fires on time even when nothing arrives
+        poll_s = min(0.002, self.period_s / 2)
         stepper = None
         if self.mode == "realtime":
             stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
@@ -244,14 +258,12 @@ class PlantNode:
                 if t_end is not None and now >= t_end:
                     break
                 self._heartbeats(now)
-                msg = self.bus.recv(timeout=0.01)
+                msg = self.bus.recv(timeout=poll_s)
                 now = time.monotonic()
                 if msg is not None:
                     self._handle(msg, now)
                 self.sender.flush_delayed(now)
-                # the watchdog runs on the node's own clock, SYNC or not
-                self.drive.check(now, self.scale.length_to_si(self.plant.base_position))
-                self._flush_drive_events(0)
+                self._supervise(now)  # the watchdog runs on the node's own clock, SYNC or not
         finally:
             self._stop.set()
             if stepper is not None:
@@ -264,4 +276,4 @@ class PlantNode:
         while not self._stop.is_set():
             timer.wait()
             self._advance()
-        self.stats.syncs_missed = timer.skipped
+        self.stats.steps_skipped = timer.skipped

@@ -1,0 +1,143 @@
+"""``beamrig demo``: the closed loop against the simulated plant, no hardware, in real time.
+
+Starts ``beamrig plant`` as a second process on a private udp_multicast port (or,
+with ``--in-process``, a plant thread on a virtual bus), runs the controller here
+on the paper's observer scenario, logs the run to MCAP, writes figures from the
+log and prints a summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from .common import print_json
+from .control import print_summary, run_controller
+from .live import DEFAULT_RIG_CONFIG
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "demo", help="closed loop against the simulated plant (the README's main job)",
+        description="Run the paper's observer-based scenario in real time against the simulated "
+                    "plant, log it to MCAP and plot it.")
+    parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
+                        help=f"config (default {DEFAULT_RIG_CONFIG})")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="seconds of control (default: time.duration of the config, in s)")
+    parser.add_argument("--rate", type=float, default=None, metavar="HZ", help="loop rate")
+    parser.add_argument("--log", metavar="FILE", help="MCAP file (default runs/demo-<time>.mcap)")
+    parser.add_argument("--figures", metavar="DIR", help="figure folder (default next to the log)")
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                        help="plant mode (default lockstep)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="run the plant as a thread on a virtual bus instead of a process")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(func=run)
+
+
+def _plant_command(args, bus: str, duration: float) -> list[str]:
+    cmd = [sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config", args.config,
+           "--mode", args.mode, "--json", "--duration", f"{duration:.3f}"]
+    for item in args.set:
+        cmd += ["--set", item]
+    if args.rate is not None:
+        cmd += ["--rate", str(args.rate)]
+    return cmd
+
+
+def _wait_ready(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
+    from ..errors import BeamrigError
+
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def reader():
+        for line in proc.stderr:
+            lines.append(line.rstrip())
+            if line.startswith("plant: ready"):
+                ready.set()
+
+    threading.Thread(target=reader, daemon=True).start()
+    t_end = time.monotonic() + timeout_s
+    while not ready.wait(0.1):
+        if proc.poll() is not None or time.monotonic() > t_end:
+            proc.kill()
+            raise BeamrigError("simulated plant did not start: " + (" | ".join(lines[-5:]) or "no output"))
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import config
+    from ..log.reader import read_log
+    from ..plots import plot_run
+    from ..units import Scaling
+
+    cfg = config.load(args.config, args.set)
+    duration = args.duration
+    if duration is None:
+        duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    log_file = Path(args.log) if args.log else Path("runs") / f"demo-{stamp}.mcap"
+    log_file.parent.mkdir(parents=True, exist_ok=True)
+    figures = Path(args.figures) if args.figures else log_file.with_suffix("")
+    announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
+
+    plant_summary = None
+    if args.in_process:
+        from ..protocol.bus import open_bus
+        from ..rig.plant_node import PlantNode
+
+        bus = f"virtual:demo-{stamp}-{random.randrange(1 << 30)}"
+        with open_bus(bus) as plant_bus:
+            plant = PlantNode(cfg, plant_bus, mode=args.mode)
+            thread = threading.Thread(target=plant.run, name="plant", daemon=True)
+            thread.start()
+            try:
+                summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
+                                         log_file=log_file, announce=announce)
+            finally:
+                plant.stop()
+                thread.join(2.0)
+            plant_summary = plant.summary()
+    else:
+        bus = f"udp_multicast:{random.randrange(20000, 60000)}"
+        proc = subprocess.Popen(_plant_command(args, bus, duration + 60.0), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        try:
+            _wait_ready(proc)
+            announce(f"demo: simulated plant running as process {proc.pid} on {bus}")
+            summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
+                                     log_file=log_file, announce=announce)
+        finally:
+            proc.terminate()  # the plant stops on SIGTERM and prints its summary
+            try:
+                out, _ = proc.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                out, _ = proc.communicate()
+        try:
+            plant_summary = json.loads(out) if out.strip() else None
+        except json.JSONDecodeError:
+            plant_summary = None
+    contents = read_log(log_file)
+    summary["figures"] = str(figures)
+    summary["figure_files"] = [str(p) for p in plot_run(contents, figures)]
+    summary["plant"] = plant_summary
+    if args.json:
+        print_json(summary)
+    else:
+        print_summary(summary)
+        if plant_summary:
+            print(f"plant: settling time {plant_summary['settling_time_s']} s, norm "
+                  f"{plant_summary['initial_l2_norm']:.4g} -> {plant_summary['final_l2_norm']:.4g}, "
+                  f"energy at end {plant_summary.get('energy_final', float('nan')):.3g}, drive "
+                  f"{plant_summary['drive_state']}")
+        print(f"figures: {figures}/")
+    return 0 if summary["fault"] is None else 1

@@ -96,7 +96,7 @@ def test_ros2_channels_decode_like_foxglove(written_log, contents):
         assert (frame.id, frame.dlc, frame.is_extended, frame.is_rtr, frame.is_error) == (
             sent.arbitration_id, sent.dlc, sent.is_extended_id, sent.is_remote_frame,
             sent.is_error_frame)
-        assert bytes(frame.data)[:sent.dlc] == bytes(sent.data)
+        assert bytes(frame.data)[:len(sent.data)] == bytes(sent.data)  # RTR frames carry no data
         assert frame.header.frame_id == ""
     assert {t: len(v) for t, v in decoded.items()} == {
         "/step": CYCLES, "/can/rx": CYCLES, "/can/tx": CYCLES, "/observer/shape": CYCLES}

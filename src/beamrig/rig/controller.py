@@ -31,17 +31,15 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import can
-import numpy as np
 
 from ..config import Config
 from ..control import PassivityLaw
-from ..model.beam import initial_shape
-from ..observer import Observer
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import FrameStatus
 from ..units import Scaling
+from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .plant_node import rig_config
 from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
@@ -49,6 +47,8 @@ from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
 ENABLE_TIMEOUT_S = 2.0  #: arming + enabling (first samples, armed, ENABLED) must finish in this time
 STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
+#: Step record ``phase`` codes; the law is active only in ``running``.
+PHASES = {"arming": 0, "running": 1, "stopping": 2, "done": 3}
 
 
 @dataclass(frozen=True)
@@ -108,18 +108,11 @@ class ControllerNode:
         if not 1 <= self.period_us <= 0xFFFF:
             from ..errors import ConfigError
             raise ConfigError(f"rig.rate_hz: {self.rate_hz} gives a period outside 1..65535 µs")
-        x = np.linspace(0.0, 1.0, self.cfg.nodes)
-        self._initial = self.cfg.observer.initial_scale * initial_shape(
-            x, self.cfg.initial.shape_amplitude)
-        self.observer = Observer.from_config(self.cfg, initial_shape=self._initial,
-                                             cache_dir=kernel_cache_dir)
-        self._warm_up()
-        c = self.cfg.control
-        self.law = PassivityLaw(c.c0, c.c1, c.force_limit, self.cfg.rig.slew_limit, self.cfg.time.dt)
+        self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir)
+        self._warm_up_codecs()
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
-        self._sync_msg = frame_message(F.SYNC.can_id, bytes(6))
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
         self._enable_timeout_cycles = round(ENABLE_TIMEOUT_S * self.rate_hz)
@@ -142,12 +135,9 @@ class ControllerNode:
         self._missing = 0
         self._sampling = False  # the sensor timeout starts counting after the first sample
 
-    def _warm_up(self) -> None:
-        """JIT-compile the observer step (and V̂), exercise the codecs, then reset."""
-        self.observer.step(0.0, 0.0, 0.0)
-        self.observer.step(0.0, 0.0, 0.0)
-        _ = self.observer.energy
-        self.observer.reset(self._initial)
+    @staticmethod
+    def _warm_up_codecs() -> None:
+        """Exercise every encode/decode path once so the first cycle is not slower."""
         sensor, drive, me, decoder = (Encoder(F.Node.TIP_SENSOR), Encoder(F.Node.DRIVE),
                                       Encoder(F.Node.CONTROLLER), Decoder())
         for can_id, data in ((F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(0.0, 0.0)),
@@ -263,8 +253,8 @@ class ControllerNode:
         heartbeat_id = self.encoder.heartbeat_id
         travel_limit = rt.travel_limit
         s = self.scale
-        obs, law, stats, counters, status, log = (self.observer, self.law, self.stats, self.counters,
-                                                  self.status, self.log)
+        compute, stats, counters, status, log = (self.compute, self.stats, self.counters,
+                                                 self.status, self.log)
         while True:
             deadline, late_ns = self.timer.wait()
             cycle += 1
@@ -283,21 +273,16 @@ class ControllerNode:
                 counters.sensor_misses += 1
                 counters.frames_lost += 1
             self._status_age = 0 if got_status else self._status_age + 1
-            w0 = s.length_from_si(self._w0)
-            phi0 = self._phi0
-            base = s.length_from_si(self._base)
-            wt0 = s.velocity_from_si(self._wt0) if self._wt0 == self._wt0 else math.nan
-            obs.step(w0, phi0, base, wt0)
-            position, velocity = obs.base_position, obs.base_velocity
-            v_hat = obs.energy
+            compute(self._w0, self._phi0, self._base, self._wt0, phase == "running")
+            v_hat = compute.v_hat
             # ---- supervision
             if phase in ("arming", "running"):
                 if self._sampling and self._missing >= sensor_timeout:
                     self._fail(F.FaultCode.SENSOR_TIMEOUT,
                                f"no valid tip-sensor and encoder frames for {self._missing} cycles")
-                elif not (math.isfinite(position) and math.isfinite(velocity) and math.isfinite(v_hat)):
+                elif not compute.finite:
                     self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
-                elif abs(base) > travel_limit:
+                elif abs(s.length_from_si(self._base)) > travel_limit:
                     self._fail(F.FaultCode.TRAVEL_LIMIT,
                                f"base at {self._base:+.6f} m beyond the travel limit "
                                f"{s.length_to_si(travel_limit):.6f} m")
@@ -313,15 +298,11 @@ class ControllerNode:
                     self._event("info", "STOP", "stop requested")
                     status.phase = "stopping"
             phase = status.phase
-            # ---- command
-            if phase == "running":
-                u = law(position, velocity)
-            else:
-                u = 0.0
-                law.reset()
-            u_n = s.force_to_si(u)
-            if abs(u_n) > F.FORCE_LIMIT_N:  # the wire range; config limits are tighter
-                u_n = math.copysign(F.FORCE_LIMIT_N, u_n)
+            # ---- command (a fault raised above zeroes it in this very cycle)
+            if status.phase != "running" and phase == "running":
+                compute.law.reset()
+                compute.u = compute.u_n = 0.0
+            u, u_n = compute.u, compute.u_n
             t_computed = time.monotonic_ns()
             self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(u_n, cycle))
             t_sent = time.monotonic_ns()
@@ -358,17 +339,19 @@ class ControllerNode:
             status.frames_lost = counters.frames_lost
             if log is not None:
                 log.step(deadline, cycle=cycle, t=(deadline - self._t0_ns) / 1e9,
-                         w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, w0=w0, phi0=phi0,
-                         base_w=base, tip_velocity=obs.tip_velocity_measured,
+                         w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
+                         w0=s.length_from_si(self._w0), phi0=self._phi0,
+                         base_w=s.length_from_si(self._base),
+                         tip_velocity=compute.observer.tip_velocity_measured,
                          tip_status=0 if fresh else 1, encoder_status=0 if fresh else 1,
-                         drive_status=max(self._drive_state, 0), u=u, u_n=u_n,
-                         saturated=bool(law.flags & law.SATURATED),
-                         slew_limited=bool(law.flags & law.SLEW_LIMITED), w_hat_1=position,
-                         w_hat_t_1=velocity, v_hat=v_hat, lateness_us=late_ns / 1e3,
-                         latency_us=latency_us, compute_us=compute_us,
+                         drive_status=max(self._drive_state, 0), phase=PHASES[phase], u=u, u_n=u_n,
+                         saturated=bool(compute.flags & PassivityLaw.SATURATED),
+                         slew_limited=bool(compute.flags & PassivityLaw.SLEW_LIMITED),
+                         w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=v_hat,
+                         lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
                          frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
                          frames_bad=counters.frames_bad, overrun=overrun)
-                log.shape(obs.shape)
+                log.shape(compute.observer.shape)
             if status.phase == "done":
                 break
         return self.summary()

@@ -28,13 +28,15 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     from ..rig.controller import ControllerNode
 
     with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER)) as bus:
+        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration)
         log = None
         if log_file is not None:
-            log = LogWriter(log_file, cfg, shape_x=_grid(cfg),
+            # the rig config: rig.rate_hz and time.dt are the ones the loop runs at
+            log = LogWriter(log_file, node.cfg, shape_x=_grid(node.cfg),
                             metadata={"bus": bus_spec, "node": "controller",
-                                      "kernel_cache_key": _kernel_key(cfg)})
+                                      "kernel_cache_key": _kernel_key(node.cfg)})
+            node.log = log
         try:
-            node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, log=log)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
             with stop_on_signals(node.stop):

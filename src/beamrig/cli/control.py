@@ -22,20 +22,15 @@ def add_subparser(subparsers) -> None:
 
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print):
     """Open the bus and the log, run the loop with signal handling; return the summary."""
-    from ..log.writer import LogWriter
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
-    from ..rig.controller import ControllerNode
+    from ..rig.controller import ControllerNode, open_controller_log
 
     with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER)) as bus:
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration)
         log = None
         if log_file is not None:
-            # the rig config: rig.rate_hz and time.dt are the ones the loop runs at
-            log = LogWriter(log_file, node.cfg, shape_x=_grid(node.cfg),
-                            metadata={"bus": bus_spec, "node": "controller",
-                                      "kernel_cache_key": _kernel_key(node.cfg)})
-            node.log = log
+            log = node.log = open_controller_log(log_file, node.cfg, bus_spec)
         try:
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
@@ -53,15 +48,6 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         summary["log"] = str(log_file)
         summary["log_dropped"] = log.dropped
     return summary
-
-
-def _grid(cfg):
-    import numpy as np
-    return np.linspace(0.0, 1.0, cfg.nodes)
-
-
-def _kernel_key(cfg) -> str:
-    return f"eps={cfg.model.eps:.12g},nodes={cfg.nodes},method={cfg.observer.kernel_method}"
 
 
 def _status_line(node) -> str:

@@ -377,3 +377,15 @@ class ControllerNode:
         }
         out.update(self.stats.summary())
         return out
+
+
+def open_controller_log(path, rig_cfg: Config, bus_spec: str):
+    """The MCAP log of a live run: the rig config (the rate and Δt the loop ran at),
+    the observer grid for ``/observer/shape`` and the run's metadata."""
+    import numpy as np
+
+    from ..log.writer import LogWriter
+
+    key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
+    return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
+                     metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key})

@@ -1,0 +1,44 @@
+"""Helpers to run the controller against the simulated plant inside a test."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import threading
+
+from beamrig import config
+from beamrig.protocol.bus import open_bus
+from beamrig.rig.controller import ControllerNode
+from beamrig.rig.plant_node import PlantNode
+from tests.conftest import CONFIGS
+
+_ids = itertools.count()
+RIG_CONFIG = CONFIGS / "paper-observer.yaml"
+
+
+def unique_bus() -> str:
+    return f"virtual:test-{os.getpid()}-{next(_ids)}"
+
+
+def rig_cfg(*overrides: str):
+    """The paper's observer scenario at a test-friendly rate (lots of timing slack)."""
+    return config.load(RIG_CONFIG, ["rig.rate_hz=100", "rig.collect_window=0.9", *overrides])
+
+
+def run_pair(cfg, *, duration_s: float, plant_kwargs: dict | None = None, log=None,
+             during=None, bus: str | None = None):
+    """Run plant (thread) and controller (this thread) on one virtual bus; return both."""
+    bus = bus or unique_bus()
+    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+        plant = PlantNode(cfg, plant_bus, **(plant_kwargs or {}))
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        node = ControllerNode(cfg, control_bus, duration_s=duration_s, log=log)
+        if during is not None:
+            threading.Thread(target=during, args=(node, plant), daemon=True).start()
+        try:
+            summary = node.run()
+        finally:
+            plant.stop()
+            thread.join(5.0)
+    return summary, node, plant

@@ -1,0 +1,167 @@
+"""``beamrig plant`` and ``beamrig control`` as separate processes on one SocketCAN bus.
+
+Start-up budget: under QEMU/TCG (tools/vcan-vm) each process spends ≈ 10-20 s
+importing numba and loading its compiled kernels before it serves the bus, so
+the waits here are generous; nothing asserts timing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import can
+
+from beamrig.protocol import frames as F
+from beamrig.protocol.bus import filters_for, open_bus
+from beamrig.protocol.codec import Decoder
+
+STARTUP_TIMEOUT_S = 180.0  #: process start-up (imports, JIT cache loads) under TCG
+READY_LINE = "plant: ready on "
+
+
+def _env() -> dict[str, str]:
+    return dict(os.environ, PYTHONUNBUFFERED="1")
+
+
+def _beamrig(*args: str) -> list[str]:
+    return [sys.executable, "-m", "beamrig", *args]
+
+
+@dataclass
+class Finished:
+    """A finished process: exit code, the ``--json`` summary (None if none) and stderr."""
+
+    returncode: int
+    summary: dict | None
+    stderr: str
+
+    def describe(self) -> str:
+        return f"exit {self.returncode}\n--- stderr ---\n{self.stderr[-4000:]}"
+
+
+def _finished(process: subprocess.Popen, stdout: str, stderr: str) -> Finished:
+    try:
+        summary = json.loads(stdout) if stdout.strip() else None
+    except json.JSONDecodeError:
+        summary = None
+    return Finished(process.returncode, summary, stderr)
+
+
+class _StderrLines:
+    """Collects a process's stderr on a thread; lets the caller wait for a line."""
+
+    def __init__(self, stream) -> None:
+        self.lines: list[str] = []
+        self._changed = threading.Condition()
+        self._thread = threading.Thread(target=self._pump, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _pump(self, stream) -> None:
+        for line in stream:
+            with self._changed:
+                self.lines.append(line)
+                self._changed.notify_all()
+        with self._changed:
+            self.lines.append("")  # end of stream
+            self._changed.notify_all()
+
+    def wait_for(self, prefix: str, timeout: float) -> bool:
+        with self._changed:
+            return self._changed.wait_for(
+                lambda: any(line.startswith(prefix) for line in self.lines) or "" in self.lines,
+                timeout) and any(line.startswith(prefix) for line in self.lines)
+
+    def text(self) -> str:
+        self._thread.join(timeout=10)
+        return "".join(self.lines)
+
+
+class PlantProcess:
+    """``beamrig plant --mode lockstep`` serving ``iface`` until :meth:`stop`."""
+
+    def __init__(self, iface: str, rate_hz: float, extra: tuple[str, ...] = ()) -> None:
+        self.process = subprocess.Popen(
+            _beamrig("plant", "--bus", iface, "--mode", "lockstep", "--rate", f"{rate_hz:g}",
+                     "--json", *extra),
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=_env())
+        self._stderr = _StderrLines(self.process.stderr)
+        self.result: Finished | None = None
+
+    def wait_ready(self, timeout: float = STARTUP_TIMEOUT_S) -> None:
+        if not self._stderr.wait_for(READY_LINE, timeout):
+            self.stop()
+            raise AssertionError(f"the plant did not become ready in {timeout:g} s: "
+                                 f"{self.result.describe()}")
+
+    def stop(self, timeout: float = 60.0) -> Finished:
+        """SIGTERM (a clean stop: the plant prints its summary), then the result."""
+        if self.result is None:
+            if self.process.poll() is None:
+                self.process.send_signal(signal.SIGTERM)
+            try:
+                stdout = self.process.stdout.read()
+                self.process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+            self.process.stdout.close()
+            self.result = _finished(self.process, stdout, self._stderr.text())
+        return self.result
+
+    def __enter__(self) -> "PlantProcess":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+class ControlProcess:
+    """``beamrig control --json --log LOG`` on ``iface`` for ``duration_s`` after enabling."""
+
+    def __init__(self, iface: str, rate_hz: float, duration_s: float, log: Path) -> None:
+        self.log = log
+        self.process = subprocess.Popen(
+            _beamrig("control", "--bus", iface, "--rate", f"{rate_hz:g}",
+                     "--duration", f"{duration_s:g}", "--log", str(log), "--json"),
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=_env())
+
+    def wait(self, timeout: float) -> Finished:
+        try:
+            stdout, stderr = self.process.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            stdout, stderr = self.process.communicate()
+            stderr += f"\n(killed after {timeout:g} s)"
+        return _finished(self.process, stdout, stderr)
+
+
+def wait_until_enabled(iface: str, timeout: float = STARTUP_TIMEOUT_S) -> int:
+    """Watch DRIVE_STATUS on ``iface`` until the drive reports ENABLED; return frames seen."""
+    decoder = Decoder()
+    seen = 0
+    deadline = time.monotonic() + timeout
+    with open_bus(iface, filters=filters_for([F.DRIVE_STATUS.can_id])) as bus:
+        while time.monotonic() < deadline:
+            msg = bus.recv(timeout=1.0)
+            if msg is None or msg.is_error_frame:
+                continue
+            seen += 1
+            _, values, _ = decoder.decode(msg.arbitration_id, msg.data)
+            if values is not None and values[0] == F.DriveState.ENABLED:
+                return seen
+    raise AssertionError(f"the drive was not ENABLED within {timeout:g} s ({seen} DRIVE_STATUS frames)")
+
+
+def raw_bus(iface: str) -> can.BusABC:
+    """A python-can SocketCAN bus with no filters: sees (and may send) everything."""
+    return open_bus(iface, filters=None)

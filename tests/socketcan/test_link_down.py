@@ -1,0 +1,65 @@
+"""The interface goes down while the loop runs (``ip link set IFACE down``).
+
+What must happen: the controller stops commanding (the drive's own command
+watchdog covers the bus side), reports a fault with a clear event, exits 1 and
+leaves a readable log.  The interface is brought back up afterwards whatever
+the outcome, so the rest of the suite still has it.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import time
+
+import pytest
+
+from .rig_processes import ControlProcess, PlantProcess, wait_until_enabled
+
+pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
+
+RATE_HZ = 50.0
+RUNNING_BEFORE_DOWN_S = 1.0
+DOWN_FOR_S = 2.0
+
+
+def _link(iface: str, state: str) -> None:
+    subprocess.run(["ip", "link", "set", iface, state], check=True, capture_output=True, timeout=30)
+
+
+@pytest.fixture
+def link_down_run(can_interface, can_admin, tmp_path):
+    if not can_admin:
+        pytest.skip("needs root to take the interface down (ip link set … down)")
+    log = tmp_path / "down.mcap"
+    with PlantProcess(can_interface, RATE_HZ) as plant:
+        plant.wait_ready()
+        control = ControlProcess(can_interface, RATE_HZ, 60.0, log)
+        try:
+            wait_until_enabled(can_interface)
+            time.sleep(RUNNING_BEFORE_DOWN_S)
+            _link(can_interface, "down")
+            time.sleep(DOWN_FOR_S)
+        finally:
+            _link(can_interface, "up")
+            finished = control.wait(timeout=120)
+    return finished, log
+
+
+def test_interface_down_stops_the_loop_with_a_fault(link_down_run):
+    finished, _ = link_down_run
+    assert finished.returncode == 1, finished.describe()
+    assert finished.summary is not None, f"no JSON summary: {finished.describe()}"
+    assert finished.summary["fault"] is not None
+    assert finished.summary["fault_message"], finished.summary
+    assert any("down" in e.lower() or "network" in e.lower() for e in finished.summary["events"]), \
+        finished.summary["events"]
+
+
+def test_interface_down_leaves_a_readable_log(link_down_run):
+    from beamrig.log.reader import read_log
+
+    _, log = link_down_run
+    contents = read_log(log)
+    assert contents.clean
+    assert len(contents.steps) > RUNNING_BEFORE_DOWN_S * RATE_HZ
+    assert any(e.level == "error" for e in contents.events), [e.name for e in contents.events]

@@ -1,0 +1,179 @@
+"""A lockstep run over SocketCAN: ``beamrig plant`` and ``beamrig control`` as two processes.
+
+One run (module fixture) is shared by the checks below.  While the law runs, the
+test process adds bus traffic the controller must shrug off: frames with foreign
+IDs (removed by the kernel filters) and, on vcan, error frames (CAN_ERR_FLAG;
+python-can's SocketCAN bus enables their delivery, the controller counts them as
+bad frames).  Neither may change the trajectory: the run must still be the
+offline simulation, frame for frame.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from .rig_processes import ControlProcess, Finished, PlantProcess, raw_bus, wait_until_enabled
+
+pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
+
+RATE_HZ = 50.0  #: low enough for QEMU/TCG; lockstep makes the result independent of it
+DURATION_S = 10.0  #: after enabling: the paper's beam settles in ≈ 6.5 s
+CONFIG = "embedded:paper-observer"  #: both CLIs' default
+ERROR_FRAMES = 5
+#: Not in the protocol (PROTOCOL.md): standard 0x555/0x7FF, and extended 0x100, whose
+#: number is TIP_SENSOR's; the filters match standard IDs only.
+FOREIGN = ((0x555, False), (0x7FF, False), (0x100, True))
+CAN_ERR_CRTL = 0x004  # linux/can/error.h: controller problems (data[1] says which)
+CAN_ERR_CRTL_RX_WARNING = 0x04
+LENGTH_LSB_M = 1e-6  #: TIP_SENSOR/BASE_ENCODER resolution
+
+
+@dataclass
+class LockstepRun:
+    control: Finished
+    plant: Finished
+    log: Path
+    error_frames_sent: int
+    foreign_frames_sent: int
+
+
+def _disturb(iface: str, with_error_frames: bool) -> tuple[int, int]:
+    import can
+
+    errors = foreign = 0
+    with raw_bus(iface) as bus:
+        for i in range(ERROR_FRAMES):
+            for can_id, extended in FOREIGN:
+                bus.send(can.Message(arbitration_id=can_id, is_extended_id=extended,
+                                     data=bytes([i] * 8)))
+                foreign += 1
+            if with_error_frames:
+                bus.send(can.Message(arbitration_id=CAN_ERR_CRTL, is_error_frame=True,
+                                     is_extended_id=False,
+                                     data=bytes([0, CAN_ERR_CRTL_RX_WARNING, 0, 0, 0, 0, 0, 0])))
+                errors += 1
+            time.sleep(0.2)
+    return errors, foreign
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(can_interface, is_virtual, tmp_path_factory) -> LockstepRun:
+    log = tmp_path_factory.mktemp("lockstep") / "run.mcap"
+    with PlantProcess(can_interface, RATE_HZ) as plant:
+        plant.wait_ready()
+        control = ControlProcess(can_interface, RATE_HZ, DURATION_S, log)
+        try:
+            wait_until_enabled(can_interface)
+            errors, foreign = _disturb(can_interface, with_error_frames=is_virtual)
+        finally:
+            finished = control.wait(timeout=DURATION_S * 10 + 120)
+        plant_result = plant.stop()
+    return LockstepRun(finished, plant_result, log, errors, foreign)
+
+
+def _summary(finished: Finished) -> dict:
+    assert finished.summary is not None, finished.describe()
+    return finished.summary
+
+
+def test_run_completes_without_fault(lockstep_run):
+    control = _summary(lockstep_run.control)
+    assert lockstep_run.control.returncode == 0, lockstep_run.control.describe()
+    assert control["fault"] is None, control["events"]
+    assert any("ENABLED" in e for e in control["events"]) and any("DONE" in e for e in control["events"])
+    plant = _summary(lockstep_run.plant)
+    assert lockstep_run.plant.returncode == 0, lockstep_run.plant.describe()
+    # the controller's stop handshake disabled the drive: no fault, no command timeout
+    assert (plant["drive_state"], plant["drive_fault"]) == ("DISABLED", "NONE"), plant["events"]
+
+
+def test_log_is_complete(lockstep_run):
+    from beamrig.log.reader import read_log
+
+    control = _summary(lockstep_run.control)
+    contents = read_log(lockstep_run.log)
+    assert contents.clean and contents.dropped == 0
+    cycles = contents.steps.data["cycle"]
+    # one /step per cycle, none missing, none repeated
+    assert len(cycles) == control["cycles"]
+    np.testing.assert_array_equal(cycles, np.arange(1, control["cycles"] + 1))
+    names = [e.name for e in contents.events]
+    assert "ENABLED" in names and "DONE" in names
+    # the plant advanced once per SYNC but the first (it samples the initial state)
+    assert _summary(lockstep_run.plant)["cycles"] == control["cycles"] - 1
+
+
+def _run_and_reference(lockstep_run, through_codec: bool):
+    from beamrig import config
+    from beamrig.log.reader import read_log
+    from beamrig.rig.controller import PHASES
+
+    from .offline_reference import offline_reference
+
+    steps = read_log(lockstep_run.log).steps.data
+    active = steps["phase"] == PHASES["running"]
+    reference = offline_reference(config.load(CONFIG), RATE_HZ, active, through_codec=through_codec)
+    return steps, reference
+
+
+def test_run_is_the_offline_simulation_through_the_codec(lockstep_run):
+    """Lockstep + the wire's quantisation reproduced offline → the same trajectory.
+
+    Bound: the logged w(0) is the plant's tip quantised to 1 µm, so it lies within
+    half an LSB of the reference's (unquantised) tip in every cycle; the plant's
+    final norm must agree to rounding.  Any lost, late or mis-ordered frame, or a
+    disturbance frame that reached the law, breaks this.
+    """
+    steps, reference = _run_and_reference(lockstep_run, through_codec=True)
+    assert reference.tip.size == steps.size
+    tip_error = np.abs(steps["w0_m"] - reference.tip)  # model length unit = 1 m in this config
+    assert tip_error.max() <= 0.5 * LENGTH_LSB_M * (1 + 1e-6), (
+        f"first cycle off by more than half an LSB: {int(np.argmax(tip_error > 0.5e-6)) + 1}; "
+        f"frames lost {steps['frames_lost'][-1]}")
+    plant = _summary(lockstep_run.plant)
+    assert plant["final_l2_norm"] == pytest.approx(float(reference.norm[-1]), rel=1e-9)
+    assert plant["settling_time_s"] == pytest.approx(reference.settling_time, abs=1e-9)
+
+
+def test_run_matches_the_unquantised_simulation(lockstep_run):
+    """Against the plain offline simulation (no codec) the gap is the quantisation.
+
+    The 1 mN command resolution dominates (the sensors' 1 µm is 10⁻⁵ of the
+    tip amplitude).  Measured at 50 Hz: tip ≤ 0.1 % of its amplitude, final norm
+    ≈ 7 % (it is 2 % of the maximum by then, so 1 mN matters).  Bounds, with margin:
+    tip within 1 % of max |w(0)|, settling time within 5 periods, final norm
+    within 25 %.
+    """
+    steps, reference = _run_and_reference(lockstep_run, through_codec=False)
+    amplitude = np.max(np.abs(reference.tip))
+    assert np.max(np.abs(steps["w0_m"] - reference.tip)) <= 0.01 * amplitude
+    plant = _summary(lockstep_run.plant)
+    assert plant["settling_time_s"] is not None, "the live run did not settle"
+    assert plant["settling_time_s"] == pytest.approx(reference.settling_time, abs=5 / RATE_HZ)
+    assert plant["final_l2_norm"] == pytest.approx(float(reference.norm[-1]), rel=0.25)
+
+
+def test_error_frames_are_counted_and_not_fatal(lockstep_run, is_virtual):
+    if not is_virtual:
+        pytest.skip("error frames are injected on vcan only (a real controller makes its own)")
+    control = _summary(lockstep_run.control)
+    assert lockstep_run.error_frames_sent == ERROR_FRAMES
+    # every error frame reached the loop (filters do not block them) and was counted as bad
+    assert control["frames_bad"] == ERROR_FRAMES
+    assert sum("ERROR_FRAME" in e for e in control["events"]) == ERROR_FRAMES
+    assert control["fault"] is None
+
+
+def test_foreign_frames_never_reach_the_log(lockstep_run):
+    from beamrig.log.reader import read_log
+    from beamrig.protocol import frames as F
+
+    assert lockstep_run.foreign_frames_sent == ERROR_FRAMES * len(FOREIGN)
+    rx = read_log(lockstep_run.log).frames["rx"].data
+    assert len(rx) > 0 and not rx["is_extended"].any() and not rx["is_error"].any()
+    assert set(np.unique(rx["id"]).tolist()) <= set(F.consumed_ids(F.Node.CONTROLLER))

@@ -1,0 +1,60 @@
+"""``beamrig replay FILE``: re-run the observer and the law on a run log's measurements."""
+
+from __future__ import annotations
+
+import argparse
+
+from .common import add_config_arguments, print_json, print_table
+
+
+def add_subparser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "replay", help="re-run observer and controller on a log's logged measurements",
+        description="Feed every logged cycle's measurements to the controller computation again. "
+                    "With the logged config the commands are reproduced exactly; with --config "
+                    "or --set it is an open-loop what-if study (the plant's response to the new "
+                    "commands is unknown: the observer still sees the logged measurements).")
+    parser.add_argument("file", metavar="FILE", help="a beamrig MCAP log (complete or truncated)")
+    parser.add_argument("--config", metavar="OVERRIDE",
+                        help="YAML file with the config keys to change (merged over the logged config)")
+    add_config_arguments(parser, required=False)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--plot", metavar="DIR", help="write the comparison figure into DIR")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..log.replay import plot_replay, replay
+
+    result = replay(args.file, override=args.config, sets=args.set)
+    summary = result.summary()
+    if args.plot:
+        summary["figures"] = [str(p) for p in plot_replay(result, args.plot)]
+    if args.json:
+        print_json(summary)
+        return 0
+    print_table({
+        "file": summary["file"],
+        "closed cleanly": "yes" if result.clean else f"no — {result.stopped_because or 'no footer'}",
+        "steps": summary["steps"],
+        "missing cycles": summary["missing_cycles"],
+        "rate_hz": f"{result.rate_hz:g} (from the {result.rate_source})",
+        "max |ΔU| [N]": summary["max_abs_command_diff"],
+        "replay speed": f"{summary['replay_speed_x']:.0f}x real time",
+    })
+    if result.what_if:
+        print("\nwhat-if (open loop: the observer sees the logged measurements):")
+        for key, change in summary["changed"].items():
+            print(f"  {key}: {change['logged']} -> {change['replayed']}")
+    rows = (("max |U| [N]", "max_abs_u_n"), ("RMS U [N]", "rms_u_n"),
+            ("settling of ‖ŵ‖ [s]", "settling_time_s"), ("final V̂", "final_v_hat"))
+    print(f"\n{'':<22}{'logged':>14}{'replayed':>14}")
+    for label, key in rows:
+        print(f"{label:<22}{_cell(summary['logged'][key])}{_cell(summary['replayed'][key])}")
+    if args.plot:
+        print(f"\nfigure written to {summary['figures'][0]}")
+    return 0
+
+
+def _cell(value: float | None) -> str:
+    return f"{'-':>14}" if value is None else f"{value:>14.6g}"

@@ -1,0 +1,384 @@
+"""Replay a run log: re-run the observer and the law on the logged measurements.
+
+Each ``/step`` record holds the measurements the live loop decoded (SI) and its
+phase.  :func:`replay` feeds them, cycle by cycle, to a fresh
+:class:`~beamrig.rig.control_step.ControlStep` — the very computation the live
+loop runs — with the law active exactly where the logged phase is ``running``.
+With the logged config the recomputed commands equal the logged ones bit for bit.
+
+With other settings (gains, observer variant, c̃0, grid …) the replay is a
+*what-if* study, and an **open-loop** one: the plant's response to the new
+commands is unknown, so the replayed observer still sees the logged
+measurements, i.e. the plant as it moved under the *logged* commands.
+
+The loop rate cannot change (the samples are fixed), nor can settings that only
+the live loop or the plant use; :data:`FIXED_KEYS` lists them.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import Config, apply_overrides, from_dict, read_raw
+from ..errors import ConfigError, LogFormatError
+from ..model.beam import grid_norm, settling_time
+from .reader import LogContents, read_log
+
+#: Config keys a replay refuses to change, and why.
+FIXED_KEYS: dict[str, str] = {
+    "rig.rate_hz": "the logged samples are fixed at the rate the loop ran at",
+    "time.dt": "it is one loop period, fixed by the logged rate",
+    "time.duration": "the log's steps fix the replayed time",
+    **{f"rig.{k}": "only the live loop uses it; the logged phase decides when the law acts"
+       for k in ("collect_window", "spin_us", "sensor_timeout_cycles", "travel_limit",
+                 "realtime_priority", "cpu", "lock_memory")},
+    **{k: "only the plant or the offline sensors use it; replay reads the logged measurements"
+       for k in ("sim.scheme", "sim.base", "initial.velocity", "observer.enabled",
+                 "observer.tip_velocity", "observer.noise_seed",
+                 *(f"observer.{kind}.{ch}" for kind in ("noise", "quantisation")
+                   for ch in ("w0", "phi0", "W")))},
+}
+
+#: The /step fields a replay needs (``wt0_mps`` is optional: NaN when absent).
+REQUIRED_FIELDS = ("cycle", "t", "w0_m", "phi0_rad", "base_w_m", "phase", "u_n", "v_hat", "w_hat_1")
+RUNNING = 1  #: the Step ``phase`` code of the running phase (law active)
+
+
+@dataclass(frozen=True)
+class Trace:
+    """One run's per-step signals (one entry per ``/step`` record)."""
+
+    t: np.ndarray  #: s since the loop started
+    u_n: np.ndarray  #: force command U [N]
+    v_hat: np.ndarray  #: storage function V̂ of the estimate (model units)
+    w_hat_1: np.ndarray  #: ŵ(1) (model units)
+    #: grid norm ‖ŵ‖ (46) per step; None when the log has no shapes (may lack the last step)
+    w_hat_norm: np.ndarray | None
+
+    def summary(self) -> dict[str, float | None]:
+        """max |U|, RMS U [N], settling time of ‖ŵ‖ [s] (None: not settled/unknown), final V̂."""
+        return {
+            "max_abs_u_n": float(np.max(np.abs(self.u_n))),
+            "rms_u_n": float(np.sqrt(np.mean(np.square(self.u_n)))),
+            "settling_time_s": self.settling_time_s,
+            "final_v_hat": float(self.v_hat[-1]),
+        }
+
+    @property
+    def settling_time_s(self) -> float | None:
+        """Last time ‖ŵ‖ is above 2 % of its maximum (paper's definition)."""
+        if self.w_hat_norm is None or self.w_hat_norm.size < 2:
+            return None
+        value = settling_time(self.t[:self.w_hat_norm.size], self.w_hat_norm)
+        return value if math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """The logged run and its replay, step for step."""
+
+    path: Path
+    clean: bool  #: the log was closed cleanly (else: truncated, replayed up to its end)
+    stopped_because: str | None
+    config: Config  #: the rig config the replay ran (``time.dt`` = one period)
+    rate_hz: float
+    rate_source: str  #: ``config`` (the logged rig.rate_hz) or ``steps`` (their spacing)
+    changed: dict[str, tuple[Any, Any]]  #: key → (logged, replayed) values; empty: exact replay
+    logged: Trace
+    replayed: Trace
+    missing_cycles: int  #: gaps in the logged cycle counter (dropped records)
+    replay_s: float  #: wall-clock time of the recomputation
+    read_s: float  #: wall-clock time of reading the file
+
+    @property
+    def what_if(self) -> bool:
+        return bool(self.changed)
+
+    @property
+    def steps(self) -> int:
+        return int(self.replayed.t.size)
+
+    @property
+    def max_abs_command_diff(self) -> float:
+        """max |U_replayed − U_logged| [N]; equal NaNs count as equal, a lone NaN as inf."""
+        a, b = self.replayed.u_n, self.logged.u_n
+        diff = np.abs(a - b)
+        diff[np.isnan(a) & np.isnan(b)] = 0.0
+        diff[np.isnan(diff)] = math.inf
+        return float(diff.max())
+
+    @property
+    def replay_speed_x(self) -> float:
+        """Seconds of log replayed per wall-clock second (recomputation only)."""
+        span = self.steps / self.rate_hz
+        return span / self.replay_s if self.replay_s > 0 else math.inf
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON ``beamrig replay --json`` prints."""
+        return {
+            "file": str(self.path),
+            "clean": self.clean,
+            "stopped_because": self.stopped_because,
+            "steps": self.steps,
+            "missing_cycles": self.missing_cycles,
+            "rate_hz": self.rate_hz,
+            "rate_source": self.rate_source,
+            "what_if": self.what_if,
+            "open_loop": self.what_if,
+            "changed": {k: {"logged": a, "replayed": b} for k, (a, b) in self.changed.items()},
+            "max_abs_command_diff": self.max_abs_command_diff,
+            "settling_time_s": self.replayed.settling_time_s,
+            "logged_settling_time_s": self.logged.settling_time_s,
+            "replay_speed_x": self.replay_speed_x,
+            "replay_s": self.replay_s,
+            "read_s": self.read_s,
+            "logged": self.logged.summary(),
+            "replayed": self.replayed.summary(),
+        }
+
+
+# ------------------------------------------------------------------ configs
+
+def config_tree(logged: dict[str, Any]) -> dict[str, Any]:
+    """A logged ``Config.to_dict()`` as a tree ``from_dict`` accepts again.
+
+    ``to_dict`` writes the ε and m that a ``model.physical`` block implies next to
+    it; a config gives one or the other, so the derived ones are dropped.
+    """
+    tree = copy.deepcopy(logged)
+    model = tree.get("model")
+    if isinstance(model, dict):
+        if model.get("physical") is not None:
+            model.pop("eps", None)
+            model.pop("base_mass", None)
+        tree["model"] = {k: v for k, v in model.items() if v is not None}
+    return tree
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            _merge(base[key], value)
+        else:
+            base[key] = copy.deepcopy(value)
+    return base
+
+
+def _model_keys(override: dict[str, Any], sets: list[str] | tuple[str, ...]) -> set[str]:
+    """Which keys of ``model`` (eps, base_mass, physical) the overrides give."""
+    model = override.get("model")
+    touched = set(model) if isinstance(model, dict) else set()
+    return touched | {s.partition("=")[0].split(".")[1] for s in sets if s.startswith("model.")}
+
+
+def what_if_config(logged: Config, override: dict[str, Any] | None = None,
+                   sets: list[str] | tuple[str, ...] = ()) -> tuple[Config, dict[str, tuple]]:
+    """The logged config with ``override`` (a partial tree) merged over it and ``sets`` applied.
+
+    Returns the new config and the changed keys (dotted → (logged, new)).  Giving
+    ``model.eps``/``base_mass`` replaces a logged ``model.physical`` block and vice versa.
+
+    Raises
+    ------
+    ConfigError
+        The result is invalid, or it changes a key of :data:`FIXED_KEYS` (named).
+    """
+    override = override or {}
+    tree = config_tree(logged.to_dict())
+    touched = _model_keys(override, sets)
+    if touched & {"eps", "base_mass"}:
+        tree["model"].pop("physical", None)
+    if "physical" in touched:
+        tree["model"].pop("eps", None)
+        tree["model"].pop("base_mass", None)
+    tree = apply_overrides(_merge(tree, override), list(sets))
+    cfg = from_dict(tree)
+    before, after = _leaves(logged.to_dict()), _leaves(cfg.to_dict())
+    changed = {k: (before.get(k), after.get(k))
+               for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)}
+    for key in changed:
+        if key in FIXED_KEYS:
+            a, b = changed[key]
+            raise ConfigError(f"{key}: cannot change in a replay ({a} → {b}): {FIXED_KEYS[key]}")
+    return cfg, changed
+
+
+def _leaves(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(_leaves(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def loop_rate(cfg: Config, t: np.ndarray) -> tuple[float, str]:
+    """The rate the loop ran at: the config's ``rig.rate_hz`` if the steps' spacing agrees.
+
+    A live log's config is the rig config (``rig_config``: its rate is the loop's).
+    A log whose config is not (the user's config with another ``--rate``, or an
+    offline run) falls back to the median spacing of the step times, rounded to
+    an integer rate when that reproduces the period to the nanosecond.
+    """
+    rate = cfg.rig.rate_hz
+    if t.size < 2:
+        return rate, "config"
+    period_ns = round(float(np.median(np.diff(t))) * 1e9)
+    if period_ns <= 0:
+        raise LogFormatError("the /step times do not increase")
+    if abs(round(1e9 / rate) - period_ns) <= 1:
+        return rate, "config"
+    whole = round(1e9 / period_ns)
+    if whole > 0 and round(1e9 / whole) == period_ns:
+        return float(whole), "steps"
+    return 1e9 / period_ns, "steps"
+
+
+# ------------------------------------------------------------------ replay
+
+def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Path | None = None,
+           sets: list[str] | tuple[str, ...] = (), kernel_cache_dir=None) -> ReplayResult:
+    """Re-run ControlStep on a log's measurements; compare with the logged commands.
+
+    Parameters
+    ----------
+    log
+        A log file (complete or truncated) or its :func:`~beamrig.log.reader.read_log` contents.
+    override
+        A partial config tree (or a YAML file holding one) merged over the logged config.
+    sets
+        ``key.path=value`` overrides, applied after ``override``.
+    kernel_cache_dir
+        Observer kernel cache (default: the usual one).
+
+    Raises
+    ------
+    LogFormatError
+        Not a beamrig log, no ``/config``, no ``/step`` records, or fields missing.
+    ConfigError
+        An override is invalid or changes a key a replay cannot change.
+    """
+    from ..rig.control_step import ControlStep
+    from ..rig.plant_node import rig_config
+
+    if isinstance(log, LogContents):
+        contents, read_s = log, 0.0
+    else:
+        t_read = time.perf_counter()
+        contents = read_log(log)
+        read_s = time.perf_counter() - t_read
+    steps = _checked_steps(contents)
+    logged_cfg = _logged_config(contents)
+    if isinstance(override, (str, Path)):
+        override = read_raw(override)
+    cfg, changed = what_if_config(logged_cfg, override, sets)
+    rate, source = loop_rate(logged_cfg, steps["t"])
+    cfg = rig_config(cfg, rate)
+    compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir)
+
+    t0 = time.perf_counter()
+    replayed = _recompute(compute, steps)
+    replay_s = time.perf_counter() - t0
+
+    missing = int(np.sum(np.maximum(np.diff(steps["cycle"].astype(np.int64)) - 1, 0)))
+    return ReplayResult(
+        path=contents.path, clean=contents.clean, stopped_because=contents.stopped_because,
+        config=cfg, rate_hz=rate, rate_source=source, changed=changed,
+        logged=Trace(steps["t"].copy(), steps["u_n"].copy(), steps["v_hat"].copy(),
+                     steps["w_hat_1"].copy(), _logged_norms(contents)),
+        replayed=replayed, missing_cycles=missing, replay_s=replay_s, read_s=read_s)
+
+
+def _checked_steps(contents: LogContents) -> np.ndarray:
+    steps = contents.steps.data
+    if steps.size == 0:
+        why = f" (reading stopped: {contents.stopped_because})" if contents.stopped_because else ""
+        raise LogFormatError(f"{contents.path}: no /step records to replay{why}")
+    missing = [f for f in REQUIRED_FIELDS if f not in steps.dtype.names]
+    if missing:
+        raise LogFormatError(f"{contents.path}: /step lacks {', '.join(missing)} (written by an "
+                             f"older beamrig?); a replay needs {', '.join(REQUIRED_FIELDS)}")
+    return steps
+
+
+def _logged_config(contents: LogContents) -> Config:
+    if contents.config is None:
+        raise LogFormatError(f"{contents.path}: no /config message (the log's head is missing)")
+    try:
+        return from_dict(config_tree(contents.config))
+    except ConfigError as exc:
+        raise LogFormatError(f"{contents.path}: the logged config is not valid for this "
+                             f"beamrig: {exc}") from exc
+
+
+def _logged_norms(contents: LogContents) -> np.ndarray | None:
+    """‖ŵ‖ of the logged ``/observer/shape`` records, if there is one per step.
+
+    Each cycle logs its step, then its shape, so a truncated log may lack the last
+    shape; decimated or dropped shapes cannot be matched to steps (None).
+    """
+    n = len(contents.steps)
+    if len(contents.shapes) not in (n, n - 1) or not len(contents.shapes):
+        return None
+    return grid_norm(contents.shapes.data)
+
+
+def _recompute(compute, steps: np.ndarray) -> Trace:
+    """The hot loop: one ControlStep call per logged step (Python scalars, no allocation)."""
+    n = steps.size
+    w0 = steps["w0_m"].tolist()
+    phi0 = steps["phi0_rad"].tolist()
+    base = steps["base_w_m"].tolist()
+    wt0 = steps["wt0_mps"].tolist() if "wt0_mps" in steps.dtype.names else [math.nan] * n
+    active = (steps["phase"] == RUNNING).tolist()
+    u_n, v_hat, w_hat_1, norm2 = (np.empty(n) for _ in range(4))
+    shape = compute.observer.shape  # a view the observer updates in place
+    for k in range(n):
+        u_n[k] = compute(w0[k], phi0[k], base[k], wt0[k], active[k])
+        v_hat[k] = compute.v_hat
+        w_hat_1[k] = compute.position
+        norm2[k] = shape @ shape
+    return Trace(steps["t"].copy(), u_n, v_hat, w_hat_1, np.sqrt(norm2))
+
+
+# ------------------------------------------------------------------ figures
+
+def plot_replay(result: ReplayResult, outdir: str | Path) -> list[Path]:
+    """U, V̂, ŵ(1) and ‖ŵ‖ against t, logged and replayed, in one figure."""
+    from ..plots import _pyplot, _save
+
+    plt = _pyplot()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    label = "replayed (open loop)" if result.what_if else "replayed"
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    panels = (("u_n", "U [N]", False), ("v_hat", "V̂ (model)", True),
+              ("w_hat_1", "ŵ(1) (model)", False), ("w_hat_norm", "‖ŵ‖ (46)", False))
+    for ax, (name, ylabel, log_scale) in zip(axes, panels):
+        for trace, style, text in ((result.logged, "-", "logged"), (result.replayed, "--", label)):
+            values = getattr(trace, name)
+            if values is None:
+                continue
+            if log_scale:
+                values = np.maximum(values, 1e-16)
+            ax.plot(trace.t[:values.size], values, style, label=text)
+        ax.set_ylabel(ylabel)
+        if log_scale:
+            ax.set_yscale("log")
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    changes = ", ".join(f"{k}={b}" for k, (_, b) in result.changed.items())
+    axes[0].set_title(f"What-if replay: {changes}" if changes
+                      else f"Replay with the logged config (max |ΔU| = {result.max_abs_command_diff:.3g} N)")
+    _save(fig, out, "replay_compare.png", written)
+    plt.close("all")
+    return written

@@ -14,6 +14,8 @@ def add_subparser(subparsers) -> None:
     add_config_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
+    parser.add_argument("--log", metavar="FILE",
+                        help="write the run as an MCAP run log (the live log's format)")
     parser.set_defaults(func=run)
 
 
@@ -23,6 +25,10 @@ def run(args: argparse.Namespace) -> int:
     cfg = load_config(args)
     result = simulate_configured(cfg)
     summary = result.summary()
+    if args.log:
+        from ..log.offline_log import write_simulation_log
+        write_simulation_log(result, args.log)
+        summary["log"] = args.log
     if args.plot:
         from ..offline import plot_configured
         summary["figures"] = [str(p) for p in plot_configured(result, args.plot)]

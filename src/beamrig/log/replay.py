@@ -332,21 +332,24 @@ def _logged_norms(contents: LogContents) -> np.ndarray | None:
 
 
 def _recompute(compute, steps: np.ndarray) -> Trace:
-    """The hot loop: one ControlStep call per logged step (Python scalars, no allocation)."""
+    """The hot loop: one ControlStep call per logged step, on Python floats."""
     n = steps.size
-    w0 = steps["w0_m"].tolist()
-    phi0 = steps["phi0_rad"].tolist()
-    base = steps["base_w_m"].tolist()
     wt0 = steps["wt0_mps"].tolist() if "wt0_mps" in steps.dtype.names else [math.nan] * n
-    active = (steps["phase"] == RUNNING).tolist()
-    u_n, v_hat, w_hat_1, norm2 = (np.empty(n) for _ in range(4))
+    inputs = zip(steps["w0_m"].tolist(), steps["phi0_rad"].tolist(), steps["base_w_m"].tolist(),
+                 wt0, (steps["phase"] == RUNNING).tolist())
+    u_n: list[float] = []
+    v_hat: list[float] = []
+    w_hat_1: list[float] = []
+    norm2: list[float] = []
     shape = compute.observer.shape  # a view the observer updates in place
-    for k in range(n):
-        u_n[k] = compute(w0[k], phi0[k], base[k], wt0[k], active[k])
-        v_hat[k] = compute.v_hat
-        w_hat_1[k] = compute.position
-        norm2[k] = shape @ shape
-    return Trace(steps["t"].copy(), u_n, v_hat, w_hat_1, np.sqrt(norm2))
+    dot = shape.dot  # bound: half the cost of ``shape @ shape`` on 41 nodes
+    for w0, phi0, base, wt, active in inputs:
+        u_n.append(compute(w0, phi0, base, wt, active))
+        v_hat.append(compute.v_hat)
+        w_hat_1.append(compute.position)
+        norm2.append(dot(shape))
+    return Trace(steps["t"].copy(), np.array(u_n), np.array(v_hat), np.array(w_hat_1),
+                 np.sqrt(np.array(norm2)))
 
 
 # ------------------------------------------------------------------ figures

@@ -122,6 +122,10 @@ class RigConfig:
     rate_hz: float = 1000.0  #: loop rate; the rig's observer/plant step is 1/rate in model time
     collect_window: float = 0.5  #: sensor frames are awaited until this fraction of the period
     spin_us: float = 300.0  #: busy-wait before each deadline (sleep-then-spin)
+    #: poll the bus without blocking while collecting a cycle's frames: lower and steadier
+    #: latency and compute time (the core and its caches stay ours), at the cost of a busy
+    #: core for the collect window; use with ``cpu`` on a core of its own
+    busy_poll: bool = False
     sensor_timeout_cycles: int = 5  #: no valid tip or encoder frame for this many cycles → fault
     slew_limit: float = 1.0e3  #: max |dU/dt| of the command, model force per model time
     travel_limit: float = 0.5  #: |W| beyond this (model length) → fault

@@ -21,8 +21,9 @@ def unique_bus() -> str:
 
 
 def rig_cfg(*overrides: str):
-    """The paper's observer scenario at a test-friendly rate (lots of timing slack)."""
-    return config.load(RIG_CONFIG, ["rig.rate_hz=100", "rig.collect_window=0.9", *overrides])
+    """The paper's observer scenario at 50 Hz: timeouts of 60-100 ms ride through the
+    scheduling stalls of a loaded 2-core machine (the rate itself is not under test)."""
+    return config.load(RIG_CONFIG, ["rig.rate_hz=50", "rig.collect_window=0.9", *overrides])
 
 
 def run_pair(cfg, *, duration_s: float, plant_kwargs: dict | None = None, log=None,

@@ -21,7 +21,7 @@ from beamrig.rig.faults import FaultPlan
 from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import RIG_CONFIG, rig_cfg, run_pair
 
-RIG_SETS = ["--set", "rig.rate_hz=100", "--set", "rig.collect_window=0.9"]
+RIG_SETS = ["--set", "rig.rate_hz=50", "--set", "rig.collect_window=0.9"]
 
 
 def udp_bus() -> str:
@@ -91,7 +91,7 @@ def test_sensor_dropout_is_a_sensor_timeout_and_the_drive_ends_disabled():
     assert summary["fault"] == "SENSOR_TIMEOUT"
     assert "no valid tip-sensor and encoder frames" in summary["fault_message"]
     assert plant.drive.state != F.DriveState.ENABLED and plant.drive.force_n == 0.0
-    assert node.stats.count < 5.0 * 100  # stopped early
+    assert node.stats.count < 5.0 * 50  # stopped early
 
 
 def test_corrupted_repeated_and_foreign_frames_are_rejected_and_the_run_completes():
@@ -183,7 +183,7 @@ def test_controller_killed_mid_run_drive_goes_safe_within_its_timeout():
         plant.stop()
         thread.join(5)
         plant_bus.shutdown()
-    timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 100)
+    timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 50)
     assert plant.drive.state == F.DriveState.FAULT and plant.drive.fault == F.FaultCode.COMMAND_TIMEOUT
     assert plant.drive.force_n == 0.0
     assert reaction < timeout + 0.1, f"drive went safe after {reaction * 1e3:.0f} ms"

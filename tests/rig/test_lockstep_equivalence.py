@@ -20,8 +20,9 @@ from tests.rig.live import rig_cfg, run_pair
 
 #: |U_rig − U_offline| bound (N) against the *unquantised* offline run.  Per cycle
 #: the force is off by ≤ 0.5 mN (1 mN resolution) and ŵ_t(1) by ≤ 1 µm/Δt (encoder
-#: resolution; c1 · 1e-4 = 0.18 mN at 100 Hz); the closed loop carries these along.
-#: Measured 0.37 mN at 100 Hz over 4 s (max |U| 214 mN); the bound allows 5×.
+#: resolution; c1 · 5e-5 = 0.09 mN at 50 Hz); the closed loop carries these along.
+#: Measured 0.49 mN at 50 Hz and 0.37 mN at 100 Hz over 4 s (max |U| 214 mN); the
+#: bound allows 4×.
 UNQUANTISED_BOUND_N = 2e-3
 
 

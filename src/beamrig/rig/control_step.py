@@ -24,11 +24,12 @@ class ControlStep:
     """Observer and law for a rig config (``time.dt`` = one loop period, see ``rig_config``).
 
     After each call the attributes ``u`` (model units), ``u_n`` (N), ``position``
-    (ŵ(1)), ``velocity`` (ŵ_t(1)), ``v_hat`` (V̂) and ``flags`` (law limits) hold
-    this cycle's values.
+    (ŵ(1)), ``velocity`` (ŵ_t(1)) and ``flags`` (law limits) hold this cycle's
+    values; ``v_hat`` (V̂, which the law does not use) is refreshed every
+    ``energy_every`` calls.
     """
 
-    def __init__(self, cfg: Config, *, kernel_cache_dir=None) -> None:
+    def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1) -> None:
         self.cfg = cfg
         self.scale = Scaling.from_config(cfg)
         x = np.linspace(0.0, 1.0, cfg.nodes)
@@ -38,6 +39,8 @@ class ControlStep:
         self.law = PassivityLaw(c.c0, c.c1, c.force_limit, cfg.rig.slew_limit, cfg.time.dt)
         self.u = self.u_n = self.position = self.velocity = self.v_hat = 0.0
         self.flags = 0
+        self.energy_every = energy_every  #: V̂ is recomputed every this many calls
+        self._calls = 0
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -50,6 +53,7 @@ class ControlStep:
     def reset(self) -> None:
         self.observer.reset(self.initial)
         self.law.reset()
+        self._calls = 0
 
     def __call__(self, w0_m: float, phi0_rad: float, base_m: float, wt0_mps: float,
                  active: bool) -> float:
@@ -63,7 +67,10 @@ class ControlStep:
         obs = self.observer
         obs.step(s.length_from_si(w0_m), phi0_rad, s.length_from_si(base_m), wt0)
         self.position, self.velocity = obs.base_position, obs.base_velocity
-        self.v_hat = obs.energy
+        self._calls += 1
+        if self._calls >= self.energy_every:
+            self._calls = 0
+            self.v_hat = obs.energy
         if active:
             self.u = self.law(self.position, self.velocity)
         else:

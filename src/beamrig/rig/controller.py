@@ -108,7 +108,9 @@ class ControllerNode:
         if not 1 <= self.period_us <= 0xFFFF:
             from ..errors import ConfigError
             raise ConfigError(f"rig.rate_hz: {self.rate_hz} gives a period outside 1..65535 µs")
-        self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir)
+        # V̂ is for people (status line, log), not for the law: ~100 Hz is plenty
+        self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir,
+                                   energy_every=max(1, round(self.rate_hz / 100)))
         self._warm_up_codecs()
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
@@ -187,12 +189,15 @@ class ControllerNode:
         last_rx = 0
         until = deadline_ns + self._collect_ns
         bus, decoder, counters, log = self.bus, self.decoder, self.counters, self.log
+        busy = self.cfg.rig.busy_poll
         while not (got_tip and got_base and got_status):
             remaining = until - time.monotonic_ns()
             if remaining <= 0:
                 break
-            msg = bus.recv(timeout=remaining / 1e9)
+            msg = bus.recv(timeout=0.0 if busy else remaining / 1e9)
             if msg is None:
+                if busy:
+                    continue
                 break
             if msg.is_error_frame:
                 counters.frames_bad += 1
@@ -273,7 +278,8 @@ class ControllerNode:
                 counters.sensor_misses += 1
                 counters.frames_lost += 1
             self._status_age = 0 if got_status else self._status_age + 1
-            compute(self._w0, self._phi0, self._base, self._wt0, phase == "running")
+            was_running = phase == "running"
+            compute(self._w0, self._phi0, self._base, self._wt0, was_running)
             v_hat = compute.v_hat
             # ---- supervision
             if phase in ("arming", "running"):
@@ -299,7 +305,7 @@ class ControllerNode:
                     status.phase = "stopping"
             phase = status.phase
             # ---- command (a fault raised above zeroes it in this very cycle)
-            if status.phase != "running" and phase == "running":
+            if was_running and phase != "running":
                 compute.law.reset()
                 compute.u = compute.u_n = 0.0
             u, u_n = compute.u, compute.u_n

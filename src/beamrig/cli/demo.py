@@ -21,6 +21,8 @@ from .common import print_json
 from .control import print_summary, run_controller
 from .live import DEFAULT_RIG_CONFIG
 
+DEMO_RATE_HZ = 200.0
+
 
 def add_subparser(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -32,7 +34,9 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="seconds of control (default: time.duration of the config, in s)")
-    parser.add_argument("--rate", type=float, default=None, metavar="HZ", help="loop rate")
+    parser.add_argument("--rate", type=float, default=DEMO_RATE_HZ, metavar="HZ",
+                        help=f"loop rate (default {DEMO_RATE_HZ:g} Hz, so that the demo rides through "
+                             "the stalls of a busy laptop; the rig's nominal rate is rig.rate_hz)")
     parser.add_argument("--log", metavar="FILE", help="MCAP file (default runs/demo-<time>.mcap)")
     parser.add_argument("--figures", metavar="DIR", help="figure folder (default next to the log)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
@@ -48,8 +52,7 @@ def _plant_command(args, bus: str, duration: float) -> list[str]:
            "--mode", args.mode, "--json", "--duration", f"{duration:.3f}"]
     for item in args.set:
         cmd += ["--set", item]
-    if args.rate is not None:
-        cmd += ["--rate", str(args.rate)]
+    cmd += ["--rate", str(args.rate)]
     return cmd
 
 

@@ -18,6 +18,7 @@ the live loop or the plant use; :data:`FIXED_KEYS` lists them.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -26,24 +27,24 @@ from typing import Any
 
 import numpy as np
 
-from ..config import Config, apply_overrides, from_dict, read_raw
+from ..config import ChannelNoise, Config, RigConfig, apply_overrides, from_dict, read_raw
 from ..errors import ConfigError, LogFormatError
-from ..model.beam import grid_norm, settling_time
+from ..model.beam import settling_time
 from .reader import LogContents, read_log
 
-#: Config keys a replay refuses to change, and why.
+#: Config keys a replay refuses to change, and why.  Of the ``rig`` section only
+#: ``slew_limit`` reaches ControlStep; everything else there drives the live loop.
 FIXED_KEYS: dict[str, str] = {
     "rig.rate_hz": "the logged samples are fixed at the rate the loop ran at",
     "time.dt": "it is one loop period, fixed by the logged rate",
     "time.duration": "the log's steps fix the replayed time",
-    **{f"rig.{k}": "only the live loop uses it; the logged phase decides when the law acts"
-       for k in ("collect_window", "spin_us", "sensor_timeout_cycles", "travel_limit",
-                 "realtime_priority", "cpu", "lock_memory")},
+    **{f"rig.{f.name}": "only the live loop uses it; the logged phase decides when the law acts"
+       for f in dataclasses.fields(RigConfig) if f.name not in ("rate_hz", "slew_limit")},
     **{k: "only the plant or the offline sensors use it; replay reads the logged measurements"
        for k in ("sim.scheme", "sim.base", "initial.velocity", "observer.enabled",
                  "observer.tip_velocity", "observer.noise_seed",
-                 *(f"observer.{kind}.{ch}" for kind in ("noise", "quantisation")
-                   for ch in ("w0", "phi0", "W")))},
+                 *(f"observer.{kind}.{f.name}" for kind in ("noise", "quantisation")
+                   for f in dataclasses.fields(ChannelNoise)))},
 }
 
 #: The /step fields a replay needs (``wt0_mps`` is optional: NaN when absent).
@@ -282,7 +283,7 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
     cfg, changed = what_if_config(logged_cfg, override, sets)
     rate, source = loop_rate(logged_cfg, steps["t"])
     cfg = rig_config(cfg, rate)
-    compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir)
+    compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir, energy_every=1)
 
     t0 = time.perf_counter()
     replayed = _recompute(compute, steps)
@@ -328,11 +329,16 @@ def _logged_norms(contents: LogContents) -> np.ndarray | None:
     n = len(contents.steps)
     if len(contents.shapes) not in (n, n - 1) or not len(contents.shapes):
         return None
-    return grid_norm(contents.shapes.data)
+    # (46) as sqrt(ŵ·ŵ) with ``ndarray.dot``, the replay's own summation: equal ŵ, equal norms
+    return np.sqrt(np.array([row.dot(row) for row in contents.shapes.data]))
 
 
 def _recompute(compute, steps: np.ndarray) -> Trace:
-    """The hot loop: one ControlStep call per logged step, on Python floats."""
+    """The hot loop: one ControlStep call per logged step, on Python floats.
+
+    V̂ is recomputed every step (the live loop may refresh it less often: it does
+    not feed the law, and the logged value is the last refresh).
+    """
     n = steps.size
     wt0 = steps["wt0_mps"].tolist() if "wt0_mps" in steps.dtype.names else [math.nan] * n
     inputs = zip(steps["w0_m"].tolist(), steps["phi0_rad"].tolist(), steps["base_w_m"].tolist(),

@@ -26,7 +26,12 @@ import numba
 import numpy as np
 
 from ..config import Config
+from ..errors import NumericsError
 from .beam import initial_rows
+
+#: Beyond this b the integro-differential form (23) loses more than ~1e-5 of its
+#: digits to cancellation (e^25 · 1e-16 ≈ 7e-6); the energy scheme has no such terms.
+MAX_B = 25.0
 
 
 @numba.njit(cache=True)
@@ -98,6 +103,11 @@ class PaperScheme:
         n = cfg.nodes
         self.x = np.linspace(0.0, 1.0, n)
         b = 1.0 / math.sqrt(self.eps)
+        if b > MAX_B:
+            raise NumericsError(
+                f"sim.scheme: paper: eps = {self.eps:g} gives b = 1/sqrt(eps) = {b:.3g} > {MAX_B:g}; "
+                f"(23) subtracts terms of size cosh(b) ~ {math.exp(min(b, 700)) / 2:.2g}, which "
+                "cancel to noise; use sim.scheme: energy")
         self._sinh_bx = np.sinh(b * self.x)
         self._cosh_bx = np.cosh(b * self.x)
         self._tip_weights = tip_weights(self.x, b)

@@ -45,6 +45,7 @@ _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
 def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
     """The config with ``time.dt`` set to one loop period in model units (and validated)."""
     from ..config import from_dict
+    from ..errors import ConfigError
 
     rate = rate_hz or cfg.rig.rate_hz
     dt = Scaling.from_config(cfg).time_from_si(1.0 / rate)
@@ -54,7 +55,13 @@ def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
     data["rig"]["rate_hz"] = rate
     if data["model"]["physical"] is not None:
         data["model"]["eps"] = data["model"]["base_mass"] = None
-    return from_dict(_drop_none_model(data))
+    try:
+        return from_dict(_drop_none_model(data))
+    except ConfigError as exc:
+        if str(exc).startswith("time.dt"):  # the loop period is the rig's time step
+            raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
+                              f"{exc}; raise the rate or coarsen grid.dx") from None
+        raise
 
 
 def _drop_none_model(data: dict) -> dict:

@@ -94,8 +94,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
 def plot_observer(result: SimulationResult, outdir: str | Path) -> list[Path]:
     """The paper's figures 3, 4 and 7–16 around an observer-based run."""
     from .observer import solve_kernel
-    from .observer.kernel_plots import plot_kernel
-    from .plots import _pyplot, _save, snapshots, surface
+    from .plots import _pyplot, _save, plot_kernel, snapshots, surface
 
     cfg = result.config
     plt = _pyplot()

@@ -152,3 +152,35 @@ def plot_run(contents, outdir: str | Path) -> list[Path]:
     _save(fig, outdir, "run_timing.png", written)
     plt.close("all")
     return written
+
+
+def plot_kernel(kernel, outdir: str | Path) -> list[Path]:
+    """The observer gain kernel: the paper's figs. 3 and 4 and the surface p(x, y)."""
+    plt = _pyplot()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    label = f"ε = {kernel.eps:g}, Δx = {kernel.dx:g}, {kernel.method}"
+    written: list[Path] = []
+    for name, values, ylabel, title in (
+        ("fig3_kernel_p_x0.png", kernel.p_x0, "p(x, 0)", "Observer gain p(x, 0) (paper fig. 3)"),
+        ("fig4_kernel_py_x0.png", kernel.py_x0, "p_y(x, 0)", "Observer gain p_y(x, 0) (paper fig. 4)"),
+    ):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(kernel.x, values)
+        ax.set_xlabel("x (tip at 0, base at 1)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{title}\n{label}", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        _save(fig, outdir, name, written)
+    fig = plt.figure(figsize=(7, 5))
+    ax = fig.add_subplot(projection="3d")
+    xx, yy = np.meshgrid(kernel.x, kernel.x, indexing="ij")
+    surface = np.where(yy <= xx, kernel.p, np.nan)  # the domain is 0 <= y <= x <= 1
+    ax.plot_surface(xx, yy, surface, cmap="viridis", linewidth=0, antialiased=True)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("p")
+    ax.set_title(f"Observer gain kernel p(x, y)\n{label}", fontsize=10)
+    _save(fig, outdir, "kernel_surface.png", written)
+    plt.close("all")
+    return written

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
                           max_gain=cfg.observer.max_gain)
     figures = []
     if args.plot:
-        from ..observer.kernel_plots import plot_kernel
+        from ..plots import plot_kernel
         figures = [str(p) for p in plot_kernel(kernel, args.plot)]
     if args.json:
         print_json({"x": kernel.x, "p_x0": kernel.p_x0, "py_x0": kernel.py_x0,

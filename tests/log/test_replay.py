@@ -10,7 +10,6 @@ import dataclasses
 import json
 import os
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -245,6 +244,13 @@ def test_empty_run_names_the_missing_steps(bad_files):
 def test_log_without_config_is_refused(contents):
     with pytest.raises(LogFormatError, match="no /config"):
         replay(dataclasses.replace(contents, config=None))
+
+
+def test_steps_that_do_not_advance_are_refused(contents):
+    frozen = contents.steps.data.copy()
+    frozen["t"] = 0.0
+    with pytest.raises(LogFormatError, match=f"^{contents.path}: the /step times do not increase"):
+        replay(dataclasses.replace(contents, steps=Series(contents.steps.log_time_ns, frozen)))
 
 
 def test_log_lacking_replay_fields_is_refused(contents):

@@ -281,7 +281,10 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
     if isinstance(override, (str, Path)):
         override = read_raw(override)
     cfg, changed = what_if_config(logged_cfg, override, sets)
-    rate, source = loop_rate(logged_cfg, steps["t"])
+    try:
+        rate, source = loop_rate(logged_cfg, steps["t"])
+    except LogFormatError as exc:
+        raise LogFormatError(f"{contents.path}: {exc}") from exc
     cfg = rig_config(cfg, rate)
     compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir, energy_every=1)
 

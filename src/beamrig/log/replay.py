@@ -380,8 +380,8 @@ def plot_replay(result: ReplayResult, outdir: str | Path) -> list[Path]:
             values = getattr(trace, name)
             if values is None:
                 continue
-            if log_scale:
-                values = np.maximum(values, 1e-16)
+            if log_scale:  # the loop's V̂ is 0 until its first refresh: leave that out
+                values = np.where(values > 0, values, np.nan)
             ax.plot(trace.t[:values.size], values, style, label=text)
         ax.set_ylabel(ylabel)
         if log_scale:

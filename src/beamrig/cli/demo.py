@@ -21,7 +21,7 @@ from .common import print_json
 from .control import print_summary, run_controller
 from .live import DEFAULT_RIG_CONFIG
 
-DEMO_RATE_HZ = 200.0
+DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
 
 
 def add_subparser(subparsers) -> None:

@@ -27,7 +27,7 @@ from ..protocol.frames import DriveState
 from ..units import Scaling
 from .metadata import config_dict
 from .schema import CDR_HEADER, STEP_NAMES, STEP_STRUCT, TOPIC_ID, ShapeLayout
-from .writer import RECORD_HEADER, _McapSink, _Setup
+from .writer import RECORD_HEADER, McapSink, SinkSetup
 
 _STEP_VALUES = operator.itemgetter(*STEP_NAMES)
 _BATCH_LEVELS = 1000  #: levels framed per batch handed to the sink
@@ -74,7 +74,7 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
     measured_velocity = cfg.observer.tip_velocity == "measured"
     layout = ShapeLayout(result.x) if w_hat is not None else None
     start_ns = time.time_ns()
-    sink = _McapSink(_Setup(
+    sink = McapSink(SinkSetup(
         path=str(path), compression=compression, start_time_ns=start_ns, flush_period_s=0.1,
         config_json=json.dumps(config_dict(cfg)),
         metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
@@ -111,9 +111,9 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
                 batch += RECORD_HEADER.pack(log_time, layout.size, TOPIC_ID["/observer/shape"])
                 batch += layout.pack(w_hat[j])
             if (k + 1) % _BATCH_LEVELS == 0:
-                sink._write_batch(bytes(batch))
+                sink.write_batch(bytes(batch))
                 batch.clear()
-        sink._write_batch(bytes(batch))
+        sink.write_batch(bytes(batch))
         sink.finish("closed")
     except BaseException:
         sink.file.close()

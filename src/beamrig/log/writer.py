@@ -133,7 +133,7 @@ class LogWriter:
 
         ctx = multiprocessing.get_context("spawn")
         self._conn, child_conn = ctx.Pipe(duplex=True)
-        setup = _Setup(path=str(self.path), shm_name=self._shm.name, n_slots=self._n_slots,
+        setup = SinkSetup(path=str(self.path), shm_name=self._shm.name, n_slots=self._n_slots,
                        slot_bytes=slot_bytes, config_json=json.dumps(config_dict(config)),
                        metadata=dict(metadata or {}), start_time_ns=start_wall_ns,
                        flush_period_s=flush_period_s, compression=compression)
@@ -340,14 +340,14 @@ class LogWriter:
 
 
 # ---------------------------------------------------------------- writer process --
-class _Setup:
+class SinkSetup:
     """Everything the writer process needs (pickled across ``spawn``)."""
 
     def __init__(self, **fields: Any) -> None:
         self.__dict__.update(fields)
 
 
-def _writer_main(setup: _Setup, conn: multiprocessing.connection.Connection) -> None:
+def _writer_main(setup: SinkSetup, conn: multiprocessing.connection.Connection) -> None:
     """Entry point of the writer process: own the mcap.Writer until told to close."""
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -356,7 +356,7 @@ def _writer_main(setup: _Setup, conn: multiprocessing.connection.Connection) -> 
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
     try:
-        sink = _McapSink(setup)
+        sink = McapSink(setup)
     except Exception as exc:  # report why the file could not be started, then exit
         conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
         return
@@ -382,10 +382,12 @@ def _writer_main(setup: _Setup, conn: multiprocessing.connection.Connection) -> 
         shm.close()  # the parent unlinks it (or its resource tracker, if it died)
 
 
-class _McapSink:
-    """The writer process's side: slots → ``mcap.Writer``."""
+class McapSink:
+    """Packed records → ``mcap.Writer``: the writer process's side, and the in-process
+    writer of offline logs (:mod:`beamrig.log.offline_log`), so both share one file head,
+    metadata and close record."""
 
-    def __init__(self, setup: _Setup) -> None:
+    def __init__(self, setup: SinkSetup) -> None:
         from mcap.writer import CompressionType, Writer
 
         from .. import __version__
@@ -449,11 +451,11 @@ class _McapSink:
             start = _RING_HEADER + slot * slot_bytes
             batch = bytes(buf[start:start + used])
             words[0] += 1  # free the slot before the slow part
-            self._write_batch(batch)
+            self.write_batch(batch)
             self._note_dropped(dropped)
         return None
 
-    def _write_batch(self, batch: bytes) -> None:
+    def write_batch(self, batch: bytes) -> None:
         add, channels = self.writer.add_message, self.channels
         pos, header, n = 0, RECORD_HEADER.size, len(batch)
         while pos < n:

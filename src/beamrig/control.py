@@ -8,11 +8,49 @@ Paper (22)/(38): with ŵ(1) ≡ W the observer-based law feeds back the same
 signals as the collocated one.  Saturation at ±``force_limit`` and a slew-rate
 limit of ``slew_limit`` per unit time (both model units) protect the stage; the
 returned flags say which limit acted in this cycle.
+
+The arithmetic is one numba kernel, :func:`_passivity_law`, on a small state
+array, so the live loop can call it from inside its fused control kernel
+(:mod:`beamrig.rig.control_step`) and offline code through :class:`PassivityLaw`.
 """
 
 from __future__ import annotations
 
 import math
+
+import numba
+import numpy as np
+
+# entries of the law's state array
+C0, C1, FORCE_LIMIT, MAX_STEP, LAST, FLAGS = range(6)
+LAW_STATE = 6
+SATURATED = 1
+SLEW_LIMITED = 2
+
+
+@numba.njit(cache=True)
+def _passivity_law(state, position, velocity):
+    """U for (ŵ(1), ŵ_t(1)); updates state[LAST] and state[FLAGS]."""
+    u = -state[C0] * position - state[C1] * velocity
+    flags = 0
+    low = state[LAST] - state[MAX_STEP]
+    high = state[LAST] + state[MAX_STEP]
+    if u < low:
+        u = low
+        flags |= SLEW_LIMITED
+    elif u > high:
+        u = high
+        flags |= SLEW_LIMITED
+    limit = state[FORCE_LIMIT]
+    if u > limit:
+        u = limit
+        flags |= SATURATED
+    elif u < -limit:
+        u = -limit
+        flags |= SATURATED
+    state[LAST] = u
+    state[FLAGS] = flags
+    return u
 
 
 class PassivityLaw:
@@ -30,32 +68,28 @@ class PassivityLaw:
         Sample time (model units).
     """
 
-    SATURATED = 1
-    SLEW_LIMITED = 2
+    SATURATED = SATURATED
+    SLEW_LIMITED = SLEW_LIMITED
 
     def __init__(self, c0: float, c1: float, force_limit: float, slew_limit: float = math.inf,
                  dt: float = 1.0) -> None:
-        self.c0, self.c1 = c0, c1
-        self.force_limit = force_limit
-        self.max_step = slew_limit * dt
-        self.last = 0.0
-        self.flags = 0
+        self.state = np.zeros(LAW_STATE)
+        self.state[C0], self.state[C1] = c0, c1
+        self.state[FORCE_LIMIT] = force_limit
+        self.state[MAX_STEP] = slew_limit * dt
+
+    @property
+    def last(self) -> float:
+        return float(self.state[LAST])
+
+    @property
+    def flags(self) -> int:
+        return int(self.state[FLAGS])
 
     def reset(self, last: float = 0.0) -> None:
-        self.last = last
-        self.flags = 0
+        self.state[LAST] = last
+        self.state[FLAGS] = 0
 
     def __call__(self, position: float, velocity: float) -> float:
         """Command for base position and velocity estimates; updates :attr:`flags`."""
-        u = -self.c0 * position - self.c1 * velocity
-        flags = 0
-        low, high = self.last - self.max_step, self.last + self.max_step
-        if u < low or u > high:
-            u = low if u < low else high
-            flags |= self.SLEW_LIMITED
-        if abs(u) > self.force_limit:
-            u = math.copysign(self.force_limit, u)
-            flags |= self.SATURATED
-        self.flags = flags
-        self.last = u
-        return u
+        return float(_passivity_law(self.state, position, velocity))

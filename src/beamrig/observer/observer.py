@@ -153,6 +153,12 @@ class Observer:
         _observer_step(self._grid, self._scalars, w0, phi0, W, wt0)
 
     @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(grid, scalars) of :func:`beamrig.observer.step._observer_step`, for callers that
+        fuse the step into a numba kernel of their own (the live loop's control step)."""
+        return self._grid, self._scalars
+
+    @property
     def primed(self) -> bool:
         """True once the first measurement after a reset has been taken."""
         return self._scalars[PRIMED] != 0.0

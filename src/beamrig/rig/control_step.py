@@ -4,20 +4,46 @@ The live loop (:mod:`beamrig.rig.controller`) and offline replay
 (:mod:`beamrig.log.replay`) both call :class:`ControlStep`, so a replay with the
 logged config recomputes the logged commands bit for bit.  Units are converted
 here through :class:`beamrig.units.Scaling` (the config's ``model.physical``).
+
+The observer step and the law run as one numba call (:func:`_control_step`): after
+the loop has slept, each extra Python-level call costs microseconds on cold caches
+(measured: observer step 0.5 µs hot, 3.9 µs at the median after a 1 ms sleep).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ..config import Config
-from ..control import PassivityLaw
+from ..control import FLAGS, LAST, PassivityLaw, _passivity_law
 from ..model.beam import initial_shape
 from ..observer import Observer
+from ..observer.step import CUR, DT, PREV, _observer_step
 from ..protocol import frames as F
 from ..units import Scaling
+
+POSITION, VELOCITY, FORCE = range(3)  #: entries of the output array
+
+
+@numba.njit(cache=True)
+def _control_step(grid, scalars, law, out, w0, phi0, base, wt0, active):
+    """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``), into ``out``."""
+    _observer_step(grid, scalars, w0, phi0, base, wt0)
+    n = grid.shape[1] - 1
+    position = grid[CUR, n]
+    velocity = (grid[CUR, n] - grid[PREV, n]) / scalars[DT]
+    if active:
+        u = _passivity_law(law, position, velocity)
+    else:
+        u = 0.0
+        law[LAST] = 0.0
+        law[FLAGS] = 0.0
+    out[POSITION] = position
+    out[VELOCITY] = velocity
+    out[FORCE] = u
 
 
 class ControlStep:
@@ -41,19 +67,22 @@ class ControlStep:
         self.flags = 0
         self.energy_every = energy_every  #: V̂ is recomputed every this many calls
         self._calls = 0
+        self._grid, self._scalars = self.observer.arrays
+        self._out = np.zeros(3)
         self._warm_up()
 
     def _warm_up(self) -> None:
-        """JIT-compile the observer step and V̂ now, not in the first cycle."""
-        self.observer.step(0.0, 0.0, 0.0)
-        self.observer.step(0.0, 0.0, 0.0)
+        """JIT-compile (or load) the kernels now, not in the first cycle."""
+        for active in (False, True, True):
+            self(0.0, 0.0, 0.0, math.nan, active)
         _ = self.observer.energy
         self.reset()
 
     def reset(self) -> None:
         self.observer.reset(self.initial)
         self.law.reset()
-        self._calls = 0
+        self.u = self.u_n = self.position = self.velocity = self.v_hat = 0.0
+        self._calls = self.energy_every - 1  # the first call after a reset refreshes V̂
 
     def __call__(self, w0_m: float, phi0_rad: float, base_m: float, wt0_mps: float,
                  active: bool) -> float:
@@ -64,18 +93,14 @@ class ControlStep:
         """
         s = self.scale
         wt0 = s.velocity_from_si(wt0_mps) if wt0_mps == wt0_mps else math.nan
-        obs = self.observer
-        obs.step(s.length_from_si(w0_m), phi0_rad, s.length_from_si(base_m), wt0)
-        self.position, self.velocity = obs.base_position, obs.base_velocity
+        out = self._out
+        _control_step(self._grid, self._scalars, self.law.state, out, s.length_from_si(w0_m),
+                      phi0_rad, s.length_from_si(base_m), wt0, active)
+        self.position, self.velocity, self.u = out[POSITION], out[VELOCITY], out[FORCE]
         self._calls += 1
         if self._calls >= self.energy_every:
             self._calls = 0
-            self.v_hat = obs.energy
-        if active:
-            self.u = self.law(self.position, self.velocity)
-        else:
-            self.u = 0.0
-            self.law.reset()
+            self.v_hat = self.observer.energy
         self.flags = self.law.flags
         u_n = s.force_to_si(self.u)
         if not -F.FORCE_LIMIT_N <= u_n <= F.FORCE_LIMIT_N:  # the wire range; config limits are tighter

@@ -105,3 +105,22 @@ def offline_reference(cfg: Config, rate_hz: float, active: np.ndarray, *,
         return scale.force_from_si(force_n)
 
     return simulate(rig, base="controlled", scheme=PLANT_SCHEME, controller=controller)
+
+
+def replay_commands(cfg: Config, rate_hz: float, commands_n: np.ndarray) -> SimulationResult:
+    """The plant driven open loop by a run's logged commands, as the drive applied them.
+
+    ``commands_n[k-1]`` is cycle k's FORCE_COMMAND (N); it passes through the codec
+    (1 mN) and is applied over step k-1 → k.  With every command delivered in
+    order, this *is* the plant of the lockstep run, whatever the controller did.
+    """
+    steps = len(commands_n) - 1
+    rig = reference_config(cfg, rate_hz, steps)
+    scale = Scaling.from_config(rig)
+    wire = _Wire()
+
+    def controller(plant) -> float:
+        cycle = plant.n + 1
+        return scale.force_from_si(wire.command(float(commands_n[cycle - 1]), cycle))
+
+    return simulate(rig, base="controlled", scheme=PLANT_SCHEME, controller=controller)

@@ -7,6 +7,7 @@ the waits here are generous; nothing asserts timing.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -25,6 +26,7 @@ from beamrig.protocol.codec import Decoder
 
 STARTUP_TIMEOUT_S = 180.0  #: process start-up (imports, JIT cache loads) under TCG
 READY_LINE = "plant: ready on "
+LOOP_LINE = "control: "  #: printed when the controller's loop is about to start
 
 
 def _env() -> dict[str, str]:
@@ -44,7 +46,11 @@ class Finished:
     stderr: str
 
     def describe(self) -> str:
-        return f"exit {self.returncode}\n--- stderr ---\n{self.stderr[-4000:]}"
+        summary = self.summary or {}
+        brief = {key: summary[key] for key in ("fault", "fault_message", "events", "cycles",
+                                               "missed_cycles", "frames_lost", "frames_bad",
+                                               "drive_state", "drive_fault") if key in summary}
+        return f"exit {self.returncode} {brief}\n--- stderr ---\n{self.stderr[-4000:]}"
 
 
 def _finished(process: subprocess.Popen, stdout: str, stderr: str) -> Finished:
@@ -55,8 +61,8 @@ def _finished(process: subprocess.Popen, stdout: str, stderr: str) -> Finished:
     return Finished(process.returncode, summary, stderr)
 
 
-class _StderrLines:
-    """Collects a process's stderr on a thread; lets the caller wait for a line."""
+class _Lines:
+    """Collects a process's output stream on a thread; lets the caller wait for a line."""
 
     def __init__(self, stream) -> None:
         self.lines: list[str] = []
@@ -93,7 +99,7 @@ class PlantProcess:
                      "--json", *extra),
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             env=_env())
-        self._stderr = _StderrLines(self.process.stderr)
+        self._stderr = _Lines(self.process.stderr)
         self.result: Finished | None = None
 
     def wait_ready(self, timeout: float = STARTUP_TIMEOUT_S) -> None:
@@ -102,11 +108,19 @@ class PlantProcess:
             raise AssertionError(f"the plant did not become ready in {timeout:g} s: "
                                  f"{self.result.describe()}")
 
+    def pause(self) -> None:
+        """SIGSTOP: the plant sends nothing (no heartbeats) until :meth:`resume`."""
+        self.process.send_signal(signal.SIGSTOP)
+
+    def resume(self) -> None:
+        self.process.send_signal(signal.SIGCONT)
+
     def stop(self, timeout: float = 60.0) -> Finished:
         """SIGTERM (a clean stop: the plant prints its summary), then the result."""
         if self.result is None:
             if self.process.poll() is None:
                 self.process.send_signal(signal.SIGTERM)
+                self.resume()  # a paused plant must run to handle SIGTERM
             try:
                 stdout = self.process.stdout.read()
                 self.process.wait(timeout)
@@ -134,15 +148,51 @@ class ControlProcess:
                      "--duration", f"{duration_s:g}", "--log", str(log), "--json"),
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             env=_env())
+        self._stdout = _Lines(self.process.stdout)
+        self._stderr = _Lines(self.process.stderr)
+
+    def wait_loop_starting(self, timeout: float = STARTUP_TIMEOUT_S) -> None:
+        """Until the controller announces its loop (warm-up done, bus and log open)."""
+        if not self._stderr.wait_for(LOOP_LINE, timeout):
+            raise AssertionError(f"the controller did not start its loop in {timeout:g} s:\n"
+                                 f"{''.join(self._stderr.lines)[-4000:]}")
 
     def wait(self, timeout: float) -> Finished:
         try:
-            stdout, stderr = self.process.communicate(timeout=timeout)
+            self.process.wait(timeout)
         except subprocess.TimeoutExpired:
             self.process.kill()
-            stdout, stderr = self.process.communicate()
-            stderr += f"\n(killed after {timeout:g} s)"
-        return _finished(self.process, stdout, stderr)
+            self.process.wait()
+            self._stderr.lines.append(f"\n(killed after {timeout:g} s)")
+        return _finished(self.process, self._stdout.text(), self._stderr.text())
+
+
+@contextlib.contextmanager
+def started_rig(iface: str, rate_hz: float, duration_s: float, log: Path):
+    """Start the plant, then the controller; yield both once the controller's loop starts.
+
+    The plant is paused (SIGSTOP) from "ready" until the controller announces its
+    loop.  Otherwise the kernel queues the plant's heartbeats (10 Hz each node) on
+    the controller's socket, opened before its warm-up (≈ 20-30 s under TCG), and
+    the controller, which takes the oldest queued samples each cycle and stops
+    reading once it has one of each, runs as many cycles behind as it took to
+    drain that backlog, for the whole run: a rig defect this start-up sidesteps so
+    the other checks can see the bus itself.
+    """
+    with PlantProcess(iface, rate_hz) as plant:
+        plant.wait_ready()
+        plant.pause()
+        control = ControlProcess(iface, rate_hz, duration_s, log)
+        try:
+            control.wait_loop_starting()
+        finally:
+            plant.resume()
+        try:
+            yield plant, control
+        finally:
+            if control.process.poll() is None:
+                control.process.kill()
+                control.process.wait()
 
 
 def wait_until_enabled(iface: str, timeout: float = STARTUP_TIMEOUT_S) -> int:

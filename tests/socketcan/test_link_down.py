@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from .rig_processes import ControlProcess, PlantProcess, wait_until_enabled
+from .rig_processes import started_rig, wait_until_enabled
 
 pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 
@@ -26,14 +26,12 @@ def _link(iface: str, state: str) -> None:
     subprocess.run(["ip", "link", "set", iface, state], check=True, capture_output=True, timeout=30)
 
 
-@pytest.fixture
-def link_down_run(can_interface, can_admin, tmp_path):
+@pytest.fixture(scope="module")
+def link_down_run(can_interface, can_admin, tmp_path_factory):
     if not can_admin:
         pytest.skip("needs root to take the interface down (ip link set … down)")
-    log = tmp_path / "down.mcap"
-    with PlantProcess(can_interface, RATE_HZ) as plant:
-        plant.wait_ready()
-        control = ControlProcess(can_interface, RATE_HZ, 60.0, log)
+    log = tmp_path_factory.mktemp("link-down") / "down.mcap"
+    with started_rig(can_interface, RATE_HZ, 60.0, log) as (_, control):
         try:
             wait_until_enabled(can_interface)
             time.sleep(RUNNING_BEFORE_DOWN_S)

@@ -2,7 +2,8 @@
 
 Runs the controller in this process against (1) a plant thread on a virtual bus
 and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
-(default 60) at 1 kHz; then sweeps the rate on the virtual bus (5 s each) for the
+(default 60) at 1 kHz, (3) the same with the bench rig's real-time settings
+(SCHED_FIFO 80, a CPU of its own, busy poll; applied only where permitted); then sweeps the rate on the virtual bus (5 s each) for the
 highest one with < 0.1 % missed cycles and no fault.  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
@@ -49,7 +50,11 @@ def _virtual_run(rate_hz: float, seconds: float) -> dict:
             thread.join(5)
 
 
-def _udp_run(seconds: float) -> dict:
+#: the optional real-time settings of the bench rig (reported in the summary's ``realtime``)
+RT_SETS = ["rig.realtime_priority=80", "rig.cpu=1", "rig.busy_poll=true"]
+
+
+def _udp_run(seconds: float, extra: list[str] = ()) -> dict:
     bus = f"udp_multicast:{random.randrange(20000, 60000)}"
     plant = subprocess.Popen([sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config",
                               CONFIG], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
@@ -57,7 +62,7 @@ def _udp_run(seconds: float) -> dict:
         for line in plant.stderr:
             if line.startswith("plant: ready"):
                 break
-        cfg = config.load(CONFIG, ["rig.rate_hz=1000"])
+        cfg = config.load(CONFIG, ["rig.rate_hz=1000", *extra])
         with open_bus(bus) as control_bus:
             return ControllerNode(cfg, control_bus, duration_s=seconds).run()
     finally:
@@ -69,7 +74,9 @@ def run() -> dict[str, float]:
     out: dict[str, float] = {}
     virtual = _virtual_run(1000, SECONDS)
     udp = _udp_run(SECONDS)
-    for name, s in (("virtual", virtual), ("udp", udp)):
+    udp_rt = _udp_run(SECONDS, RT_SETS)  # SCHED_FIFO + own CPU + busy poll, where permitted
+    out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
+    for name, s in (("virtual", virtual), ("udp", udp), ("udp_rt", udp_rt)):
         for key in ("lateness_p50_us", "lateness_p99_us", "lateness_p999_us", "lateness_max_us",
                     "latency_p50_us", "latency_p99_us", "compute_p50_us", "compute_p99_us"):
             out[f"{key}_1khz_{name}"] = s[key]

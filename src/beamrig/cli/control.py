@@ -6,7 +6,8 @@ import argparse
 import sys
 
 from .common import print_json
-from .live import add_live_arguments, log_path, run_in_thread, stop_on_signals, wait_with_status
+from .live import (add_live_arguments, bus_options, log_path, run_in_thread, stop_on_signals,
+                   wait_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -20,13 +21,13 @@ def add_subparser(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print):
+def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None):
     """Open the bus and the log, run the loop with signal handling; return the summary."""
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.controller import ControllerNode, open_controller_log
 
-    with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER)) as bus:
+    with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER), **(bus_options or {})) as bus:
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration)
         log = None
         if log_file is not None:
@@ -53,7 +54,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
 def _status_line(node) -> str:
     st = node.status
     return (f"{st.phase:<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
-            f"late p99 {node.stats.percentile('lateness_us', 99):7.1f} us  "
+            f"late p99 {node.stats.recent_percentile('lateness_us', 99):7.1f} us  "
             f"U {st.u_n:+9.4f} N  V^ {st.v_hat:.3e}  lost {st.frames_lost}")
 
 
@@ -63,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = config.load(args.config, args.set)
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
     summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
-                             log_file=log_path(args.log), announce=announce)
+                             log_file=log_path(args.log), announce=announce,
+                             bus_options=bus_options(args))
     if args.json:
         print_json(summary)
     else:

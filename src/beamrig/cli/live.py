@@ -17,6 +17,10 @@ def add_live_arguments(parser, *, bus_required: bool = True) -> None:
         parser.add_argument("--bus", required=True,
                             help="can0 / vcan0 (SocketCAN), virtual:NAME, udp_multicast[:PORT], "
                                  "or INTERFACE:CHANNEL for any python-can interface")
+        parser.add_argument("--bitrate", type=int, default=None, metavar="BIT/S",
+                            help="bit rate for interfaces that set it (pcan, kvaser, slcan, …); "
+                                 "SocketCAN: set it with ip link (README)")
+        parser.add_argument("--fd", action="store_true", help="open the bus in CAN FD mode")
     parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
                         help=f"config YAML or embedded:NAME (default {DEFAULT_RIG_CONFIG})")
     parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
@@ -25,6 +29,11 @@ def add_live_arguments(parser, *, bus_required: bool = True) -> None:
                         help="loop rate (default: rig.rate_hz of the config)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="run time in seconds (default: until Ctrl-C)")
+
+
+def bus_options(args) -> dict:
+    """open_bus keyword arguments from --bitrate / --fd."""
+    return {"bitrate": args.bitrate, "fd": args.fd}
 
 
 def log_path(spec: str | None) -> Path | None:

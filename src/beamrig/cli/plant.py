@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from .common import print_json
-from .live import add_live_arguments, run_in_thread, stop_on_signals
+from .live import add_live_arguments, bus_options, run_in_thread, stop_on_signals
 
 
 def add_subparser(subparsers) -> None:
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
-    with open_bus(args.bus, filters=filters) as bus:
+    with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
         node = PlantNode(cfg, bus, mode=args.mode, faults=plan, noise=noise, scheme=args.scheme,
                          send_tip_rate=args.tip_rate)
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "

@@ -34,8 +34,16 @@ class CycleStats:
         data = arr[: min(self.count, self.capacity)]
         return data[np.isfinite(data)]
 
-    def percentile(self, name: str, q: float) -> float:
-        data = self._valid(getattr(self, name))
+    def recent_percentile(self, name: str, q: float, window: int = 2000) -> float:
+        """Percentile over the last ``window`` cycles: cheap enough for a status line
+        (a whole 10-minute ring would hold the GIL for milliseconds)."""
+        n = min(self.count, self.capacity, window)
+        if n == 0:
+            return float("nan")
+        end = self.count % self.capacity
+        idx = np.arange(end - n, end) % self.capacity
+        data = getattr(self, name)[idx]
+        data = data[np.isfinite(data)]
         return float(np.percentile(data, q)) if data.size else float("nan")
 
     def summary(self) -> dict[str, float]:

@@ -31,7 +31,7 @@ def link_down_run(can_interface, can_admin, tmp_path_factory):
     if not can_admin:
         pytest.skip("needs root to take the interface down (ip link set … down)")
     log = tmp_path_factory.mktemp("link-down") / "down.mcap"
-    with started_rig(can_interface, RATE_HZ, 60.0, log) as (_, control):
+    with started_rig(can_interface, RATE_HZ, 60.0, log) as (plant, control):
         try:
             wait_until_enabled(can_interface)
             time.sleep(RUNNING_BEFORE_DOWN_S)
@@ -40,11 +40,12 @@ def link_down_run(can_interface, can_admin, tmp_path_factory):
         finally:
             _link(can_interface, "up")
             finished = control.wait(timeout=120)
-    return finished, log
+        drive = plant.stop()
+    return finished, log, drive
 
 
 def test_interface_down_stops_the_loop_with_a_fault(link_down_run):
-    finished, _ = link_down_run
+    finished, _, _ = link_down_run
     assert finished.returncode == 1, finished.describe()
     assert finished.summary is not None, f"no JSON summary: {finished.describe()}"
     assert finished.summary["fault"] is not None
@@ -56,8 +57,16 @@ def test_interface_down_stops_the_loop_with_a_fault(link_down_run):
 def test_interface_down_leaves_a_readable_log(link_down_run):
     from beamrig.log.reader import read_log
 
-    _, log = link_down_run
+    _, log, _ = link_down_run
     contents = read_log(log)
     assert contents.clean
     assert len(contents.steps) > RUNNING_BEFORE_DOWN_S * RATE_HZ
     assert any(e.level == "error" for e in contents.events), [e.name for e in contents.events]
+
+
+def test_the_drive_goes_safe_on_its_own(link_down_run):
+    """Seen from the plant: SYNC and commands stop, its watchdog faults the drive (zero force)."""
+    _, _, drive = link_down_run
+    assert drive.summary is not None, drive.describe()
+    assert drive.summary["drive_state"] == "FAULT"
+    assert drive.summary["drive_fault"] in ("SYNC_TIMEOUT", "COMMAND_TIMEOUT", "HEARTBEAT_LOST")

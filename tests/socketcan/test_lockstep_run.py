@@ -132,14 +132,24 @@ def replayed_plant(lockstep_run):
     return replay_commands(config.load(CONFIG), RATE_HZ, _logged_steps(lockstep_run)["u_n"])
 
 
-def _sample_lags(steps: np.ndarray, plant_tip: np.ndarray) -> np.ndarray:
-    """Per cycle k: the L for which the logged w(0) is the plant's state k-1-L (-1: none)."""
+def _sample_lags(steps: np.ndarray, logged: np.ndarray, plant: np.ndarray) -> np.ndarray:
+    """Per fresh cycle k: the L for which ``logged[k]`` is the plant's ``plant[k-1-L]``.
+
+    -1 where no earlier state matches within half the 1 µm LSB (or the cycle held
+    its samples).  The model length unit is 1 m in this config.
+    """
     lags = np.full(steps.size, -1)
     for k in np.nonzero(steps["tip_status"] == 0)[0]:
-        close = np.abs(plant_tip[:k + 1][::-1] - steps["w0_m"][k]) <= 0.5 * LENGTH_LSB_M * (1 + 1e-6)
+        close = np.abs(plant[:k + 1][::-1] - logged[k]) <= 0.5 * LENGTH_LSB_M * (1 + 1e-6)
         if close.any():
             lags[k] = int(np.argmax(close))
     return lags
+
+
+def _lag_history(steps: np.ndarray, lags: np.ndarray) -> list[tuple[int, int]]:
+    """(cycle, cycles behind) wherever the lag changes, for failure messages."""
+    changes = np.concatenate(([0], np.nonzero(np.diff(lags))[0] + 1))
+    return [(int(steps["cycle"][k]), int(lags[k])) for k in changes[:20]]
 
 
 def test_plant_is_the_offline_plant_under_the_logged_commands(lockstep_run, replayed_plant):
@@ -154,18 +164,21 @@ def test_plant_is_the_offline_plant_under_the_logged_commands(lockstep_run, repl
 
 
 def test_every_sample_is_a_state_of_that_plant(lockstep_run, replayed_plant):
-    """No corrupted or invented measurement: each fresh w(0) is the plant's tip at some
-    earlier step, within half the 1 µm LSB (the frame's quantisation)."""
+    """No corrupted or invented measurement: each fresh w(0) and W is the plant's at some
+    earlier step, within half the 1 µm LSB (the frames' quantisation)."""
     steps = _logged_steps(lockstep_run)
-    lags = _sample_lags(steps, replayed_plant.tip)
     fresh = steps["tip_status"] == 0
     assert fresh.sum() >= 0.9 * steps.size
-    assert (lags[fresh] >= 0).all(), np.nonzero(fresh & (lags < 0))[0][:10] + 1
+    for logged, plant in ((steps["w0_m"], replayed_plant.tip),
+                          (steps["base_w_m"], replayed_plant.base_position)):
+        lags = _sample_lags(steps, logged, plant)
+        assert (lags[fresh] >= 0).all(), np.nonzero(fresh & (lags < 0))[0][:10] + 1
 
 
 #: Seen in every run under QEMU/TCG (see the report on issue 7): once a reply misses
 #: the collect window, ``ControllerNode._collect`` keeps reading the oldest queued
-#: samples, so the loop runs one more cycle behind, for good.
+#: samples and stops at one of each, so the loop (or just one signal, when only
+#: part of a reply was late) runs one more cycle behind, for good.
 STALE_SAMPLES = ("rig defect: after a reply misses the collect window the controller uses the "
                  "previous cycle's samples for the rest of the run (the lag only grows)")
 
@@ -173,10 +186,11 @@ STALE_SAMPLES = ("rig defect: after a reply misses the collect window the contro
 @pytest.mark.xfail(reason=STALE_SAMPLES, strict=False)
 def test_each_cycle_uses_the_samples_of_its_own_sync(lockstep_run, replayed_plant):
     steps = _logged_steps(lockstep_run)
-    lags = _sample_lags(steps, replayed_plant.tip)
-    changes = np.nonzero(np.diff(lags))[0] + 1
-    history = [(int(steps["cycle"][k]), int(lags[k])) for k in changes[:20]]
-    assert (lags[steps["tip_status"] == 0] == 0).all(), f"(cycle, cycles behind) from: {history}"
+    fresh = steps["tip_status"] == 0
+    for name, logged, plant in (("w(0)", steps["w0_m"], replayed_plant.tip),
+                                ("W", steps["base_w_m"], replayed_plant.base_position)):
+        lags = _sample_lags(steps, logged, plant)
+        assert (lags[fresh] == 0).all(), f"{name}: (cycle, cycles behind) {_lag_history(steps, lags)}"
 
 
 @pytest.mark.xfail(reason=STALE_SAMPLES, strict=False)

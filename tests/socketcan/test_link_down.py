@@ -48,7 +48,7 @@ def link_down_run(can_interface, can_admin, tmp_path_factory):
 #: comes next on that socket reports it.  A send usually (SEND_ERROR, handled);
 #: if it is a recv, CanOperationError escapes the node's loop and the process
 #: dies with a traceback: the controller without a fault or summary (seen in one
-#: of five guest runs), the plant without faulting its drive (one of four).
+#: of six guest runs), the plant without faulting its drive (three of four).
 RECV_ERROR_ESCAPES = ("rig defect: an ENETDOWN reported by recv escapes the loop "
                       "(traceback, no fault, no summary)")
 

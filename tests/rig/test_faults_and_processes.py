@@ -184,7 +184,9 @@ def test_controller_killed_mid_run_drive_goes_safe_within_its_timeout():
         thread.join(5)
         plant_bus.shutdown()
     timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 50)
-    assert plant.drive.state == F.DriveState.FAULT and plant.drive.fault == F.FaultCode.COMMAND_TIMEOUT
+    # SYNC and commands stop together; whichever watchdog expires first names the fault
+    assert plant.drive.state == F.DriveState.FAULT
+    assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
     assert plant.drive.force_n == 0.0
     assert reaction < timeout + 0.1, f"drive went safe after {reaction * 1e3:.0f} ms"
 

@@ -45,6 +45,10 @@ from .plant_node import rig_config
 from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
+_TIP, _BASE, _STATUS = 1, 2, 4  #: the frames each cycle waits for
+_ALL_FRAMES = _TIP | _BASE | _STATUS
+_CYCLE_KINDS = (F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS,
+                F.FrameKind.TIP_RATE)
 ENABLE_TIMEOUT_S = 2.0  #: arming + enabling (first samples, armed, ENABLED) must finish in this time
 STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
 #: Step record ``phase`` codes; the law is active only in ``running``.
@@ -183,59 +187,82 @@ class ControllerNode:
         if self.log is not None:
             self.log.frame("tx", msg)
 
+    def _drain(self) -> None:
+        """Take every frame queued before this cycle's SYNC goes out.
+
+        They answer an earlier SYNC (a reply that missed its collect window, or
+        traffic queued while the loop was starting): their values are the newest
+        known, but they do not count for this cycle, so one late reply never
+        leaves the loop a cycle behind for good.
+        """
+        try:
+            while (msg := self.bus.recv(timeout=0.0)) is not None:
+                self._dispatch(msg)
+        except (can.CanError, OSError) as exc:
+            self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
+
     def _collect(self, deadline_ns: int) -> tuple[bool, bool, int]:
-        """Receive until this cycle's frames are in or the collect deadline passes."""
-        got_tip = got_base = got_status = False
+        """Receive this cycle's frames, until all are in or the collect deadline passes."""
+        got = 0
         last_rx = 0
-        until = deadline_ns + self._collect_ns
-        bus, decoder, counters, log = self.bus, self.decoder, self.counters, self.log
-        busy = self.cfg.rig.busy_poll
-        while not (got_tip and got_base and got_status):
-            remaining = until - time.monotonic_ns()
-            if remaining <= 0:
-                break
-            msg = bus.recv(timeout=0.0 if busy else remaining / 1e9)
-            if msg is None:
-                if busy:
-                    continue
-                break
-            if msg.is_error_frame:
-                counters.frames_bad += 1
-                self._event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
-                continue
-            can_id = msg.arbitration_id
-            if can_id not in self._consumed:
-                continue  # our own echo (udp_multicast) or a foreign frame
-            if log is not None:
-                log.frame("rx", msg)
-            kind, values, status = decoder.decode(can_id, msg.data)
-            if status in _USABLE:
-                counters.frames_ok += 1
-            elif kind in (F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS,
-                          F.FrameKind.TIP_RATE):
-                counters.frames_bad += 1
-                continue
-            if kind == F.FrameKind.TIP_SENSOR:
-                self._w0, self._phi0 = values[0], values[1]
-                got_tip = True
-                last_rx = time.monotonic_ns()
-            elif kind == F.FrameKind.BASE_ENCODER:
-                self._base = values[0]
-                got_base = True
-                last_rx = time.monotonic_ns()
-            elif kind == F.FrameKind.TIP_RATE:
-                self._wt0 = values[0]
-            elif kind == F.FrameKind.DRIVE_STATUS:
-                self._drive_state, self._drive_fault = int(values[0]), int(values[1])
-                self._drive_armed = bool(values[4])
-                got_status = True
-            elif kind == F.FrameKind.ESTOP:
-                self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
-            elif kind == F.FrameKind.EMCY and values is not None:
-                fault = F.FaultCode(values[0]) if values[0] in F.FaultCode._value2member_map_ else values[0]
-                self._event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {getattr(fault, 'name', fault)} "
-                            f"({F.Severity(values[1]).name.lower()})")
-        return got_tip and got_base, got_status, last_rx
+        bus = self.bus
+        try:
+            until = deadline_ns + self._collect_ns
+            busy = self.cfg.rig.busy_poll
+            while got != _ALL_FRAMES:
+                remaining = until - time.monotonic_ns()
+                if remaining <= 0:
+                    break
+                msg = bus.recv(timeout=0.0 if busy else remaining / 1e9)
+                if msg is None:
+                    if busy:
+                        continue
+                    break
+                new = self._dispatch(msg)
+                if new & (_TIP | _BASE):
+                    last_rx = time.monotonic_ns()
+                got |= new
+        except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: the interface went down
+            self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
+        return got & (_TIP | _BASE) == _TIP | _BASE, bool(got & _STATUS), last_rx
+
+    def _dispatch(self, msg: can.Message) -> int:
+        """Decode one frame and take its values; return which cycle frames it was."""
+        counters = self.counters
+        if msg.is_error_frame:
+            counters.frames_bad += 1
+            self._event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
+            return 0
+        can_id = msg.arbitration_id
+        if can_id not in self._consumed:
+            return 0  # our own echo (udp_multicast) or a foreign frame
+        if self.log is not None:
+            self.log.frame("rx", msg)
+        kind, values, status = self.decoder.decode(can_id, msg.data)
+        if status in _USABLE:
+            counters.frames_ok += 1
+        elif kind in _CYCLE_KINDS:
+            counters.frames_bad += 1
+            return 0
+        if kind == F.FrameKind.TIP_SENSOR:
+            self._w0, self._phi0 = values[0], values[1]
+            return _TIP
+        if kind == F.FrameKind.BASE_ENCODER:
+            self._base = values[0]
+            return _BASE
+        if kind == F.FrameKind.DRIVE_STATUS:
+            self._drive_state, self._drive_fault = int(values[0]), int(values[1])
+            self._drive_armed = bool(values[4])
+            return _STATUS
+        if kind == F.FrameKind.TIP_RATE:
+            self._wt0 = values[0]
+        elif kind == F.FrameKind.ESTOP:
+            self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
+        elif kind == F.FrameKind.EMCY and values is not None:
+            fault = F.FaultCode(values[0]) if values[0] in F.FaultCode._value2member_map_ else values[0]
+            self._event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {getattr(fault, 'name', fault)} "
+                        f"({F.Severity(values[1]).name.lower()})")
+        return 0
 
     # ------------------------------------------------------------------ the loop
 
@@ -263,6 +290,7 @@ class ControllerNode:
         while True:
             deadline, late_ns = self.timer.wait()
             cycle += 1
+            self._drain()
             self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
             if cycle % heartbeat_every == 1:
                 self._send(heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))

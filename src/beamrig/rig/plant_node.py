@@ -69,12 +69,25 @@ def _drop_none_model(data: dict) -> dict:
     return data
 
 
+def _warm_up_codecs() -> None:
+    """Run every encode/decode path once, so the first reply to SYNC is not late."""
+    me, controller, decoder = Encoder(F.Node.DRIVE), Encoder(F.Node.CONTROLLER), Decoder()
+    Encoder(F.Node.TIP_SENSOR).encode_tip_sensor(0.0, 0.0)
+    me.encode_base_encoder(0.0, 0.0)
+    me.encode_drive_status(0, 0, 0.0)
+    for can_id, data in ((F.SYNC.can_id, controller.encode_sync(1, 1000)),
+                         (F.FORCE_COMMAND.can_id, controller.encode_force_command(0.0, 1)),
+                         (F.DRIVE_CONTROL.can_id, controller.encode_drive_control(F.DriveRequest.ENABLE))):
+        decoder.decode(can_id, data)
+
+
 @dataclasses.dataclass
 class PlantStats:
     cycles: int = 0
     commands_ok: int = 0
     commands_bad: int = 0
     steps_skipped: int = 0  #: realtime mode: model steps the node's clock skipped
+    bus_errors: int = 0  #: failed sends and receives (e.g. the interface went down)
 
 
 class PlantNode:
@@ -106,6 +119,7 @@ class PlantNode:
         self.scale = Scaling.from_config(self.cfg)
         self.period_s = 1.0 / self.cfg.rig.rate_hz
         make_plant(self.cfg, base="controlled", scheme=scheme).step(0.0)  # JIT before serving
+        _warm_up_codecs()
         self.plant = make_plant(self.cfg, base="controlled", scheme=scheme)
         self.drive = DriveStateMachine()
         self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)
@@ -131,8 +145,13 @@ class PlantNode:
     def _send(self, can_id: int, data: bytes) -> None:
         try:
             self.sender.send(frame_message(can_id, data))
-        except can.CanError:
-            pass  # a full bus drops the frame; the receivers' E2E checks see the gap
+        except (can.CanError, OSError) as exc:  # a full or downed bus drops the frame;
+            self._bus_error(exc)                  # the receivers' E2E checks see the gap
+
+    def _bus_error(self, exc: Exception) -> None:
+        self.stats.bus_errors += 1
+        if self.stats.bus_errors == 1 or self.stats.bus_errors % 1000 == 0:
+            self.events.append(f"bus error ({self.stats.bus_errors}): {exc}")
 
     def _heartbeats(self, now: float) -> None:
         if now < self._next_heartbeat_s:
@@ -265,7 +284,12 @@ class PlantNode:
                 if t_end is not None and now >= t_end:
                     break
                 self._heartbeats(now)
-                msg = self.bus.recv(timeout=poll_s)
+                try:
+                    msg = self.bus.recv(timeout=poll_s)
+                except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: keep serving; the
+                    self._bus_error(exc)                # watchdog makes the drive safe
+                    msg = None
+                    time.sleep(poll_s)
                 now = time.monotonic()
                 if msg is not None:
                     self._handle(msg, now)

@@ -6,6 +6,7 @@ import datetime
 import importlib.metadata
 import platform
 import socket
+import os
 import subprocess
 import sys
 from collections.abc import Mapping
@@ -40,8 +41,11 @@ def _git_revision() -> str:
     """``git describe`` of the source tree beamrig runs from, or "" outside a checkout."""
     here = Path(__file__).resolve().parent
     try:
+        # GIT_OPTIONAL_LOCKS=0: --dirty must not rewrite .git/index under a user's
+        # concurrent git command (or from a VM sharing the tree)
         out = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=12"],
-                             cwd=here, capture_output=True, text=True, timeout=5, check=True)
+                             cwd=here, capture_output=True, text=True, timeout=5, check=True,
+                             env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"})
     except (OSError, subprocess.SubprocessError):
         return ""
     return out.stdout.strip()

@@ -44,16 +44,6 @@ def link_down_run(can_interface, can_admin, tmp_path_factory):
     return finished, log, drive
 
 
-#: The kernel flags every socket on the interface with ENETDOWN; whichever call
-#: comes next on that socket reports it.  A send usually (SEND_ERROR, handled);
-#: if it is a recv, CanOperationError escapes the node's loop and the process
-#: dies with a traceback: the controller without a fault or summary (seen in one
-#: of six guest runs), the plant without faulting its drive (three of four).
-RECV_ERROR_ESCAPES = ("rig defect: an ENETDOWN reported by recv escapes the loop "
-                      "(traceback, no fault, no summary)")
-
-
-@pytest.mark.xfail(reason=RECV_ERROR_ESCAPES, strict=False)
 def test_interface_down_stops_the_loop_with_a_fault(link_down_run):
     from beamrig.log.reader import read_log
 
@@ -78,7 +68,6 @@ def test_interface_down_leaves_a_readable_log(link_down_run):
     assert "ENABLED" in [e.name for e in contents.events]
 
 
-@pytest.mark.xfail(reason=RECV_ERROR_ESCAPES, strict=False)
 def test_the_drive_goes_safe_on_its_own(link_down_run):
     """Seen from the plant: SYNC and commands stop, its watchdog faults the drive (zero force)."""
     _, _, drive = link_down_run

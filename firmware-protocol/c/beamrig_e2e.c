@@ -45,6 +45,12 @@ void beamrig_e2e_protect(struct beamrig_e2e_sender *sender, uint8_t frame[8])
     sender->counter = (uint8_t)((counter + 1u) & 0x0Fu);
 }
 
+void beamrig_e2e_protect_reply(struct beamrig_e2e_sender *sender, uint8_t frame[8], uint32_t cycle)
+{
+    sender->counter = (uint8_t)(cycle & 0x0Fu);
+    beamrig_e2e_protect(sender, frame);
+}
+
 enum beamrig_frame_status beamrig_e2e_check(struct beamrig_e2e_receiver *receiver,
                                             const uint8_t *frame, size_t length)
 {

@@ -7,7 +7,8 @@
  *
  *   byte 0        CRC-8H2F (poly 0x2F, init 0xFF, final XOR 0xFF) over bytes 1..7,
  *                 then over the data ID (not sent)
- *   byte 1 [3:0]  alive counter 0..15, +1 per frame sent
+ *   byte 1 [3:0]  alive counter 0..15, +1 per frame sent; in a reply to SYNC
+ *                 (TIP_SENSOR, TIP_RATE, BASE_ENCODER, DRIVE_STATUS) the SYNC cycle mod 16
  *   byte 1 [7:4]  frame flags
  *
  * Data ID of frame stream `index` at counter `c`: 16 * index + c (all distinct).
@@ -70,6 +71,9 @@ void beamrig_e2e_receiver_init(struct beamrig_e2e_receiver *receiver, uint8_t in
 
 /* Write the counter into byte 1 (flags kept) and the CRC into byte 0; advance the counter. */
 void beamrig_e2e_protect(struct beamrig_e2e_sender *sender, uint8_t frame[8]);
+
+/* The same for a frame answering SYNC `cycle`: its counter is cycle mod 16 (PROTOCOL.md). */
+void beamrig_e2e_protect_reply(struct beamrig_e2e_sender *sender, uint8_t frame[8], uint32_t cycle);
 
 /* Classify one received frame of `length` bytes and advance the receiver state. */
 enum beamrig_frame_status beamrig_e2e_check(struct beamrig_e2e_receiver *receiver,

@@ -126,8 +126,13 @@ class Encoder:
 
     # -- cyclic, protected -------------------------------------------------------
 
-    def encode_tip_sensor(self, displacement_m: float, rotation_rad: float) -> bytes:
-        """TIP_SENSOR from w(0) [m] and φ(0) [rad]; both saturate (flagged)."""
+    def encode_tip_sensor(self, displacement_m: float, rotation_rad: float,
+                          cycle: int | None = None) -> bytes:
+        """TIP_SENSOR from w(0) [m] and φ(0) [rad]; both saturate (flagged).
+
+        ``cycle``: the SYNC cycle this sample answers; its low 4 bits become the alive
+        counter (PROTOCOL.md §3), so the controller knows which SYNC a sample belongs to.
+        """
         flags = 0
         if not -_L_LIMIT <= displacement_m <= _L_LIMIT:
             displacement_m = _saturate(displacement_m, _L_LIMIT, "tip_displacement")
@@ -138,23 +143,25 @@ class Encoder:
         w = round(displacement_m / _L_SCALE)
         phi = round(rotation_rad / _A_SCALE)
         protector = self._tip
-        counter = protector.next_counter()
+        counter = protector.next_counter(cycle)
         body = _TWO_INT24.pack(counter | flags, w & 0xFFFF, w >> 16, phi & 0xFFFF, phi >> 16)
         return protector.seal(body, counter)
 
-    def encode_tip_rate(self, velocity_mps: float) -> bytes:
-        """TIP_RATE from w_t(0) [m/s]; saturates (flagged)."""
+    def encode_tip_rate(self, velocity_mps: float, cycle: int | None = None) -> bytes:
+        """TIP_RATE from w_t(0) [m/s]; saturates (flagged); ``cycle`` as for TIP_SENSOR."""
         flags = 0
         if not -_V_LIMIT <= velocity_mps <= _V_LIMIT:
             velocity_mps = _saturate(velocity_mps, _V_LIMIT, "tip_velocity")
             flags |= _FLAG_A
         v = round(velocity_mps / _V_SCALE)
         protector = self._rate
-        counter = protector.next_counter()
+        counter = protector.next_counter(cycle)
         return protector.seal(_ONE_INT24.pack(counter | flags, v & 0xFFFF, v >> 16), counter)
 
-    def encode_base_encoder(self, position_m: float, velocity_mps: float) -> bytes:
-        """BASE_ENCODER from W [m] and W_t [m/s]; both saturate (flagged)."""
+    def encode_base_encoder(self, position_m: float, velocity_mps: float,
+                            cycle: int | None = None) -> bytes:
+        """BASE_ENCODER from W [m] and W_t [m/s]; both saturate (flagged); ``cycle`` as for
+        TIP_SENSOR."""
         flags = 0
         if not -_L_LIMIT <= position_m <= _L_LIMIT:
             position_m = _saturate(position_m, _L_LIMIT, "base_position")
@@ -165,7 +172,7 @@ class Encoder:
         w = round(position_m / _L_SCALE)
         v = round(velocity_mps / _V_SCALE)
         protector = self._base
-        counter = protector.next_counter()
+        counter = protector.next_counter(cycle)
         body = _TWO_INT24.pack(counter | flags, w & 0xFFFF, w >> 16, v & 0xFFFF, v >> 16)
         return protector.seal(body, counter)
 
@@ -182,14 +189,16 @@ class Encoder:
                               counter)
 
     def encode_drive_status(self, state: int, fault: int, applied_force_n: float, *,
-                            limited: bool = False, armed: bool = False) -> bytes:
-        """DRIVE_STATUS; unknown state/fault or ``|applied_force_n|`` > limit raise."""
+                            limited: bool = False, armed: bool = False,
+                            cycle: int | None = None) -> bytes:
+        """DRIVE_STATUS; unknown state/fault or ``|applied_force_n|`` > limit raise;
+        ``cycle`` as for TIP_SENSOR."""
         if not -_F_LIMIT <= applied_force_n <= _F_LIMIT:
             raise ProtocolError(f"applied_force: {applied_force_n!r} N outside ±{_F_LIMIT:g} N")
         state = _member(_DRIVE_STATES, state, "state")
         fault = _member(_FAULTS, fault, "fault")
         protector = self._status
-        counter = protector.next_counter()
+        counter = protector.next_counter(cycle)
         flags = (_FLAG_A if limited else 0) | (_FLAG_B if armed else 0)
         body = _STATUS.pack(counter | flags, state, fault, round(applied_force_n / _F_SCALE))
         return protector.seal(body, counter)

@@ -197,8 +197,10 @@ class E2EProtector:
         self.data_ids = data_ids
         self.counter = 0  #: counter of the next frame
 
-    def next_counter(self) -> int:
-        counter = self.counter
+    def next_counter(self, cycle: int | None = None) -> int:
+        """The counter for the next frame: +1 per frame, or ``cycle`` mod 16 for a frame
+        that answers SYNC ``cycle`` (+1 per SYNC answered: still a valid alive counter)."""
+        counter = self.counter if cycle is None else cycle & 0x0F
         self.counter = (counter + 1) & 0x0F
         return counter
 

@@ -119,6 +119,10 @@ class ControllerNode:
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
+        self._tip_checker = self.decoder.checkers[F.FrameKind.TIP_SENSOR]
+        self._base_checker = self.decoder.checkers[F.FrameKind.BASE_ENCODER]
+        self._status_checker = self.decoder.checkers[F.FrameKind.DRIVE_STATUS]
+        self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
         self._enable_timeout_cycles = round(ENABLE_TIMEOUT_S * self.rate_hz)
@@ -192,8 +196,8 @@ class ControllerNode:
 
         They answer an earlier SYNC (a reply that missed its collect window, or
         traffic queued while the loop was starting): their values are the newest
-        known, but they do not count for this cycle, so one late reply never
-        leaves the loop a cycle behind for good.
+        known, and reading them now keeps the queue short.  Whether a reply counts
+        for a cycle is decided by its alive counter (:meth:`_dispatch`).
         """
         try:
             while (msg := self.bus.recv(timeout=0.0)) is not None:
@@ -244,16 +248,18 @@ class ControllerNode:
         elif kind in _CYCLE_KINDS:
             counters.frames_bad += 1
             return 0
+        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4): a late reply
+        # to an earlier SYNC updates the values but does not complete this cycle.
         if kind == F.FrameKind.TIP_SENSOR:
             self._w0, self._phi0 = values[0], values[1]
-            return _TIP
+            return _TIP if self._tip_checker.last == self._cycle & 0xF else 0
         if kind == F.FrameKind.BASE_ENCODER:
             self._base = values[0]
-            return _BASE
+            return _BASE if self._base_checker.last == self._cycle & 0xF else 0
         if kind == F.FrameKind.DRIVE_STATUS:
             self._drive_state, self._drive_fault = int(values[0]), int(values[1])
             self._drive_armed = bool(values[4])
-            return _STATUS
+            return _STATUS if self._status_checker.last == self._cycle & 0xF else 0
         if kind == F.FrameKind.TIP_RATE:
             self._wt0 = values[0]
         elif kind == F.FrameKind.ESTOP:
@@ -290,7 +296,8 @@ class ControllerNode:
         while True:
             deadline, late_ns = self.timer.wait()
             cycle += 1
-            self._drain()
+            self._drain()  # before SYNC: whatever is queued answers an earlier one
+            self._cycle = cycle
             self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
             if cycle % heartbeat_every == 1:
                 self._send(heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))

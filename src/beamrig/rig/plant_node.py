@@ -177,7 +177,7 @@ class PlantNode:
                        self.drive_encoder.encode_emcy(fault, severity, detail, at_cycle))
         self.drive.events.clear()
 
-    def _sample(self) -> None:
+    def _sample(self, cycle: int) -> None:
         """Send TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS for the current model state."""
         s = self.scale
         with self._lock:
@@ -193,14 +193,15 @@ class PlantNode:
             phi0 += sp * dp
             base += sb * db / s.length_m
         self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(
-            s.length_to_si(w0), phi0))
+            s.length_to_si(w0), phi0, cycle))
         if self.send_tip_rate:
-            self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(s.velocity_to_si(wt0)))
+            self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(
+                s.velocity_to_si(wt0), cycle))
         self._send(F.BASE_ENCODER.can_id, self.drive_encoder.encode_base_encoder(
-            s.length_to_si(base), s.velocity_to_si(base_v)))
+            s.length_to_si(base), s.velocity_to_si(base_v), cycle))
         state, fault, force, limited, armed = self.drive.status_values()
         self._send(F.DRIVE_STATUS.can_id, self.drive_encoder.encode_drive_status(
-            state, fault, force, limited=limited, armed=armed))
+            state, fault, force, limited=limited, armed=armed, cycle=cycle))
 
     def _advance(self) -> None:
         force = self.scale.force_from_si(self.drive.force_n)
@@ -251,7 +252,7 @@ class PlantNode:
                 self._synced = True
             drive.on_sync(now, cycle, period_us)
             self._supervise(now)
-            self._sample()
+            self._sample(cycle)
         elif kind == F.FrameKind.FORCE_COMMAND:
             drive.on_command(now, status, values[0] if values is not None else 0.0)
             if status in _USABLE:

@@ -184,6 +184,28 @@ def test_each_cycle_uses_the_samples_of_its_own_sync(lockstep_run, replayed_plan
         assert (lags[fresh] == 0).all(), f"{name}: (cycle, cycles behind) {_lag_history(steps, lags)}"
 
 
+def _skip_unless_every_cycle_was_fresh(lockstep_run) -> None:
+    """The ideal offline loop has a fresh sample every cycle.  When a reply missed its
+    collect window (under QEMU/TCG a few per run), the loop held the previous sample
+    for that cycle and the ideal comparison does not apply; the run is then covered
+    exactly by three tests together: every fresh sample is the plant's state of that
+    SYNC (``test_each_cycle_uses_the_samples_of_its_own_sync``), the commands are
+    ControlStep's on the logged samples (replay), and the plant is the offline plant
+    under the logged commands."""
+    from beamrig.rig.controller import PHASES
+
+    steps = _logged_steps(lockstep_run)
+    # U uses only the last two W samples (ŵ(1) ≡ W, ŵ_t(1) a backward difference), so a
+    # miss matters only in a running cycle or the one before it (the guest's first
+    # reply is always slow, but it falls in the arming phase)
+    running = steps["phase"] == PHASES["running"]
+    matters = running | np.append(running[1:], False)
+    missed = int(((steps["tip_status"] != 0) & matters).sum())
+    if missed:
+        pytest.skip(f"{missed} running cycles missed their collect window "
+                    "(slow guest); the ideal loop has none")
+
+
 def test_run_is_the_offline_simulation_through_the_codec(lockstep_run, replayed_plant):
     """Lockstep + the wire's quantisation reproduced offline → the same trajectory.
 
@@ -192,6 +214,7 @@ def test_run_is_the_offline_simulation_through_the_codec(lockstep_run, replayed_
     differ: the plant's tip within 1 nm at every step (10⁻³ LSB) and the final
     norm to 10⁻⁹.  Checked on udp_multicast on the host: identical to the bit.
     """
+    _skip_unless_every_cycle_was_fresh(lockstep_run)
     reference = _closed_loop_reference(_logged_steps(lockstep_run), through_codec=True)
     assert np.max(np.abs(replayed_plant.tip - reference.tip)) <= 1e-9
     plant = _summary(lockstep_run.plant)
@@ -210,6 +233,7 @@ def test_run_matches_the_unquantised_simulation(lockstep_run, replayed_plant):
     few-% change of the norm moves it by several periods (seen in the guest:
     8.54 s against 8.42 s).
     """
+    _skip_unless_every_cycle_was_fresh(lockstep_run)
     reference = _closed_loop_reference(_logged_steps(lockstep_run), through_codec=False)
     amplitude = np.max(np.abs(reference.tip))
     assert np.max(np.abs(replayed_plant.tip - reference.tip)) <= 0.01 * amplitude

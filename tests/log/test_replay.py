@@ -24,7 +24,8 @@ from beamrig.log.replay import FIXED_KEYS, config_tree, loop_rate, replay, what_
 from beamrig.log.writer import LogWriter
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import ControllerNode, open_controller_log
-from beamrig.rig.plant_node import PlantNode, rig_config
+from beamrig.rig.loop_config import rig_config
+from beamrig.rig.plant_node import PlantNode
 from tests.conftest import CONFIGS
 
 RATE_HZ = 200

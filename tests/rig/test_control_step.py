@@ -9,7 +9,7 @@ from beamrig.control import PassivityLaw
 from beamrig.model.beam import initial_shape
 from beamrig.observer import Observer
 from beamrig.rig.control_step import ControlStep
-from beamrig.rig.plant_node import rig_config
+from beamrig.rig.loop_config import rig_config
 from tests.conftest import CONFIGS
 
 

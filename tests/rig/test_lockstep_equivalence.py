@@ -15,7 +15,7 @@ from beamrig.log.reader import read_log
 from beamrig.model.energy_scheme import EnergyScheme
 from beamrig.rig.control_step import ControlStep
 from beamrig.rig.controller import open_controller_log
-from beamrig.rig.plant_node import rig_config
+from beamrig.rig.loop_config import rig_config
 from tests.rig.live import rig_cfg, run_pair
 
 #: |U_rig − U_offline| bound (N) against the *unquantised* offline run.  Per cycle

@@ -27,7 +27,7 @@ from beamrig.model.simulation import SimulationResult, simulate
 from beamrig.protocol import frames as F
 from beamrig.protocol.codec import Decoder, Encoder
 from beamrig.rig.control_step import ControlStep
-from beamrig.rig.plant_node import rig_config
+from beamrig.rig.loop_config import rig_config
 from beamrig.units import Scaling
 
 #: The simulated plant's default discretisation (``beamrig plant --scheme``).

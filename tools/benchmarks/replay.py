@@ -28,7 +28,7 @@ from beamrig.model.energy_scheme import EnergyScheme
 from beamrig.protocol import frames as F
 from beamrig.protocol.codec import Decoder, Encoder
 from beamrig.rig.control_step import ControlStep
-from beamrig.rig.plant_node import rig_config
+from beamrig.rig.loop_config import rig_config
 
 TARGETS = {
     "replay_speed_x": (">=", 200.0),

@@ -16,7 +16,6 @@ import random
 import subprocess
 import sys
 import threading
-import time
 
 from beamrig import config
 from beamrig.protocol import frames as F

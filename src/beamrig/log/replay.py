@@ -268,7 +268,7 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
         An override is invalid or changes a key a replay cannot change.
     """
     from ..rig.control_step import ControlStep
-    from ..rig.plant_node import rig_config
+    from ..rig.loop_config import rig_config
 
     if isinstance(log, LogContents):
         contents, read_s = log, 0.0

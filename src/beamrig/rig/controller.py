@@ -41,7 +41,7 @@ from ..protocol.e2e import FrameStatus
 from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
-from .plant_node import rig_config
+from .loop_config import rig_config
 from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)

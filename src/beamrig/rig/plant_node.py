@@ -37,36 +37,10 @@ from ..protocol.drive import DriveStateMachine
 from ..protocol.e2e import FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
+from .loop_config import rig_config
 from .scheduler import PeriodicTimer
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
-
-
-def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
-    """The config with ``time.dt`` set to one loop period in model units (and validated)."""
-    from ..config import from_dict
-    from ..errors import ConfigError
-
-    rate = rate_hz or cfg.rig.rate_hz
-    dt = Scaling.from_config(cfg).time_from_si(1.0 / rate)
-    data = cfg.to_dict()
-    data["time"]["dt"] = dt
-    data["time"]["duration"] = max(cfg.time.duration, dt)
-    data["rig"]["rate_hz"] = rate
-    if data["model"]["physical"] is not None:
-        data["model"]["eps"] = data["model"]["base_mass"] = None
-    try:
-        return from_dict(_drop_none_model(data))
-    except ConfigError as exc:
-        if str(exc).startswith("time.dt"):  # the loop period is the rig's time step
-            raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
-                              f"{exc}; raise the rate or coarsen grid.dx") from None
-        raise
-
-
-def _drop_none_model(data: dict) -> dict:
-    data["model"] = {k: v for k, v in data["model"].items() if v is not None}
-    return data
 
 
 def _warm_up_codecs() -> None:

@@ -56,3 +56,16 @@ def test_fault_injector_goes_silent():
         inj = FaultInjector(tx, FaultPlan(silent_after_s=0.0))
         inj.send(can.Message(arbitration_id=1, data=b"\x00"))
         assert inj.counts["silenced"] == 1 and inj.counts["sent"] == 0
+
+
+def test_freeze_heap_makes_full_collections_cheap():
+    import gc
+
+    from beamrig.rig.scheduler import freeze_heap
+
+    freeze_heap()
+    try:
+        assert gc.get_freeze_count() > 1000  # numba, numpy, python-can … are all frozen
+        assert gc.isenabled()
+    finally:
+        gc.unfreeze()

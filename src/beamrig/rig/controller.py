@@ -42,7 +42,7 @@ from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .loop_config import rig_config
-from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime, freeze_heap
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
 _TIP, _BASE, _STATUS = 1, 2, 4  #: the frames each cycle waits for
@@ -275,6 +275,7 @@ class ControllerNode:
     def run(self) -> dict:
         """Run until the duration ends, :meth:`stop` is called or a fault; return the summary."""
         rt = self.cfg.rig
+        freeze_heap()
         self.realtime_report = apply_realtime(RealtimeRequest(
             priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
         self._t0_ns = self.timer.start()

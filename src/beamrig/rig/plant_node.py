@@ -38,7 +38,7 @@ from ..protocol.e2e import FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
 from .loop_config import rig_config
-from .scheduler import PeriodicTimer
+from .scheduler import PeriodicTimer, freeze_heap
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
 
@@ -246,6 +246,7 @@ class PlantNode:
 
     def run(self, duration_s: float | None = None) -> PlantStats:
         """Serve the bus until stopped, ``duration_s`` elapsed or the bus fails."""
+        freeze_heap()  # no multi-ms garbage-collector pauses while serving the bus
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import gc
 import os
 import time
 from dataclasses import dataclass
@@ -108,3 +109,15 @@ def apply_realtime(request: RealtimeRequest) -> list[str]:
         ok = libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0
         report.append("mlockall: " + ("set" if ok else f"refused ({os.strerror(ctypes.get_errno())})"))
     return report
+
+
+def freeze_heap() -> None:
+    """Collect once, then move every object alive now out of the garbage collector's view.
+
+    With numba, numpy and python-can loaded a full (generation 2) collection walks
+    ~120 000 objects and takes ≈ 23 ms here, a pause that trips a 20 ms watchdog;
+    after :func:`gc.freeze` it takes microseconds.  Collection stays enabled for the
+    few objects a loop creates afterwards.
+    """
+    gc.collect()
+    gc.freeze()

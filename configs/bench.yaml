@@ -39,4 +39,5 @@ rig:
   realtime_priority: 80 # SCHED_FIFO for the loop thread (needs root or CAP_SYS_NICE)
   cpu: 1                # pin the loop to a core of its own (isolcpus=1 on the kernel line helps)
   lock_memory: true     # mlockall: no page faults in the loop
-  busy_poll: true       # poll the bus during the collect window (the core is ours anyway)
+  busy_poll: false      # true polls the bus while collecting; with SCHED_FIFO it can hit the
+                        # kernel's RT throttling (sched_rt_runtime_us) unless that is lifted

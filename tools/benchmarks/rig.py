@@ -3,7 +3,8 @@
 Runs the controller in this process against (1) a plant thread on a virtual bus
 and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
 (default 60) at 1 kHz, (3) the same with the bench rig's real-time settings
-(SCHED_FIFO 80, a CPU of its own, busy poll; applied only where permitted); then sweeps the rate on the virtual bus (5 s each) for the
+(SCHED_FIFO 80 and a CPU of its own; applied only where permitted — no busy poll:
+a FIFO thread that polls trips the kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
 highest one with < 0.1 % missed cycles and no fault.  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
@@ -25,7 +26,7 @@ from beamrig.rig.plant_node import PlantNode
 
 SECONDS = float(os.environ.get("BEAMRIG_BENCH_SECONDS", "60"))
 CONFIG = "embedded:paper-observer"
-SWEEP_HZ = (1000, 1500, 2000, 2500, 3000, 4000, 5000)
+SWEEP_HZ = (250, 500, 1000, 1500, 2000, 2500, 3000, 4000, 5000)
 
 TARGETS = {
     "loop_compute_p99_us": ("<=", 20.0),
@@ -50,7 +51,7 @@ def _virtual_run(rate_hz: float, seconds: float) -> dict:
 
 
 #: the optional real-time settings of the bench rig (reported in the summary's ``realtime``)
-RT_SETS = ["rig.realtime_priority=80", "rig.cpu=1", "rig.busy_poll=true"]
+RT_SETS = ["rig.realtime_priority=80", "rig.cpu=1"]
 
 
 def _udp_run(seconds: float, extra: list[str] = ()) -> dict:
@@ -73,7 +74,7 @@ def run() -> dict[str, float]:
     out: dict[str, float] = {}
     virtual = _virtual_run(1000, SECONDS)
     udp = _udp_run(SECONDS)
-    udp_rt = _udp_run(SECONDS, RT_SETS)  # SCHED_FIFO + own CPU + busy poll, where permitted
+    udp_rt = _udp_run(SECONDS, RT_SETS)  # SCHED_FIFO + own CPU, where permitted
     out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
     for name, s in (("virtual", virtual), ("udp", udp), ("udp_rt", udp_rt)):
         for key in ("lateness_p50_us", "lateness_p99_us", "lateness_p999_us", "lateness_max_us",

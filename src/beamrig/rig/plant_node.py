@@ -122,6 +122,14 @@ class PlantNode:
         except (can.CanError, OSError) as exc:  # a full or downed bus drops the frame;
             self._bus_error(exc)                  # the receivers' E2E checks see the gap
 
+    def _receive(self, timeout: float) -> can.Message | None:
+        try:
+            return self.bus.recv(timeout=timeout)
+        except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: keep serving; the
+            self._bus_error(exc)                # watchdog makes the drive safe
+            time.sleep(max(timeout, 0.001))
+            return None
+
     def _bus_error(self, exc: Exception) -> None:
         self.stats.bus_errors += 1
         if self.stats.bus_errors == 1 or self.stats.bus_errors % 1000 == 0:
@@ -138,6 +146,9 @@ class PlantNode:
     def _supervise(self, now: float) -> None:
         """Drive timeouts and the stage's travel limit, on the node's own clock."""
         self.drive.poll(now)
+        self._check_travel()
+
+    def _check_travel(self) -> None:
         if abs(self.scale.length_to_si(self.plant.base_position)) > self.travel_limit_m:
             self.drive.raise_fault(F.FaultCode.TRAVEL_LIMIT)
         if self.drive.events:
@@ -225,7 +236,7 @@ class PlantNode:
                     self._advance()
                 self._synced = True
             drive.on_sync(now, cycle, period_us)
-            self._supervise(now)
+            self._check_travel()  # the watchdogs run after the queue is drained (run())
             self._sample(cycle)
         elif kind == F.FrameKind.FORCE_COMMAND:
             drive.on_command(now, status, values[0] if values is not None else 0.0)
@@ -260,15 +271,14 @@ class PlantNode:
                 if t_end is not None and now >= t_end:
                     break
                 self._heartbeats(now)
-                try:
-                    msg = self.bus.recv(timeout=poll_s)
-                except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: keep serving; the
-                    self._bus_error(exc)                # watchdog makes the drive safe
-                    msg = None
-                    time.sleep(poll_s)
+                msg = self._receive(poll_s)
+                # Handle everything queued before judging the peer: a stall of this
+                # process (it is a simulation on a general-purpose OS) must not look
+                # like a silent controller to the drive's watchdog.
+                while msg is not None:
+                    self._handle(msg, time.monotonic())
+                    msg = self._receive(0.0)
                 now = time.monotonic()
-                if msg is not None:
-                    self._handle(msg, now)
                 self.sender.flush_delayed(now)
                 self._supervise(now)  # the watchdog runs on the node's own clock, SYNC or not
         finally:

@@ -432,3 +432,23 @@ class Decoder:
             return kind, (state if member is None else member, version, counter), status
 
         return decode_heartbeat
+
+
+def warm_up() -> None:
+    """Run every encoder and decoder path once with throwaway codecs.
+
+    CPython specialises bytecode on first execution, so a node's very first frame
+    of each kind is slower; nodes call this before their loop starts.
+    """
+    sensor, drive, controller, decoder = (Encoder(F.Node.TIP_SENSOR), Encoder(F.Node.DRIVE),
+                                          Encoder(F.Node.CONTROLLER), Decoder())
+    for can_id, data in ((F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(0.0, 0.0, 1)),
+                         (F.TIP_RATE.can_id, sensor.encode_tip_rate(0.0, 1)),
+                         (F.BASE_ENCODER.can_id, drive.encode_base_encoder(0.0, 0.0, 1)),
+                         (F.DRIVE_STATUS.can_id, drive.encode_drive_status(0, 0, 0.0, cycle=1)),
+                         (F.SYNC.can_id, controller.encode_sync(1, 1000)),
+                         (F.FORCE_COMMAND.can_id, controller.encode_force_command(0.0, 1)),
+                         (F.DRIVE_CONTROL.can_id,
+                          controller.encode_drive_control(F.DriveRequest.ENABLE)),
+                         (controller.heartbeat_id, controller.encode_heartbeat(F.NmtState.OPERATIONAL))):
+        decoder.decode(can_id, data)

@@ -36,6 +36,7 @@ from ..config import Config
 from ..control import PassivityLaw
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
+from ..protocol import codec
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import FrameStatus
 from ..units import Scaling
@@ -115,7 +116,7 @@ class ControllerNode:
         # V̂ is for people (status line, log), not for the law: ~100 Hz is plenty
         self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir,
                                    energy_every=max(1, round(self.rate_hz / 100)))
-        self._warm_up_codecs()
+        codec.warm_up()
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
@@ -144,18 +145,6 @@ class ControllerNode:
         self._status_age = 0
         self._missing = 0
         self._sampling = False  # the sensor timeout starts counting after the first sample
-
-    @staticmethod
-    def _warm_up_codecs() -> None:
-        """Exercise every encode/decode path once so the first cycle is not slower."""
-        sensor, drive, me, decoder = (Encoder(F.Node.TIP_SENSOR), Encoder(F.Node.DRIVE),
-                                      Encoder(F.Node.CONTROLLER), Decoder())
-        for can_id, data in ((F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(0.0, 0.0)),
-                             (F.BASE_ENCODER.can_id, drive.encode_base_encoder(0.0, 0.0)),
-                             (F.DRIVE_STATUS.can_id, drive.encode_drive_status(0, 0, 0.0)),
-                             (F.SYNC.can_id, me.encode_sync(1, 1000)),
-                             (F.FORCE_COMMAND.can_id, me.encode_force_command(0.0, 1))):
-            decoder.decode(can_id, data)
 
     # ------------------------------------------------------------------ events
 

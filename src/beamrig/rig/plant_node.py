@@ -32,6 +32,7 @@ from ..config import Config
 from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
+from ..protocol import codec
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.drive import DriveStateMachine
 from ..protocol.e2e import FrameStatus
@@ -41,18 +42,6 @@ from .loop_config import rig_config
 from .scheduler import PeriodicTimer, freeze_heap
 
 _USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
-
-
-def _warm_up_codecs() -> None:
-    """Run every encode/decode path once, so the first reply to SYNC is not late."""
-    me, controller, decoder = Encoder(F.Node.DRIVE), Encoder(F.Node.CONTROLLER), Decoder()
-    Encoder(F.Node.TIP_SENSOR).encode_tip_sensor(0.0, 0.0)
-    me.encode_base_encoder(0.0, 0.0)
-    me.encode_drive_status(0, 0, 0.0)
-    for can_id, data in ((F.SYNC.can_id, controller.encode_sync(1, 1000)),
-                         (F.FORCE_COMMAND.can_id, controller.encode_force_command(0.0, 1)),
-                         (F.DRIVE_CONTROL.can_id, controller.encode_drive_control(F.DriveRequest.ENABLE))):
-        decoder.decode(can_id, data)
 
 
 @dataclasses.dataclass
@@ -93,7 +82,7 @@ class PlantNode:
         self.scale = Scaling.from_config(self.cfg)
         self.period_s = 1.0 / self.cfg.rig.rate_hz
         make_plant(self.cfg, base="controlled", scheme=scheme).step(0.0)  # JIT before serving
-        _warm_up_codecs()
+        codec.warm_up()
         self.plant = make_plant(self.cfg, base="controlled", scheme=scheme)
         self.drive = DriveStateMachine()
         self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)

@@ -132,6 +132,11 @@ def replayed_plant(lockstep_run):
     return replay_commands(config.load(CONFIG), RATE_HZ, _logged_steps(lockstep_run)["u_n"])
 
 
+def _fresh(steps: np.ndarray) -> np.ndarray:
+    """Cycles whose tip-sensor and encoder frames both arrived in time (else values held)."""
+    return (steps["tip_status"] == 0) & (steps["encoder_status"] == 0)
+
+
 def _sample_lags(steps: np.ndarray, logged: np.ndarray, plant: np.ndarray) -> np.ndarray:
     """Per fresh cycle k: the L for which ``logged[k]`` is the plant's ``plant[k-1-L]``.
 
@@ -139,7 +144,7 @@ def _sample_lags(steps: np.ndarray, logged: np.ndarray, plant: np.ndarray) -> np
     its samples).  The model length unit is 1 m in this config.
     """
     lags = np.full(steps.size, -1)
-    for k in np.nonzero(steps["tip_status"] == 0)[0]:
+    for k in np.nonzero(_fresh(steps))[0]:
         close = np.abs(plant[:k + 1][::-1] - logged[k]) <= 0.5 * LENGTH_LSB_M * (1 + 1e-6)
         if close.any():
             lags[k] = int(np.argmax(close))
@@ -167,7 +172,7 @@ def test_every_sample_is_a_state_of_that_plant(lockstep_run, replayed_plant):
     """No corrupted or invented measurement: each fresh w(0) and W is the plant's at some
     earlier step, within half the 1 µm LSB (the frames' quantisation)."""
     steps = _logged_steps(lockstep_run)
-    fresh = steps["tip_status"] == 0
+    fresh = _fresh(steps)
     assert fresh.sum() >= 0.9 * steps.size
     for logged, plant in ((steps["w0_m"], replayed_plant.tip),
                           (steps["base_w_m"], replayed_plant.base_position)):
@@ -177,7 +182,7 @@ def test_every_sample_is_a_state_of_that_plant(lockstep_run, replayed_plant):
 
 def test_each_cycle_uses_the_samples_of_its_own_sync(lockstep_run, replayed_plant):
     steps = _logged_steps(lockstep_run)
-    fresh = steps["tip_status"] == 0
+    fresh = _fresh(steps)
     for name, logged, plant in (("w(0)", steps["w0_m"], replayed_plant.tip),
                                 ("W", steps["base_w_m"], replayed_plant.base_position)):
         lags = _sample_lags(steps, logged, plant)
@@ -200,7 +205,7 @@ def _skip_unless_every_cycle_was_fresh(lockstep_run) -> None:
     # reply is always slow, but it falls in the arming phase)
     running = steps["phase"] == PHASES["running"]
     matters = running | np.append(running[1:], False)
-    missed = int(((steps["tip_status"] != 0) & matters).sum())
+    missed = int((~_fresh(steps) & matters).sum())
     if missed:
         pytest.skip(f"{missed} running cycles missed their collect window "
                     "(slow guest); the ideal loop has none")

@@ -194,8 +194,12 @@ class ControllerNode:
         except (can.CanError, OSError) as exc:
             self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
 
-    def _collect(self, deadline_ns: int) -> tuple[bool, bool, int]:
-        """Receive this cycle's frames, until all are in or the collect deadline passes."""
+    def _collect(self, deadline_ns: int) -> tuple[int, int]:
+        """Receive this cycle's frames, until all are in or the collect deadline passes.
+
+        Returns which of them arrived (``_TIP | _BASE | _STATUS`` bits) and when the last
+        measurement did (monotonic ns).
+        """
         got = 0
         last_rx = 0
         bus = self.bus
@@ -217,7 +221,7 @@ class ControllerNode:
                 got |= new
         except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: the interface went down
             self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
-        return got & (_TIP | _BASE) == _TIP | _BASE, bool(got & _STATUS), last_rx
+        return got, last_rx
 
     def _dispatch(self, msg: can.Message) -> int:
         """Decode one frame and take its values; return which cycle frames it was."""
@@ -291,7 +295,9 @@ class ControllerNode:
             self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
             if cycle % heartbeat_every == 1:
                 self._send(heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
-            fresh, got_status, last_rx = self._collect(deadline)
+            got, last_rx = self._collect(deadline)
+            fresh = got & (_TIP | _BASE) == _TIP | _BASE
+            got_status = bool(got & _STATUS)
             t_compute = time.monotonic_ns()
             phase = status.phase
             # ---- measurements → observer
@@ -374,7 +380,7 @@ class ControllerNode:
                          w0=s.length_from_si(self._w0), phi0=self._phi0,
                          base_w=s.length_from_si(self._base),
                          tip_velocity=compute.observer.tip_velocity_measured,
-                         tip_status=0 if fresh else 1, encoder_status=0 if fresh else 1,
+                         tip_status=0 if got & _TIP else 1, encoder_status=0 if got & _BASE else 1,
                          drive_status=max(self._drive_state, 0), phase=PHASES[phase], u=u, u_n=u_n,
                          saturated=bool(compute.flags & PassivityLaw.SATURATED),
                          slew_limited=bool(compute.flags & PassivityLaw.SLEW_LIMITED),

@@ -19,3 +19,7 @@ class ProtocolError(BeamrigError):
 
 class LogFormatError(BeamrigError):
     """A log file is corrupt, truncated beyond use or not a beamrig log."""
+
+
+class OutputExistsError(BeamrigError, FileExistsError):
+    """An output file exists already and overwriting it was not asked for (``--force``)."""

@@ -64,8 +64,12 @@ def plant_measurements(result: SimulationResult) -> tuple[int, np.ndarray]:
 
 def write_simulation_log(result: SimulationResult, path: str | Path, *,
                          metadata: Mapping[str, str] | None = None,
-                         compression: str = "zstd") -> int:
-    """Write an offline run as a beamrig MCAP log; returns the number of ``/step`` records."""
+                         compression: str = "zstd", overwrite: bool = False) -> int:
+    """Write an offline run as a beamrig MCAP log; returns the number of ``/step`` records.
+
+    An existing ``path`` is refused (:class:`~beamrig.errors.OutputExistsError`)
+    unless ``overwrite``.
+    """
     cfg = result.config
     scale = Scaling.from_config(cfg)
     first, meas = plant_measurements(result)
@@ -75,7 +79,7 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
     layout = ShapeLayout(result.x) if w_hat is not None else None
     start_ns = time.time_ns()
     sink = McapSink(SinkSetup(
-        path=str(path), compression=compression, start_time_ns=start_ns, flush_period_s=0.1,
+        path=str(path), compression=compression, overwrite=overwrite, start_time_ns=start_ns, flush_period_s=0.1,
         config_json=json.dumps(config_dict(cfg)),
         metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
                   **dict(metadata or {})}))

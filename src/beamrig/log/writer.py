@@ -41,7 +41,9 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import OutputExistsError
 from .metadata import config_dict, flatten, run_metadata
+from .output import open_new, refuse_existing
 from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS,
                      STEP_NAMES, STEP_STRUCT, TOPIC_ID, TOPICS, ShapeLayout, dropped_message,
                      encode_log)
@@ -72,7 +74,8 @@ class LogWriter:
     Parameters
     ----------
     path
-        Output ``.mcap`` file (overwritten).
+        Output ``.mcap`` file; an existing file is refused
+        (:class:`~beamrig.errors.OutputExistsError`) unless ``overwrite``.
     config
         The run's config (a ``Config`` or a mapping): written as the first ``/config``
         message, as the ``config.json`` attachment and as ``config`` metadata.
@@ -91,6 +94,8 @@ class LogWriter:
         ``"zstd"``, ``"lz4"`` or ``"none"`` (chunk compression, in the writer process).
     start_timeout_s
         How long to wait for the writer process to have the file's head on disk.
+    overwrite
+        Replace an existing file at ``path`` (``--force``).
 
     Notes
     -----
@@ -104,12 +109,13 @@ class LogWriter:
                  metadata: Mapping[str, str] | None = None, batch_period_s: float = 0.02,
                  flush_period_s: float = 0.1, ring_bytes: int = 8 << 20,
                  slot_bytes: int = 256 << 10, compression: str = "zstd",
-                 start_timeout_s: float = 30.0) -> None:
+                 start_timeout_s: float = 30.0, overwrite: bool = False) -> None:
         if not 0 < batch_period_s <= flush_period_s:
             raise ValueError("need 0 < batch_period_s <= flush_period_s")
         if compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"compression must be zstd, lz4 or none, not {compression!r}")
         self.path = Path(path)
+        refuse_existing(self.path, overwrite)  # here, before a process is spawned
         self._shape = None if shape_x is None else ShapeLayout(np.asarray(shape_x, float))
         self._n_slots = max(2, ring_bytes // slot_bytes)
         self._slot_bytes = slot_bytes
@@ -136,7 +142,8 @@ class LogWriter:
         setup = SinkSetup(path=str(self.path), shm_name=self._shm.name, n_slots=self._n_slots,
                        slot_bytes=slot_bytes, config_json=json.dumps(config_dict(config)),
                        metadata=dict(metadata or {}), start_time_ns=start_wall_ns,
-                       flush_period_s=flush_period_s, compression=compression)
+                       flush_period_s=flush_period_s, compression=compression,
+                       overwrite=overwrite)
         self._process = ctx.Process(target=_writer_main, args=(setup, child_conn),
                                     name="beamrig-log-writer", daemon=True)
         # daemon: if close() is forgotten, exit terminates the writer, and SIGTERM
@@ -292,6 +299,8 @@ class LogWriter:
         except EOFError:
             raise OSError(f"log writer for {self.path} exited at start "
                           f"(exit code {self._process.exitcode})") from None
+        if reply.startswith(OutputExistsError.__name__.encode()):  # created meanwhile
+            raise OutputExistsError(reply.decode(errors="replace").partition(": ")[2])
         if reply != _READY:
             raise OSError(f"cannot log to {self.path}: {reply.decode(errors='replace')}")
 
@@ -393,7 +402,7 @@ class McapSink:
         from .. import __version__
 
         self.setup = setup
-        self.file = open(setup.path, "wb")
+        self.file = open_new(setup.path, getattr(setup, "overwrite", False))
         self.writer = Writer(self.file, chunk_size=4 << 20,
                              compression=CompressionType[setup.compression.upper()])
         self.writer.start(profile="", library=f"beamrig {__version__}")

@@ -11,6 +11,7 @@ All numbers are in the paper's nondimensional model units; ``model.physical``
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import types
@@ -18,7 +19,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Union, get_args, get_origin
+from typing import Any, Literal, Mapping, Union, get_args, get_origin
 
 import yaml
 
@@ -281,26 +282,82 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
 
 # ---------------------------------------------------------------- public API
 
-def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
-    """Apply ``key.path=value`` strings (value parsed as YAML) to a raw config tree."""
+def _assign(tree: dict[str, Any], path: str, value: Any, label: str) -> None:
+    """Set the dotted ``path`` of a raw tree, creating missing sections."""
+    node = tree
+    parts = path.split(".")
+    for i, part in enumerate(parts[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            raise ConfigError(f"{label}{path}: {'.'.join(parts[: i + 1])} is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def parse_sets(overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``key.path=value`` strings (value parsed as YAML) as ``{dotted key: value}``."""
+    out: dict[str, Any] = {}
     for item in overrides:
         path, sep, raw = item.partition("=")
         if not sep or not path:
             raise ConfigError(f"--set {item!r}: expected key.path=value")
-        node = data
-        parts = path.split(".")
-        for i, part in enumerate(parts[:-1]):
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            if not isinstance(child, dict):
-                raise ConfigError(f"--set {path}: {'.'.join(parts[: i + 1])} is not a section")
-            node = child
         try:
-            node[parts[-1]] = yaml.safe_load(raw)
+            out[path] = yaml.safe_load(raw)
         except yaml.YAMLError as exc:
             raise ConfigError(f"--set {path}: value {raw!r} is not valid YAML") from exc
+    return out
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """Apply ``key.path=value`` strings (value parsed as YAML) to a raw config tree."""
+    for path, value in parse_sets(overrides).items():
+        _assign(data, path, value, "--set ")
     return data
+
+
+def to_tree(cfg: Config) -> dict[str, Any]:
+    """A config as a raw tree :func:`from_dict` accepts again.
+
+    ``to_dict`` writes the ε and m a ``model.physical`` block implies next to it; a
+    config gives one or the other, so the derived ones are left out.
+    """
+    tree = cfg.to_dict()
+    if tree["model"]["physical"] is not None:
+        del tree["model"]["eps"], tree["model"]["base_mass"]
+    else:
+        del tree["model"]["physical"]
+    return tree
+
+
+def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
+    """``cfg`` with dotted keys replaced (``{"rig.rate_hz": 500.0}``), validated again.
+
+    Values are raw (as YAML would give them) and checked like any config value.
+    Giving ``model.eps``/``model.base_mass`` replaces a ``model.physical`` block
+    and giving ``model.physical`` replaces ε and m.
+
+    Raises
+    ------
+    ConfigError
+        An unknown key or an invalid result, naming the key.
+    """
+    tree = to_tree(cfg)
+    model = tree["model"]
+    keys = {k.split(".")[1] for k in overrides if k.startswith("model.") and k.count(".") >= 1}
+    if keys & {"eps", "base_mass"}:
+        model.pop("physical", None)
+        model.setdefault("eps", cfg.model.eps)
+        model.setdefault("base_mass", cfg.model.base_mass)
+    if "physical" in keys and overrides.get("model.physical", {}) is not None:
+        model.pop("eps", None)
+        model.pop("base_mass", None)
+    for path, value in overrides.items():
+        _assign(tree, path, copy.deepcopy(value), "")
+    if model.get("physical", ...) is None and "eps" not in model:  # physical dropped: keep ε, m
+        model.update(eps=cfg.model.eps, base_mass=cfg.model.base_mass)
+    return from_dict(tree)
 
 
 def from_dict(data: Any) -> Config:

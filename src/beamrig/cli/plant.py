@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = config.load(args.config, args.set)
     if args.rate is not None:
-        cfg = config.from_dict({**cfg.to_dict(), "rig": {**cfg.to_dict()["rig"], "rate_hz": args.rate}})
+        cfg = config.replaced(cfg, {"rig.rate_hz": args.rate})
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)

@@ -7,7 +7,7 @@ config (the CFL bound then limits how slow the loop may run).
 
 from __future__ import annotations
 
-from ..config import Config, from_dict
+from ..config import Config, replaced
 from ..errors import ConfigError
 from ..units import Scaling
 
@@ -16,17 +16,11 @@ def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
     """The config with ``time.dt`` set to one loop period in model units (and validated)."""
     rate = rate_hz or cfg.rig.rate_hz
     dt = Scaling.from_config(cfg).time_from_si(1.0 / rate)
-    data = cfg.to_dict()
-    data["time"]["dt"] = dt
-    data["time"]["duration"] = max(cfg.time.duration, dt)
-    data["rig"]["rate_hz"] = rate
-    if data["model"]["physical"] is not None:  # ε and m are derived from it again
-        del data["model"]["eps"], data["model"]["base_mass"]
     try:
-        return from_dict(data)
+        return replaced(cfg, {"time.dt": dt, "time.duration": max(cfg.time.duration, dt),
+                              "rig.rate_hz": rate})
     except ConfigError as exc:
         if str(exc).startswith("time.dt"):  # the loop period is the rig's time step
             raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
                               f"{exc}; raise the rate or coarsen grid.dx") from None
         raise
-

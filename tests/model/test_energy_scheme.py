@@ -50,3 +50,50 @@ def test_external_force_power_identity(paper_config_path):
         plant.step(u)
         power = plant.dt * u * 0.5 * (v_old + plant.base_velocity)
         assert abs(plant.storage() - before - power) < 1e-13 * scale
+
+
+SLENDER = ("model.eps=4.3e-6", "model.base_mass=1.3e-5", "time.dt=0.0117", "time.duration=12.0")
+
+
+def _term_scale(plant):
+    """Size of the terms V is summed from: at small ε, V = ½wᵀ(K1 − GᵀA⁻¹G)w cancels
+    O(1) strain terms down to the shear energy, so round-off is relative to ½wᵀK1w."""
+    m = plant.matrices
+    return 0.5 * (plant.wt @ m.mass @ plant.wt + plant.w @ m.k1 @ plant.w)
+
+
+def test_slender_large_step_accepted_and_conservative(paper_config_path):
+    """ε = 4.3e-6 at Δt = 225 Δx√ε (a 1 kHz loop on the aluminium strip): no refusal, V exact."""
+    cfg = _cfg(paper_config_path, *SLENDER, "sim.base=free")
+    assert cfg.time.dt > 200 * cfg.grid.dx * np.sqrt(cfg.model.eps)
+    plant = EnergyScheme(cfg)
+    e0, scale = plant.storage(), _term_scale(plant)
+    drift = 0.0
+    for _ in range(1000):
+        plant.step(0.0)
+        drift = max(drift, abs(plant.storage() - e0))
+    assert drift / scale < 1e-12
+
+
+def test_slender_large_step_dissipation_identity(paper_config_path):
+    """The law's identity ΔL = −Δt c1 (V^{n+½})² at slender ε and large Δt, and L decays."""
+    cfg = _cfg(paper_config_path, *SLENDER, "control.c0=2e-4", "control.c1=4e-4")
+    c0, c1, dt = cfg.control.c0, cfg.control.c1, cfg.time.dt
+    plant = EnergyScheme(cfg)
+    lyap = lambda: plant.storage() + 0.5 * c0 * plant.base_position**2  # noqa: E731
+    initial, scale = lyap(), _term_scale(plant)
+    worst = 0.0
+    for _ in range(1000):
+        before, v_old = lyap(), plant.base_velocity
+        plant.step_collocated(c0, c1, np.inf)
+        v_mid = 0.5 * (v_old + plant.base_velocity)
+        worst = max(worst, abs((lyap() - before) + dt * c1 * v_mid**2))
+    assert worst / scale < 1e-12
+    assert lyap() < 0.75 * initial  # the law dissipates (51 % left after 1 s at these gains)
+
+
+def test_paper_scheme_keeps_its_bound(paper_config_path):
+    from beamrig.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"time\.dt: .*paper scheme's stability bound"):
+        config.load(paper_config_path, list(SLENDER))

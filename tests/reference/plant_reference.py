@@ -31,5 +31,28 @@ def paper_step(w_prev, w_cur, *, dt, dx, eps, mass, force, clamped):
     return w_next
 
 
-def affine_step(a, bvec, z, force):
-    return a @ z + bvec * force
+def midpoint_step(mats, dt, z, force, *, c0=0.0, c1=0.0, clamped=False):
+    """Implicit midpoint for M ẅ + (K + c0 e eᵀ) w + c1 e eᵀ ẇ = e U, written densely.
+
+    K is the eliminated (dense) stiffness; the 2N × 2N system in (w, v) of the
+    two midpoint equations is solved with ``np.linalg.solve``.  ``clamped`` drops
+    the base node (W ≡ 0).
+    """
+    n = mats.x.size
+    keep = np.arange(n - 1) if clamped else np.arange(n)
+    k = mats.stiffness[np.ix_(keep, keep)].copy()
+    m = mats.mass[np.ix_(keep, keep)].copy()
+    d = np.zeros_like(k)
+    e = np.zeros(keep.size)
+    if not clamped:
+        k[-1, -1] += c0
+        d[-1, -1] += c1
+        e[-1] = 1.0
+    eye = np.eye(keep.size)
+    h = 0.5 * dt
+    lhs = np.block([[eye, -h * eye], [h * k, m + h * d]])
+    rhs = np.block([[eye, h * eye], [-h * k, m - h * d]])
+    full = np.concatenate([keep, keep + n])
+    out = np.zeros(2 * n)
+    out[full] = np.linalg.solve(lhs, rhs @ z[full] + np.concatenate([np.zeros(keep.size), dt * e]) * force)
+    return out

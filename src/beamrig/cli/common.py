@@ -48,3 +48,11 @@ def print_table(rows: dict[str, Any]) -> None:
     for key, value in rows.items():
         text = f"{value:.6g}" if isinstance(value, float) else str(value)
         print(f"{key:<{width}}  {text}")
+
+
+def warn_under_resolved(cfg: config.Config, announce=None, **kwargs: Any) -> None:
+    """Print ``warning: …`` (stderr) for modes the energy scheme's Δt under-resolves."""
+    from ..model.resolution import under_resolved
+
+    for line in under_resolved(cfg, **kwargs):
+        (announce or (lambda text: print(text, file=sys.stderr)))(f"warning: {line}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import print_json
+from .common import print_json, warn_under_resolved
 from .live import (add_live_arguments, bus_options, log_path, run_in_thread, stop_on_signals,
                    wait_with_status)
 
@@ -33,6 +33,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         if log_file is not None:
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec)
         try:
+            warn_under_resolved(node.cfg, announce=announce)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
             with stop_on_signals(node.stop):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import print_json
+from .common import print_json, warn_under_resolved
 from .live import add_live_arguments, bus_options, run_in_thread, stop_on_signals
 
 
@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
         node = PlantNode(cfg, bus, mode=args.mode, faults=plan, noise=noise, scheme=args.scheme,
                          send_tip_rate=args.tip_rate)
+        warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         with stop_on_signals(node.stop):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_config_arguments, load_config, print_json, print_table
+from .common import add_config_arguments, load_config, print_json, print_table, warn_under_resolved
 
 
 def add_subparser(subparsers) -> None:
@@ -23,10 +23,11 @@ def run(args: argparse.Namespace) -> int:
     from ..offline import simulate_configured  # numba import deferred to here
 
     cfg = load_config(args)
+    warn_under_resolved(cfg)
     result = simulate_configured(cfg)
     summary = result.summary()
     if args.log:
-        from ..log.offline_log import write_simulation_log
+        from ..offline.log import write_simulation_log
         write_simulation_log(result, args.log)
         summary["log"] = args.log
     if args.plot:

@@ -14,60 +14,132 @@ For the collocated law evaluated at the midpoint,
 :math:`U^{n+1/2} = -c_0 W^{n+1/2} - c_1 V^{n+1/2}`, this becomes
 :math:`[V_h + c_0 W^2/2]^{n+1} - [\,\cdot\,]^n = -\Delta t\, c_1 (V^{n+1/2})^2 \le 0`.
 
-The linear step is an affine map z ↦ A z + B U on z = (w, v), precomputed once;
-each step is one matrix-vector product in a numba kernel (no solve, no allocation).
+Any Δt is stable (the map is a Cayley transform: energy is conserved exactly,
+whatever ωΔt); a large Δt only gets the fast modes' phase wrong, which
+:mod:`beamrig.model.resolution` reports.
+
+Cost per step is O(N): φ is kept as an unknown instead of being eliminated (the
+eliminated stiffness K is dense), so with v̄ = (v^n + v^{n+1})/2, φ̄ the
+midpoint rotation, h = Δt/2 and :math:`K_c = K_1 + c_0 e e^T`,
+
+.. math::
+
+    \begin{pmatrix} M + h c_1 e e^T + h^2 K_c & -h G^T \\ -h G & A \end{pmatrix}
+    \begin{pmatrix} \bar v \\ \bar\varphi \end{pmatrix} =
+    \begin{pmatrix} M v^n + h e\,U - h K_c w^n \\ G w^n \end{pmatrix},\qquad
+    w^{n+1} = w^n + \Delta t\,\bar v,\quad v^{n+1} = 2\bar v - v^n,
+
+(K1, G, A the tridiagonal pieces of :mod:`beamrig.model.fem`; the second row is
+A φ̄ = G w̄).  The matrix is symmetric positive definite (congruent to the mass
+plus h² times the potential-energy form) and, with w and φ interleaved node by
+node, banded with half-bandwidth 3: it is Cholesky-factorised once, and each
+step is three tridiagonal products and two banded triangular solves in one
+numba kernel (no allocation).
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+from scipy.linalg import cholesky_banded
 
 from ..config import Config
 from .beam import initial_shape, initial_velocity
 from .fem import BeamMatrices, assemble
 
+# rows of the ``ops`` array: tridiagonal bands (``_O``/``_U``: entry (i, i+1); ``_L``: (i+1, i)),
+# the load vector e, and 1/0 masks of the unknowns that are free (φ(1) = 0; clamped W ≡ 0)
+MASS_D, MASS_O, STIFF_D, STIFF_O, G_D, G_U, G_L, LOAD, FREE_V, FREE_PHI = range(10)
+OPS_ROWS = 10
+BANDWIDTH = 3  # interleaved (v̄_0, φ̄_0, v̄_1, φ̄_1, …): node i couples to node i+1 only
+
 
 @numba.njit(cache=True)
-def _affine_step(a, bvec, z, force, out):
-    """out = a @ z + bvec * force, written out so numba emits one tight loop."""
-    n = z.shape[0]
+def _midpoint_step(ops, chol, z, force, h, rhs, out):
+    """out = one midpoint step of z = (w, v) under ``force``; ``rhs`` (2N) is scratch.
+
+    ``chol`` is the lower banded Cholesky factor in LAPACK layout:
+    chol[k, j] = L[j + k, j].
+    """
+    n = ops.shape[1]
     for i in range(n):
-        acc = bvec[i] * force
-        for k in range(n):
-            acc += a[i, k] * z[k]
-        out[i] = acc
+        mv = ops[MASS_D, i] * z[n + i]
+        kw = ops[STIFF_D, i] * z[i]
+        gw = ops[G_D, i] * z[i]
+        if i > 0:
+            mv += ops[MASS_O, i - 1] * z[n + i - 1]
+            kw += ops[STIFF_O, i - 1] * z[i - 1]
+            gw += ops[G_L, i - 1] * z[i - 1]
+        if i < n - 1:
+            mv += ops[MASS_O, i] * z[n + i + 1]
+            kw += ops[STIFF_O, i] * z[i + 1]
+            gw += ops[G_U, i] * z[i + 1]
+        rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * ops[LOAD, i] * force)
+        rhs[2 * i + 1] = ops[FREE_PHI, i] * gw
+    m = 2 * n
+    for j in range(m):  # L y = rhs
+        acc = rhs[j]
+        for k in range(1, BANDWIDTH + 1):
+            if j - k >= 0:
+                acc -= chol[k, j - k] * rhs[j - k]
+        rhs[j] = acc / chol[0, j]
+    for j in range(m - 1, -1, -1):  # Lᵀ x = y
+        acc = rhs[j]
+        for k in range(1, BANDWIDTH + 1):
+            if j + k < m:
+                acc -= chol[k, j] * rhs[j + k]
+        rhs[j] = acc / chol[0, j]
+    for i in range(n):
+        v_mid = rhs[2 * i]
+        out[i] = z[i] + 2.0 * h * v_mid
+        out[n + i] = 2.0 * v_mid - z[n + i]
 
 
-def step_matrices(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float = 0.0,
-                  clamped: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Affine midpoint map (A, B) for ``M ẅ + (K + c0 e eᵀ) w + c1 e eᵀ ẇ = e U``.
+def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float = 0.0,
+                   clamped: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``(ops, chol)`` for ``M ẅ + (K + c0 e eᵀ) w + c1 e eᵀ ẇ = e U`` stepped by Δt.
 
-    With ``clamped`` the base node is removed (W ≡ 0); its rows and columns of A
-    and B are zero so the state keeps its full size.
+    With ``clamped`` the base node's unknown is fixed (W ≡ 0) and the law's gains
+    are ignored.  The factorisation is O(N) (banded); the dense assembly below
+    is O(N²) memory once at start-up, not per step.
     """
     n = mats.x.size
-    keep = np.arange(n - 1) if clamped else np.arange(n)
-    k = mats.stiffness[np.ix_(keep, keep)].copy()
-    m = mats.mass[np.ix_(keep, keep)].copy()
-    d = np.zeros_like(k)
-    e = np.zeros(keep.size)
-    if not clamped:
-        k[-1, -1] += c0
-        d[-1, -1] += c1
-        e[-1] = 1.0
-    eye = np.eye(keep.size)
     h = 0.5 * dt
-    lhs = np.block([[eye, -h * eye], [h * k, m + h * d]])
-    rhs = np.block([[eye, h * eye], [-h * k, m - h * d]])
-    a_red = np.linalg.solve(lhs, rhs)
-    b_red = np.linalg.solve(lhs, np.concatenate([np.zeros(keep.size), dt * e]))
-    full = np.concatenate([keep, keep + n])
-    a = np.zeros((2 * n, 2 * n))
-    b = np.zeros(2 * n)
-    a[np.ix_(full, full)] = a_red
-    b[full] = b_red
-    return a, b
+    kc = mats.k1.copy()
+    d = np.zeros(n)
+    if not clamped:
+        kc[-1, -1] += c0
+        d[-1] = c1
+    free_v = np.ones(n)
+    free_phi = np.ones(n)
+    free_phi[-1] = 0.0  # φ(1) = 0 is essential
+    if clamped:
+        free_v[-1] = 0.0
+    a_phi = np.zeros((n, n))
+    a_phi[:-1, :-1] = mats.phi_stiffness
+    g = mats.coupling
+    s_vv = mats.mass + np.diag(h * d) + h * h * kc
+    big = np.zeros((2 * n, 2 * n))
+    v, p = slice(0, 2 * n, 2), slice(1, 2 * n, 2)
+    big[v, v] = s_vv
+    big[v, p] = -h * g.T
+    big[p, v] = -h * g
+    big[p, p] = a_phi
+    mask = np.empty(2 * n)
+    mask[v], mask[p] = free_v, free_phi
+    big *= np.outer(mask, mask)
+    big[np.diag_indices(2 * n)] += 1.0 - mask  # fixed unknowns: identity rows
+    bands = np.zeros((BANDWIDTH + 1, 2 * n))
+    for k in range(BANDWIDTH + 1):
+        bands[k, : 2 * n - k] = np.diagonal(big, -k)
+    chol = cholesky_banded(bands, lower=True)
+    ops = np.zeros((OPS_ROWS, n))
+    ops[MASS_D], ops[MASS_O, :-1] = np.diagonal(mats.mass), np.diagonal(mats.mass, 1)
+    ops[STIFF_D], ops[STIFF_O, :-1] = np.diagonal(kc), np.diagonal(kc, 1)
+    ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
+    ops[LOAD, -1] = 0.0 if clamped else 1.0
+    ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
+    return ops, np.ascontiguousarray(chol)
 
 
 class EnergyScheme:
@@ -91,10 +163,11 @@ class EnergyScheme:
         self.matrices = assemble(cfg.model.eps, cfg.model.base_mass, n)
         self.x = self.matrices.x
         clamped = self.base == "clamped"
-        self._a, self._b = step_matrices(self.matrices, self.dt, clamped=clamped)
+        self._free = step_operators(self.matrices, self.dt, clamped=clamped)
         self._c0, self._c1 = cfg.control.c0, cfg.control.c1
-        self._a_law, self._b_law = step_matrices(self.matrices, self.dt, c0=self._c0, c1=self._c1,
-                                                 clamped=clamped)
+        self._law = step_operators(self.matrices, self.dt, c0=self._c0, c1=self._c1, clamped=clamped)
+        self._h = 0.5 * self.dt
+        self._rhs = np.zeros(2 * n)
         self._phi0_row = self.matrices.phi0_row.copy()
         self._z = np.zeros(2 * n)
         self._next = np.zeros(2 * n)
@@ -145,15 +218,13 @@ class EnergyScheme:
         m = self.matrices
         return float(0.5 * wt @ m.mass @ wt + 0.5 * w @ m.stiffness @ w)
 
-    def _advance(self, a: np.ndarray, b: np.ndarray, force: float) -> None:
-        _affine_step(a, b, self._z, force, self._next)
-        self._z, self._next = self._next, self._z
-        self.n += 1
-
     def step(self, force: float) -> None:
         """Advance one Δt with the base force held at ``force`` over the step."""
         self.last_force = float(force)
-        self._advance(self._a, self._b, self.last_force)
+        ops, chol = self._free
+        _midpoint_step(ops, chol, self._z, self.last_force, self._h, self._rhs, self._next)
+        self._z, self._next = self._next, self._z
+        self.n += 1
 
     def step_collocated(self, c0: float, c1: float, limit: float) -> float:
         """Advance one Δt under U = −c0 W − c1 W_t at the midpoint, saturated at ±limit.
@@ -165,7 +236,8 @@ class EnergyScheme:
         if (c0, c1) != (self._c0, self._c1):
             raise ValueError("step_collocated gains differ from the config's control gains")
         w_old, v_old = self.base_position, self.base_velocity
-        _affine_step(self._a_law, self._b_law, self._z, 0.0, self._next)
+        ops, chol = self._law
+        _midpoint_step(ops, chol, self._z, 0.0, self._h, self._rhs, self._next)
         n = self._n
         u = -c0 * 0.5 * (w_old + self._next[n - 1]) - c1 * 0.5 * (v_old + self._next[-1])
         if self.base == "clamped":

@@ -35,6 +35,11 @@ class BeamMatrices:
     mass: np.ndarray  #: M = ε M1 + m e_N e_Nᵀ  (N × N)
     stiffness: np.ndarray  #: K, φ eliminated  (N × N)
     phi_of_w: np.ndarray  #: φ = phi_of_w @ w at all nodes (φ_N = 0)  (N × N)
+    #: the tridiagonal pieces before φ is eliminated (the banded stepper keeps φ):
+    #: 2·Epot = wᵀ K1 w − 2 φᵀ G w + φᵀ A φ over the free φ (nodes 0…N−2)
+    k1: np.ndarray  #: ∫ w_x v_x  (N × N)
+    coupling: np.ndarray  #: G, coefficient of φ_a w_b  (N × N; row N−1 unused)
+    phi_stiffness: np.ndarray  #: A = ε K1 + P on the free φ  ((N−1) × (N−1))
 
     @property
     def phi0_row(self) -> np.ndarray:
@@ -77,7 +82,8 @@ def assemble(eps: float, base_mass: float, nodes: int) -> BeamMatrices:
     stiffness = 0.5 * (stiffness + stiffness.T)  # symmetric to round-off
     mass = eps * m1
     mass[-1, -1] += base_mass
-    return BeamMatrices(x=x, mass=mass, stiffness=stiffness, phi_of_w=phi_of_w)
+    return BeamMatrices(x=x, mass=mass, stiffness=stiffness, phi_of_w=phi_of_w, k1=k1, coupling=g,
+                        phi_stiffness=a_phi)
 
 
 def storage(mats: BeamMatrices, w: np.ndarray, wt: np.ndarray) -> np.ndarray:

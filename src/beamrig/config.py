@@ -159,6 +159,27 @@ class Config:
         return dataclasses.asdict(self)
 
 
+#: Largest grid: 1/dx ≤ MAX_NODES − 1.  At 1281 nodes the kernel table is 13 MB (on disk
+#: too), the characteristics solver takes ≈ 0.7 s and ``beamrig modes`` ≈ 5 s; both
+#: grow like N² and N³, so 2561 nodes would already be 52 MB and ≈ 3.5 s / 40 s.
+MAX_NODES = 1281
+#: Most values of one stored history (time levels × nodes): an offline run keeps a
+#: few such arrays (w, w_t, ŵ …), 160 MB each at this bound.
+MAX_HISTORY = 20_000_000
+#: Most characters of a value quoted in an error message.
+QUOTE_CHARS = 80
+
+
+def cut(text: str) -> str:
+    """``text`` cut to :data:`QUOTE_CHARS` characters, for error messages."""
+    return text if len(text) <= QUOTE_CHARS else text[: QUOTE_CHARS - 1] + "…"
+
+
+def quote(value: Any) -> str:
+    """``repr(value)``, cut (see :func:`cut`)."""
+    return cut(repr(value))
+
+
 # Keys whose value must be > 0 (checked after the tree is built).
 _POSITIVE = (
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
@@ -172,7 +193,10 @@ _NON_NEGATIVE = (
     "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
+    "observer.noise_seed", "rig.cpu",
 )
+# Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
+_AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99}
 
 
 def _lookup(cfg: Any, dotted: str) -> Any:
@@ -184,19 +208,28 @@ def _lookup(cfg: Any, dotted: str) -> Any:
 
 
 def _validate(cfg: Config) -> None:
-    for key in ("model.eps", "model.base_mass"):
+    for key in ("model.eps", "model.base_mass"):  # derived from model.physical: may overflow
         value = _lookup(cfg, key)
-        if not value > 0:
-            raise ConfigError(f"{key}: must be > 0, got {value}")
+        if not (value > 0 and math.isfinite(value)):
+            raise ConfigError(f"{key}: must be a finite number > 0, got {value}")
     for key in _POSITIVE:
         value = _lookup(cfg, key)
         if value is not None and not value > 0:
             raise ConfigError(f"{key}: must be > 0, got {value}")
     for key in _NON_NEGATIVE:
         value = _lookup(cfg, key)
-        if not value >= 0:
+        if value is not None and not value >= 0:
             raise ConfigError(f"{key}: must be >= 0, got {value}")
+    for key, bound in _AT_MOST.items():
+        value = _lookup(cfg, key)
+        if value is not None and value > bound:
+            raise ConfigError(f"{key}: must be <= {bound}, got {value}")
+    if cfg.rig.realtime_priority is not None and cfg.rig.realtime_priority < 1:
+        raise ConfigError(f"rig.realtime_priority: must be >= 1 (SCHED_FIFO), got {cfg.rig.realtime_priority}")
     cells = 1.0 / cfg.grid.dx
+    if cells > MAX_NODES - 1 + 1e-6:
+        raise ConfigError(f"grid.dx: {cfg.grid.dx} gives {cells:.4g} cells, beyond the limit of "
+                          f"{MAX_NODES} nodes (dx >= 1/{MAX_NODES - 1})")
     if abs(cells - round(cells)) > 1e-9 * cells or round(cells) < 4:
         raise ConfigError(f"grid.dx: 1/dx must be an integer >= 4, got 1/{cfg.grid.dx} = {cells:g}")
     bound = cfg.grid.dx * math.sqrt(cfg.model.eps)
@@ -211,6 +244,15 @@ def _validate(cfg: Config) -> None:
 
 
 # ---------------------------------------------------------------- tree building
+    values = (cfg.time.duration / cfg.time.dt + 1) * cfg.nodes
+    if values > MAX_HISTORY:
+        raise ConfigError(f"time.duration: {cfg.time.duration:g} / time.dt {cfg.time.dt:g} steps × "
+                          f"{cfg.nodes} nodes = {values:.3g} values per history, more than "
+                          f"{MAX_HISTORY:.3g}: shorten time.duration or coarsen grid.dx")
+    shape = abs(cfg.initial.shape_amplitude) * max(1.0, cfg.observer.initial_scale)
+    if not math.isfinite(shape):
+        raise ConfigError("initial.shape_amplitude: times observer.initial_scale "
+                          f"({cfg.observer.initial_scale}) overflows")
 
 def _build(tp: Any, value: Any, key: str) -> Any:
     origin = get_origin(tp)
@@ -224,17 +266,19 @@ def _build(tp: Any, value: Any, key: str) -> Any:
     if origin is Literal:
         choices = get_args(tp)
         if value not in choices:
-            raise ConfigError(f"{key}: must be one of {', '.join(map(str, choices))}; got {value!r}")
+            raise ConfigError(f"{key}: must be one of {', '.join(map(str, choices))}; got {quote(value)}")
         return value
     if dataclasses.is_dataclass(tp):
         return _build_dataclass(tp, value, key)
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{key}: must be true or false, got {value!r}")
+            raise ConfigError(f"{key}: must be true or false, got {quote(value)}")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{key}: must be an integer, got {value!r}")
+            raise ConfigError(f"{key}: must be an integer, got {quote(value)}")
+        if abs(value) >= 2**63:
+            raise ConfigError(f"{key}: must fit in 64 bits, got {quote(value)}")
         return value
     if tp is float:
         if isinstance(value, str):  # YAML 1.1 reads 1e-6 (no dot) as a string
@@ -243,14 +287,17 @@ def _build(tp: Any, value: Any, key: str) -> Any:
             except ValueError:
                 pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{key}: must be a number, got {value!r}")
-        value = float(value)
-        if math.isnan(value):
-            raise ConfigError(f"{key}: must be a number, got NaN")
+            raise ConfigError(f"{key}: must be a number, got {quote(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond the float range
+            value = math.inf
+        if not math.isfinite(value):
+            raise ConfigError(f"{key}: must be a finite number, got {value}")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{key}: must be a string, got {value!r}")
+            raise ConfigError(f"{key}: must be a string, got {quote(value)}")
         return value
     raise TypeError(f"config type {tp!r} at {key} is not supported")  # programming error
 
@@ -264,7 +311,7 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
     for name in data:
         if name not in fields:
             full = f"{key}.{name}" if key else str(name)
-            raise ConfigError(f"{full}: unknown key (known here: {', '.join(fields)})")
+            raise ConfigError(f"{cut(full)}: unknown key (known here: {', '.join(fields)})")
     kwargs = {}
     for name, f in fields.items():
         full = f"{key}.{name}" if key else name
@@ -283,6 +330,46 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
 # ---------------------------------------------------------------- public API
 
 def _assign(tree: dict[str, Any], path: str, value: Any, label: str) -> None:
+# ---------------------------------------------------------------- YAML
+
+#: Largest config file read (a real one is a few kB).
+MAX_CONFIG_BYTES = 1 << 20
+
+
+class _TreeLoader(yaml.SafeLoader):
+    """SafeLoader without anchors and aliases.
+
+    A config is a plain tree; aliases would let a few hundred bytes expand to
+    gigabytes (the "billion laughs"), so they are refused where they appear.
+    """
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise yaml.composer.ComposerError(
+                None, None, "YAML anchors and aliases (&name, *name) are not allowed in a config",
+                event.start_mark)
+        return super().compose_node(parent, index)
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """Parse YAML text (no anchors/aliases); errors are one line with ``line:column``."""
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{where}: {len(text)} characters, more than a config may have "
+                          f"({MAX_CONFIG_BYTES})")
+    try:
+        return yaml.load(text, Loader=_TreeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        at = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        problem = " ".join(str(exc.problem or exc.context or "syntax error").split())
+        raise ConfigError(f"{where}{at}: not valid YAML: {cut(problem)}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where}: not valid YAML: {cut(' '.join(str(exc).split()))}") from exc
+    except RecursionError as exc:
+        raise ConfigError(f"{where}: not valid YAML: nested too deeply") from exc
+
+
     """Set the dotted ``path`` of a raw tree, creating missing sections."""
     node = tree
     parts = path.split(".")
@@ -302,11 +389,8 @@ def parse_sets(overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
     for item in overrides:
         path, sep, raw = item.partition("=")
         if not sep or not path:
-            raise ConfigError(f"--set {item!r}: expected key.path=value")
-        try:
-            out[path] = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"--set {path}: value {raw!r} is not valid YAML") from exc
+            raise ConfigError(f"--set {quote(item)}: expected key.path=value")
+        out[path] = parse_yaml(raw, f"--set {cut(path)}")
     return out
 
 
@@ -369,11 +453,7 @@ def from_dict(data: Any) -> Config:
 
 def read_raw(path: str | Path) -> dict[str, Any]:
     """Parse a YAML file into a raw tree; ``embedded:NAME`` reads a shipped config."""
-    text = _read_text(path)
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = parse_yaml(_read_text(path), str(path))
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: top level must be a mapping")
     return data
@@ -401,6 +481,13 @@ def _read_text(path: str | Path) -> str:
             raise ConfigError(f"{name}: no such embedded config (have: {', '.join(embedded_names())})")
         return res.read_text()
     try:
-        return Path(path).read_text()
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_CONFIG_BYTES + 1)
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read config: {exc.strerror}") from exc
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{path}: larger than a config may be ({MAX_CONFIG_BYTES} bytes)")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a text (UTF-8) config: byte {exc.start} is {raw[exc.start]:#04x}") from exc

@@ -4,6 +4,8 @@
 class BeamrigError(Exception):
     """Base of every error beamrig raises on purpose (bad input, unsafe state)."""
 
+    exit_status = 2  #: the CLI's exit status for it: a bad input
+
 
 class ConfigError(BeamrigError, ValueError):
     """A configuration key is unknown, missing, mistyped or out of its bounds."""
@@ -11,6 +13,12 @@ class ConfigError(BeamrigError, ValueError):
 
 class NumericsError(BeamrigError):
     """A parameter set would make the numerics unstable or ill-conditioned."""
+
+
+class DivergenceError(NumericsError):
+    """A computation went non-finite: a failed run, not a bad input (exit status 1)."""
+
+    exit_status = 1
 
 
 class ProtocolError(BeamrigError):

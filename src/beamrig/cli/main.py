@@ -2,6 +2,10 @@
 
 Each module in :mod:`beamrig.cli` listed in ``SUBCOMMANDS`` provides
 ``add_subparser(subparsers)``, which registers its parser and sets ``func``.
+
+Exit status: 0 done, 1 a run that failed (a live fault, a diverged simulation),
+2 a bad input (config, argument, file, bus), 3 an internal error (a bug: please
+report it with the ``--debug`` traceback), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -14,10 +18,20 @@ from .. import __version__
 from ..errors import BeamrigError
 
 SUBCOMMANDS = ("simulate", "modes", "kernel", "control", "plant", "demo", "replay", "log")
+INTERNAL_ERROR = 3
+#: Most characters of an unexpected exception's message shown.
+MESSAGE_CHARS = 300
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``error: beamrig plant: …``, exit 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {_one_line(message)} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="beamrig",
         description="Passivity-based boundary control of a flexible shear beam on a CAN rig.",
     )
@@ -25,34 +39,41 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     subparsers = parser.add_subparsers(title="subcommands", dest="subcommand", metavar="COMMAND")
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"{__package__}.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"{__package__}.{name}":
-                continue  # subcommand not built yet
-            raise
-        module.add_subparser(subparsers)
+        importlib.import_module(f"{__package__}.{name}").add_subparser(subparsers)
     return parser
+
+
+def _one_line(exc: BaseException | str) -> str:
+    return " ".join(str(exc).split())
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        parser.print_help()
+        parser.print_help(sys.stderr)
         return 2
     try:
         return int(args.func(args) or 0)
     except (BeamrigError, OSError) as exc:
         if args.debug:
             raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return getattr(exc, "exit_status", 2)
     except KeyboardInterrupt:
         if args.debug:
             raise
         print("error: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: one line, a distinct status, the traceback on --debug
+        if args.debug:
+            raise
+        message = _one_line(exc)
+        if len(message) > MESSAGE_CHARS:
+            message = message[: MESSAGE_CHARS - 1] + "…"
+        print(f"error: internal error: {type(exc).__name__}: {message} "
+              "(run with --debug for the traceback)", file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

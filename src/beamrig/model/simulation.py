@@ -14,6 +14,7 @@ from typing import Union
 import numpy as np
 
 from ..config import Config
+from ..errors import DivergenceError
 from .beam import grid_norm, scaled_norm, settling_time
 from .energy_scheme import EnergyScheme
 from .fem import assemble, storage
@@ -111,6 +112,22 @@ def _finite_or_none(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
+#: A state beyond this magnitude has diverged (its energy, a sum of squares, would overflow).
+DIVERGED = 1e100
+
+
+def _check_finite(plant: Plant, force: float, dt: float) -> None:
+    """Raise :class:`DivergenceError` naming the step and the quantity if the run blew up."""
+    quantities = [("force U", np.array([force])), ("displacement w", plant.w)]
+    if isinstance(plant, EnergyScheme):
+        quantities.append(("velocity w_t", plant.wt))
+    for name, values in quantities:
+        peak = np.max(np.abs(values))
+        if not peak <= DIVERGED:  # NaN too
+            raise DivergenceError(f"simulation diverged at step {plant.n} (t = {plant.n * dt:g}): "
+                                  f"max |{name}| = {peak:.3g} (limit {DIVERGED:g})")
+
+
 def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
              controller=None, after_step=None) -> SimulationResult:
     """Run the configured scenario for ``time.duration``.
@@ -119,7 +136,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     ----------
     controller : callable, optional
         ``controller(plant) -> force``, called before each step instead of the
-        collocated law (the observer-based runs of :mod:`beamrig.observed`).
+        collocated law (the observer-based runs of :mod:`beamrig.offline.observed`).
     after_step : callable, optional
         ``after_step(plant)``, called after each step.
     """
@@ -136,6 +153,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     if has_velocity:
         wt[plant.n] = plant.wt
     c = cfg.control
+    _check_finite(plant, 0.0, cfg.time.dt)
     while plant.n < steps:
         j = plant.n
         if controller is not None:
@@ -147,6 +165,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
             u = 0.0
             plant.step(0.0)
         force[j] = u
+        _check_finite(plant, u, cfg.time.dt)
         if after_step is not None:
             after_step(plant)
         w[plant.n] = plant.w

@@ -241,9 +241,6 @@ def _validate(cfg: Config) -> None:
         raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
     if cfg.time.duration < cfg.time.dt:
         raise ConfigError(f"time.duration: must be >= time.dt ({cfg.time.dt}), got {cfg.time.duration}")
-
-
-# ---------------------------------------------------------------- tree building
     values = (cfg.time.duration / cfg.time.dt + 1) * cfg.nodes
     if values > MAX_HISTORY:
         raise ConfigError(f"time.duration: {cfg.time.duration:g} / time.dt {cfg.time.dt:g} steps × "
@@ -253,6 +250,9 @@ def _validate(cfg: Config) -> None:
     if not math.isfinite(shape):
         raise ConfigError("initial.shape_amplitude: times observer.initial_scale "
                           f"({cfg.observer.initial_scale}) overflows")
+
+
+# ---------------------------------------------------------------- tree building
 
 def _build(tp: Any, value: Any, key: str) -> Any:
     origin = get_origin(tp)
@@ -327,9 +327,6 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
         raise
 
 
-# ---------------------------------------------------------------- public API
-
-def _assign(tree: dict[str, Any], path: str, value: Any, label: str) -> None:
 # ---------------------------------------------------------------- YAML
 
 #: Largest config file read (a real one is a few kB).
@@ -370,6 +367,9 @@ def parse_yaml(text: str, where: str) -> Any:
         raise ConfigError(f"{where}: not valid YAML: nested too deeply") from exc
 
 
+# ---------------------------------------------------------------- public API
+
+def _assign(tree: dict[str, Any], path: str, value: Any, label: str) -> None:
     """Set the dotted ``path`` of a raw tree, creating missing sections."""
     node = tree
     parts = path.split(".")

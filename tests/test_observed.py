@@ -8,7 +8,7 @@ import pytest
 from beamrig import config
 from beamrig.cli.main import main
 from beamrig.model.simulation import simulate
-from beamrig.observed import simulate_observed
+from beamrig.offline.observed import simulate_observed
 from tests.conftest import CONFIGS
 
 OBSERVER_CFG = CONFIGS / "paper-observer.yaml"

@@ -33,8 +33,8 @@ def test_atomic_output_refuses_a_hard_link_of_its_input(tmp_path):
     os.link(src, tmp_path / "h.mcap")
     for out in (src, tmp_path / "h.mcap"):
         with pytest.raises(LogFormatError, match="same file"):
-            with atomic_output(out, inputs=[src]) as f:
-                f.write(b"x")
+            with atomic_output(out, inputs=[src]) as tmp:
+                tmp.write_bytes(b"x")
     assert src.read_bytes() == b"input"
 
 
@@ -42,8 +42,18 @@ def test_atomic_output_leaves_nothing_on_failure(tmp_path):
     out = tmp_path / "out.csv"
     out.write_bytes(b"old")
     with pytest.raises(RuntimeError):
-        with atomic_output(out) as f:
-            f.write(b"partial")
+        with atomic_output(out) as tmp:
+            tmp.write_bytes(b"partial")
             raise RuntimeError("boom")
     assert out.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
+
+
+def test_atomic_output_without_overwrite_refuses_a_file_that_appears(tmp_path):
+    out = tmp_path / "new.log"
+    with pytest.raises(OutputExistsError):
+        with atomic_output(out, overwrite=False) as tmp:
+            tmp.write_bytes(b"mine")
+            out.write_bytes(b"theirs")  # another process got there first
+    assert out.read_bytes() == b"theirs"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.log"]

@@ -20,7 +20,7 @@ from beamrig import config
 from beamrig.cli.main import main
 from beamrig.errors import ConfigError, LogFormatError
 from beamrig.log.reader import Series, read_log
-from beamrig.log.replay import FIXED_KEYS, config_tree, loop_rate, replay, what_if_config
+from beamrig.replay import FIXED_KEYS, config_tree, loop_rate, replay, what_if_config
 from beamrig.log.writer import LogWriter
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import ControllerNode, open_controller_log

@@ -10,9 +10,9 @@ import pytest
 
 from beamrig import config
 from beamrig.cli.main import main
-from beamrig.log.offline_log import plant_measurements, write_simulation_log
+from beamrig.offline.log import plant_measurements, write_simulation_log
 from beamrig.log.reader import read_log
-from beamrig.log.replay import replay
+from beamrig.replay import replay
 from beamrig.log.schema import STEP_NAMES
 from beamrig.offline import simulate_configured
 from tests.conftest import CONFIGS

@@ -22,7 +22,7 @@ import numpy as np
 from beamrig import config
 from beamrig.control import PassivityLaw
 from beamrig.log.reader import read_log
-from beamrig.log.replay import replay
+from beamrig.replay import replay
 from beamrig.log.writer import LogWriter
 from beamrig.model.energy_scheme import EnergyScheme
 from beamrig.protocol import frames as F

@@ -24,7 +24,7 @@ def add_subparser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..log.replay import plot_replay, replay
+    from ..replay import plot_replay, replay
 
     result = replay(args.file, override=args.config, sets=args.set)
     summary = result.summary()

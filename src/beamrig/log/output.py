@@ -57,27 +57,41 @@ def refuse_same_file(output: str | Path, inputs: Iterable[str | Path]) -> None:
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | Path, *, inputs: Iterable[str | Path] = (), overwrite: bool = True,
-                  text: bool = False) -> Iterator[BinaryIO]:
-    """Yield a temporary file next to ``path``; rename it to ``path`` when the block succeeds.
+def atomic_output(path: str | Path, *, inputs: Iterable[str | Path] = (),
+                  overwrite: bool = True) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; it becomes ``path`` when the block succeeds.
 
     On any exception the temporary file is removed and ``path`` is left as it was.
     ``inputs`` are files ``path`` must not be (checked before anything is written).
+    Without ``overwrite`` an existing ``path`` is refused, also one that appears while
+    the block runs (the result is hard-linked into place, which never replaces a file).
     """
     path = Path(path)
     refuse_same_file(path, inputs)
     refuse_existing(path, overwrite)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part",
-                               dir=path.parent)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; outputs are not
-        with os.fdopen(fd, "w" if text else "wb", **({"newline": ""} if text else {})) as f:
-            yield f
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
+        yield tmp
+        if overwrite:
+            os.replace(tmp, path)
+        else:
+            _link_new(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        raise
+
+
+def _link_new(tmp: Path, path: Path) -> None:
+    try:
+        os.link(tmp, path)
+    except FileExistsError as exc:
+        raise OutputExistsError(f"{path} exists already; use --force to overwrite it") from exc
+    except OSError:  # no hard links on this file system: a checked rename instead
+        refuse_existing(path, False)
+        os.replace(tmp, path)
 
 
 def _umask() -> int:

@@ -14,8 +14,8 @@ the socket buffer), and when no slot is free the record is dropped and counted
 (:attr:`LogWriter.dropped`).  The writer process logs the count as ``/events`` and in
 the final ``beamrig.close`` metadata.
 
-Record framing inside a slot: ``<QIH`` = log time [ns], payload length, topic id
-(index in :data:`~beamrig.log.schema.TOPICS`), then the payload.
+Record framing inside a slot: the batch framing of :mod:`beamrig.log.sink`, which
+writes the file.
 
 Ordering assumption: the loop's stores into the slot happen before the ``send``
 system call that publishes it, and the writer reads the slot only after receiving
@@ -35,6 +35,7 @@ import signal
 import struct
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from multiprocessing import shared_memory
 from pathlib import Path
 from typing import Any
@@ -42,14 +43,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import OutputExistsError
-from .metadata import config_dict, flatten, run_metadata
-from .output import open_new, refuse_existing
-from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS,
-                     STEP_NAMES, STEP_STRUCT, TOPIC_ID, TOPICS, ShapeLayout, dropped_message,
-                     encode_log)
-
-#: Record header inside a slot: log time ns, payload length, topic id.
-RECORD_HEADER = struct.Struct("<QIH")
+from .metadata import config_dict
+from .output import refuse_existing
+from .schema import (CDR_HEADER, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS, STEP_NAMES, STEP_STRUCT,
+                     TOPIC_ID, ShapeLayout, encode_log)
+from .sink import RECORD_HEADER, McapSink, SinkSetup
 _STEP_RECORD = struct.Struct(RECORD_HEADER.format + STEP_STRUCT.format[1:])
 _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
 #: Note loop → writer: slot index, bytes used, messages dropped so far.
@@ -139,12 +137,11 @@ class LogWriter:
 
         ctx = multiprocessing.get_context("spawn")
         self._conn, child_conn = ctx.Pipe(duplex=True)
-        setup = SinkSetup(path=str(self.path), shm_name=self._shm.name, n_slots=self._n_slots,
-                       slot_bytes=slot_bytes, config_json=json.dumps(config_dict(config)),
-                       metadata=dict(metadata or {}), start_time_ns=start_wall_ns,
-                       flush_period_s=flush_period_s, compression=compression,
-                       overwrite=overwrite)
-        self._process = ctx.Process(target=_writer_main, args=(setup, child_conn),
+        setup = SinkSetup(path=str(self.path), config_json=json.dumps(config_dict(config)),
+                          start_time_ns=start_wall_ns, metadata=dict(metadata or {}),
+                          compression=compression, overwrite=overwrite)
+        ring = _Ring(self._shm.name, self._n_slots, slot_bytes, flush_period_s)
+        self._process = ctx.Process(target=_writer_main, args=(setup, ring, child_conn),
                                     name="beamrig-log-writer", daemon=True)
         # daemon: if close() is forgotten, exit terminates the writer, and SIGTERM
         # makes it finish the file rather than hang the interpreter's exit.
@@ -349,15 +346,19 @@ class LogWriter:
 
 
 # ---------------------------------------------------------------- writer process --
-class SinkSetup:
-    """Everything the writer process needs (pickled across ``spawn``)."""
+@dataclass(frozen=True)
+class _Ring:
+    """The writer process's view of the hand-off (picklable: it crosses ``spawn``)."""
 
-    def __init__(self, **fields: Any) -> None:
-        self.__dict__.update(fields)
+    shm_name: str
+    n_slots: int
+    slot_bytes: int
+    flush_period_s: float
 
 
-def _writer_main(setup: SinkSetup, conn: multiprocessing.connection.Connection) -> None:
-    """Entry point of the writer process: own the mcap.Writer until told to close."""
+def _writer_main(setup: SinkSetup, ring: _Ring,
+                 conn: multiprocessing.connection.Connection) -> None:
+    """Entry point of the writer process: own the MCAP sink until told to close."""
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Yield the CPU to the loop on a busy machine: the ring absorbs seconds of delay.
@@ -369,12 +370,12 @@ def _writer_main(setup: SinkSetup, conn: multiprocessing.connection.Connection) 
     except Exception as exc:  # report why the file could not be started, then exit
         conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
         return
-    shm = shared_memory.SharedMemory(name=setup.shm_name)
+    shm = shared_memory.SharedMemory(name=ring.shm_name)
     words = shm.buf[:_RING_HEADER].cast("Q")
     parent = multiprocessing.parent_process()
     try:
         conn.send_bytes(_READY)
-        reason = sink.run(conn, shm.buf, words, parent.sentinel, stop)
+        reason = _consume(sink, ring, conn, shm.buf, words, parent.sentinel, stop)
         sink.finish(reason)
         try:
             conn.send_bytes(_READY)
@@ -391,105 +392,39 @@ def _writer_main(setup: SinkSetup, conn: multiprocessing.connection.Connection) 
         shm.close()  # the parent unlinks it (or its resource tracker, if it died)
 
 
-class McapSink:
-    """Packed records → ``mcap.Writer``: the writer process's side, and the in-process
-    writer of offline logs (:mod:`beamrig.log.offline_log`), so both share one file head,
-    metadata and close record."""
+def _consume(sink: McapSink, ring: _Ring, conn, buf, words, parent_sentinel, stop: list) -> str:
+    """Write published slots into ``sink`` until the log ends; returns why it ended."""
+    period = ring.flush_period_s
+    next_flush = time.monotonic() + period
+    while True:
+        ready = multiprocessing.connection.wait(
+            [conn, parent_sentinel], max(0.0, next_flush - time.monotonic()))
+        ended = _drain(sink, ring, conn, buf, words)
+        if ended:
+            return ended
+        if stop:
+            return f"writer process got {stop[0]}"
+        if parent_sentinel in ready:
+            return "parent exited without closing the log"
+        if time.monotonic() >= next_flush:
+            sink.flush()
+            next_flush = time.monotonic() + period
 
-    def __init__(self, setup: SinkSetup) -> None:
-        from mcap.writer import CompressionType, Writer
 
-        from .. import __version__
-
-        self.setup = setup
-        self.file = open_new(setup.path, getattr(setup, "overwrite", False))
-        self.writer = Writer(self.file, chunk_size=4 << 20,
-                             compression=CompressionType[setup.compression.upper()])
-        self.writer.start(profile="", library=f"beamrig {__version__}")
-        self.channels = []
-        for topic in TOPICS:
-            schema_id = self.writer.register_schema(topic.schema_name, topic.schema_encoding,
-                                                    topic.schema.encode())
-            self.channels.append(self.writer.register_channel(
-                topic.topic, topic.message_encoding, schema_id))
-        t0 = setup.start_time_ns
-        self.writer.add_message(self.channels[TOPIC_ID["/config"]], t0,
-                                setup.config_json.encode(), t0)
-        self.writer.flush()  # first chunk: schemas, channels, /config
-        config = json.loads(setup.config_json)
-        self.writer.add_attachment(t0, t0, "config.json", "application/json",
-                                   setup.config_json.encode())
-        self.writer.add_metadata("beamrig", run_metadata(t0, setup.metadata))
-        self.writer.add_metadata("config", flatten(config))
-        self.writer.flush()  # all of it on disk before the first cycle
-        self.messages = 0
-        self.dropped = 0
-        self.dropped_reported = 0
-        self.last_report_ns = 0
-
-    def run(self, conn, buf, words, parent_sentinel, stop: list) -> str:
-        """Consume notes until the log ends; returns why it ended."""
-        period = self.setup.flush_period_s
-        next_flush = time.monotonic() + period
-        while True:
-            ready = multiprocessing.connection.wait(
-                [conn, parent_sentinel], max(0.0, next_flush - time.monotonic()))
-            ended = self._drain(conn, buf, words)
-            if ended:
-                return ended
-            if stop:
-                return f"writer process got {stop[0]}"
-            if parent_sentinel in ready:
-                return "parent exited without closing the log"
-            if time.monotonic() >= next_flush:
-                self.writer.flush()
-                next_flush = time.monotonic() + period
-
-    def _drain(self, conn, buf, words) -> str | None:
-        """Write every published slot; returns why the log ends, if a note says so."""
-        slot_bytes = self.setup.slot_bytes
-        while conn.poll(0):
-            try:
-                note = conn.recv_bytes()
-            except EOFError:
-                return "parent exited without closing the log"
-            if note.startswith(_CLOSE):
-                self._note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
-                return "closed"
-            slot, used, dropped = _NOTE.unpack(note)
-            start = _RING_HEADER + slot * slot_bytes
-            batch = bytes(buf[start:start + used])
-            words[0] += 1  # free the slot before the slow part
-            self.write_batch(batch)
-            self._note_dropped(dropped)
-        return None
-
-    def write_batch(self, batch: bytes) -> None:
-        add, channels = self.writer.add_message, self.channels
-        pos, header, n = 0, RECORD_HEADER.size, len(batch)
-        while pos < n:
-            log_time, length, topic = RECORD_HEADER.unpack_from(batch, pos)
-            pos += header
-            add(channels[topic], log_time, batch[pos:pos + length], log_time)
-            pos += length
-            self.messages += 1
-
-    def _note_dropped(self, dropped: int, force: bool = False) -> None:
-        """Log the drop count as an event, at most once a second (and at the end)."""
-        self.dropped = dropped
-        now = time.time_ns()
-        if dropped > self.dropped_reported and (force or now - self.last_report_ns >= 1e9):
-            self.writer.add_message(self.channels[_TOPIC_EVENTS], now,
-                                    encode_log(now, LOG_LEVELS["warning"], DROPPED_EVENT,
-                                               dropped_message(dropped)), now)
-            self.dropped_reported, self.last_report_ns = dropped, now
-
-    def finish(self, reason: str) -> None:
-        self._note_dropped(self.dropped, force=True)
-        self.writer.flush()  # the last chunk goes before the close record, not after it
-        end = time.time_ns()
-        self.writer.add_metadata("beamrig.close", {
-            "reason": reason, "dropped_messages": str(self.dropped),
-            "messages": str(self.messages), "end_time_ns": str(end)})
-        self.writer.finish()
-        self.file.close()
+def _drain(sink: McapSink, ring: _Ring, conn, buf, words) -> str | None:
+    """Write every published slot; returns why the log ends, if a note says so."""
+    while conn.poll(0):
+        try:
+            note = conn.recv_bytes()
+        except EOFError:
+            return "parent exited without closing the log"
+        if note.startswith(_CLOSE):
+            sink.note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
+            return "closed"
+        slot, used, dropped = _NOTE.unpack(note)
+        start = _RING_HEADER + slot * ring.slot_bytes
+        batch = bytes(buf[start:start + used])
+        words[0] += 1  # free the slot before the slow part
+        sink.write_batch(batch)
+        sink.note_dropped(dropped)
+    return None

@@ -1,19 +1,25 @@
-"""Offline runs as configured: the plant, the law, and (when enabled) the observer.
+"""The offline side: runs as configured, their figures, and their logs.
 
 ``observer.enabled: false`` runs the collocated law (paper (22)); ``true`` feeds
 the controller the backstepping observer's estimate (paper (38)), the observer
-driven by the tip measurements w(0), φ(0) and the encoder W.
+driven by the tip measurements w(0), φ(0) and the encoder W
+(:mod:`.observed`).  :mod:`.log` writes a run in the live log's format
+(``beamrig simulate --log``).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .config import Config
-from .model.simulation import SimulationResult, simulate
+from ..config import Config
+from ..model.simulation import SimulationResult, simulate
+
+
+__all__ = ["plot_configured", "simulate_configured"]
 
 
 def simulate_configured(cfg: Config) -> SimulationResult:
+    """Run ``cfg`` offline: the collocated law, or the observer-based law when enabled."""
     if not cfg.observer.enabled:
         return simulate(cfg)
     from .observed import simulate_observed
@@ -21,9 +27,9 @@ def simulate_configured(cfg: Config) -> SimulationResult:
 
 
 def plot_configured(result: SimulationResult, outdir: str | Path) -> list[Path]:
-    from .plots import plot_simulation
+    """The figures of one run (plus the paper's observer figures for an observed run)."""
+    from ..plots import plot_observer, plot_simulation
     written = plot_simulation(result, outdir)
     if "observer_w_hat" in result.extra:
-        from .observed import plot_observer
         written += plot_observer(result, outdir)
     return written

@@ -2,8 +2,10 @@
 
 Offline there is no real-time loop to protect, so no writer process: the records are
 framed as :class:`~beamrig.log.writer.LogWriter` frames them and handed, in this
-process, to the writer process's own MCAP sink — the same file head (schemas,
-channels, ``/config``, attachment, metadata) and the same ``beamrig.close`` record.
+process, to the writer process's own :class:`~beamrig.log.sink.McapSink` — the same
+file head (schemas, channels, ``/config``, attachment, metadata) and the same
+``beamrig.close`` record.  The file is written under a temporary name and moved into
+place when complete: a failure leaves no partial log.
 
 One ``/step`` record per step of the simulation: the plant's measurements at its
 start (exact, as the plant gives them), the force applied over the step, and
@@ -22,16 +24,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ..log.metadata import config_dict
+from ..log.output import atomic_output
+from ..log.schema import CDR_HEADER, STEP_NAMES, STEP_STRUCT, TOPIC_ID, ShapeLayout
+from ..log.sink import RECORD_HEADER, McapSink, SinkSetup
 from ..model.simulation import SimulationResult, make_plant
 from ..protocol.frames import DriveState
+from ..rig.phase import Phase
 from ..units import Scaling
-from .metadata import config_dict
-from .schema import CDR_HEADER, STEP_NAMES, STEP_STRUCT, TOPIC_ID, ShapeLayout
-from .writer import RECORD_HEADER, McapSink, SinkSetup
 
 _STEP_VALUES = operator.itemgetter(*STEP_NAMES)
 _BATCH_LEVELS = 1000  #: levels framed per batch handed to the sink
-_RUNNING = 1
 
 
 def plant_measurements(result: SimulationResult) -> tuple[int, np.ndarray]:
@@ -78,48 +81,49 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
     measured_velocity = cfg.observer.tip_velocity == "measured"
     layout = ShapeLayout(result.x) if w_hat is not None else None
     start_ns = time.time_ns()
-    sink = McapSink(SinkSetup(
-        path=str(path), compression=compression, overwrite=overwrite, start_time_ns=start_ns, flush_period_s=0.1,
-        config_json=json.dumps(config_dict(cfg)),
-        metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
-                  **dict(metadata or {})}))
-    try:
-        batch = bytearray()
-        for k in range(meas.shape[0]):
-            j = first + k
-            t_s = scale.time_to_si(float(result.t[j]))
-            log_time = start_ns + round(t_s * 1e9)
-            w0, phi0, base, wt0 = (float(v) for v in meas[k])
-            u = float(result.force[j])
-            step = {
-                "cycle": j, "t": t_s,
-                "w0_m": scale.length_to_si(w0), "phi0_rad": phi0, "base_w_m": scale.length_to_si(base),
-                "wt0_mps": scale.velocity_to_si(wt0) if measured_velocity else math.nan,
-                "w0": w0, "phi0": phi0, "base_w": base,
-                "tip_velocity": wt0 if measured_velocity else math.nan,
-                "tip_status": 0, "encoder_status": 0, "drive_status": int(DriveState.ENABLED),
-                "phase": _RUNNING, "u": u, "u_n": scale.force_to_si(u),
-                "saturated": abs(u) >= cfg.control.force_limit, "slew_limited": False,
-                "w_hat_1": math.nan, "w_hat_t_1": math.nan, "v_hat": math.nan,
-                "lateness_us": 0.0, "latency_us": 0.0, "compute_us": 0.0,
-                "frames_ok": 0, "frames_lost": 0, "frames_bad": 0, "overrun": False,
-            }
-            if w_hat is not None:
-                # rows before the observer was primed hold its initial estimate (equal rows)
-                step["w_hat_1"] = float(w_hat[j, -1])
-                step["w_hat_t_1"] = float((w_hat[j, -1] - w_hat[max(j - 1, 0), -1]) / cfg.time.dt)
-                step["v_hat"] = float(v_hat[j])
-            batch += RECORD_HEADER.pack(log_time, STEP_STRUCT.size, TOPIC_ID["/step"])
-            batch += STEP_STRUCT.pack(CDR_HEADER, *_STEP_VALUES(step))
-            if layout is not None:
-                batch += RECORD_HEADER.pack(log_time, layout.size, TOPIC_ID["/observer/shape"])
-                batch += layout.pack(w_hat[j])
-            if (k + 1) % _BATCH_LEVELS == 0:
-                sink.write_batch(bytes(batch))
-                batch.clear()
-        sink.write_batch(bytes(batch))
-        sink.finish("closed")
-    except BaseException:
-        sink.file.close()
-        raise
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        sink = McapSink(SinkSetup(
+            path=str(tmp), config_json=json.dumps(config_dict(cfg)), start_time_ns=start_ns,
+            metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
+                      **dict(metadata or {})},
+            compression=compression, overwrite=True))
+        try:
+            batch = bytearray()
+            for k in range(meas.shape[0]):
+                j = first + k
+                t_s = scale.time_to_si(float(result.t[j]))
+                log_time = start_ns + round(t_s * 1e9)
+                w0, phi0, base, wt0 = (float(v) for v in meas[k])
+                u = float(result.force[j])
+                step = {
+                    "cycle": j, "t": t_s,
+                    "w0_m": scale.length_to_si(w0), "phi0_rad": phi0, "base_w_m": scale.length_to_si(base),
+                    "wt0_mps": scale.velocity_to_si(wt0) if measured_velocity else math.nan,
+                    "w0": w0, "phi0": phi0, "base_w": base,
+                    "tip_velocity": wt0 if measured_velocity else math.nan,
+                    "tip_status": 0, "encoder_status": 0, "drive_status": int(DriveState.ENABLED),
+                    "phase": int(Phase.RUNNING), "u": u, "u_n": scale.force_to_si(u),
+                    "saturated": abs(u) >= cfg.control.force_limit, "slew_limited": False,
+                    "w_hat_1": math.nan, "w_hat_t_1": math.nan, "v_hat": math.nan,
+                    "lateness_us": 0.0, "latency_us": 0.0, "compute_us": 0.0,
+                    "frames_ok": 0, "frames_lost": 0, "frames_bad": 0, "overrun": False,
+                }
+                if w_hat is not None:
+                    # rows before the observer was primed hold its initial estimate (equal rows)
+                    step["w_hat_1"] = float(w_hat[j, -1])
+                    step["w_hat_t_1"] = float((w_hat[j, -1] - w_hat[max(j - 1, 0), -1]) / cfg.time.dt)
+                    step["v_hat"] = float(v_hat[j])
+                batch += RECORD_HEADER.pack(log_time, STEP_STRUCT.size, TOPIC_ID["/step"])
+                batch += STEP_STRUCT.pack(CDR_HEADER, *_STEP_VALUES(step))
+                if layout is not None:
+                    batch += RECORD_HEADER.pack(log_time, layout.size, TOPIC_ID["/observer/shape"])
+                    batch += layout.pack(w_hat[j])
+                if (k + 1) % _BATCH_LEVELS == 0:
+                    sink.write_batch(bytes(batch))
+                    batch.clear()
+            sink.write_batch(bytes(batch))
+            sink.finish("closed")
+        except BaseException:
+            sink.abandon()
+            raise
     return int(meas.shape[0])

@@ -1,4 +1,4 @@
-"""Observer-based offline runs (paper (38)) and the paper's observer figures.
+"""Observer-based offline runs (paper (38)).
 
 The plant is stepped as in :func:`beamrig.model.simulation.simulate`; the
 controller sees only the tip measurements w(0), φ(0) and the encoder W (plus
@@ -12,16 +12,13 @@ README "Reproduction").
 
 from __future__ import annotations
 
-import dataclasses
-from pathlib import Path
-
 import numpy as np
 
-from .config import Config
-from .control import PassivityLaw
-from .model.beam import grid_norm, initial_shape, settling_time
-from .model.simulation import SimulationResult, simulate
-from .observer import Observer
+from ..config import Config
+from ..control import PassivityLaw
+from ..model.beam import grid_norm, initial_shape, settling_time
+from ..model.simulation import SimulationResult, simulate
+from ..observer import Observer
 
 
 class Sensors:
@@ -89,90 +86,3 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
         "observer_energy": energy_hat,
     })
     return result
-
-
-def plot_observer(result: SimulationResult, outdir: str | Path) -> list[Path]:
-    """The paper's figures 3, 4 and 7–16 around an observer-based run."""
-    from .observer import solve_kernel
-    from .plots import _pyplot, _save, plot_kernel, snapshots, surface
-
-    cfg = result.config
-    plt = _pyplot()
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    o = cfg.observer
-    written = plot_kernel(solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method,
-                                      max_gain=o.max_gain), out)
-    plain_cfg = dataclasses.replace(cfg, observer=dataclasses.replace(o, enabled=False))
-    collocated = simulate(plain_cfg)
-    # "uncontrolled" in the paper: U = 0 with the base clamped (a free base drifts)
-    free = simulate(plain_cfg, base="clamped")
-    free_observed = simulate_observed(cfg, base="clamped")
-    t, x = result.t, result.x
-    every = max(1, t.size // 200)
-    w_hat = result.extra["observer_w_hat"]
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(x, initial_shape(x, cfg.initial.shape_amplitude), label="w(x,0) (44)")
-    ax.plot(x, -initial_shape(x, cfg.initial.shape_amplitude), "--",
-            label="(45): used as w_t(x,0) only with initial.velocity=paper_wt")
-    ax.plot(x, w_hat[0], ":", label=f"observer start ({o.initial_scale:g}×)")
-    ax.set_xlabel("x")
-    ax.legend(fontsize=8)
-    ax.set_title(f"Fig. 7: initial conditions (initial.velocity = {cfg.initial.velocity})")
-    _save(fig, out, "fig07_initial_conditions.png", written)
-
-    for name, title, data in (("fig08_surface_uncontrolled.png", "Fig. 8: beam without controller (clamped base)", free),
-                              ("fig10_surface_controlled.png", "Fig. 10: beam with the controller", collocated),
-                              ("fig12_surface_observer.png", "Fig. 12: beam with the observer-based controller", result)):
-        fig = plt.figure(figsize=(7, 5))
-        surface(fig.add_subplot(projection="3d"), x, t, data.w, title, every)
-        _save(fig, out, name, written)
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, free.tip)
-    ax.set_xlabel("t")
-    ax.set_ylabel("w(0,t)")
-    ax.set_title("Fig. 9: tip displacement, uncontrolled (clamped base)")
-    _save(fig, out, "fig09_tip_uncontrolled.png", written)
-
-    fig, ax1 = plt.subplots(figsize=(7, 4))
-    ax1.plot(t, result.tip, label="tip w(0,t)")
-    ax2 = ax1.twinx()
-    ax2.plot(t, result.force, color="C1", label="U(t)")
-    ax1.set_xlabel("t")
-    fig.legend(fontsize=8)
-    ax1.set_title("Fig. 11: tip displacement and control action")
-    _save(fig, out, "fig11_tip_and_control.png", written)
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, collocated.norm, label=f"plant, collocated law (settles {collocated.settling_time:.2f})")
-    ax.plot(t, result.norm, "--", label=f"plant, observer-based law (settles {result.settling_time:.2f})")
-    ax.plot(t, grid_norm(w_hat), ":", label="estimate ŵ")
-    ax.set_xlabel("t")
-    ax.set_ylabel("‖w‖ (46)")
-    ax.legend(fontsize=8)
-    ax.set_title("Fig. 13: L2 norms with/without the observer")
-    _save(fig, out, "fig13_norms.png", written)
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, result.extra["observer_error_norm"],
-            label=f"{o.variant} observer (settles {result.extra['observer_error_settling_time_s']:.2f})")
-    ax.set_yscale("log")
-    ax.set_xlabel("t")
-    ax.set_ylabel("‖w − ŵ‖")
-    ax.legend(fontsize=8)
-    ax.set_title("Fig. 14: observer error")
-    _save(fig, out, "fig14_observer_error.png", written)
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    snapshots(axes[0], x, t, free.w, "Fig. 15: uncontrolled, without observer")
-    snapshots(axes[1], x, t, free_observed.extra["observer_w_hat"], "uncontrolled, observer estimate")
-    _save(fig, out, "fig15_snapshots_uncontrolled.png", written)
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    snapshots(axes[0], x, t, collocated.w, "Fig. 16: controlled, collocated")
-    snapshots(axes[1], x, t, result.w, "controlled, observer-based")
-    _save(fig, out, "fig16_snapshots_controlled.png", written)
-    plt.close("all")
-    return written

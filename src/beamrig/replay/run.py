@@ -1,4 +1,4 @@
-"""Replay a run log: re-run the observer and the law on the logged measurements.
+"""Re-run the observer and the law on a run log's measurements, and compare.
 
 Each ``/step`` record holds the measurements the live loop decoded (SI) and its
 phase.  :func:`replay` feeds them, cycle by cycle, to a fresh
@@ -11,14 +11,11 @@ With other settings (gains, observer variant, c̃0, grid …) the replay is a
 commands is unknown, so the replayed observer still sees the logged
 measurements, i.e. the plant as it moved under the *logged* commands.
 
-The loop rate cannot change (the samples are fixed), nor can settings that only
-the live loop or the plant use; :data:`FIXED_KEYS` lists them.
+Which settings a replay may change: :mod:`.what_if`.
 """
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -27,29 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ChannelNoise, Config, RigConfig, apply_overrides, from_dict, read_raw
-from ..errors import ConfigError, LogFormatError
+from ..config import Config, read_raw
+from ..errors import LogFormatError
+from ..log.reader import LogContents, read_log
 from ..model.beam import settling_time
-from .reader import LogContents, read_log
-
-#: Config keys a replay refuses to change, and why.  Of the ``rig`` section only
-#: ``slew_limit`` reaches ControlStep; everything else there drives the live loop.
-FIXED_KEYS: dict[str, str] = {
-    "rig.rate_hz": "the logged samples are fixed at the rate the loop ran at",
-    "time.dt": "it is one loop period, fixed by the logged rate",
-    "time.duration": "the log's steps fix the replayed time",
-    **{f"rig.{f.name}": "only the live loop uses it; the logged phase decides when the law acts"
-       for f in dataclasses.fields(RigConfig) if f.name not in ("rate_hz", "slew_limit")},
-    **{k: "only the plant or the offline sensors use it; replay reads the logged measurements"
-       for k in ("sim.scheme", "sim.base", "initial.velocity", "observer.enabled",
-                 "observer.tip_velocity", "observer.noise_seed",
-                 *(f"observer.{kind}.{f.name}" for kind in ("noise", "quantisation")
-                   for f in dataclasses.fields(ChannelNoise)))},
-}
+from ..rig.phase import Phase
+from .what_if import logged_config, loop_rate, what_if_config
 
 #: The /step fields a replay needs (``wt0_mps`` is optional: NaN when absent).
 REQUIRED_FIELDS = ("cycle", "t", "w0_m", "phi0_rad", "base_w_m", "phase", "u_n", "v_hat", "w_hat_1")
-RUNNING = 1  #: the Step ``phase`` code of the running phase (law active)
 
 
 @dataclass(frozen=True)
@@ -145,104 +128,6 @@ class ReplayResult:
         }
 
 
-# ------------------------------------------------------------------ configs
-
-def config_tree(logged: dict[str, Any]) -> dict[str, Any]:
-    """A logged ``Config.to_dict()`` as a tree ``from_dict`` accepts again.
-
-    ``to_dict`` writes the ε and m that a ``model.physical`` block implies next to
-    it; a config gives one or the other, so the derived ones are dropped.
-    """
-    tree = copy.deepcopy(logged)
-    model = tree.get("model")
-    if isinstance(model, dict):
-        if model.get("physical") is not None:
-            model.pop("eps", None)
-            model.pop("base_mass", None)
-        tree["model"] = {k: v for k, v in model.items() if v is not None}
-    return tree
-
-
-def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            _merge(base[key], value)
-        else:
-            base[key] = copy.deepcopy(value)
-    return base
-
-
-def _model_keys(override: dict[str, Any], sets: list[str] | tuple[str, ...]) -> set[str]:
-    """Which keys of ``model`` (eps, base_mass, physical) the overrides give."""
-    model = override.get("model")
-    touched = set(model) if isinstance(model, dict) else set()
-    return touched | {s.partition("=")[0].split(".")[1] for s in sets if s.startswith("model.")}
-
-
-def what_if_config(logged: Config, override: dict[str, Any] | None = None,
-                   sets: list[str] | tuple[str, ...] = ()) -> tuple[Config, dict[str, tuple]]:
-    """The logged config with ``override`` (a partial tree) merged over it and ``sets`` applied.
-
-    Returns the new config and the changed keys (dotted → (logged, new)).  Giving
-    ``model.eps``/``base_mass`` replaces a logged ``model.physical`` block and vice versa.
-
-    Raises
-    ------
-    ConfigError
-        The result is invalid, or it changes a key of :data:`FIXED_KEYS` (named).
-    """
-    override = override or {}
-    tree = config_tree(logged.to_dict())
-    touched = _model_keys(override, sets)
-    if touched & {"eps", "base_mass"}:
-        tree["model"].pop("physical", None)
-    if "physical" in touched:
-        tree["model"].pop("eps", None)
-        tree["model"].pop("base_mass", None)
-    tree = apply_overrides(_merge(tree, override), list(sets))
-    cfg = from_dict(tree)
-    before, after = _leaves(logged.to_dict()), _leaves(cfg.to_dict())
-    changed = {k: (before.get(k), after.get(k))
-               for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)}
-    for key in changed:
-        if key in FIXED_KEYS:
-            a, b = changed[key]
-            raise ConfigError(f"{key}: cannot change in a replay ({a} → {b}): {FIXED_KEYS[key]}")
-    return cfg, changed
-
-
-def _leaves(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(_leaves(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
-def loop_rate(cfg: Config, t: np.ndarray) -> tuple[float, str]:
-    """The rate the loop ran at: the config's ``rig.rate_hz`` if the steps' spacing agrees.
-
-    A live log's config is the rig config (``rig_config``: its rate is the loop's).
-    A log whose config is not (the user's config with another ``--rate``, or an
-    offline run) falls back to the median spacing of the step times, rounded to
-    an integer rate when that reproduces the period to the nanosecond.
-    """
-    rate = cfg.rig.rate_hz
-    if t.size < 2:
-        return rate, "config"
-    period_ns = round(float(np.median(np.diff(t))) * 1e9)
-    if period_ns <= 0:
-        raise LogFormatError("the /step times do not increase")
-    if abs(round(1e9 / rate) - period_ns) <= 1:
-        return rate, "config"
-    whole = round(1e9 / period_ns)
-    if whole > 0 and round(1e9 / whole) == period_ns:
-        return float(whole), "steps"
-    return 1e9 / period_ns, "steps"
-
-
 # ------------------------------------------------------------------ replay
 
 def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Path | None = None,
@@ -267,7 +152,7 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
     ConfigError
         An override is invalid or changes a key a replay cannot change.
     """
-    from ..rig.control_step import ControlStep
+    from ..rig.control_step import ControlStep  # numba: imported when a replay runs
     from ..rig.loop_config import rig_config
 
     if isinstance(log, LogContents):
@@ -277,7 +162,9 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
         contents = read_log(log)
         read_s = time.perf_counter() - t_read
     steps = _checked_steps(contents)
-    logged_cfg = _logged_config(contents)
+    if contents.config is None:
+        raise LogFormatError(f"{contents.path}: no /config message (the log's head is missing)")
+    logged_cfg = logged_config(contents.config, f"{contents.path}: the logged /config")
     if isinstance(override, (str, Path)):
         override = read_raw(override)
     cfg, changed = what_if_config(logged_cfg, override, sets)
@@ -313,16 +200,6 @@ def _checked_steps(contents: LogContents) -> np.ndarray:
     return steps
 
 
-def _logged_config(contents: LogContents) -> Config:
-    if contents.config is None:
-        raise LogFormatError(f"{contents.path}: no /config message (the log's head is missing)")
-    try:
-        return from_dict(config_tree(contents.config))
-    except ConfigError as exc:
-        raise LogFormatError(f"{contents.path}: the logged config is not valid for this "
-                             f"beamrig: {exc}") from exc
-
-
 def _logged_norms(contents: LogContents) -> np.ndarray | None:
     """‖ŵ‖ of the logged ``/observer/shape`` records, if there is one per step.
 
@@ -345,7 +222,7 @@ def _recompute(compute, steps: np.ndarray) -> Trace:
     n = steps.size
     wt0 = steps["wt0_mps"].tolist() if "wt0_mps" in steps.dtype.names else [math.nan] * n
     inputs = zip(steps["w0_m"].tolist(), steps["phi0_rad"].tolist(), steps["base_w_m"].tolist(),
-                 wt0, (steps["phase"] == RUNNING).tolist())
+                 wt0, (steps["phase"] == Phase.RUNNING).tolist())
     u_n: list[float] = []
     v_hat: list[float] = []
     w_hat_1: list[float] = []
@@ -365,9 +242,9 @@ def _recompute(compute, steps: np.ndarray) -> Trace:
 
 def plot_replay(result: ReplayResult, outdir: str | Path) -> list[Path]:
     """U, V̂, ŵ(1) and ‖ŵ‖ against t, logged and replayed, in one figure."""
-    from ..plots import _pyplot, _save
+    from ..plots import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -391,6 +268,6 @@ def plot_replay(result: ReplayResult, outdir: str | Path) -> list[Path]:
     changes = ", ".join(f"{k}={b}" for k, (_, b) in result.changed.items())
     axes[0].set_title(f"What-if replay: {changes}" if changes
                       else f"Replay with the logged config (max |ΔU| = {result.max_abs_command_diff:.3g} N)")
-    _save(fig, out, "replay_compare.png", written)
+    save(fig, out, "replay_compare.png", written)
     plt.close("all")
     return written

@@ -1,7 +1,7 @@
 """One control computation: SI measurements → observer → limited passivity law → SI command.
 
 The live loop (:mod:`beamrig.rig.controller`) and offline replay
-(:mod:`beamrig.log.replay`) both call :class:`ControlStep`, so a replay with the
+(:mod:`beamrig.replay`) both call :class:`ControlStep`, so a replay with the
 logged config recomputes the logged commands bit for bit.  Units are converted
 here through :class:`beamrig.units.Scaling` (the config's ``model.physical``).
 

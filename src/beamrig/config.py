@@ -71,12 +71,38 @@ class TimeConfig:
 
 
 @dataclass(frozen=True)
-class ControlConfig:
-    """Passivity law U = −c0·W − c1·W_t, saturated at ±force_limit (model units)."""
+class PhysicalGains:
+    """The law's gains in SI at the stage: U [N] = −k W [m] − b W_t [m/s] (needs model.physical)."""
 
-    c0: float
-    c1: float
-    force_limit: float
+    stiffness_N_per_m: float  #: k
+    damping_Ns_per_m: float  #: b
+    force_limit_N: float  #: |U| ≤ this [N]
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """Passivity law U = −c0·W − c1·W_t, saturated at ±force_limit (model units).
+
+    Give either ``c0``, ``c1``, ``force_limit`` or a ``physical`` block (SI), not
+    both; with ``physical`` the model-unit gains are derived from it
+    (:meth:`beamrig.units.Scaling.gains_from_si`) and filled in.
+    """
+
+    c0: float | None = None
+    c1: float | None = None
+    force_limit: float | None = None
+    physical: PhysicalGains | None = None
+
+    def __post_init__(self) -> None:
+        given = [k for k in ("c0", "c1", "force_limit") if getattr(self, k) is not None]
+        if self.physical is not None:
+            if given:
+                raise ConfigError(f"control: give either c0/c1/force_limit or physical, not both "
+                                  f"(got physical and {', '.join(given)})")
+            return
+        for key in ("c0", "c1", "force_limit"):
+            if key not in given:
+                raise ConfigError(f"control.{key}: missing (or give a control.physical block)")
 
 
 @dataclass(frozen=True)
@@ -100,6 +126,12 @@ class ObserverConfig:
     noise: ChannelNoise = field(default_factory=ChannelNoise)
     quantisation: ChannelNoise = field(default_factory=ChannelNoise)
     noise_seed: int = 0
+    #: ``backstepping`` (the kernel observer), ``modal`` (Kalman filter on the first
+    #: ``modes`` modes, any ε) or ``auto``: backstepping when its kernel is admissible
+    #: under ``max_gain`` and Δt ≤ Δx√ε, else modal (:mod:`beamrig.observer.select`)
+    kind: Literal["auto", "backstepping", "modal"] = "auto"
+    modes: int | None = None  #: modal: K; default all modes below half the Nyquist frequency
+    process_noise: float = 1.0e-3  #: modal: σ of white modal accelerations (model units)
 
 
 @dataclass(frozen=True)
@@ -146,6 +178,19 @@ class Config:
     sim: SimConfig
     rig: RigConfig = field(default_factory=RigConfig)
 
+    def __post_init__(self) -> None:
+        gains = self.control.physical
+        if gains is None:
+            return
+        if self.model.physical is None:
+            raise ConfigError("control.physical: SI gains need model.physical (the beam's units); "
+                              "without it give control.c0, c1, force_limit in model units")
+        from .units import Scaling  # units imports this module
+
+        c0, c1, limit = Scaling.from_physical(self.model.physical).gains_from_si(gains)
+        for key, value in (("c0", c0), ("c1", c1), ("force_limit", limit)):
+            object.__setattr__(self.control, key, value)
+
     @property
     def nodes(self) -> int:
         """Number of grid nodes, tip (x=0) to base (x=1) inclusive."""
@@ -182,9 +227,11 @@ def quote(value: Any) -> str:
 
 # Keys whose value must be > 0 (checked after the tree is built).
 _POSITIVE = (
+    "control.physical.stiffness_N_per_m", "control.physical.damping_Ns_per_m",
+    "control.physical.force_limit_N",  # before control.c0 …: the error names what was given
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
     "control.force_limit", "observer.c0_tilde",
-    "observer.max_gain", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
+    "observer.max_gain", "observer.modes", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
     "rig.slew_limit", "rig.travel_limit",
     "model.physical.length", "model.physical.rho_A", "model.physical.kappa_G_A",
     "model.physical.EI", "model.physical.base_mass",
@@ -193,7 +240,7 @@ _NON_NEGATIVE = (
     "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
-    "observer.noise_seed", "rig.cpu",
+    "observer.noise_seed", "rig.cpu", "observer.process_noise",
 )
 # Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
 _AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99}
@@ -232,11 +279,17 @@ def _validate(cfg: Config) -> None:
                           f"{MAX_NODES} nodes (dx >= 1/{MAX_NODES - 1})")
     if abs(cells - round(cells)) > 1e-9 * cells or round(cells) < 4:
         raise ConfigError(f"grid.dx: 1/dx must be an integer >= 4, got 1/{cfg.grid.dx} = {cells:g}")
+    # Only the explicit paper scheme has a stability bound; the implicit energy scheme
+    # takes any Δt (model.resolution reports the modes a large one under-resolves).
     bound = cfg.grid.dx * math.sqrt(cfg.model.eps)
-    if cfg.time.dt > bound * (1 + 1e-12):
+    if cfg.sim.scheme == "paper" and cfg.time.dt > bound * (1 + 1e-12):
         raise ConfigError(
-            f"time.dt: {cfg.time.dt} exceeds the stability bound dx*sqrt(eps) = {bound:.6g}"
+            f"time.dt: {cfg.time.dt} exceeds the paper scheme's stability bound "
+            f"dx*sqrt(eps) = {bound:.6g} (sim.scheme: energy takes any time.dt)"
         )
+    if cfg.observer.modes is not None and cfg.observer.modes > cfg.nodes - 1:
+        raise ConfigError(f"observer.modes: {cfg.observer.modes} exceeds the {cfg.nodes - 1} "
+                          "clamped-base modes of the grid (grid.dx)")
     if cfg.rig.collect_window >= 1.0:
         raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
     if cfg.time.duration < cfg.time.dt:
@@ -412,6 +465,10 @@ def to_tree(cfg: Config) -> dict[str, Any]:
         del tree["model"]["eps"], tree["model"]["base_mass"]
     else:
         del tree["model"]["physical"]
+    if tree["control"]["physical"] is not None:  # likewise c0, c1, force_limit
+        del tree["control"]["c0"], tree["control"]["c1"], tree["control"]["force_limit"]
+    else:
+        del tree["control"]["physical"]
     return tree
 
 
@@ -437,6 +494,15 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
     if "physical" in keys and overrides.get("model.physical", {}) is not None:
         model.pop("eps", None)
         model.pop("base_mass", None)
+    control = tree["control"]  # likewise model-unit gains and control.physical
+    keys = {k.split(".")[1] for k in overrides if k.startswith("control.") and k.count(".") >= 1}
+    if keys & {"c0", "c1", "force_limit"}:
+        control.pop("physical", None)
+        control.update({k: v for k, v in dataclasses.asdict(cfg.control).items()
+                        if k != "physical" and k not in control})
+    if "physical" in keys and overrides.get("control.physical", {}) is not None:
+        for key in ("c0", "c1", "force_limit"):
+            control.pop(key, None)
     for path, value in overrides.items():
         _assign(tree, path, copy.deepcopy(value), "")
     if model.get("physical", ...) is None and "eps" not in model:  # physical dropped: keep ε, m

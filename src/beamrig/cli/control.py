@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..units import Scaling
 from .common import print_json, warn_under_resolved
 from .live import (add_live_arguments, bus_options, log_path, run_in_thread, stop_on_signals,
                    wait_with_status)
@@ -17,12 +18,18 @@ def add_subparser(subparsers) -> None:
                     "U = -c0*w^(1) - c1*w^_t(1), saturate, send the force command.")
     add_live_arguments(parser)
     parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
     parser.set_defaults(func=run)
 
 
-def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None):
-    """Open the bus and the log, run the loop with signal handling; return the summary."""
+def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
+                   overwrite: bool = False):
+    """Open the bus and the log, run the loop with signal handling; return the summary.
+
+    An existing ``log_file`` is refused (:class:`~beamrig.errors.OutputExistsError`)
+    unless ``overwrite``.
+    """
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.controller import ControllerNode, open_controller_log
@@ -31,7 +38,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration)
         log = None
         if log_file is not None:
-            log = node.log = open_controller_log(log_file, node.cfg, bus_spec)
+            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite)
         try:
             warn_under_resolved(node.cfg, announce=announce)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
@@ -46,6 +53,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         raise box["error"]
     summary = box["result"]
     summary["events"] = [f"{e.t:8.3f} s {e.level:<7} {e.name}: {e.message}" for e in node.events]
+    summary.update(Scaling.gains_summary(node.cfg))
     if log is not None:
         summary["log"] = str(log_file)
         summary["log_dropped"] = log.dropped
@@ -54,7 +62,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
 
 def _status_line(node) -> str:
     st = node.status
-    return (f"{st.phase:<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
+    return (f"{st.phase.name.lower():<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
             f"late p99 {node.stats.recent_percentile('lateness_us', 99):7.1f} us  "
             f"U {st.u_n:+9.4f} N  V^ {st.v_hat:.3e}  lost {st.frames_lost}")
 
@@ -66,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
     summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                              log_file=log_path(args.log), announce=announce,
-                             bus_options=bus_options(args))
+                             bus_options=bus_options(args), overwrite=args.force)
     if args.json:
         print_json(summary)
     else:
@@ -83,6 +91,9 @@ def print_summary(summary: dict) -> None:
           f"{summary['lateness_p999_us']:.1f}/{summary['lateness_max_us']:.1f} us; "
           f"sensor-to-command p50/p99 {summary['latency_p50_us']:.1f}/{summary['latency_p99_us']:.1f} us; "
           f"compute p99 {summary['compute_p99_us']:.1f} us")
+    if "c0" in summary:
+        print(f"gains c0 {summary['c0']:.4g}, c1 {summary['c1']:.4g} (model units) = "
+              f"{summary['stiffness_N_per_m']:.4g} N/m, {summary['damping_Ns_per_m']:.4g} N s/m")
     if summary.get("log"):
         print(f"log: {summary['log']} (dropped {summary['log_dropped']})")
     print("result: " + ("ok" if summary["fault"] is None else f"FAULT {summary['fault']}: {summary['fault_message']}"))

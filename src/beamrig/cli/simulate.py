@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..units import Scaling
 from .common import add_config_arguments, load_config, print_json, print_table, warn_under_resolved
 
 
@@ -16,6 +17,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
     parser.add_argument("--log", metavar="FILE",
                         help="write the run as an MCAP run log (the live log's format)")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.set_defaults(func=run)
 
 
@@ -23,12 +25,16 @@ def run(args: argparse.Namespace) -> int:
     from ..offline import simulate_configured  # numba import deferred to here
 
     cfg = load_config(args)
+    if args.log:  # refuse an existing log before the run, not after it
+        from ..log.output import refuse_existing
+        refuse_existing(args.log, args.force)
     warn_under_resolved(cfg)
     result = simulate_configured(cfg)
     summary = result.summary()
+    summary.update(Scaling.gains_summary(cfg))
     if args.log:
         from ..offline.log import write_simulation_log
-        write_simulation_log(result, args.log)
+        write_simulation_log(result, args.log, overwrite=args.force)
         summary["log"] = args.log
     if args.plot:
         from ..offline import plot_configured

@@ -44,6 +44,11 @@ def config_tree(logged: Mapping[str, Any]) -> dict[str, Any]:
             model.pop("eps", None)
             model.pop("base_mass", None)
         tree["model"] = {k: v for k, v in model.items() if v is not None}
+    control = tree.get("control")
+    if isinstance(control, dict) and control.get("physical") is not None:
+        tree["control"] = {"physical": control["physical"]}  # c0, c1, force_limit derive from it
+    elif isinstance(control, dict):
+        control.pop("physical", None)
     return tree
 
 
@@ -55,6 +60,8 @@ def logged_config(tree: Mapping[str, Any], where: str) -> Config:
     LogFormatError
         The tree is not a valid config for this beamrig (``where`` names the copy).
     """
+    if not isinstance(tree, Mapping):
+        raise LogFormatError(f"{where} is not a config (a JSON {type(tree).__name__})")
     try:
         return from_dict(config_tree(tree))
     except ConfigError as exc:

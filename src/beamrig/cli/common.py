@@ -16,8 +16,25 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, required: bool = Tr
     if required:
         parser.add_argument("config", metavar="CONFIG",
                             help="YAML config file, or embedded:NAME for a shipped one")
+    add_set_argument(parser)
+
+
+def add_set_argument(parser: argparse.ArgumentParser) -> None:
+    """The repeatable ``--set KEY.PATH=VALUE`` every subcommand with a config takes."""
     parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                        help="override one config key (repeatable), e.g. --set control.c1=2.0")
+                        help="override one config key, the value parsed as YAML (repeatable), "
+                             "e.g. --set control.c1=2.0")
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite number > 0 (``--rate``, ``--duration``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {config.quote(text)}")
+    return value
 
 
 def load_config(args: argparse.Namespace, default: str | None = None) -> config.Config:

@@ -17,7 +17,7 @@ import threading
 import time
 from pathlib import Path
 
-from .common import print_json
+from .common import add_set_argument, positive, print_json
 from .control import print_summary, run_controller
 from .live import DEFAULT_RIG_CONFIG
 
@@ -31,10 +31,10 @@ def add_subparser(subparsers) -> None:
                     "plant, log it to MCAP and plot it.")
     parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
                         help=f"config (default {DEFAULT_RIG_CONFIG})")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    add_set_argument(parser)
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="seconds of control (default: time.duration of the config, in s)")
-    parser.add_argument("--rate", type=float, default=DEMO_RATE_HZ, metavar="HZ",
+    parser.add_argument("--rate", type=positive, default=DEMO_RATE_HZ, metavar="HZ",
                         help=f"loop rate (default {DEMO_RATE_HZ:g} Hz, so that the demo rides through "
                              "the stalls of a busy laptop; the rig's nominal rate is rig.rate_hz)")
     parser.add_argument("--log", metavar="FILE", help="MCAP file (default runs/demo-<time>.mcap)")

@@ -9,25 +9,25 @@ import threading
 import time
 from pathlib import Path
 
+from .common import add_set_argument, positive
+
 DEFAULT_RIG_CONFIG = "embedded:paper-observer"
 
 
-def add_live_arguments(parser, *, bus_required: bool = True) -> None:
-    if bus_required:
-        parser.add_argument("--bus", required=True,
-                            help="can0 / vcan0 (SocketCAN), virtual:NAME, udp_multicast[:PORT], "
-                                 "or INTERFACE:CHANNEL for any python-can interface")
-        parser.add_argument("--bitrate", type=int, default=None, metavar="BIT/S",
-                            help="bit rate for interfaces that set it (pcan, kvaser, slcan, …); "
-                                 "SocketCAN: set it with ip link (README)")
-        parser.add_argument("--fd", action="store_true", help="open the bus in CAN FD mode")
+def add_live_arguments(parser) -> None:
+    parser.add_argument("--bus", required=True,
+                        help="can0 / vcan0 (SocketCAN), virtual:NAME, udp_multicast[:PORT], "
+                             "or INTERFACE:CHANNEL for any python-can interface")
+    parser.add_argument("--bitrate", type=int, default=None, metavar="BIT/S",
+                        help="bit rate for interfaces that set it (pcan, kvaser, slcan, …); "
+                             "SocketCAN: set it with ip link (README)")
+    parser.add_argument("--fd", action="store_true", help="open the bus in CAN FD mode")
     parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
                         help=f"config YAML or embedded:NAME (default {DEFAULT_RIG_CONFIG})")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                        help="override one config key (repeatable)")
-    parser.add_argument("--rate", type=float, default=None, metavar="HZ",
+    add_set_argument(parser)
+    parser.add_argument("--rate", type=positive, default=None, metavar="HZ",
                         help="loop rate (default: rig.rate_hz of the config)")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
+    parser.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="run time in seconds (default: until Ctrl-C)")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from .common import print_json, warn_under_resolved
@@ -30,14 +31,16 @@ def add_subparser(subparsers) -> None:
 
 
 def _noise(text: str) -> tuple[float, float, float]:
+    from .. import config
     from ..errors import ConfigError
 
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 3 or any(v < 0 for v in values):
-        raise ConfigError(f"--noise {text!r}: expected three non-negative numbers W0,PHI0,W")
+    if len(values) != 3 or not all(0 <= v < math.inf for v in values):  # NaN fails too
+        raise ConfigError(f"--noise {config.quote(text)}: expected three finite non-negative "
+                          "numbers W0,PHI0,W")
     return values
 
 

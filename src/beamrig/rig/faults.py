@@ -48,6 +48,8 @@ class FaultPlan:
                 kwargs[key] = int(value) if key == "seed" else float(value)
             except ValueError as exc:
                 raise ConfigError(f"--faults {key}: not a number: {value!r}") from exc
+            if not 0 <= kwargs[key] < float("inf"):  # NaN, inf and a negative seed too
+                raise ConfigError(f"--faults {key}: must be a finite number >= 0, got {value}")
             if key in ("drop", "corrupt", "duplicate", "delay") and not 0 <= kwargs[key] <= 1:
                 raise ConfigError(f"--faults {key}: a probability in [0, 1], got {value}")
         return cls(**kwargs)

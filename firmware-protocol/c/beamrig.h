@@ -118,6 +118,8 @@ extern "C" {
 #define BEAMRIG_ESTOP_REASON_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_ESTOP_REASON_INTERNAL_CHOICE (13u)
 #define BEAMRIG_ESTOP_REASON_SYNC_TIMEOUT_CHOICE (14u)
+#define BEAMRIG_ESTOP_REASON_DUPLICATE_NODE_CHOICE (15u)
+#define BEAMRIG_ESTOP_REASON_PERIOD_MISMATCH_CHOICE (16u)
 
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_NONE_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_COMMAND_TIMEOUT_CHOICE (1u)
@@ -134,6 +136,8 @@ extern "C" {
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_INTERNAL_CHOICE (13u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_SYNC_TIMEOUT_CHOICE (14u)
+#define BEAMRIG_EMCY_CONTROLLER_FAULT_DUPLICATE_NODE_CHOICE (15u)
+#define BEAMRIG_EMCY_CONTROLLER_FAULT_PERIOD_MISMATCH_CHOICE (16u)
 
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_WARNING_CHOICE (1u)
@@ -154,6 +158,8 @@ extern "C" {
 #define BEAMRIG_EMCY_DRIVE_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_INTERNAL_CHOICE (13u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_SYNC_TIMEOUT_CHOICE (14u)
+#define BEAMRIG_EMCY_DRIVE_FAULT_DUPLICATE_NODE_CHOICE (15u)
+#define BEAMRIG_EMCY_DRIVE_FAULT_PERIOD_MISMATCH_CHOICE (16u)
 
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_WARNING_CHOICE (1u)
@@ -174,6 +180,8 @@ extern "C" {
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_INTERNAL_CHOICE (13u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_SYNC_TIMEOUT_CHOICE (14u)
+#define BEAMRIG_EMCY_TIP_SENSOR_FAULT_DUPLICATE_NODE_CHOICE (15u)
+#define BEAMRIG_EMCY_TIP_SENSOR_FAULT_PERIOD_MISMATCH_CHOICE (16u)
 
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_WARNING_CHOICE (1u)
@@ -198,6 +206,8 @@ extern "C" {
 #define BEAMRIG_DRIVE_STATUS_FAULT_ENABLE_REJECTED_CHOICE (12u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_INTERNAL_CHOICE (13u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_SYNC_TIMEOUT_CHOICE (14u)
+#define BEAMRIG_DRIVE_STATUS_FAULT_DUPLICATE_NODE_CHOICE (15u)
+#define BEAMRIG_DRIVE_STATUS_FAULT_PERIOD_MISMATCH_CHOICE (16u)
 
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_ENABLE_CHOICE (1u)
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_DISABLE_CHOICE (2u)
@@ -311,7 +321,7 @@ struct beamrig_estop_t {
     /**
      * why the stop was asserted (out of range: reject)
      *
-     * Range: 0..14 (0..14 -)
+     * Range: 0..16 (0..16 -)
      * Scale: 1
      * Offset: 0
      */
@@ -356,7 +366,7 @@ struct beamrig_emcy_controller_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..14 (0..14 -)
+     * Range: 0..16 (0..16 -)
      * Scale: 1
      * Offset: 0
      */
@@ -401,7 +411,7 @@ struct beamrig_emcy_drive_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..14 (0..14 -)
+     * Range: 0..16 (0..16 -)
      * Scale: 1
      * Offset: 0
      */
@@ -446,7 +456,7 @@ struct beamrig_emcy_tip_sensor_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..14 (0..14 -)
+     * Range: 0..16 (0..16 -)
      * Scale: 1
      * Offset: 0
      */
@@ -752,7 +762,7 @@ struct beamrig_drive_status_t {
     /**
      * active fault (NONE unless state is FAULT) (out of range: reject)
      *
-     * Range: 0..14 (0..14 -)
+     * Range: 0..16 (0..16 -)
      * Scale: 1
      * Offset: 0
      */

@@ -88,6 +88,8 @@ class FaultCode(IntEnum):
     ENABLE_REJECTED = 12  #: drive (EMCY warning only): ENABLE refused, detail = reason
     INTERNAL = 13  #: any: software error
     SYNC_TIMEOUT = 14  #: drive: ENABLED and no SYNC for COMMAND_TIMEOUT_CYCLES
+    DUPLICATE_NODE = 15  #: controller: a second node answers SYNC (repeated/conflicting frames)
+    PERIOD_MISMATCH = 16  #: lockstep plant: SYNC period differs from its model step, detail = SYNC µs
 
 
 class Severity(IntEnum):

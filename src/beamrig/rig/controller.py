@@ -1,20 +1,25 @@
 """The controller node: one fixed-rate loop, SYNC → measurements → observer → force command.
 
-Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md``):
+Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md`` §5):
 
 1. wake at the absolute deadline (sleep-then-spin), send SYNC;
 2. collect this cycle's TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS until
    ``rig.collect_window``·T, each E2E-checked by the decoder;
 3. step the observer with w(0), φ(0), W (model units; a missing sample holds the
    last one so the observer stays on the clock);
-4. U = −c0·ŵ(1) − c1·ŵ_t(1), slew-limited and saturated; send FORCE_COMMAND;
-5. record lateness, sensor-to-command latency, compute time, frame counts.
+4. supervise (:meth:`ControllerNode._supervise`): any fault moves the loop to
+   :attr:`Phase.STOPPING` and zeroes this very cycle's command;
+5. U = −c0·ŵ(1) − c1·ŵ_t(1), slew-limited and saturated; send FORCE_COMMAND;
+6. the phase transition (:meth:`ControllerNode._transition`: the drive's enable and
+   disable handshakes) and the record (:meth:`ControllerNode._record`: lateness,
+   sensor-to-command latency, compute time, frame counts, the ``/step`` record).
 
-Phases: ``arming`` (zero commands until the drive is armed, then ENABLE until it
-reports ENABLED), ``running``, ``stopping`` (zero force, DISABLE until the drive
-confirms), ``done``.  Faults (sensor timeout, non-finite state, travel limit,
-drive fault, e-stop, enable refused, bus error) are events with a cause; each
-moves the loop to ``stopping``.
+Phases (:class:`~beamrig.rig.phase.Phase`): ARMING (zero commands until the drive is
+armed, then ENABLE until it reports ENABLED), RUNNING, STOPPING (zero force, DISABLE
+until the drive confirms), DONE.  Faults (sensor timeout, non-finite state, travel
+limit, drive fault, e-stop, enable refused, bus failure, duplicate node) are events
+with a cause.  Any exception inside the loop is caught by :meth:`ControllerNode.run`:
+zero force, DISABLE, an ``INTERNAL`` fault naming the exception.
 
 Nothing on the loop thread allocates beyond small temporaries, compiles, prints
 or touches disk: the kernel is solved (or loaded) and the observer JIT-compiled
@@ -27,50 +32,58 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import can
 
 from ..config import Config
 from ..control import PassivityLaw
+from ..errors import ConfigError
 from ..protocol import frames as F
-from ..protocol.bus import frame_message
-from ..protocol import codec
 from ..protocol.codec import Decoder, Encoder
-from ..protocol.e2e import FrameStatus
+from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
+from .events import Event
 from .loop_config import rig_config
-from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime, freeze_heap
+from .node import BusNode
+from .phase import Phase
+from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 
-_USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
+__all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
+           "ENABLE_TIMEOUT_S", "STOP_CYCLES", "DUPLICATE_WARN_CYCLES", "DUPLICATE_NODE_CYCLES"]
+
 _TIP, _BASE, _STATUS = 1, 2, 4  #: the frames each cycle waits for
 _ALL_FRAMES = _TIP | _BASE | _STATUS
-_CYCLE_KINDS = (F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS,
-                F.FrameKind.TIP_RATE)
-ENABLE_TIMEOUT_S = 2.0  #: arming + enabling (first samples, armed, ENABLED) must finish in this time
+_REPEATED = FrameStatus.REPEATED
+_TIP_SENSOR, _BASE_ENCODER, _DRIVE_STATUS, _TIP_RATE = (
+    F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS, F.FrameKind.TIP_RATE)
+_ESTOP, _EMCY = F.FrameKind.ESTOP, F.FrameKind.EMCY
+_ENABLED, _FAULT = F.DriveState.ENABLED, F.DriveState.FAULT
+_ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
+#: Arming + enabling (first samples, armed, ENABLED) must finish within this time, or within
+#: the run's duration when that is shorter, but never less than ENABLE_MIN_CYCLES cycles.
+ENABLE_TIMEOUT_S = 2.0
+ENABLE_MIN_CYCLES = 3 * F.ARM_CYCLES  #: the drive needs ARM_CYCLES zero commands, then ENABLE
 STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
-#: Step record ``phase`` codes; the law is active only in ``running``.
-PHASES = {"arming": 0, "running": 1, "stopping": 2, "done": 3}
-
-
-@dataclass(frozen=True)
-class Event:
-    t: float  #: seconds since the loop started
-    level: str  #: "info", "warning", "error"
-    name: str
-    message: str
+#: A second responder on the bus (a twin plant or sensor) answers each SYNC again: its
+#: frames come in with the same alive counter (REPEATED), identical or conflicting.  A few
+#: cycles in a row with such a frame are a warning, this many a DUPLICATE_NODE fault (a
+#: sender that duplicates an occasional frame never makes 10 cycles in a row).
+DUPLICATE_WARN_CYCLES = 3
+DUPLICATE_NODE_CYCLES = 10
+_SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
 
 
 @dataclass
 class Counters:
-    frames_ok: int = 0
-    frames_lost: int = 0
-    frames_bad: int = 0
-    sensor_misses: int = 0
-    send_errors: int = 0
+    frames_ok: int = 0  #: usable frames received
+    frames_lost: int = 0  #: expected cycle frames (tip, encoder, status) that missed their cycle
+    frames_bad: int = 0  #: frames rejected: CRC, length, counter, range, error frames
+    sensor_misses: int = 0  #: cycles without both a fresh tip and a fresh encoder sample
+    duplicates: int = 0  #: REPEATED cycle frames (a second sender, or a duplicating one)
+    conflicts: int = 0  #: of those, with a payload that differs from the one taken
 
 
 @dataclass
@@ -78,14 +91,13 @@ class LiveStatus:
     """What the CLI's status line shows; written by the loop, read by the main thread."""
 
     cycle: int = 0
-    phase: str = "arming"
+    phase: Phase = Phase.ARMING
     u_n: float = 0.0
     v_hat: float = 0.0
     frames_lost: int = 0
-    events: deque = field(default_factory=lambda: deque(maxlen=1000))
 
 
-class ControllerNode:
+class ControllerNode(BusNode):
     """The live loop on ``bus``; :meth:`run` blocks until the run ends.
 
     Parameters
@@ -103,7 +115,6 @@ class ControllerNode:
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
                  duration_s: float | None = None, log=None, kernel_cache_dir=None) -> None:
         self.cfg = rig_config(cfg, rate_hz)
-        self.bus = bus
         self.log = log
         self.duration_s = duration_s
         self.scale = Scaling.from_config(self.cfg)
@@ -111,56 +122,65 @@ class ControllerNode:
         self.period_ns = round(1e9 / self.rate_hz)
         self.period_us = round(self.period_ns / 1000)
         if not 1 <= self.period_us <= 0xFFFF:
-            from ..errors import ConfigError
             raise ConfigError(f"rig.rate_hz: {self.rate_hz} gives a period outside 1..65535 µs")
+        super().__init__(bus, 1.0 / self.rate_hz)
         # V̂ is for people (status line, log), not for the law: ~100 Hz is plenty
         self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir,
                                    energy_every=max(1, round(self.rate_hz / 100)))
-        codec.warm_up()
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
-        self._tip_checker = self.decoder.checkers[F.FrameKind.TIP_SENSOR]
-        self._base_checker = self.decoder.checkers[F.FrameKind.BASE_ENCODER]
-        self._status_checker = self.decoder.checkers[F.FrameKind.DRIVE_STATUS]
+        self._tip_checker = self.decoder.checkers[_TIP_SENSOR]
+        self._base_checker = self.decoder.checkers[_BASE_ENCODER]
+        self._status_checker = self.decoder.checkers[_DRIVE_STATUS]
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
-        self._enable_timeout_cycles = round(ENABLE_TIMEOUT_S * self.rate_hz)
+        enable_s = ENABLE_TIMEOUT_S if duration_s is None else min(ENABLE_TIMEOUT_S, duration_s)
+        self._enable_timeout_cycles = max(round(enable_s * self.rate_hz), ENABLE_MIN_CYCLES)
         cycles = (duration_s or 600.0) * self.rate_hz + self._enable_timeout_cycles + STOP_CYCLES
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
         self.counters = Counters()
         self.status = LiveStatus()
-        self.events: list[Event] = []
         self.fault: Event | None = None
         self._stop = threading.Event()
-        self._t0_ns = 0
         self.realtime_report: list[str] = []
+        # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
+        period_s = 1.0 / self.rate_hz
+        self._sensor_timeout = math.ceil(
+            F.timeout_s(self.cfg.rig.sensor_timeout_cycles, period_s) * self.rate_hz - 1e-9)
+        self._status_timeout = math.ceil(
+            F.timeout_s(F.STATUS_TIMEOUT_CYCLES, period_s) * self.rate_hz - 1e-9)
+        self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
         # latest decoded measurements (SI) and drive state
         self._w0 = self._phi0 = self._base = 0.0
         self._wt0 = math.nan
         self._drive_state = -1
-        self._drive_fault = 0
+        self._drive_fault = F.FaultCode.NONE
         self._drive_armed = False
         self._status_age = 0
         self._missing = 0
         self._sampling = False  # the sensor timeout starts counting after the first sample
+        self._run_start_cycle = 0
+        self._stop_left = STOP_CYCLES
+        # duplicate responders: the payload last taken per cycle frame, this cycle's repeats
+        self._taken: dict[F.FrameKind, bytes] = {}
+        self._repeats = 0
+        self._conflict = False
+        self._duplicate_cycles = 0
 
     # ------------------------------------------------------------------ events
 
-    def _event(self, level: str, name: str, message: str) -> None:
-        t = (time.monotonic_ns() - self._t0_ns) / 1e9 if self._t0_ns else 0.0
-        ev = Event(t, level, name, message)
-        self.events.append(ev)
-        self.status.events.append(ev)
+    def _log_event(self, level: str, name: str, message: str) -> None:
         if self.log is not None:
             self.log.event(level, name, message)
 
     def _fail(self, code: F.FaultCode, message: str) -> None:
         if self.fault is None:
-            self._event("error", code.name, message)
-            self.fault = self.events[-1]
-        self.status.phase = "stopping"
+            self.fault = (self.event("error", code.name, message)
+                          or Event((time.monotonic_ns() - self._t0_ns) / 1e9, "error", code.name, message))
+        if self.status.phase < _STOPPING:
+            self.status.phase = _STOPPING
 
     def stop(self) -> None:
         """Request a safe stop (zero force, disable); safe to call from any thread."""
@@ -168,15 +188,10 @@ class ControllerNode:
 
     # ------------------------------------------------------------------ bus I/O
 
-    def _send(self, can_id: int, data: bytes) -> None:
-        msg = frame_message(can_id, data)
-        try:
-            self.bus.send(msg, timeout=0.0005)
-        except can.CanError as exc:
-            self.counters.send_errors += 1
-            if self.counters.send_errors == 1 or self.counters.send_errors % 1000 == 0:
-                self._event("warning", "SEND_ERROR", f"send of 0x{can_id:03X} failed: {exc}")
-            return
+    def _transmit(self, msg: can.Message) -> None:
+        self.bus.send(msg, timeout=0.0005)
+
+    def _sent(self, msg: can.Message) -> None:
         if self.log is not None:
             self.log.frame("tx", msg)
 
@@ -188,39 +203,38 @@ class ControllerNode:
         known, and reading them now keeps the queue short.  Whether a reply counts
         for a cycle is decided by its alive counter (:meth:`_dispatch`).
         """
-        try:
-            while (msg := self.bus.recv(timeout=0.0)) is not None:
+        while (msg := self._receive(0.0)) is not None or 0 < self.rx_failing < 2:
+            if msg is not None:
                 self._dispatch(msg)
-        except (can.CanError, OSError) as exc:
-            self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
 
     def _collect(self, deadline_ns: int) -> tuple[int, int]:
         """Receive this cycle's frames, until all are in or the collect deadline passes.
 
         Returns which of them arrived (``_TIP | _BASE | _STATUS`` bits) and when the last
-        measurement did (monotonic ns).
+        measurement did (monotonic ns).  A failed receive drops that one frame; two in a
+        row end the collection for this cycle (the bus-failure rule: :mod:`.node`).
         """
         got = 0
         last_rx = 0
-        bus = self.bus
-        try:
-            until = deadline_ns + self._collect_ns
-            busy = self.cfg.rig.busy_poll
-            while got != _ALL_FRAMES:
-                remaining = until - time.monotonic_ns()
-                if remaining <= 0:
-                    break
-                msg = bus.recv(timeout=0.0 if busy else remaining / 1e9)
-                if msg is None:
-                    if busy:
-                        continue
-                    break
-                new = self._dispatch(msg)
-                if new & (_TIP | _BASE):
-                    last_rx = time.monotonic_ns()
-                got |= new
-        except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: the interface went down
-            self._fail(F.FaultCode.INTERNAL, f"bus receive failed: {exc}")
+        until = deadline_ns + self._collect_ns
+        busy = self.cfg.rig.busy_poll
+        while got != _ALL_FRAMES:
+            remaining = until - time.monotonic_ns()
+            if remaining <= 0:
+                break
+            msg = self._receive(0.0 if busy else remaining / 1e9)
+            if msg is None:
+                if self.rx_failing:
+                    if self.rx_failing >= 2:
+                        break
+                    continue
+                if busy:
+                    continue
+                break
+            new = self._dispatch(msg)
+            if new & (_TIP | _BASE):
+                last_rx = time.monotonic_ns()
+            got |= new
         return got, last_rx
 
     def _dispatch(self, msg: can.Message) -> int:
@@ -228,172 +242,242 @@ class ControllerNode:
         counters = self.counters
         if msg.is_error_frame:
             counters.frames_bad += 1
-            self._event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
+            self.event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
             return 0
         can_id = msg.arbitration_id
         if can_id not in self._consumed:
             return 0  # our own echo (udp_multicast) or a foreign frame
         if self.log is not None:
             self.log.frame("rx", msg)
-        kind, values, status = self.decoder.decode(can_id, msg.data)
-        if status in _USABLE:
-            counters.frames_ok += 1
-        elif kind in _CYCLE_KINDS:
-            counters.frames_bad += 1
+        if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
+            counters.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
             return 0
-        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4): a late reply
+        data = msg.data
+        kind, values, status = self.decoder.decode(can_id, data)
+        if kind is _ESTOP:  # acted on by ID alone, whatever the payload (PROTOCOL.md §4)
+            self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
+            return 0
+        if status not in USABLE:
+            counters.frames_bad += 1
+            if status is _REPEATED and kind in self._taken:
+                self._repeated(kind, data)
+            return 0
+        counters.frames_ok += 1
+        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §3): a late reply
         # to an earlier SYNC updates the values but does not complete this cycle.
-        if kind == F.FrameKind.TIP_SENSOR:
+        if kind is _TIP_SENSOR:
+            self._taken[kind] = data
             self._w0, self._phi0 = values[0], values[1]
             return _TIP if self._tip_checker.last == self._cycle & 0xF else 0
-        if kind == F.FrameKind.BASE_ENCODER:
+        if kind is _BASE_ENCODER:
+            self._taken[kind] = data
             self._base = values[0]
             return _BASE if self._base_checker.last == self._cycle & 0xF else 0
-        if kind == F.FrameKind.DRIVE_STATUS:
-            self._drive_state, self._drive_fault = int(values[0]), int(values[1])
-            self._drive_armed = bool(values[4])
+        if kind is _DRIVE_STATUS:
+            self._taken[kind] = data
+            self._drive_state, self._drive_fault = values[0], values[1]
+            self._drive_armed = values[4]
             return _STATUS if self._status_checker.last == self._cycle & 0xF else 0
-        if kind == F.FrameKind.TIP_RATE:
+        if kind is _TIP_RATE:
             self._wt0 = values[0]
-        elif kind == F.FrameKind.ESTOP:
-            self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
-        elif kind == F.FrameKind.EMCY and values is not None:
-            fault = F.FaultCode(values[0]) if values[0] in F.FaultCode._value2member_map_ else values[0]
-            self._event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {getattr(fault, 'name', fault)} "
-                        f"({F.Severity(values[1]).name.lower()})")
+        elif kind is _EMCY:
+            self.event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {values[0].name} "
+                       f"({values[1].name.lower()}, detail {values[2]})")
         return 0
+
+    def _repeated(self, kind: F.FrameKind, data: bytes) -> None:
+        """A cycle frame with the counter of the one already taken: a second sender?"""
+        self.counters.duplicates += 1
+        self._repeats += 1
+        if data != self._taken[kind]:
+            self.counters.conflicts += 1
+            if not self._conflict:
+                self._conflict = True
+                self.event("warning", "DUPLICATE_FRAMES",
+                           f"two different {kind.name} frames for one cycle: a second "
+                           f"{kind.name.lower()} sender on the bus?")
 
     # ------------------------------------------------------------------ the loop
 
     def run(self) -> dict:
-        """Run until the duration ends, :meth:`stop` is called or a fault; return the summary."""
+        """Run until the duration ends, :meth:`stop` is called or a fault; return the summary.
+
+        Never raises for what happens inside the loop: an exception is an ``INTERNAL``
+        fault, and the drive is sent zero force and DISABLE before this returns.
+        """
+        try:
+            self._start()
+            while self._cycle_once():
+                pass
+        except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
+            self._internal_error(exc)
+        self.eventlog.flush()
+        return self.summary()
+
+    def _start(self) -> None:
         rt = self.cfg.rig
-        freeze_heap()
+        self._before_loop()
         self.realtime_report = apply_realtime(RealtimeRequest(
             priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
         self._t0_ns = self.timer.start()
         for line in self.realtime_report:
-            self._event("info", "REALTIME", line)
-        cycle = 0
-        run_start_cycle = None
-        stop_left = STOP_CYCLES
-        # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
-        floor_cycles = math.ceil(F.TIMEOUT_FLOOR_S * self.rate_hz)
-        sensor_timeout = max(rt.sensor_timeout_cycles, floor_cycles)
-        status_timeout = max(F.STATUS_TIMEOUT_CYCLES, floor_cycles)
-        heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
-        heartbeat_id = self.encoder.heartbeat_id
-        travel_limit = rt.travel_limit
-        s = self.scale
-        compute, stats, counters, status, log = (self.compute, self.stats, self.counters,
-                                                 self.status, self.log)
-        while True:
-            deadline, late_ns = self.timer.wait()
-            cycle += 1
-            self._drain()  # before SYNC: whatever is queued answers an earlier one
-            self._cycle = cycle
-            self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
-            if cycle % heartbeat_every == 1:
-                self._send(heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
-            got, last_rx = self._collect(deadline)
-            fresh = got & (_TIP | _BASE) == _TIP | _BASE
-            got_status = bool(got & _STATUS)
-            t_compute = time.monotonic_ns()
-            phase = status.phase
-            # ---- measurements → observer
-            if fresh:
-                self._missing = 0
-                self._sampling = True
-            else:
-                self._missing += 1
-                counters.sensor_misses += 1
-                counters.frames_lost += 1
-            self._status_age = 0 if got_status else self._status_age + 1
-            was_running = phase == "running"
-            compute(self._w0, self._phi0, self._base, self._wt0, was_running)
-            v_hat = compute.v_hat
-            # ---- supervision
-            if phase in ("arming", "running"):
-                if self._sampling and self._missing >= sensor_timeout:
-                    self._fail(F.FaultCode.SENSOR_TIMEOUT,
-                               f"no valid tip-sensor and encoder frames for {self._missing} cycles")
-                elif not compute.finite:
-                    self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
-                elif abs(s.length_from_si(self._base)) > travel_limit:
-                    self._fail(F.FaultCode.TRAVEL_LIMIT,
-                               f"base at {self._base:+.6f} m beyond the travel limit "
-                               f"{s.length_to_si(travel_limit):.6f} m")
-                elif self._drive_state == F.DriveState.FAULT:
-                    self._fail(F.FaultCode.DRIVE_FAULT,
-                               f"drive reports FAULT {F.FaultCode(self._drive_fault).name}"
-                               if self._drive_fault in F.FaultCode._value2member_map_
-                               else f"drive reports FAULT {self._drive_fault}")
-                elif self._status_age >= status_timeout and phase == "running":
-                    self._fail(F.FaultCode.DRIVE_FAULT,
-                               f"no drive status for {self._status_age} cycles")
-                elif self._stop.is_set():
-                    self._event("info", "STOP", "stop requested")
-                    status.phase = "stopping"
-            phase = status.phase
-            # ---- command (a fault raised above zeroes it in this very cycle)
-            if was_running and phase != "running":
-                compute.law.reset()
-                compute.u = compute.u_n = 0.0
-            u, u_n = compute.u, compute.u_n
-            t_computed = time.monotonic_ns()
-            self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(u_n, cycle))
-            t_sent = time.monotonic_ns()
-            # ---- phase transitions (drive enable / disable handshakes)
-            if phase == "arming":
-                if self._drive_state == F.DriveState.ENABLED:
-                    status.phase = "running"
-                    run_start_cycle = cycle
-                    self._event("info", "ENABLED", f"drive enabled at cycle {cycle}")
-                elif self._sampling and self._missing == 0 and self._drive_armed:
-                    self._send(F.DRIVE_CONTROL.can_id,
-                               self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
-                if cycle > self._enable_timeout_cycles and status.phase == "arming":
-                    self._fail(F.FaultCode.ENABLE_REJECTED,
-                               f"drive not enabled within {ENABLE_TIMEOUT_S:g} s "
-                               f"(state {self._drive_state}, samples {'yes' if self._sampling else 'none'})")
-            elif phase == "running":
-                if self.duration_s is not None and (cycle - run_start_cycle) >= self.duration_s * self.rate_hz:
-                    self._event("info", "DONE", f"duration {self.duration_s:g} s reached")
-                    status.phase = "stopping"
-            elif phase == "stopping":
-                if self._drive_state == F.DriveState.ENABLED:
-                    self._send(F.DRIVE_CONTROL.can_id,
-                               self.encoder.encode_drive_control(F.DriveRequest.DISABLE))
-                stop_left -= 1
-                if stop_left <= 0 or (self._drive_state != F.DriveState.ENABLED and stop_left < STOP_CYCLES - 2):
-                    status.phase = "done"
-            # ---- record
-            compute_us = (t_computed - t_compute) / 1e3
-            latency_us = (t_sent - last_rx) / 1e3 if fresh else math.nan
-            overrun = t_sent - deadline > self.period_ns
-            stats.record(late_ns / 1e3, latency_us, compute_us, overrun)
-            status.cycle, status.u_n, status.v_hat = cycle, u_n, v_hat
-            status.frames_lost = counters.frames_lost
-            if log is not None:
-                log.step(deadline, cycle=cycle, t=(deadline - self._t0_ns) / 1e9,
-                         w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
-                         w0=s.length_from_si(self._w0), phi0=self._phi0,
-                         base_w=s.length_from_si(self._base),
-                         tip_velocity=compute.observer.tip_velocity_measured,
-                         tip_status=0 if got & _TIP else 1, encoder_status=0 if got & _BASE else 1,
-                         drive_status=max(self._drive_state, 0), phase=PHASES[phase], u=u, u_n=u_n,
-                         saturated=bool(compute.flags & PassivityLaw.SATURATED),
-                         slew_limited=bool(compute.flags & PassivityLaw.SLEW_LIMITED),
-                         w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=v_hat,
-                         lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
-                         frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
-                         frames_bad=counters.frames_bad, overrun=overrun)
-                log.shape(compute.observer.shape)
-            if status.phase == "done":
-                break
-        return self.summary()
+            self.event("info", "REALTIME", line)
+
+    def _cycle_once(self) -> bool:
+        """One cycle; False once the run is DONE."""
+        deadline, late_ns = self.timer.wait()
+        cycle = self._cycle + 1
+        self._drain()  # before SYNC: whatever is queued answers an earlier one
+        self._cycle = cycle
+        self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
+        if cycle % self._heartbeat_every == 1:
+            self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+        got, last_rx = self._collect(deadline)
+        t_compute = time.monotonic_ns()
+        compute = self.compute
+        was_running = self.status.phase is _RUNNING
+        compute(self._w0, self._phi0, self._base, self._wt0, was_running)
+        self._supervise(got)
+        phase = self.status.phase
+        if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
+            compute.law.reset()
+            compute.u = compute.u_n = 0.0
+        t_computed = time.monotonic_ns()
+        self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(compute.u_n, cycle))
+        t_sent = time.monotonic_ns()
+        self._transition(phase, cycle)
+        self._record(deadline, late_ns, got, last_rx, phase, t_compute, t_computed, t_sent)
+        return self.status.phase is not _DONE
+
+    def _supervise(self, got: int) -> None:
+        """Count this cycle's frames and check every safety condition (faults → STOPPING)."""
+        counters = self.counters
+        fresh = got & (_TIP | _BASE) == _TIP | _BASE
+        if fresh:
+            self._missing = 0
+            self._sampling = True
+        else:
+            self._missing += 1
+            counters.sensor_misses += 1
+        if got != _ALL_FRAMES:
+            counters.frames_lost += (not got & _TIP) + (not got & _BASE) + (not got & _STATUS)
+        self._status_age = 0 if got & _STATUS else self._status_age + 1
+        self._duplicates()
+        phase = self.status.phase
+        if phase > _RUNNING:
+            return
+        if self._sampling and self._missing >= self._sensor_timeout:
+            self._fail(F.FaultCode.SENSOR_TIMEOUT,
+                       f"no valid tip-sensor and encoder frames for {self._missing} cycles")
+        elif not self.compute.finite:
+            self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
+        elif abs(self.scale.length_from_si(self._base)) > self.cfg.rig.travel_limit:
+            self._fail(F.FaultCode.TRAVEL_LIMIT,
+                       f"base at {self._base:+.6f} m beyond the travel limit "
+                       f"{self.scale.length_to_si(self.cfg.rig.travel_limit):.6f} m")
+        elif self._drive_state is _FAULT:
+            self._fail(F.FaultCode.DRIVE_FAULT, f"drive reports FAULT {self._drive_fault.name}")
+        elif self._status_age >= self._status_timeout and phase is _RUNNING:
+            self._fail(F.FaultCode.DRIVE_FAULT, f"no drive status for {self._status_age} cycles")
+        elif (failure := self.bus_failure()) is not None:
+            self._fail(F.FaultCode.INTERNAL, failure)
+        elif self._duplicate_cycles >= DUPLICATE_NODE_CYCLES:
+            self._fail(F.FaultCode.DUPLICATE_NODE,
+                       f"repeated or conflicting sensor/drive frames in {self._duplicate_cycles} "
+                       f"cycles in a row ({self.counters.conflicts} conflicting): a second node "
+                       "answers SYNC")
+        elif self._stop.is_set():
+            self.event("info", "STOP", "stop requested")
+            self.status.phase = _STOPPING
+
+    def _duplicates(self) -> None:
+        """Track cycles with a repeated cycle frame; warn on a burst (fault: _supervise)."""
+        if self._repeats:
+            self._duplicate_cycles += 1
+            if self._duplicate_cycles == DUPLICATE_WARN_CYCLES:
+                self.event("warning", "DUPLICATE_FRAMES",
+                           f"repeated sensor/drive frames in {DUPLICATE_WARN_CYCLES} cycles in a row "
+                           f"({self.counters.duplicates} so far)")
+        else:
+            self._duplicate_cycles = 0
+        self._repeats = 0
+        self._conflict = False
+
+    def _transition(self, phase: Phase, cycle: int) -> None:
+        """The drive's enable and disable handshakes, and the end of the run."""
+        status = self.status
+        if phase is _ARMING:
+            if self._drive_state is _ENABLED:
+                status.phase = _RUNNING
+                self._run_start_cycle = cycle
+                self.event("info", "ENABLED", f"drive enabled at cycle {cycle}")
+            elif self._sampling and self._missing == 0 and self._drive_armed:
+                self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
+            if cycle > self._enable_timeout_cycles and status.phase is _ARMING:
+                self._fail(F.FaultCode.ENABLE_REJECTED,
+                           f"drive not enabled within {self._enable_timeout_cycles / self.rate_hz:g} s "
+                           f"(state {self._drive_state}, samples {'yes' if self._sampling else 'none'})")
+        elif phase is _RUNNING:
+            if self.duration_s is not None and cycle - self._run_start_cycle >= self.duration_s * self.rate_hz:
+                self.event("info", "DONE", f"duration {self.duration_s:g} s reached")
+                status.phase = _STOPPING
+        elif phase is _STOPPING:
+            if self._drive_state is _ENABLED:
+                self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.DISABLE))
+            self._stop_left -= 1
+            if self._stop_left <= 0 or (self._drive_state is not _ENABLED
+                                        and self._stop_left < STOP_CYCLES - 2):
+                status.phase = _DONE
+
+    def _record(self, deadline: int, late_ns: int, got: int, last_rx: int, phase: Phase,
+                t_compute: int, t_computed: int, t_sent: int) -> None:
+        """Timing statistics, the status line and the ``/step`` record of this cycle."""
+        compute, counters, status, s = self.compute, self.counters, self.status, self.scale
+        fresh = got & (_TIP | _BASE) == _TIP | _BASE
+        compute_us = (t_computed - t_compute) / 1e3
+        latency_us = (t_sent - last_rx) / 1e3 if fresh else math.nan
+        overrun = t_sent - deadline > self.period_ns
+        self.stats.record(late_ns / 1e3, latency_us, compute_us, overrun)
+        status.cycle, status.u_n, status.v_hat = self._cycle, compute.u_n, compute.v_hat
+        status.frames_lost = counters.frames_lost
+        log = self.log
+        if log is not None:
+            log.step(deadline, cycle=self._cycle, t=(deadline - self._t0_ns) / 1e9,
+                     w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
+                     w0=s.length_from_si(self._w0), phi0=self._phi0,
+                     base_w=s.length_from_si(self._base),
+                     tip_velocity=compute.observer.tip_velocity_measured,
+                     tip_status=0 if got & _TIP else 1, encoder_status=0 if got & _BASE else 1,
+                     drive_status=max(self._drive_state, 0), phase=phase, u=compute.u, u_n=compute.u_n,
+                     saturated=bool(compute.flags & PassivityLaw.SATURATED),
+                     slew_limited=bool(compute.flags & PassivityLaw.SLEW_LIMITED),
+                     w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=compute.v_hat,
+                     lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
+                     frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
+                     frames_bad=counters.frames_bad, overrun=overrun)
+            log.shape(compute.observer.shape)
+
+    def _internal_error(self, exc: Exception) -> None:
+        """The loop thread's guard: make the drive safe, then record the cause."""
+        for round_ in range(_SAFE_STOP_ROUNDS):  # each send may fail on its own
+            for can_id, payload in ((F.FORCE_COMMAND.can_id, lambda: self.encoder.encode_force_command(0.0, self._cycle)),
+                                    (F.DRIVE_CONTROL.can_id, lambda: self.encoder.encode_drive_control(F.DriveRequest.DISABLE))):
+                try:
+                    self._send(can_id, payload())
+                except Exception:  # noqa: BLE001 - keep trying the other frames
+                    pass
+            if round_ + 1 < _SAFE_STOP_ROUNDS:
+                time.sleep(self.period_ns / 1e9)
+        message = f"loop stopped by {type(exc).__name__}: {exc}"
+        try:
+            self._fail(F.FaultCode.INTERNAL, message)
+        except Exception:  # noqa: BLE001 - the log itself may be what failed
+            self.log = None
+            self._fail(F.FaultCode.INTERNAL, message)
+        self.status.phase = _DONE
 
     def summary(self) -> dict:
+        decoder = self.decoder
         out = {
             "rate_hz": self.rate_hz,
             "cycles": self.stats.count,
@@ -404,25 +488,29 @@ class ControllerNode:
             "frames_lost": self.counters.frames_lost,
             "frames_bad": self.counters.frames_bad,
             "sensor_misses": self.counters.sensor_misses,
-            "send_errors": self.counters.send_errors,
-            "e2e_lost": sum(c.lost for c in self.decoder.checkers.values()),
-            "e2e_repeated": sum(c.repeated for c in self.decoder.checkers.values()),
+            "duplicate_frames": self.counters.duplicates,
+            "send_errors": self.send_errors,
+            "receive_errors": self.receive_errors,
+            "e2e_lost": sum(c.lost for c in decoder.checkers.values()),
+            "e2e_repeated": sum(c.repeated for c in decoder.checkers.values()),
             "fault": None if self.fault is None else self.fault.name,
             "fault_message": None if self.fault is None else self.fault.message,
             "final_v_hat": self.status.v_hat,
+            "event_counts": self.eventlog.counts(),
             "realtime": self.realtime_report,
         }
         out.update(self.stats.summary())
         return out
 
 
-def open_controller_log(path, rig_cfg: Config, bus_spec: str):
+def open_controller_log(path, rig_cfg: Config, bus_spec: str, **options):
     """The MCAP log of a live run: the rig config (the rate and Δt the loop ran at),
-    the observer grid for ``/observer/shape`` and the run's metadata."""
+    the observer grid for ``/observer/shape`` and the run's metadata; ``options`` go to
+    :class:`~beamrig.log.writer.LogWriter` (e.g. ``overwrite``)."""
     import numpy as np
 
     from ..log.writer import LogWriter
 
     key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
     return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
-                     metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key})
+                     metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key}, **options)

@@ -6,62 +6,102 @@ node), BASE_ENCODER and DRIVE_STATUS (as the drive); it feeds FORCE_COMMAND,
 DRIVE_CONTROL, ESTOP and the controller's heartbeat through the E2E checks into
 the reference drive state machine
 (:class:`beamrig.protocol.drive.DriveStateMachine`), adding the stage's soft
-travel limit; both nodes send heartbeats and EMCY frames.
+travel limit; both nodes send heartbeats and EMCY frames.  Only usable frames
+(:data:`beamrig.protocol.e2e.USABLE`) are acted on, ESTOP excepted (its ID alone stops).
 
 Modes
 -----
 ``lockstep``
     Each SYNC advances the model exactly one period (with the force applied over
     the previous cycle), then the new state is sampled: deterministic, the same
-    trajectory as the offline simulation.
+    trajectory as the offline simulation.  The period is the one SYNC carries
+    (``period_us``): a plant that has not stepped yet rebuilds its model at that
+    period (exact: the trajectory starts there); a period that differs after the
+    first step is refused — the drive faults ``PERIOD_MISMATCH`` (EMCY detail: the
+    SYNC's period) and the event names both rates.
 ``realtime``
     The model advances on the node's own clock at the configured rate with a
     zero-order hold of the drive's applied force; SYNC only samples.
+
+Safety of the node itself: an exception while serving puts the drive in FAULT
+``INTERNAL`` (disabled, zero applied force), is reported on the bus (EMCY, one
+DRIVE_STATUS) and as an event, and ends :meth:`PlantNode.run`.  A plant started
+by another process (``beamrig demo``) stops when that process is gone
+(:mod:`beamrig.rig.lifeline`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 import time
+from dataclasses import dataclass
+from typing import Protocol
 
 import can
 import numpy as np
 
 from ..config import Config
+from ..errors import ConfigError
 from ..model.simulation import make_plant
 from ..protocol import frames as F
-from ..protocol.bus import frame_message
-from ..protocol import codec
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.drive import DriveStateMachine
-from ..protocol.e2e import FrameStatus
+from ..protocol.e2e import USABLE
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
+from .lifeline import ParentWatch
 from .loop_config import rig_config
-from .scheduler import PeriodicTimer, freeze_heap
+from .node import BusNode
+from .scheduler import PeriodicTimer
 
-_USABLE = (FrameStatus.OK, FrameStatus.WRONG_SEQUENCE)
+__all__ = ["PlantModel", "PlantNode", "PlantStats"]
+
+_SYNC, _ESTOP, _COMMAND, _CONTROL, _HEARTBEAT = (
+    F.FrameKind.SYNC, F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND, F.FrameKind.DRIVE_CONTROL,
+    F.FrameKind.HEARTBEAT)
+_CONTROLLER_HEARTBEAT = F.HEARTBEAT[F.Node.CONTROLLER].can_id
 
 
-@dataclasses.dataclass
+class PlantModel(Protocol):
+    """What the node needs of a beam discretisation (both of :mod:`beamrig.model` have it)."""
+
+    @property
+    def w(self) -> np.ndarray: ...
+    @property
+    def tip_displacement(self) -> float: ...
+    @property
+    def tip_rotation(self) -> float: ...
+    @property
+    def tip_velocity(self) -> float: ...
+    @property
+    def base_position(self) -> float: ...
+    @property
+    def base_velocity(self) -> float: ...
+    def step(self, force: float) -> None: ...
+
+
+@dataclass
 class PlantStats:
     cycles: int = 0
     commands_ok: int = 0
     commands_bad: int = 0
+    frames_bad: int = 0  #: received frames not usable (CRC, length, counter, range, format)
     steps_skipped: int = 0  #: realtime mode: model steps the node's clock skipped
     bus_errors: int = 0  #: failed sends and receives (e.g. the interface went down)
 
 
-class PlantNode:
+class PlantNode(BusNode):
     """Run the simulated plant on ``bus`` until :meth:`stop` or ``duration``.
 
     Parameters
     ----------
     cfg : Config
-        The run's config; ``rig.rate_hz`` fixes the model step.
+        The run's config.
     bus : can.BusABC
         Any python-can bus (see :func:`beamrig.protocol.bus.open_bus`).
+    rate_hz : float, optional
+        Model step rate (default ``rig.rate_hz``); in lockstep mode the SYNC period
+        rules (module docstring).
     mode : {"lockstep", "realtime"}
     faults : FaultPlan, optional
         Applied to every frame the node sends.
@@ -71,19 +111,17 @@ class PlantNode:
         Plant discretisation (default: the energy-conserving one).
     """
 
-    def __init__(self, cfg: Config, bus: can.BusABC, *, mode: str = "lockstep",
-                 faults: FaultPlan | None = None, noise: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
+                 mode: str = "lockstep", faults: FaultPlan | None = None,
+                 noise: tuple[float, float, float] = (0.0, 0.0, 0.0),
                  scheme: str = "energy", send_tip_rate: bool = False) -> None:
         if mode not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be lockstep or realtime, got {mode!r}")
-        self.cfg = rig_config(cfg)
+        self._base_cfg = cfg
         self.mode = mode
-        self.bus = bus
-        self.scale = Scaling.from_config(self.cfg)
-        self.period_s = 1.0 / self.cfg.rig.rate_hz
-        make_plant(self.cfg, base="controlled", scheme=scheme).step(0.0)  # JIT before serving
-        codec.warm_up()
-        self.plant = make_plant(self.cfg, base="controlled", scheme=scheme)
+        self.scheme = scheme
+        self._build(rate_hz)
+        super().__init__(bus, self.period_s)
         self.drive = DriveStateMachine()
         self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)
         self.sender = FaultInjector(bus, faults or FaultPlan())
@@ -98,31 +136,37 @@ class PlantNode:
         self._lock = threading.Lock()  # realtime: model stepping vs sampling
         self._synced = False
         self._next_heartbeat_s = 0.0
+        self._parent = ParentWatch.from_environment()
         self.stats = PlantStats()
-        self.events: list[str] = []
+        self.fault: str | None = None  #: why the node stopped serving (an internal error)
+        self._stepper_error: Exception | None = None
+
+    def _build(self, rate_hz: float | None) -> None:
+        """The model at ``rate_hz`` (validated: the CFL bound limits the period)."""
+        self.cfg = rig_config(self._base_cfg, rate_hz)
+        self.scale = Scaling.from_config(self.cfg)
+        self.period_s = 1.0 / self.cfg.rig.rate_hz
+        self.period_us = round(self.period_s * 1e6)
+        make_plant(self.cfg, base="controlled", scheme=self.scheme).step(0.0)  # JIT before serving
+        self.plant: PlantModel = make_plant(self.cfg, base="controlled", scheme=self.scheme)
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
 
     # ------------------------------------------------------------------ I/O helpers
 
-    def _send(self, can_id: int, data: bytes) -> None:
-        try:
-            self.sender.send(frame_message(can_id, data))
-        except (can.CanError, OSError) as exc:  # a full or downed bus drops the frame;
-            self._bus_error(exc)                  # the receivers' E2E checks see the gap
+    def _transmit(self, msg: can.Message) -> None:
+        self.sender.send(msg)
 
     def _receive(self, timeout: float) -> can.Message | None:
-        try:
-            return self.bus.recv(timeout=timeout)
-        except (can.CanError, OSError) as exc:  # e.g. ENETDOWN: keep serving; the
-            self._bus_error(exc)                # watchdog makes the drive safe
+        msg = super()._receive(timeout)
+        if self.rx_failing:  # e.g. ENETDOWN: keep serving; the watchdog makes the drive safe
             time.sleep(max(timeout, 0.001))
-            return None
+        return msg
 
-    def _bus_error(self, exc: Exception) -> None:
-        self.stats.bus_errors += 1
-        if self.stats.bus_errors == 1 or self.stats.bus_errors % 1000 == 0:
-            self.events.append(f"bus error ({self.stats.bus_errors}): {exc}")
+    @property
+    def event_lines(self) -> list[str]:
+        """The recorded events as printout lines."""
+        return [event.line() for event in self.events]
 
     def _heartbeats(self, now: float) -> None:
         if now < self._next_heartbeat_s:
@@ -131,6 +175,9 @@ class PlantNode:
         state = F.NmtState.OPERATIONAL
         self._send(self.drive_encoder.heartbeat_id, self.drive_encoder.encode_heartbeat(state))
         self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(state))
+        if self._parent is not None and not self._parent.alive():
+            self.event("warning", "ORPHANED", f"parent process {self._parent.pid} is gone: stopping")
+            self._stop.set()
 
     def _supervise(self, now: float) -> None:
         """Drive timeouts and the stage's travel limit, on the node's own clock."""
@@ -145,8 +192,8 @@ class PlantNode:
 
     def _flush_drive_events(self) -> None:
         for fault, severity, detail, at_cycle in self.drive.events:
-            self.events.append(f"drive {severity.name.lower()}: {fault.name} (detail {detail}, "
-                               f"cycle {at_cycle})")
+            self.event("error" if severity is F.Severity.FAULT else "info", f"DRIVE_{fault.name}",
+                       f"drive {severity.name.lower()}: {fault.name} (detail {detail}, cycle {at_cycle})")
             self._send(self.drive_encoder.emcy_id,
                        self.drive_encoder.encode_emcy(fault, severity, detail, at_cycle))
         self.drive.events.clear()
@@ -173,6 +220,9 @@ class PlantNode:
                 s.velocity_to_si(wt0), cycle))
         self._send(F.BASE_ENCODER.can_id, self.drive_encoder.encode_base_encoder(
             s.length_to_si(base), s.velocity_to_si(base_v), cycle))
+        self._send_status(cycle)
+
+    def _send_status(self, cycle: int) -> None:
         state, fault, force, limited, armed = self.drive.status_values()
         self._send(F.DRIVE_STATUS.can_id, self.drive_encoder.encode_drive_status(
             state, fault, force, limited=limited, armed=armed, cycle=cycle))
@@ -193,17 +243,21 @@ class PlantNode:
         t = np.arange(norms.size) * self.period_s
         out = {
             "cycles": self.stats.cycles,
+            "rate_hz": self.cfg.rig.rate_hz,
             "commands_ok": self.stats.commands_ok,
             "commands_bad": self.stats.commands_bad,
+            "frames_bad": self.stats.frames_bad,
             "drive_state": F.DriveState(self.drive.state).name,
             "drive_fault": F.FaultCode(self.drive.fault).name,
             "settling_time_s": settling_time(t, norms) if norms.size > 1 else None,
             "initial_l2_norm": float(norms[0]) if norms.size else None,
             "final_l2_norm": float(norms[-1]) if norms.size else None,
             "faults_injected": dict(self.sender.counts),
-            "events": list(self.events),
+            "fault": self.fault,
+            "events": self.event_lines,
+            "event_counts": self.eventlog.counts(),
         }
-        if hasattr(self.plant, "storage"):
+        if self.scheme == "energy":
             out["energy_final"] = self.plant.storage()
         return out
 
@@ -212,32 +266,66 @@ class PlantNode:
     def _handle(self, msg: can.Message, now: float) -> None:
         if msg.is_error_frame or msg.arbitration_id not in self._consumed:
             return  # our own echo (udp_multicast) or someone else's frame
+        if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
+            self.stats.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
+            return
         kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
         drive = self.drive
-        if kind == F.FrameKind.ESTOP:
+        if kind is _ESTOP:
             drive.on_estop(now)
-        elif kind == F.FrameKind.SYNC:
-            if values is None:
-                return
-            cycle, period_us = values[0], values[1]
-            if self.mode == "lockstep":
-                if self._synced:
-                    self._advance()
-                self._synced = True
-            drive.on_sync(now, cycle, period_us)
-            self._check_travel()  # the watchdogs run after the queue is drained (run())
-            self._sample(cycle)
-        elif kind == F.FrameKind.FORCE_COMMAND:
+            return
+        usable = status in USABLE
+        if not usable:
+            self.stats.frames_bad += 1
+        if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
             drive.on_command(now, status, values[0] if values is not None else 0.0)
-            if status in _USABLE:
+            if usable:
                 self.stats.commands_ok += 1
             else:
                 self.stats.commands_bad += 1
-        elif kind == F.FrameKind.DRIVE_CONTROL:
-            drive.on_control(now, status, values[0] if values is not None else 0)
-        elif kind == F.FrameKind.HEARTBEAT and values is not None \
-                and msg.arbitration_id == F.HEARTBEAT[F.Node.CONTROLLER].can_id:
+        elif not usable:
+            return
+        elif kind is _SYNC:
+            self._on_sync(now, values[0], values[1])
+        elif kind is _CONTROL:
+            drive.on_control(now, status, values[0])
+        elif kind is _HEARTBEAT and msg.arbitration_id == _CONTROLLER_HEARTBEAT:
             drive.on_controller_heartbeat(now, status, values[1])
+
+    def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
+        if self.mode == "lockstep":
+            if period_us != self.period_us and not self._adopt_period(period_us):
+                self.drive.on_sync(now, cycle, period_us)
+                self._check_travel()
+                self._send_status(cycle)  # no measurements: the model is not on the SYNC's clock
+                return
+            if self._synced:
+                self._advance()
+            self._synced = True
+        self.drive.on_sync(now, cycle, period_us)
+        self._check_travel()  # the watchdogs run after the queue is drained (run())
+        self._sample(cycle)
+
+    def _adopt_period(self, period_us: int) -> bool:
+        """Step the SYNC's period if that is exact (nothing stepped yet), else refuse it."""
+        if self.stats.cycles == 0:
+            old = self.cfg.rig.rate_hz
+            try:
+                self._build(1e6 / period_us)
+            except ConfigError as exc:
+                reason = str(exc)
+            else:
+                self.event("info", "PERIOD", f"lockstep model step set to the SYNC period "
+                           f"{period_us} us ({1e6 / period_us:g} Hz; configured {old:g} Hz)")
+                return True
+        else:
+            reason = "the model has already stepped at its own period"
+        if self.drive.state is not F.DriveState.FAULT:
+            self.event("error", "PERIOD_MISMATCH",
+                       f"SYNC period {period_us} us ({1e6 / period_us:g} Hz) differs from the "
+                       f"model step {self.period_us} us ({self.cfg.rig.rate_hz:g} Hz): {reason}")
+        self.drive.raise_fault(F.FaultCode.PERIOD_MISMATCH, period_us)
+        return False
 
     # ------------------------------------------------------------------ run
 
@@ -245,8 +333,12 @@ class PlantNode:
         self._stop.set()
 
     def run(self, duration_s: float | None = None) -> PlantStats:
-        """Serve the bus until stopped, ``duration_s`` elapsed or the bus fails."""
-        freeze_heap()  # no multi-ms garbage-collector pauses while serving the bus
+        """Serve the bus until stopped, ``duration_s`` elapsed or an internal error.
+
+        Never raises for what happens while serving: an exception makes the drive safe
+        (FAULT ``INTERNAL``: disabled, zero force), is reported and ends the run.
+        """
+        self._before_loop()
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
@@ -270,16 +362,38 @@ class PlantNode:
                 now = time.monotonic()
                 self.sender.flush_delayed(now)
                 self._supervise(now)  # the watchdog runs on the node's own clock, SYNC or not
+        except Exception as exc:  # noqa: BLE001 - the guard of the serving thread
+            self._internal_error(exc)
         finally:
             self._stop.set()
             if stepper is not None:
                 stepper.join(timeout=1.0)
+            if self._stepper_error is not None and self.fault is None:
+                self._internal_error(self._stepper_error)
+            self.stats.bus_errors = self.send_errors + self.receive_errors
+            self.eventlog.flush()
         return self.stats
+
+    def _internal_error(self, exc: Exception) -> None:
+        """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""
+        self.fault = f"{type(exc).__name__}: {exc}"
+        self.drive.raise_fault(F.FaultCode.INTERNAL)
+        self.drive.force_n = 0.0
+        self.event("error", "INTERNAL", f"plant stopped by {self.fault}")
+        try:
+            self._flush_drive_events()
+            self._send_status(self.drive.cycle)
+        except Exception:  # noqa: BLE001 - the bus may be what failed; the drive is safe
+            pass
 
     def _realtime_steps(self) -> None:
         timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
         timer.start()
-        while not self._stop.is_set():
-            timer.wait()
-            self._advance()
+        try:
+            while not self._stop.is_set():
+                timer.wait()
+                self._advance()
+        except Exception as exc:  # noqa: BLE001 - handed to the serving thread's guard
+            self._stepper_error = exc
+            self._stop.set()
         self.stats.steps_skipped = timer.skipped

@@ -3,7 +3,10 @@
 One ``.npz`` per key (ε, nodes, method, code version).  The code version is a hash
 of the solver modules' source, so editing a solver invalidates its old entries.
 Writes are atomic (temporary file in the same directory, then :func:`os.replace`),
-so a concurrent reader sees a complete file or none.  A damaged entry is a miss.
+so a concurrent reader sees a complete file or none.  A damaged entry is a miss,
+and so is one larger than the largest grid's (:data:`MAX_ENTRY_BYTES`; checked on
+the archive's directory before anything is read, so a tampered entry cannot make
+the loader allocate more), which is also never written.
 """
 
 from __future__ import annotations
@@ -18,9 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import MAX_NODES
 from . import kernel_characteristics, kernel_march
 
 _SOLVERS = (kernel_march, kernel_characteristics)
+#: An entry holds p (N×N) and p_y(x,0) (N) in float64; N ≤ MAX_NODES (13 MB), plus headers.
+MAX_ENTRY_BYTES = 8 * (MAX_NODES * MAX_NODES + MAX_NODES) + 4096
 
 
 def default_dir() -> Path:
@@ -44,8 +50,14 @@ def entry_path(directory: Path, eps: float, nodes: int, method: str) -> Path:
 
 
 def load(path: Path) -> dict[str, np.ndarray] | None:
-    """The arrays stored at ``path``, or None if absent or unreadable."""
+    """The arrays stored at ``path``, or None if absent, unreadable or oversized."""
     try:
+        with zipfile.ZipFile(path) as archive:
+            size = sum(info.file_size for info in archive.infolist())
+        if size > MAX_ENTRY_BYTES:
+            warnings.warn(f"kernel cache entry ignored ({path}): {size} bytes unpacked, more than "
+                          f"the largest grid's {MAX_ENTRY_BYTES}", RuntimeWarning, stacklevel=2)
+            return None
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
@@ -54,6 +66,11 @@ def load(path: Path) -> dict[str, np.ndarray] | None:
 
 def store(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """Write atomically; failure to cache only warns (solving again is always possible)."""
+    size = sum(np.asarray(a).nbytes for a in arrays.values())
+    if size > MAX_ENTRY_BYTES:
+        warnings.warn(f"kernel cache not written ({path}): {size} bytes, more than "
+                      f"{MAX_ENTRY_BYTES}", RuntimeWarning, stacklevel=3)
+        return
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".kernel-", suffix=".npz.tmp")

@@ -19,6 +19,7 @@ from mcap.writer import Writer
 from beamrig import config
 from beamrig.cli.main import main
 from beamrig.errors import ConfigError, LogFormatError
+from beamrig.log.metadata import flatten
 from beamrig.log.reader import Series, read_log
 from beamrig.replay import FIXED_KEYS, config_tree, loop_rate, replay, what_if_config
 from beamrig.log.writer import LogWriter
@@ -97,6 +98,7 @@ def test_exact_replay_reproduces_every_command(contents, exact):
     assert np.abs(steps["u_n"]).max() > 0.01  # the law did act
     assert (exact.rate_hz, exact.rate_source, exact.what_if) == (RATE_HZ, "config", False)
     assert exact.missing_cycles == 0 and exact.clean
+    assert exact.consistent and exact.mismatches == ()  # copies agree, U, ŵ(1), V̂, ‖ŵ‖ too
 
 
 def test_replay_is_deterministic(live_log, exact):
@@ -155,9 +157,12 @@ def test_unchanged_fixed_keys_are_accepted(contents):
 def test_rate_recovered_from_the_steps_when_the_config_is_the_users(contents):
     """A log holding the config before ``rig_config`` (another ``--rate``) still replays exactly."""
     user = config.load(CONFIGS / "paper-observer.yaml", ["rig.collect_window=0.9"])  # 1 kHz
-    result = replay(dataclasses.replace(contents, config=user.to_dict()))
+    tree = user.to_dict()
+    result = replay(dataclasses.replace(  # all three copies of the config, as such a log has them
+        contents, config=tree, attachments={"config.json": json.dumps(tree).encode()},
+        metadata={**contents.metadata, "config": flatten(tree)}))
     assert (result.rate_hz, result.rate_source) == (RATE_HZ, "steps")
-    assert result.max_abs_command_diff == 0.0
+    assert result.max_abs_command_diff == 0.0 and result.consistent
 
 
 def test_loop_rate_from_the_step_spacing():
@@ -267,7 +272,8 @@ def test_log_lacking_replay_fields_is_refused(contents):
 def test_cli_json_keys(live_log, capsys):
     assert main(["replay", str(live_log), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert SUMMARY_KEYS <= set(summary)
+    assert SUMMARY_KEYS | {"consistent", "mismatches"} <= set(summary)
+    assert summary["consistent"] is True and summary["mismatches"] == []
     assert RUN_KEYS <= set(summary["logged"]) and RUN_KEYS <= set(summary["replayed"])
     assert summary["max_abs_command_diff"] == 0.0 and summary["open_loop"] is False
     assert summary["replay_speed_x"] > 0

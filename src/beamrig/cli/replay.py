@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from .common import add_config_arguments, print_json, print_table
 
@@ -24,6 +25,7 @@ def add_subparser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Exit 0, or 1 when the log disagrees with itself or (exact replay) with its replay."""
     from ..replay import plot_replay, replay
 
     result = replay(args.file, override=args.config, sets=args.set)
@@ -32,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
         summary["figures"] = [str(p) for p in plot_replay(result, args.plot)]
     if args.json:
         print_json(summary)
-        return 0
+        return _verdict(result)
     print_table({
         "file": summary["file"],
         "closed cleanly": "yes" if result.clean else f"no — {result.stopped_because or 'no footer'}",
@@ -53,7 +55,18 @@ def run(args: argparse.Namespace) -> int:
         print(f"{label:<22}{_cell(summary['logged'][key])}{_cell(summary['replayed'][key])}")
     if args.plot:
         print(f"\nfigure written to {summary['figures'][0]}")
-    return 0
+    return _verdict(result)
+
+
+def _verdict(result) -> int:
+    """A mismatch fails the replay: one ``error:`` line naming the first one, exit 1."""
+    if result.consistent:
+        return 0
+    kind = "the log is inconsistent" if result.what_if else "the exact replay differs from the log"
+    first = result.mismatches[0]
+    more = f" (and {len(result.mismatches) - 1} more)" if len(result.mismatches) > 1 else ""
+    print(f"error: {result.path}: {kind}: {first.message}{more}", file=sys.stderr)
+    return 1
 
 
 def _cell(value: float | None) -> str:

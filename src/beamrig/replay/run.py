@@ -29,6 +29,7 @@ from ..errors import LogFormatError
 from ..log.reader import LogContents, read_log
 from ..model.beam import settling_time
 from ..rig.phase import Phase
+from .consistency import Mismatch, log_mismatches, trace_mismatches
 from .what_if import logged_config, loop_rate, what_if_config
 
 #: The /step fields a replay needs (``wt0_mps`` is optional: NaN when absent).
@@ -80,6 +81,13 @@ class ReplayResult:
     missing_cycles: int  #: gaps in the logged cycle counter (dropped records)
     replay_s: float  #: wall-clock time of the recomputation
     read_s: float  #: wall-clock time of reading the file
+    #: how the log disagrees with itself, or (exact replays) with the replay: first step each
+    mismatches: tuple[Mismatch, ...] = ()
+
+    @property
+    def consistent(self) -> bool:
+        """No mismatch: an exact replay reproduced the log, a what-if had a consistent baseline."""
+        return not self.mismatches
 
     @property
     def what_if(self) -> bool:
@@ -123,6 +131,8 @@ class ReplayResult:
             "replay_speed_x": self.replay_speed_x,
             "replay_s": self.replay_s,
             "read_s": self.read_s,
+            "consistent": self.consistent,
+            "mismatches": [m.to_dict() for m in self.mismatches],
             "logged": self.logged.summary(),
             "replayed": self.replayed.summary(),
         }
@@ -180,12 +190,17 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
     replay_s = time.perf_counter() - t0
 
     missing = int(np.sum(np.maximum(np.diff(steps["cycle"].astype(np.int64)) - 1, 0)))
+    logged_norms = _logged_norms(contents)
+    mismatches = log_mismatches(contents, logged_cfg.nodes)
+    if not changed:
+        mismatches += trace_mismatches(steps, logged_norms, replayed)
     return ReplayResult(
         path=contents.path, clean=contents.clean, stopped_because=contents.stopped_because,
         config=cfg, rate_hz=rate, rate_source=source, changed=changed,
         logged=Trace(steps["t"].copy(), steps["u_n"].copy(), steps["v_hat"].copy(),
-                     steps["w_hat_1"].copy(), _logged_norms(contents)),
-        replayed=replayed, missing_cycles=missing, replay_s=replay_s, read_s=read_s)
+                     steps["w_hat_1"].copy(), logged_norms),
+        replayed=replayed, missing_cycles=missing, replay_s=replay_s, read_s=read_s,
+        mismatches=tuple(mismatches))
 
 
 def _checked_steps(contents: LogContents) -> np.ndarray:

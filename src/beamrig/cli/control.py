@@ -94,6 +94,8 @@ def print_summary(summary: dict) -> None:
     if "c0" in summary:
         print(f"gains c0 {summary['c0']:.4g}, c1 {summary['c1']:.4g} (model units) = "
               f"{summary['stiffness_N_per_m']:.4g} N/m, {summary['damping_Ns_per_m']:.4g} N s/m")
+    if "observer_kind" in summary:
+        print(f"observer: {summary['observer_kind']}")
     if summary.get("log"):
         print(f"log: {summary['log']} (dropped {summary['log_dropped']})")
     print("result: " + ("ok" if summary["fault"] is None else f"FAULT {summary['fault']}: {summary['fault_message']}"))

@@ -84,6 +84,8 @@ class Observer:
             obs.step(plant.tip_displacement, plant.tip_rotation, plant.base_position)
     """
 
+    kind = "backstepping"
+
     def __init__(self, kernel: Kernel, *, eps: float, dt: float, dx: float, c0_tilde: float,
                  variant: Variant = "complete", initial_shape: np.ndarray | None = None) -> None:
         if variant not in VARIANTS:

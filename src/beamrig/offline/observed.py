@@ -3,7 +3,8 @@
 The plant is stepped as in :func:`beamrig.model.simulation.simulate`; the
 controller sees only the tip measurements w(0), φ(0) and the encoder W (plus
 optional Gaussian noise and quantisation, ``observer.noise`` and
-``observer.quantisation``), feeds them to the backstepping observer, and applies
+``observer.quantisation``), feeds them to the observer (``observer.kind``:
+backstepping or modal, :mod:`beamrig.observer.select`), and applies
 U = −c0 ŵ(1) − c1 ŵ_t(1).  Because ŵ(1) ≡ W, without noise this is exactly the
 collocated law: the plant's trajectory, and its settling time, are the same with
 and without the observer (the paper's 5.07 s is not the plant's settling time;
@@ -18,7 +19,7 @@ from ..config import Config
 from ..control import PassivityLaw
 from ..model.beam import grid_norm, initial_shape, settling_time
 from ..model.simulation import SimulationResult, simulate
-from ..observer import Observer
+from ..observer import make_observer
 
 
 class Sensors:
@@ -45,8 +46,8 @@ class Sensors:
 def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResult:
     """Run ``cfg`` with the controller fed by the observer; traces go in ``result.extra``."""
     x = np.linspace(0.0, 1.0, cfg.nodes)
-    obs = Observer.from_config(cfg, initial_shape=cfg.observer.initial_scale
-                               * initial_shape(x, cfg.initial.shape_amplitude))
+    obs = make_observer(cfg, initial_shape=cfg.observer.initial_scale
+                        * initial_shape(x, cfg.initial.shape_amplitude))
     sensors = Sensors(cfg)
     c = cfg.control
     law = PassivityLaw(c.c0, c.c1, c.force_limit)
@@ -76,6 +77,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     error_norm = grid_norm(error)
     result.extra.update({
         "observer_variant": cfg.observer.variant,
+        "observer_kind": obs.kind,  # observer.kind resolved (auto → backstepping or modal)
         "observer_error_settling_time_s": round(settling_time(result.t, error_norm), 10),
         "observer_error_final": float(error_norm[-1]),
         "observer_error_initial": float(error_norm[0]),

@@ -5,9 +5,12 @@ The live loop (:mod:`beamrig.rig.controller`) and offline replay
 logged config recomputes the logged commands bit for bit.  Units are converted
 here through :class:`beamrig.units.Scaling` (the config's ``model.physical``).
 
-The observer step and the law run as one numba call (:func:`_control_step`): after
-the loop has slept, each extra Python-level call costs microseconds on cold caches
-(measured: observer step 0.5 µs hot, 3.9 µs at the median after a 1 ms sleep).
+The observer step and the law run as one numba call (:func:`_control_step`, or
+:func:`_modal_control_step` for the modal observer; ``observer.kind``, see
+:mod:`beamrig.observer.select`): after the loop has slept, each extra Python-level
+call costs microseconds on cold caches (measured: observer step 0.5 µs hot, 3.9 µs
+at the median after a 1 ms sleep).  Both observers keep ŵ in rows CUR/PREV with
+ŵ(1) ≡ W, so the law's inputs are computed the same way.
 """
 
 from __future__ import annotations
@@ -20,7 +23,9 @@ import numpy as np
 from ..config import Config
 from ..control import FLAGS, LAST, PassivityLaw, _passivity_law
 from ..model.beam import initial_shape
-from ..observer import Observer
+from ..observer import make_observer
+from ..observer.modal_step import DT as MODAL_DT
+from ..observer.modal_step import _modal_step
 from ..observer.step import CUR, DT, PREV, _observer_step
 from ..protocol import frames as F
 from ..units import Scaling
@@ -32,9 +37,22 @@ POSITION, VELOCITY, FORCE = range(3)  #: entries of the output array
 def _control_step(grid, scalars, law, out, w0, phi0, base, wt0, active):
     """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``), into ``out``."""
     _observer_step(grid, scalars, w0, phi0, base, wt0)
+    _law_output(grid, scalars[DT], law, out, active)
+
+
+@numba.njit(cache=True)
+def _modal_control_step(grid, dyn, shape_map, vec, law, out, w0, phi0, base, wt0, active):
+    """As :func:`_control_step` with the modal observer's step."""
+    _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
+    _law_output(grid, vec[MODAL_DT], law, out, active)
+
+
+@numba.njit(cache=True)
+def _law_output(grid, dt, law, out, active):
+    """U from ŵ(1) and its backward difference (0 when not ``active``), into ``out``."""
     n = grid.shape[1] - 1
     position = grid[CUR, n]
-    velocity = (grid[CUR, n] - grid[PREV, n]) / scalars[DT]
+    velocity = (grid[CUR, n] - grid[PREV, n]) / dt
     if active:
         u = _passivity_law(law, position, velocity)
     else:
@@ -52,7 +70,8 @@ class ControlStep:
     After each call the attributes ``u`` (model units), ``u_n`` (N), ``position``
     (ŵ(1)), ``velocity`` (ŵ_t(1)) and ``flags`` (law limits) hold this cycle's
     values; ``v_hat`` (V̂, which the law does not use) is refreshed every
-    ``energy_every`` calls.
+    ``energy_every`` calls.  ``kind`` says which observer runs (``backstepping``
+    or ``modal``).
     """
 
     def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1) -> None:
@@ -60,14 +79,17 @@ class ControlStep:
         self.scale = Scaling.from_config(cfg)
         x = np.linspace(0.0, 1.0, cfg.nodes)
         self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
-        self.observer = Observer.from_config(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
+        self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
+        self.kind = self.observer.kind
+        self._modal = self.kind == "modal"
         c = cfg.control
         self.law = PassivityLaw(c.c0, c.c1, c.force_limit, cfg.rig.slew_limit, cfg.time.dt)
         self.u = self.u_n = self.position = self.velocity = self.v_hat = 0.0
         self.flags = 0
         self.energy_every = energy_every  #: V̂ is recomputed every this many calls
         self._calls = 0
-        self._grid, self._scalars = self.observer.arrays
+        self._arrays = self.observer.arrays
+        self._grid, self._scalars = self._arrays[0], self._arrays[-1]
         self._out = np.zeros(3)
         self._warm_up()
 
@@ -94,8 +116,14 @@ class ControlStep:
         s = self.scale
         wt0 = s.velocity_from_si(wt0_mps) if wt0_mps == wt0_mps else math.nan
         out = self._out
-        _control_step(self._grid, self._scalars, self.law.state, out, s.length_from_si(w0_m),
-                      phi0_rad, s.length_from_si(base_m), wt0, active)
+        if self._modal:
+            grid, dyn, shape_map, vec = self._arrays
+            _modal_control_step(grid, dyn, shape_map, vec, self.law.state, out,
+                                s.length_from_si(w0_m), phi0_rad, s.length_from_si(base_m), wt0,
+                                active)
+        else:
+            _control_step(self._grid, self._scalars, self.law.state, out, s.length_from_si(w0_m),
+                          phi0_rad, s.length_from_si(base_m), wt0, active)
         self.position, self.velocity, self.u = out[POSITION], out[VELOCITY], out[FORCE]
         self._calls += 1
         if self._calls >= self.energy_every:

@@ -480,6 +480,7 @@ class ControllerNode(BusNode):
         decoder = self.decoder
         out = {
             "rate_hz": self.rate_hz,
+            "observer_kind": self.compute.kind,
             "cycles": self.stats.count,
             "missed_cycles": self.timer.skipped,
             "missed_cycle_fraction": self.timer.skipped / max(1, self.stats.count + self.timer.skipped),
@@ -510,7 +511,9 @@ def open_controller_log(path, rig_cfg: Config, bus_spec: str, **options):
     import numpy as np
 
     from ..log.writer import LogWriter
+    from ..observer import observer_kind
 
     key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
     return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
-                     metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key}, **options)
+                     metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key,
+                               "observer_kind": observer_kind(rig_cfg)}, **options)

@@ -1,0 +1,103 @@
+r"""One step of the modal observer: steady-state Kalman filter on K modes, then the shape.
+
+With the design of :mod:`.modal_design` (x = (q, q̇), 2K states), prediction and
+correction are folded into one affine map, precomputed at start-up:
+
+.. math::
+
+    x_{k+1} = (I - LC)A\,x_k + (I - LC)\Gamma_0 W_k + \big((I - LC)\Gamma_1 - LD\big) W_{k+1}
+      + L z_{k+1},
+
+then :math:`\hat w_I = \Phi_K q + dW`, :math:`\hat w(1) = W`.  O(K² + NK) per step,
+no allocation.  The shape keeps two rows (current, previous) as the backstepping
+observer does, so ŵ_t(1) and V̂ are the same backward differences.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .step import CUR, PREV  # the shape rows, at the same indices as the backstepping grid
+
+GRID_ROWS = 2
+#: extra columns of ``dyn`` after the 2K state columns: W_k, W_{k+1}, w(0), φ(0)
+HOLD, RAMP, GAIN_W0, GAIN_PHI0 = range(4)
+DYN_EXTRA = 4
+# entries of ``vec``: scalars, then x (2K), the next x (2K), the initial q (K) and its W part (K)
+DT, W_PREV, MEAS_W0, MEAS_WT0, PRIMED = range(5)
+SCALARS = 5
+
+
+@numba.njit(cache=True)
+def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
+    """Advance x by one sample; write ŵ into grid[CUR] (old row into grid[PREV]).
+
+    The first call after a reset starts x at rest at the initial shape (for this
+    W) and does not advance; ``wt0`` NaN means "estimate by backward difference"
+    (it is reported, not used: the filter has no tip-velocity channel).
+    """
+    n = dyn.shape[0]
+    k = n // 2
+    nodes = grid.shape[1]
+    x = vec[SCALARS:SCALARS + n]
+    nxt = vec[SCALARS + n:SCALARS + 2 * n]
+    cur = grid[CUR]
+    prev = grid[PREV]
+    if vec[PRIMED] == 0.0:
+        init = vec[SCALARS + 2 * n:SCALARS + 2 * n + k]
+        init_w = vec[SCALARS + 2 * n + k:SCALARS + 2 * n + 2 * k]
+        for j in range(k):
+            x[j] = init[j] - init_w[j] * base
+            x[k + j] = 0.0
+        vec[MEAS_WT0] = 0.0 if math.isnan(wt0) else wt0
+        vec[PRIMED] = 1.0
+    else:
+        w_prev = vec[W_PREV]
+        for i in range(n):
+            acc = (dyn[i, n + HOLD] * w_prev + dyn[i, n + RAMP] * base
+                   + dyn[i, n + GAIN_W0] * w0 + dyn[i, n + GAIN_PHI0] * phi0)
+            for j in range(n):
+                acc += dyn[i, j] * x[j]
+            nxt[i] = acc
+        for i in range(n):
+            x[i] = nxt[i]
+        vec[MEAS_WT0] = (w0 - vec[MEAS_W0]) / vec[DT] if math.isnan(wt0) else wt0
+    for i in range(nodes - 1):
+        acc = shape_map[i, k] * base
+        for j in range(k):
+            acc += shape_map[i, j] * x[j]
+        prev[i] = cur[i]
+        cur[i] = acc
+    prev[nodes - 1] = cur[nodes - 1]
+    cur[nodes - 1] = base
+    vec[W_PREV] = base
+    vec[MEAS_W0] = w0
+
+
+def allocate(design, model, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``grid`` (2×N), ``dyn`` (2K × 2K+4), ``shape_map`` (N−1 × K+1), ``vec`` for :func:`_modal_step`."""
+    k = model.k
+    n = 2 * k
+    lc = np.eye(n) - design.gain @ design.c
+    dyn = np.empty((n, n + DYN_EXTRA))
+    dyn[:, :n] = lc @ design.a
+    dyn[:, n + HOLD] = lc @ design.hold
+    dyn[:, n + RAMP] = lc @ design.ramp - design.gain @ design.d
+    dyn[:, n + GAIN_W0] = design.gain[:, 0]
+    dyn[:, n + GAIN_PHI0] = design.gain[:, 1]
+    shape_map = np.empty((model.modes.shape[0], k + 1))
+    shape_map[:, :k] = model.modes
+    shape_map[:, k] = model.static
+    vec = np.zeros(SCALARS + 3 * n)
+    vec[DT] = dt
+    grid = np.zeros((GRID_ROWS, model.modes.shape[0] + 1))
+    return grid, dyn, shape_map, vec
+
+
+def initial_slice(k: int) -> tuple[slice, slice]:
+    """Where in ``vec`` the initial q (of the shape minus dW) and the q per unit W go."""
+    start = SCALARS + 4 * k
+    return slice(start, start + k), slice(start + k, start + 2 * k)

@@ -1,12 +1,17 @@
 """Every bad config is an error that names its key."""
 
 import copy
+import dataclasses
+import typing
+from pathlib import Path
 
 import pytest
 import yaml
 
 from beamrig import config
 from beamrig.errors import ConfigError
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 @pytest.fixture
@@ -107,3 +112,161 @@ def test_unreadable_and_invalid_yaml(tmp_path):
         config.load(bad)
     with pytest.raises(ConfigError, match="no such embedded config"):
         config.load("embedded:nope")
+
+
+# ---------------------------------------------------------------- hostile input (issue 10)
+
+def _float_keys(cls, prefix=""):
+    """Every float key of the config tree, found from the dataclasses (new keys included);
+    optional blocks (``model.physical`` …) are left out, they need all their keys at once."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        tp, key = hints[f.name], prefix + f.name
+        if dataclasses.is_dataclass(tp):
+            yield from _float_keys(tp, key + ".")
+        elif tp is float or (f.default is None and float in typing.get_args(tp)):
+            yield key
+
+
+NUMERIC_KEYS = [k for k in _float_keys(config.Config) if not k.startswith("model.")]
+assert len(NUMERIC_KEYS) > 20
+
+
+@pytest.mark.parametrize("key", NUMERIC_KEYS + ["model.eps", "model.base_mass"])
+@pytest.mark.parametrize("value", [".inf", "-.inf", ".nan", "'inf'", "'nan'", "1e400", str(10**400)])
+def test_non_finite_number_names_key(paper_config_path, key, value):
+    with pytest.raises(ConfigError, match=rf"{key.replace('.', '[.]')}: must be a finite number"):
+        config.load(paper_config_path, [f"{key}={value}"])
+
+
+@pytest.mark.parametrize("override, message", [
+    ("observer.noise_seed=-1", r"observer\.noise_seed: must be >= 0"),
+    ("rig.cpu=-1", r"rig\.cpu: must be >= 0"),
+    ("rig.cpu=5000", r"rig\.cpu: must be <= 1023"),
+    ("rig.realtime_priority=0", r"rig\.realtime_priority: must be >= 1"),
+    ("rig.realtime_priority=100", r"rig\.realtime_priority: must be <= 99"),
+    (f"rig.sensor_timeout_cycles={2**70}", r"rig\.sensor_timeout_cycles: must fit in 64 bits"),
+    ("initial.shape_amplitude=1.7e308", r"initial\.shape_amplitude: .* overflows"),
+    ("time.duration=1e9", r"time\.duration: .* values per history"),
+])
+def test_out_of_range_integer_and_history(paper_config_path, override, message):
+    with pytest.raises(ConfigError, match=message):
+        config.load(paper_config_path, [override])
+
+
+def test_grid_node_limit_is_named(paper_config_path):
+    ok = config.load(paper_config_path, [f"grid.dx={1 / (config.MAX_NODES - 1)}", "time.dt=1e-4",
+                                         "time.duration=0.01"])
+    assert ok.nodes == config.MAX_NODES
+    for dx in ("1e-4", "1e-5", "5e-324"):
+        with pytest.raises(ConfigError, match=rf"grid\.dx: .*limit of {config.MAX_NODES} nodes"):
+            config.load(paper_config_path, [f"grid.dx={dx}"])
+
+
+def test_physical_block_that_overflows_eps(raw):
+    raw["model"] = {"physical": {"length": 1e-200, "rho_A": 1.0, "kappa_G_A": 1e-200, "EI": 1e200,
+                                 "base_mass": 1.0}}
+    with pytest.raises(ConfigError, match=r"model\.eps: must be a finite number"):
+        config.from_dict(raw)
+
+
+BOMB = "[" + ", ".join(f"&x{i} [" + ", ".join([f"*x{i - 1}" if i else "lol"] * 9) + "]"
+                       for i in range(9)) + "]"
+
+
+def test_yaml_aliases_refused_in_set_and_file(paper_config_path, tmp_path):
+    assert len(BOMB) < 600
+    with pytest.raises(ConfigError, match=r"--set control\.c0:1:2: .*anchors and aliases") as info:
+        config.load(paper_config_path, [f"control.c0={BOMB}"])
+    assert len(str(info.value)) < 200
+    path = tmp_path / "bomb.yaml"
+    path.write_text(paper_config_path.read_text() + f"extra: {BOMB}\n")
+    with pytest.raises(ConfigError, match=r"bomb\.yaml:\d+:\d+: not valid YAML: YAML anchors"):
+        config.load(path)
+    path.write_text("base: &b {eps: 1.0}\nmodel: *b\n")
+    with pytest.raises(ConfigError, match="anchors and aliases"):
+        config.load(path)
+
+
+def test_long_values_are_cut_in_messages(paper_config_path):
+    long = "x" * 100_000
+    for override in (f"control.c0={long}", f"sim.scheme={long}", f"control.{long}=1", long):
+        with pytest.raises(ConfigError) as info:
+            config.load(paper_config_path, [override])
+        assert len(str(info.value)) < 300
+
+
+def test_yaml_error_is_one_line_with_position(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("model:\n  eps: 1.0\n  base_mass: [1, 2\n")
+    with pytest.raises(ConfigError) as info:
+        config.load(bad)
+    assert "\n" not in str(info.value)
+    assert str(info.value).startswith(f"{bad}:4:1: not valid YAML: ")
+
+
+def test_binary_and_oversized_files(tmp_path):
+    binary = tmp_path / "random.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(ConfigError, match=r"random\.yaml: not a text \(UTF-8\) config"):
+        config.load(binary)
+    nul = tmp_path / "nul.yaml"
+    nul.write_bytes(b"model:\x00\x01\n")
+    with pytest.raises(ConfigError, match=r"nul\.yaml: not valid YAML"):
+        config.load(nul)
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * config.MAX_CONFIG_BYTES)
+    with pytest.raises(ConfigError, match="larger than a config may be"):
+        config.load(big)
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("[" * 50_000)
+    with pytest.raises(ConfigError, match="deep.yaml"):
+        config.load(deep)
+
+
+# ---------------------------------------------------------------- config.replaced
+
+def test_replaced_overrides_dotted_keys(paper_config_path):
+    cfg = config.load(paper_config_path)
+    new = config.replaced(cfg, {"rig.rate_hz": 500.0, "time.dt": 0.005, "observer.noise.w0": 1e-3})
+    assert (new.rig.rate_hz, new.time.dt, new.observer.noise.w0) == (500.0, 0.005, 1e-3)
+    assert config.replaced(cfg, {}) == cfg
+    assert cfg.rig.rate_hz == 1000.0  # the original is untouched
+
+
+def test_replaced_validates_and_names_key(paper_config_path):
+    cfg = config.load(paper_config_path)
+    for overrides, key in [({"rig.rate_hz": -1.0}, "rig.rate_hz"), ({"rig.nope": 1}, "rig.nope"),
+                           ({"control.c0": float("inf")}, "control.c0"),
+                           ({"grid.dx.deeper": 1}, "grid.dx")]:
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            config.replaced(cfg, overrides)
+
+
+def test_replaced_keeps_and_swaps_model_physical():
+    bench = config.load(CONFIGS / "bench.yaml")
+    assert bench.model.physical is not None
+    assert config.replaced(bench, {"rig.rate_hz": 2000.0}).model == bench.model
+    longer = config.replaced(bench, {"model.physical.length": 0.6})
+    assert longer.model.eps == pytest.approx(bench.model.eps * (0.5 / 0.6) ** 2)
+    plain = config.replaced(bench, {"model.eps": 0.3})  # ε given: the physical block goes
+    assert (plain.model.physical, plain.model.eps, plain.model.base_mass) == (
+        None, 0.3, bench.model.base_mass)
+    dropped = config.replaced(bench, {"model.physical": None})
+    assert (dropped.model.eps, dropped.model.base_mass) == (bench.model.eps, bench.model.base_mass)
+    paper = config.load(CONFIGS / "paper.yaml")
+    physical = config.replaced(paper, {"model.physical": dataclasses.asdict(bench.model.physical)})
+    assert physical.model == bench.model
+
+
+@pytest.mark.parametrize("name", config.embedded_names())
+def test_to_tree_round_trips(name):
+    cfg = config.load(f"embedded:{name}")
+    assert config.from_dict(config.to_tree(cfg)) == cfg
+
+
+def test_physical_block_with_unusable_scale(raw):
+    raw["model"] = {"physical": {"length": 1e-160, "rho_A": 1.0, "kappa_G_A": 1.0, "EI": 1e-320,
+                                 "base_mass": 1.0}}
+    with pytest.raises(ConfigError, match=r"^model\.(eps|physical)"):
+        config.from_dict(raw)

@@ -54,9 +54,13 @@ class ModelConfig:
         if self.eps is not None or self.base_mass is not None:
             raise ConfigError("model: give either eps/base_mass or physical, not both")
         p = self.physical
-        eps = p.EI / (p.kappa_G_A * p.length**2)
+        try:
+            eps = p.EI / (p.kappa_G_A * p.length**2)
+            base_mass = eps * p.base_mass / (p.rho_A * p.length)
+        except (ZeroDivisionError, OverflowError):  # extreme data: refused by the validation
+            eps = base_mass = math.inf
         object.__setattr__(self, "eps", eps)
-        object.__setattr__(self, "base_mass", eps * p.base_mass / (p.rho_A * p.length))
+        object.__setattr__(self, "base_mass", base_mass)
 
 
 @dataclass(frozen=True)
@@ -263,6 +267,14 @@ def _validate(cfg: Config) -> None:
         value = _lookup(cfg, key)
         if value is not None and not value > 0:
             raise ConfigError(f"{key}: must be > 0, got {value}")
+    if cfg.model.physical is not None:
+        from .units import Scaling
+
+        scale = Scaling.from_config(cfg)
+        for unit in (scale.length_m, scale.time_s, scale.force_n):
+            if not (0 < unit < math.inf and 0 < 1 / unit < math.inf):
+                raise ConfigError(f"model.physical: gives a unit of {unit:g} (length L, time "
+                                  "L²√(ρA/EI), force κGA): not a usable scale")
     for key in _NON_NEGATIVE:
         value = _lookup(cfg, key)
         if value is not None and not value >= 0:

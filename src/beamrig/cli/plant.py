@@ -7,7 +7,7 @@ import math
 import sys
 
 from .common import print_json, warn_under_resolved
-from .live import add_live_arguments, bus_options, run_in_thread, stop_on_signals
+from .live import StopRequest, add_live_arguments, bus_options, run_in_thread, stop_on_signals
 
 
 def add_subparser(subparsers) -> None:
@@ -45,30 +45,9 @@ def _noise(text: str) -> tuple[float, float, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import config
-    from ..protocol.bus import open_bus, receive_filters
-    from ..protocol.frames import Node
-    from ..rig.faults import FaultPlan
-    from ..rig.plant_node import PlantNode
-
-    cfg = config.load(args.config, args.set)
-    if args.rate is not None:
-        cfg = config.replaced(cfg, {"rig.rate_hz": args.rate})
-    plan = FaultPlan.parse(args.faults)
-    noise = _noise(args.noise)
-    filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
-    with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
-        node = PlantNode(cfg, bus, mode=args.mode, faults=plan, noise=noise, scheme=args.scheme,
-                         send_tip_rate=args.tip_rate)
-        warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
-        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
-              f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
-        with stop_on_signals(node.stop):
-            thread, box = run_in_thread(lambda: node.run(args.duration), "plant")
-            while thread.is_alive():
-                thread.join(0.2)
-        if "error" in box:
-            raise box["error"]
+    request = StopRequest()
+    with stop_on_signals(request):  # from the start: a SIGTERM while loading still stops cleanly
+        node = _run(args, request)
     summary = node.summary()
     if args.json:
         print_json(summary)
@@ -79,3 +58,29 @@ def run(args: argparse.Namespace) -> int:
         for event in node.events:
             print(f"  {event}")
     return 0
+
+
+def _run(args: argparse.Namespace, request: StopRequest):
+    from .. import config
+    from ..protocol.bus import open_bus, receive_filters
+    from ..protocol.frames import Node
+    from ..rig.faults import FaultPlan
+    from ..rig.plant_node import PlantNode
+
+    plan = FaultPlan.parse(args.faults)
+    noise = _noise(args.noise)
+    cfg = config.load(args.config, args.set)
+    filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
+    with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
+        node = PlantNode(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
+                         scheme=args.scheme, send_tip_rate=args.tip_rate)
+        warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
+        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
+              f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
+        request.attach(node.stop)
+        thread, box = run_in_thread(lambda: node.run(args.duration), "plant")
+        while thread.is_alive():
+            thread.join(0.2)
+        if "error" in box:
+            raise box["error"]
+    return node

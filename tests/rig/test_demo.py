@@ -4,25 +4,53 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+from beamrig import config
+from beamrig.cli.live import DEFAULT_RIG_CONFIG
 from beamrig.log.reader import read_log
+from beamrig.model.beam import settling_time
+from beamrig.rig.phase import Phase
+from tests.socketcan.offline_reference import offline_reference
+
+
+def _demo(tmp_path, *args: str) -> tuple[dict, object]:
+    log = tmp_path / "demo.mcap"
+    proc = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--log", str(log), "--json", *args],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["fault"] is None and summary["log"] == str(log)
+    return summary, log
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", [[], ["--in-process"]])
 def test_demo_runs_logs_and_plots(tmp_path, mode):
-    log = tmp_path / "demo.mcap"
-    proc = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--duration", "2", "--rate", "50",
-                           "--log", str(log), "--json", *mode],
-                          capture_output=True, text=True, timeout=180)
-    assert proc.returncode == 0, proc.stderr
-    summary = json.loads(proc.stdout)
-    assert summary["fault"] is None and summary["log"] == str(log)
+    summary, log = _demo(tmp_path, "--duration", "2", "--rate", "50", *mode)
     assert summary["plant"]["drive_state"] == "DISABLED"
+    assert summary["plant"]["rate_hz"] == 50  # the plant steps the loop's period
     assert summary["plant"]["final_l2_norm"] < summary["plant"]["initial_l2_norm"]
     assert len(summary["figure_files"]) >= 3
     for path in summary["figure_files"]:
         with open(path, "rb") as fh:
             assert fh.read(4) == b"\x89PNG"
     assert read_log(log).clean
+
+
+@pytest.mark.slow
+def test_demo_settles_as_the_same_loop_offline(tmp_path):
+    """The plant's settling time is the one of the same lockstep loop simulated offline
+    (same phases, same quantisation): a plant stepping the wrong period settles never
+    (it reported ``nan`` when it stepped 1 ms per 10 ms SYNC)."""
+    rate = 50.0
+    summary, log = _demo(tmp_path, "--duration", "10", "--rate", str(rate), "--in-process")
+    plant = summary["plant"]
+    steps = read_log(log).steps.data
+    reference = offline_reference(config.load(DEFAULT_RIG_CONFIG), rate, steps["phase"] == Phase.RUNNING,
+                                  through_codec=True)
+    expected = settling_time(np.arange(reference.norm.size) / rate, reference.norm)
+    assert np.isfinite(expected) and expected < 10.0
+    assert plant["settling_time_s"] == pytest.approx(expected, abs=1.5 / rate)
+    assert plant["drive_state"] == "DISABLED"

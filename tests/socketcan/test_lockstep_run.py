@@ -114,11 +114,11 @@ def _logged_steps(lockstep_run) -> np.ndarray:
 
 def _closed_loop_reference(steps: np.ndarray, through_codec: bool):
     from beamrig import config
-    from beamrig.rig.controller import PHASES
+    from beamrig.rig.phase import Phase
 
     from .offline_reference import offline_reference
 
-    active = steps["phase"] == PHASES["running"]
+    active = steps["phase"] == Phase.RUNNING
     return offline_reference(config.load(CONFIG), RATE_HZ, active, through_codec=through_codec)
 
 
@@ -197,13 +197,13 @@ def _skip_unless_every_cycle_was_fresh(lockstep_run) -> None:
     SYNC (``test_each_cycle_uses_the_samples_of_its_own_sync``), the commands are
     ControlStep's on the logged samples (replay), and the plant is the offline plant
     under the logged commands."""
-    from beamrig.rig.controller import PHASES
+    from beamrig.rig.phase import Phase
 
     steps = _logged_steps(lockstep_run)
     # U uses only the last two W samples (ŵ(1) ≡ W, ŵ_t(1) a backward difference), so a
     # miss matters only in a running cycle or the one before it (the guest's first
     # reply is always slow, but it falls in the arming phase)
-    running = steps["phase"] == PHASES["running"]
+    running = steps["phase"] == Phase.RUNNING
     matters = running | np.append(running[1:], False)
     missed = int((~_fresh(steps) & matters).sum())
     if missed:

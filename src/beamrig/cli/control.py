@@ -7,8 +7,8 @@ import sys
 
 from ..units import Scaling
 from .common import print_json, warn_under_resolved
-from .live import (add_live_arguments, bus_options, log_path, run_in_thread, stop_on_signals,
-                   wait_with_status)
+from .live import (StopRequest, add_live_arguments, bus_options, log_path, run_in_thread,
+                   stop_on_signals, wait_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -24,8 +24,11 @@ def add_subparser(subparsers) -> None:
 
 
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
-                   overwrite: bool = False):
+                   overwrite: bool = False, stop: StopRequest | None = None):
     """Open the bus and the log, run the loop with signal handling; return the summary.
+
+    ``stop``: the command's :class:`~beamrig.cli.live.StopRequest`, installed before
+    anything slow ran (a signal that came before the loop stops it in its first cycle).
 
     An existing ``log_file`` is refused (:class:`~beamrig.errors.OutputExistsError`)
     unless ``overwrite``.
@@ -43,7 +46,9 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
             warn_under_resolved(node.cfg, announce=announce)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
-            with stop_on_signals(node.stop):
+            request = stop if stop is not None else StopRequest()
+            with stop_on_signals(request):
+                request.attach(node.stop)
                 thread, box = run_in_thread(node.run, "control-loop")
                 wait_with_status(thread, lambda: _status_line(node))
         finally:
@@ -52,7 +57,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     if "error" in box:
         raise box["error"]
     summary = box["result"]
-    summary["events"] = [f"{e.t:8.3f} s {e.level:<7} {e.name}: {e.message}" for e in node.events]
+    summary["events"] = [e.line() for e in node.events]
     summary.update(Scaling.gains_summary(node.cfg))
     if log is not None:
         summary["log"] = str(log_file)
@@ -70,11 +75,13 @@ def _status_line(node) -> str:
 def run(args: argparse.Namespace) -> int:
     from .. import config
 
-    cfg = config.load(args.config, args.set)
-    announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
-    summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
-                             log_file=log_path(args.log), announce=announce,
-                             bus_options=bus_options(args), overwrite=args.force)
+    request = StopRequest()
+    with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
+        cfg = config.load(args.config, args.set)
+        announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
+        summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
+                                 log_file=log_path(args.log), announce=announce,
+                                 bus_options=bus_options(args), overwrite=args.force, stop=request)
     if args.json:
         print_json(summary)
     else:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .common import add_set_argument, positive, print_json
 from .control import print_summary, run_controller
-from .live import DEFAULT_RIG_CONFIG
+from .live import DEFAULT_RIG_CONFIG, StopRequest, stop_on_signals
 
 DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
 
@@ -43,6 +43,7 @@ def add_subparser(subparsers) -> None:
                         help="plant mode (default lockstep)")
     parser.add_argument("--in-process", action="store_true",
                         help="run the plant as a thread on a virtual bus instead of a process")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
 
@@ -56,7 +57,19 @@ def _plant_command(args, bus: str, duration: float) -> list[str]:
     return cmd
 
 
-def _wait_ready(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
+def _start_plant(cmd: list[str]) -> subprocess.Popen:
+    """The plant process, in a session of its own (a terminal's Ctrl-C reaches only the
+    demo, which disables the drive before it stops the plant) and tied to this process's
+    life (it dies with the demo, even a SIGKILLed one: :mod:`beamrig.rig.lifeline`)."""
+    from ..rig.lifeline import child_environment, die_with_parent
+
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, preexec_fn=die_with_parent,
+                            env=child_environment())
+
+
+def _wait_ready(proc: subprocess.Popen, stop, timeout_s: float = 120.0) -> bool:
+    """Wait for the plant's ready line; False if a stop was requested meanwhile."""
     from ..errors import BeamrigError
 
     lines: list[str] = []
@@ -71,13 +84,23 @@ def _wait_ready(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
     threading.Thread(target=reader, daemon=True).start()
     t_end = time.monotonic() + timeout_s
     while not ready.wait(0.1):
+        if stop.requested:
+            return False
         if proc.poll() is not None or time.monotonic() > t_end:
             proc.kill()
             raise BeamrigError("simulated plant did not start: " + (" | ".join(lines[-5:]) or "no output"))
+    return True
 
 
 def run(args: argparse.Namespace) -> int:
+    request = StopRequest()
+    with stop_on_signals(request):  # from the very start: no window for an orphaned plant
+        return _run(args, request)
+
+
+def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from .. import config
+    from ..log.output import refuse_existing
     from ..log.reader import read_log
     from ..plots import plot_run
     from ..units import Scaling
@@ -88,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
         duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     log_file = Path(args.log) if args.log else Path("runs") / f"demo-{stamp}.mcap"
+    refuse_existing(log_file, args.force)  # before the plant starts, not after
     log_file.parent.mkdir(parents=True, exist_ok=True)
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
@@ -99,25 +123,28 @@ def run(args: argparse.Namespace) -> int:
 
         bus = f"virtual:demo-{stamp}-{random.randrange(1 << 30)}"
         with open_bus(bus) as plant_bus:
-            plant = PlantNode(cfg, plant_bus, mode=args.mode)
+            plant = PlantNode(cfg, plant_bus, rate_hz=args.rate, mode=args.mode)
             thread = threading.Thread(target=plant.run, name="plant", daemon=True)
             thread.start()
             try:
                 summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
-                                         log_file=log_file, announce=announce)
+                                         log_file=log_file, announce=announce,
+                                         overwrite=args.force, stop=request)
             finally:
                 plant.stop()
                 thread.join(2.0)
             plant_summary = plant.summary()
     else:
         bus = f"udp_multicast:{random.randrange(20000, 60000)}"
-        proc = subprocess.Popen(_plant_command(args, bus, duration + 60.0), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+        proc = _start_plant(_plant_command(args, bus, duration + 60.0))
         try:
-            _wait_ready(proc)
+            if not _wait_ready(proc, request):
+                announce("demo: stopped before the plant was ready; nothing was run")
+                return 0
             announce(f"demo: simulated plant running as process {proc.pid} on {bus}")
             summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
-                                     log_file=log_file, announce=announce)
+                                     log_file=log_file, announce=announce,
+                                     overwrite=args.force, stop=request)
         finally:
             proc.terminate()  # the plant stops on SIGTERM and prints its summary
             try:

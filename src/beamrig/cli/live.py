@@ -48,6 +48,32 @@ def log_path(spec: str | None) -> Path | None:
     return path
 
 
+class StopRequest:
+    """A stop asked for by a signal, possibly before the node that must stop exists.
+
+    Install it with :func:`stop_on_signals` first thing in a live command; :meth:`attach`
+    each node's ``stop`` once it is built (a request that came earlier stops it at once).
+    """
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self._targets: list = []
+
+    def __call__(self) -> None:
+        self._event.set()
+        for stop in list(self._targets):
+            stop()
+
+    def attach(self, stop) -> None:
+        self._targets.append(stop)
+        if self._event.is_set():
+            stop()
+
+    @property
+    def requested(self) -> bool:
+        return self._event.is_set()
+
+
 @contextlib.contextmanager
 def stop_on_signals(stop):
     """SIGINT/SIGTERM call ``stop()`` (a safe stop) instead of raising; restored after."""

@@ -95,6 +95,13 @@ def test_missing_driver_names_what_was_tried():
         open_bus("pcan:PCAN_USBBUS1", bitrate=1_000_000)
 
 
+@pytest.mark.parametrize("spec", ["kvaser:0", "slcan:/nonexistent/tty", "neovi:0"])
+def test_any_driver_failure_is_a_protocol_error(spec):
+    """python-can's drivers raise what they like (kvaser without canlib: NameError)."""
+    with pytest.raises(ProtocolError, match=rf"^no CAN interface '{spec}' \({spec.split(':')[0]}: .+\)$"):
+        open_bus(spec)
+
+
 def test_close_is_idempotent():
     bus = open_bus(f"virtual:{uuid.uuid4().hex}")
     bus.shutdown()

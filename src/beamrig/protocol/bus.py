@@ -131,8 +131,9 @@ def open_bus(spec: str, *, fd: bool = False, bitrate: int | None = None,
                 kwargs["data_bitrate"] = data_bitrate
     try:
         return can.Bus(interface=interface, **kwargs)
-    except (can.CanError, OSError, ImportError, ValueError, TypeError) as exc:
-        raise ProtocolError(f"no CAN interface {spec!r} ({interface}: {exc})") from exc
+    except Exception as exc:  # noqa: BLE001 - drivers raise anything (kvaser: NameError without its library)
+        raise ProtocolError(f"no CAN interface {spec!r} ({interface}: "
+                            f"{str(exc) or type(exc).__name__})") from exc
 
 
 def frame_message(arbitration_id: int, data: bytes) -> can.Message:

@@ -95,8 +95,10 @@ def test_zeroed_bytes_in_a_chunk_stop_reading_there(chunked_log, tmp_path):
 
 
 def test_recover_refuses_to_overwrite_its_input(chunked_log):
-    with pytest.raises(LogFormatError, match="different output"):
-        recover(chunked_log, chunked_log)
+    before = chunked_log.read_bytes()
+    with pytest.raises(LogFormatError, match="same file"):
+        recover(chunked_log, chunked_log, overwrite=True)
+    assert chunked_log.read_bytes() == before
 
 
 @pytest.mark.parametrize("content", [b"", PNG, b"\x89MCAP0\r\n" + b"\x01" * 40])

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import LogFormatError
 from .common import print_json, print_table
 
 
@@ -26,7 +25,9 @@ def add_subparser(subparsers) -> None:
                                  description="Copy every complete record of FILE into OUT, "
                                              "with index and summary.")
     recover.add_argument("file", metavar="FILE")
-    recover.add_argument("-o", "--output", required=True, metavar="OUT")
+    recover.add_argument("-o", "--output", required=True, metavar="OUT",
+                         help="the recovered log (never FILE itself, nor a link to it)")
+    recover.add_argument("--force", action="store_true", help="overwrite an existing OUT")
     recover.set_defaults(func=run_recover)
 
     export = actions.add_parser("export", help="export signals (csv) or raw frames (candump, asc)",
@@ -36,7 +37,32 @@ def add_subparser(subparsers) -> None:
     export.add_argument("--format", required=True, choices=("csv", "candump", "asc"))
     export.add_argument("-o", "--output", metavar="OUT",
                         help="output file (default: FILE with .csv, .log or .asc)")
+    export.add_argument("--channel", type=_channel, default=1, metavar="N",
+                        help="asc: the channel number of every frame (default 1)")
+    export.add_argument("--interface", type=_interface, default="can0", metavar="NAME",
+                        help="candump: the interface name of every frame (default can0, "
+                             "at most 15 characters)")
+    export.add_argument("--force", action="store_true", help="overwrite an existing OUT")
     export.set_defaults(func=run_export)
+
+
+def _channel(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a channel number is an integer >= 1")
+    return value
+
+
+def _interface(text: str) -> str:
+    from ..log.export import check_interface
+
+    try:
+        return check_interface(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
 
 
 def run_info(args: argparse.Namespace) -> int:
@@ -74,7 +100,7 @@ def run_info(args: argparse.Namespace) -> int:
 def run_recover(args: argparse.Namespace) -> int:
     from ..log.reader import recover
 
-    contents = recover(args.file, args.output)
+    contents = recover(args.file, args.output, overwrite=args.force)
     recovery = contents.metadata["beamrig.recovery"]
     print(f"wrote {args.output}: {recovery['messages']} messages, {contents.duration_s:.3f} s"
           + ("" if recovery["source_clean"] == "True"
@@ -87,8 +113,7 @@ def run_export(args: argparse.Namespace) -> int:
     from ..log.reader import read_log
 
     out = Path(args.output) if args.output else Path(args.file).with_suffix(SUFFIX[args.format])
-    if out.resolve() == Path(args.file).resolve():
-        raise LogFormatError(f"{out}: export would overwrite its input")
-    count = export(read_log(args.file), args.format, out)
+    count = export(read_log(args.file), args.format, out, channel=args.channel,
+                   interface=args.interface, overwrite=args.force)
     print(f"wrote {out}: {count} {'rows' if args.format == 'csv' else 'frames'}")
     return 0

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterator
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -263,45 +264,50 @@ class _Decoder:
         return next((m for _, m in self._json(entry)), None)
 
 
-def recover(src: str | Path, dst: str | Path) -> LogContents:
+def recover(src: str | Path, dst: str | Path, *, overwrite: bool = False) -> LogContents:
     """Rewrite the complete records of ``src`` (typically truncated) into an indexed ``dst``.
 
     Returns the contents of ``dst`` as read back.  ``dst`` gets a
     ``beamrig.recovery`` metadata record: source, whether it was clean, where it stopped.
+    ``dst`` appears complete or not at all (written under a temporary name, then
+    moved); it is never ``src`` itself (same path, hard link or symlink: refused
+    before anything is written), and an existing ``dst`` is refused unless ``overwrite``.
     """
     from mcap.writer import Writer
 
+    from .output import atomic_output
+
     src, dst = Path(src), Path(dst)
-    if src.resolve() == dst.resolve():
-        raise LogFormatError(f"{dst}: recover needs a different output file than its input")
     scan = RecordScan(src)
-    records = iter(scan)
-    header = next(records)
-    schema_ids: dict[int, int] = {}
-    channel_ids: dict[int, int] = {}
-    with open(dst, "wb") as f:
-        writer = Writer(f)
-        writer.start(profile=header.profile, library=header.library)
-        messages = 0
-        for record in records:
-            if isinstance(record, Schema) and record.id not in schema_ids:
-                schema_ids[record.id] = writer.register_schema(record.name, record.encoding,
-                                                               record.data)
-            elif isinstance(record, Channel) and record.id not in channel_ids:
-                channel_ids[record.id] = writer.register_channel(
-                    record.topic, record.message_encoding,
-                    schema_ids.get(record.schema_id, 0), dict(record.metadata))
-            elif isinstance(record, Message):
-                writer.add_message(channel_ids[record.channel_id], record.log_time,
-                                   record.data, record.publish_time, record.sequence)
-                messages += 1
-            elif isinstance(record, Attachment):
-                writer.add_attachment(record.create_time, record.log_time, record.name,
-                                      record.media_type, record.data)
-            elif isinstance(record, Metadata) and record.name != "beamrig.recovery":
-                writer.add_metadata(record.name, dict(record.metadata))
-        writer.add_metadata("beamrig.recovery", {
-            "source": str(src), "source_clean": str(scan.clean),
-            "stopped_because": scan.stopped_because or "", "messages": str(messages)})
-        writer.finish()
-    return read_log(dst)
+    with atomic_output(dst, inputs=[src], overwrite=overwrite) as tmp:
+        records = iter(scan)
+        header = next(records)
+        schema_ids: dict[int, int] = {}
+        channel_ids: dict[int, int] = {}
+        with open(tmp, "wb") as f:
+            writer = Writer(f)
+            writer.start(profile=header.profile, library=header.library)
+            messages = 0
+            for record in records:
+                if isinstance(record, Schema) and record.id not in schema_ids:
+                    schema_ids[record.id] = writer.register_schema(record.name, record.encoding,
+                                                                   record.data)
+                elif isinstance(record, Channel) and record.id not in channel_ids:
+                    channel_ids[record.id] = writer.register_channel(
+                        record.topic, record.message_encoding,
+                        schema_ids.get(record.schema_id, 0), dict(record.metadata))
+                elif isinstance(record, Message) and record.channel_id in channel_ids:
+                    writer.add_message(channel_ids[record.channel_id], record.log_time,
+                                       record.data, record.publish_time, record.sequence)
+                    messages += 1
+                elif isinstance(record, Attachment):
+                    writer.add_attachment(record.create_time, record.log_time, record.name,
+                                          record.media_type, record.data)
+                elif isinstance(record, Metadata) and record.name != "beamrig.recovery":
+                    writer.add_metadata(record.name, dict(record.metadata))
+            writer.add_metadata("beamrig.recovery", {
+                "source": str(src), "source_clean": str(scan.clean),
+                "stopped_because": scan.stopped_because or "", "messages": str(messages)})
+            writer.finish()
+        contents = read_log(tmp)  # a recovered file must read back, or it is not written
+    return dataclasses.replace(contents, path=dst)

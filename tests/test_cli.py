@@ -58,3 +58,120 @@ def test_console_script_exit_code(paper_config_path):
     assert proc.returncode == 2
     assert proc.stderr.startswith("error:") and "sim.base" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------- hostile input (issue 10)
+
+def assert_one_error_line(code, out, err, expected_code=2, *needles):
+    assert code == expected_code, err
+    assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    for needle in needles:
+        assert needle in err, err
+
+
+@pytest.fixture
+def random_config(tmp_path):
+    path = tmp_path / "random.yaml"
+    path.write_bytes(bytes(range(128, 256)) * 8)
+    return path
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["simulate", "embedded:paper", "--set", "time.duration=.inf"], "time.duration"),
+    (["simulate", "embedded:paper", "--set", "observer.noise_seed=-1"], "observer.noise_seed"),
+    (["simulate", "embedded:paper", "--set", "control.c0=.inf"], "control.c0"),
+    (["simulate", "embedded:paper", "--set", "control.c1=.nan"], "control.c1"),
+    (["simulate", "embedded:paper", "--set", "observer.c0_tilde=-.inf"], "observer.c0_tilde"),
+    (["simulate", "embedded:paper", "--set", "grid.dx=1e-5"], "1281 nodes"),
+    (["modes", "embedded:paper", "--set", "grid.dx=1e-4"], "grid.dx"),
+    (["kernel", "embedded:paper", "--set", "grid.dx=1e-4"], "grid.dx"),
+    (["simulate", "embedded:paper", "--set", "control.c0=[&a [1], *a]"], "anchors and aliases"),
+    (["simulate", "embedded:paper", "--set", "control.c0=[1, 2"], "--set control.c0:1:"),
+    (["control", "--bus", "virtual:cli-cpu", "--set", "rig.cpu=-1"], "rig.cpu"),
+    (["plant", "--bus", "virtual:cli-seed", "--faults", "seed=-1"], "--faults seed"),
+    (["plant", "--bus", "virtual:cli-noise", "--noise", "nan,0,0"], "--noise"),
+    (["plant", "--bus", "virtual:cli-noise", "--noise", "0,inf,0"], "--noise"),
+])
+def test_bad_input_is_one_line(capsys, argv, needle):
+    assert_one_error_line(*run_cli(capsys, *argv), 2, needle)
+
+
+def test_random_bytes_config_is_one_line(capsys, random_config, tmp_path):
+    assert_one_error_line(*run_cli(capsys, "simulate", str(random_config)), 2, "random.yaml",
+                          "not a text (UTF-8) config")
+    assert_one_error_line(*run_cli(capsys, "plant", "--bus", "virtual:cli-rand", "--config",
+                                   str(random_config)), 2, "random.yaml")
+    log = tmp_path / "run.mcap"
+    assert run_cli(capsys, "simulate", "embedded:paper", "--set", "time.duration=0.5",
+                   "--log", str(log))[0] == 0
+    assert_one_error_line(*run_cli(capsys, "replay", str(log), "--config", str(random_config)), 2,
+                          "random.yaml")
+
+
+def test_yaml_error_is_one_line_with_position(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("model:\n  eps: 1.0\n   base_mass: 2\n")
+    assert_one_error_line(*run_cli(capsys, "simulate", str(bad)), 2,
+                          f"{bad}:3:13: not valid YAML: mapping values are not allowed here")
+
+
+@pytest.mark.parametrize("command", [["control", "--bus", "virtual:cli-rate"],
+                                     ["plant", "--bus", "virtual:cli-rate"], ["demo"]])
+@pytest.mark.parametrize("rate", ["0", "-5", "inf", "nan", "fast"])
+def test_rate_must_be_finite_positive(capsys, command, rate):
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--rate", rate])
+    out, err = capsys.readouterr()
+    assert_one_error_line(info.value.code, out, err, 2, "--rate", "finite number > 0")
+
+
+@pytest.mark.parametrize("argv", [["simulate"], ["nope"], ["simulate", "x", "--bogus"],
+                                  ["plant"], ["modes", "x", "--count", "many"]])
+def test_argparse_errors_are_one_line(capsys, argv):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    out, err = capsys.readouterr()
+    assert_one_error_line(info.value.code, out, err, 2)
+
+
+@pytest.mark.parametrize("command", ["simulate", "modes", "kernel", "control", "plant", "demo",
+                                     "replay"])
+def test_set_has_help_everywhere(capsys, command):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    assert "override one config key" in capsys.readouterr().out
+
+
+def test_unexpected_exception_is_one_line_exit_3(capsys, monkeypatch):
+    import beamrig.cli.simulate as simulate
+
+    def broken(args):
+        raise RuntimeError("a bug\nover two lines")
+
+    monkeypatch.setattr(simulate, "run", broken)
+    code, out, err = run_cli(capsys, "simulate", "embedded:paper")
+    assert code == 3 and out == ""
+    assert err == ("error: internal error: RuntimeError: a bug over two lines "
+                   "(run with --debug for the traceback)\n")
+    with pytest.raises(RuntimeError):
+        main(["--debug", "simulate", "embedded:paper"])
+
+
+def test_diverging_simulation_is_exit_1_naming_step(capsys):
+    code, out, err = run_cli(capsys, "simulate", "embedded:paper", "--set",
+                             "initial.shape_amplitude=1e300", "--json")
+    assert_one_error_line(code, out, err, 1, "simulation diverged at step", "displacement w")
+
+
+def test_log_is_not_overwritten_without_force(capsys, tmp_path):
+    log = tmp_path / "keep.mcap"
+    log.write_bytes(b"precious")
+    argv = ["simulate", "embedded:paper", "--set", "time.duration=0.5", "--log", str(log)]
+    assert_one_error_line(*run_cli(capsys, *argv), 2, "exists already", "--force")
+    assert log.read_bytes() == b"precious"
+    assert_one_error_line(*run_cli(capsys, "control", "--bus", "virtual:cli-force", "--duration",
+                                   "0.1", "--log", str(log)), 2, "exists already")
+    assert log.read_bytes() == b"precious"
+    assert run_cli(capsys, *argv, "--force")[0] == 0
+    assert log.read_bytes()[:8] != b"precious"

@@ -1,4 +1,4 @@
-"""``beamrig modes CONFIG``: natural frequencies and closed-loop eigenvalues."""
+"""``beamrig modes CONFIG``: natural frequencies and closed-loop modes (Hz, ζ, decay time)."""
 
 from __future__ import annotations
 
@@ -6,14 +6,17 @@ import argparse
 
 import numpy as np
 
-from .common import add_config_arguments, load_config, print_json
+from .common import add_config_arguments, load_config, print_json, warn_under_resolved
 
 
 def add_subparser(subparsers) -> None:
     parser = subparsers.add_parser(
-        "modes", help="natural frequencies (clamped base) and closed-loop eigenvalues",
+        "modes", help="natural frequencies (clamped base) and closed-loop modes",
         description="Modes of the discretised beam (element model), in model units "
-                    "and in Hz when model.physical is given.")
+                    "and in Hz when model.physical is given; closed-loop modes with their "
+                    "damping ratio and 2 %% decay time, marked when above the loop's Nyquist "
+                    "frequency (rig.rate_hz/2) or not converged in the grid (eigenvalue "
+                    "within 1 %% of |lambda| on the grid of half the spacing).")
     add_config_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--count", type=int, default=10, help="modes to print in the table (default 10)")
@@ -21,35 +24,56 @@ def add_subparser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..model.modes import clamped_frequencies, closed_loop_eigenvalues
+    from ..config import MAX_NODES
+    from ..model import modes as M
     from ..units import Scaling
 
     cfg = load_config(args)
+    warn_under_resolved(cfg)
     eps, m, n = cfg.model.eps, cfg.model.base_mass, cfg.nodes
-    omega = clamped_frequencies(eps, m, n)
-    lam = closed_loop_eigenvalues(eps, m, n, cfg.control.c0, cfg.control.c1)
+    c0, c1 = cfg.control.c0, cfg.control.c1
+    omega = M.clamped_frequencies(eps, m, n)
+    lam = M.closed_loop_eigenvalues(eps, m, n, c0, c1)
     scale = Scaling.from_config(cfg)
+    modes = M.mode_list(lam)
+    rows = M.describe(modes, scale.time_s)
+    nyquist_hz = 0.5 * cfg.rig.rate_hz  # the loop's period is 1/rate s (model time × scale)
+    checked = M.refined_nodes(n) <= MAX_NODES
+    ok = M.converged(eps, m, n, c0, c1, modes) if checked else np.zeros(modes.size, dtype=bool)
+    for row, good in zip(rows, ok):
+        row["above_nyquist"] = row["hz"] > nyquist_hz
+        row["converged"] = bool(good) if checked else None
     out = {
         "clamped": omega.tolist(),
         "closed_loop": [[z.real, z.imag] for z in lam],
         "nodes": n,
         "slowest_decay_rate": float(-lam.real.max()),
+        "nyquist_hz": nyquist_hz,
+        "convergence_tolerance": M.CONVERGENCE_TOLERANCE,
     }
     if cfg.model.physical is not None:
         out["clamped_hz"] = [scale.frequency_to_hz(w) for w in omega]
         out["closed_loop_hz"] = [[z.real / (2 * np.pi * scale.time_s),
                                   z.imag / (2 * np.pi * scale.time_s)] for z in lam]
+        out["closed_loop_modes"] = rows
+    else:
+        out["closed_loop_modes_model_units"] = rows  # hz = Im λ/2π per model time unit
     if args.json:
         print_json(out)
         return 0
-    print(f"{n} nodes, eps = {eps:g}, m = {m:g}, c0 = {cfg.control.c0:g}, c1 = {cfg.control.c1:g}")
+    physical = cfg.model.physical is not None
+    print(f"{n} nodes, eps = {eps:g}, m = {m:g}, c0 = {c0:g}, c1 = {c1:g}")
     print("clamped-base natural frequencies (rad per model time unit):")
     for k, w in enumerate(omega[: args.count], 1):
-        hz = f"  {scale.frequency_to_hz(w):.4g} Hz" if cfg.model.physical is not None else ""
+        hz = f"  {scale.frequency_to_hz(w):.4g} Hz" if physical else ""
         print(f"  {k:3d}  {w:12.6g}{hz}")
-    upper = lam[lam.imag >= 0]
-    print("closed-loop eigenvalues (re, im), lowest |im| first:")
-    for z in upper[: args.count]:
-        print(f"  {z.real:12.6g} {z.imag:+12.6g}j")
+    unit = "Hz" if physical else "per model time"
+    print(f"closed-loop modes ({unit}; * above the loop's Nyquist frequency {nyquist_hz:g} Hz, "
+          f"? not converged in the grid{'' if checked else ' (not checked: grid too fine)'}):")
+    for k, (z, row) in enumerate(zip(modes[: args.count], rows), 1):
+        decay = "never" if row["decay_time_s"] is None else f"{row['decay_time_s']:.4g} s"
+        marks = ("*" if row["above_nyquist"] else " ") + ("?" if row["converged"] is False else " ")
+        print(f"  {k:3d} {marks} {row['hz']:10.4g}  zeta {row['zeta']:9.3g}  2 % decay {decay:>10}"
+              f"   ({z.real:.4g} {z.imag:+.4g}j)")
     print(f"slowest decay rate: {out['slowest_decay_rate']:.3g} (high modes' damping -> 0 with a base mass)")
     return 0

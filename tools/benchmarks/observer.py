@@ -1,4 +1,5 @@
-"""Observer: one step (µs, after JIT) at N = 41/161/641, vs its NumPy reference; kernel solves (ms)."""
+"""Observer: one step (µs, after JIT) at N = 41/161/641, vs its NumPy reference; kernel solves (ms);
+the modal observer's step at K = 8 (aluminium strip, 41 nodes, 5 kHz) and its start-up design (ms)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 from _timing import median_us
 
 from beamrig.observer.kernel import solve_kernel
+from beamrig.observer.modal import ModalObserver
 from beamrig.observer.observer import Observer
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repo root, for tests.reference
@@ -20,7 +22,12 @@ TARGETS = {
     "observer_speedup_vs_numpy_n41": (">=", 30.0),
     "kernel_solve_ms_n41": ("<=", 5.0),  # uncached
     "kernel_solve_ms_n641": ("<=", 1000.0),
+    "modal_observer_step_us_k8": ("<=", 2.0),  # issue 12: the slender beam's live observer
 }
+
+#: the 500 × 30 × 2 mm aluminium strip (ε = 4.24e-6) at 5 kHz, Δt = 0.2 ms / 85.7 ms: its
+#: 8th mode (ω = 578) lies below the Nyquist frequency only above ≈ 2 kHz (1 kHz gives K ≤ 5)
+STRIP_EPS, STRIP_DT = 4.24e-6, 0.0023332
 
 
 def _observer_pair(nodes: int) -> tuple[Observer, ReferenceObserver]:
@@ -58,7 +65,19 @@ def run() -> dict[str, float]:
     out["kernel_solve_ms_n41"] = _solve_ms(41, 21)
     out["kernel_solve_ms_n641"] = _solve_ms(641, 5)
     out["kernel_solve_ms_characteristics_n641"] = _solve_ms_characteristics(641)
+    out.update(_modal())
     return out
+
+
+def _modal() -> dict[str, float]:
+    t0 = time.perf_counter()
+    obs = ModalObserver(eps=STRIP_EPS, nodes=41, dt=STRIP_DT, modes=8, process_noise=1e-3,
+                        noise=(2e-6, 1e-5, 2e-6))
+    design_ms = (time.perf_counter() - t0) * 1e3  # eigh, two expm, one DARE (scipy warm)
+    step = obs.step
+    step(0.0, 0.0, 0.0)  # prime (and JIT / cache load)
+    return {"modal_observer_step_us_k8": median_us(lambda: step(1e-3, 0.0, 0.0), inner=5000),
+            "modal_observer_design_ms_k8": design_ms}
 
 
 def _solve_ms_characteristics(nodes: int) -> float:

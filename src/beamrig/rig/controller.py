@@ -366,7 +366,9 @@ class ControllerNode(BusNode):
         phase = self.status.phase
         if phase > _RUNNING:
             return
-        if self._sampling and self._missing >= self._sensor_timeout:
+        if (failure := self.bus_failure(self._sampling and self._missing >= self._sensor_timeout)):
+            self._fail(F.FaultCode.INTERNAL, failure)  # the cause of a sensor timeout, if both
+        elif self._sampling and self._missing >= self._sensor_timeout:
             self._fail(F.FaultCode.SENSOR_TIMEOUT,
                        f"no valid tip-sensor and encoder frames for {self._missing} cycles")
         elif not self.compute.finite:
@@ -379,8 +381,6 @@ class ControllerNode(BusNode):
             self._fail(F.FaultCode.DRIVE_FAULT, f"drive reports FAULT {self._drive_fault.name}")
         elif self._status_age >= self._status_timeout and phase is _RUNNING:
             self._fail(F.FaultCode.DRIVE_FAULT, f"no drive status for {self._status_age} cycles")
-        elif (failure := self.bus_failure()) is not None:
-            self._fail(F.FaultCode.INTERNAL, failure)
         elif self._duplicate_cycles >= DUPLICATE_NODE_CYCLES:
             self._fail(F.FaultCode.DUPLICATE_NODE,
                        f"repeated or conflicting sensor/drive frames in {self._duplicate_cycles} "

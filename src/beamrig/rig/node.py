@@ -110,12 +110,16 @@ class BusNode:
         """Receive calls that failed in a row (0: the last one worked)."""
         return self._rx_failures
 
-    def bus_failure(self) -> str | None:
-        """Why the bus counts as failed (the rule of the module docstring), else None."""
+    def bus_failure(self, timed_out: bool = False) -> str | None:
+        """Why the bus counts as failed (the rule of the module docstring), else None.
+
+        ``timed_out``: the caller's own timeout has already expired (a sensor timeout
+        while receives fail is the bus failing), so the time rule is met.
+        """
         if self._rx_failures < RX_FAILURE_CALLS:
             return None
         failing_ns = time.monotonic_ns() - self._rx_failing_since_ns
-        if failing_ns < self._rx_failed_ns:
+        if failing_ns < self._rx_failed_ns and not timed_out:
             return None
         return (f"bus receive failed {self._rx_failures} times in a row for "
                 f"{failing_ns / 1e6:.0f} ms: {self._rx_last_error}")

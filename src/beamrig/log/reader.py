@@ -181,6 +181,7 @@ def read_log(path: str | Path) -> LogContents:
             metadata[record.name] = dict(record.metadata)
         elif isinstance(record, Attachment):
             attachments[record.name] = record.data
+    _check_metadata(scan.path, metadata)
     by_topic = {channels[cid].topic: (channels[cid], payloads.get(cid, ([], [])))
                 for cid in channels}
     decode = _Decoder(scan.path, schemas)
@@ -198,6 +199,23 @@ def read_log(path: str | Path) -> LogContents:
         channels={ch.topic: (schemas[ch.schema_id].name if ch.schema_id in schemas else "",
                              ch.message_encoding) for ch in channels.values()},
     )
+
+
+#: Metadata values that are counts or times in ns: each a non-negative integer.
+_COUNT_KEYS = {"beamrig": ("start_time_ns",),
+               "beamrig.close": ("dropped_messages", "messages", "end_time_ns"),
+               "beamrig.recovery": ("messages",)}
+
+
+def _check_metadata(path: Path, metadata: dict[str, dict[str, str]]) -> None:
+    """Refuse metadata whose counts are not counts (a damaged or edited close record)."""
+    for name, keys in _COUNT_KEYS.items():
+        for key in keys:
+            value = metadata.get(name, {}).get(key)
+            if value is not None and not (value.isascii() and value.isdigit()):
+                shown = value if len(value) <= 40 else value[:39] + "…"
+                raise LogFormatError(f"{path}: corrupt metadata: {name}.{key} must be a "
+                                     f"non-negative integer, not {shown!r}")
 
 
 _Entry = tuple[Channel, tuple[list[int], list[bytes]]] | None
@@ -224,7 +242,11 @@ class _Decoder:
         schema = self.schemas.get(entry[0].schema_id) if entry else None
         if schema is None or schema.name != STEP_SCHEMA_NAME:
             return self._fixed(None, STEP_DTYPE, "Step")
-        dtype = record_dtype(fields_from_msgdef(schema.data.decode()))  # the file's own layout
+        try:  # the file's own layout
+            dtype = record_dtype(fields_from_msgdef(schema.data.decode("utf-8")))
+        except (ValueError, LogFormatError) as exc:  # not UTF-8, not a flat msg, repeated names
+            raise LogFormatError(f"{self.path}: corrupt {STEP_SCHEMA_NAME} schema "
+                                 f"({type(exc).__name__}: {str(exc)[:80]})") from exc
         return self._fixed(entry, dtype, "Step")
 
     def frames(self, entry: _Entry) -> Series:
@@ -309,5 +331,8 @@ def recover(src: str | Path, dst: str | Path, *, overwrite: bool = False) -> Log
                 "source": str(src), "source_clean": str(scan.clean),
                 "stopped_because": scan.stopped_because or "", "messages": str(messages)})
             writer.finish()
-        contents = read_log(tmp)  # a recovered file must read back, or it is not written
+        try:  # a recovered file must read back, or it is not written
+            contents = read_log(tmp)
+        except LogFormatError as exc:  # what is wrong came from the source: name it
+            raise LogFormatError(str(exc).replace(str(tmp), str(src))) from exc
     return dataclasses.replace(contents, path=dst)

@@ -124,5 +124,14 @@ def test_cli_simulate_log(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["log"] == str(path)
     contents = read_log(path)
-    assert len(contents.steps) == summary["steps"] - 1  # the paper scheme starts at level 1
+    # the paper scheme's level 1 comes from the initial data: no command, no record
+    assert len(contents.steps) == summary["log_steps"] == summary["steps"] - 1
     assert not math.isnan(contents.steps.data["phi0_rad"][-1])
+
+
+def test_cli_simulate_log_energy_scheme_has_a_record_per_step(tmp_path, capsys):
+    path = tmp_path / "energy.mcap"
+    assert main(["simulate", str(CONFIGS / "paper.yaml"), "--set", "time.duration=0.5",
+                 "--set", "sim.scheme=energy", "--log", str(path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert len(read_log(path).steps) == summary["log_steps"] == summary["steps"]

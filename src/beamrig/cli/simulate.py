@@ -34,7 +34,8 @@ def run(args: argparse.Namespace) -> int:
     summary.update(Scaling.gains_summary(cfg))
     if args.log:
         from ..offline.log import write_simulation_log
-        write_simulation_log(result, args.log, overwrite=args.force)
+        # one /step per computed command (docs/log-format.md: the paper scheme has one fewer)
+        summary["log_steps"] = write_simulation_log(result, args.log, overwrite=args.force)
         summary["log"] = args.log
     if args.plot:
         from ..offline import plot_configured

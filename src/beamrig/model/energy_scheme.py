@@ -58,8 +58,9 @@ BANDWIDTH = 3  # interleaved (v̄_0, φ̄_0, v̄_1, φ̄_1, …): node i couples
 def _midpoint_step(ops, chol, z, force, h, rhs, out):
     """out = one midpoint step of z = (w, v) under ``force``; ``rhs`` (2N) is scratch.
 
-    ``chol`` is the lower banded Cholesky factor in LAPACK layout:
-    chol[k, j] = L[j + k, j].
+    ``chol`` is the lower banded Cholesky factor in LAPACK layout,
+    chol[k, j] = L[j + k, j], except chol[0, j] = 1/L[j, j] (a multiply in the
+    solves' dependency chain instead of a divide).
     """
     n = ops.shape[1]
     for i in range(n):
@@ -79,16 +80,14 @@ def _midpoint_step(ops, chol, z, force, h, rhs, out):
     m = 2 * n
     for j in range(m):  # L y = rhs
         acc = rhs[j]
-        for k in range(1, BANDWIDTH + 1):
-            if j - k >= 0:
-                acc -= chol[k, j - k] * rhs[j - k]
-        rhs[j] = acc / chol[0, j]
+        for k in range(1, min(j, BANDWIDTH) + 1):
+            acc -= chol[k, j - k] * rhs[j - k]
+        rhs[j] = acc * chol[0, j]
     for j in range(m - 1, -1, -1):  # Lᵀ x = y
         acc = rhs[j]
-        for k in range(1, BANDWIDTH + 1):
-            if j + k < m:
-                acc -= chol[k, j] * rhs[j + k]
-        rhs[j] = acc / chol[0, j]
+        for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
+            acc -= chol[k, j] * rhs[j + k]
+        rhs[j] = acc * chol[0, j]
     for i in range(n):
         v_mid = rhs[2 * i]
         out[i] = z[i] + 2.0 * h * v_mid
@@ -133,6 +132,7 @@ def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float 
     for k in range(BANDWIDTH + 1):
         bands[k, : 2 * n - k] = np.diagonal(big, -k)
     chol = cholesky_banded(bands, lower=True)
+    chol[0] = 1.0 / chol[0]  # the kernel multiplies by the reciprocal diagonal
     ops = np.zeros((OPS_ROWS, n))
     ops[MASS_D], ops[MASS_O, :-1] = np.diagonal(mats.mass), np.diagonal(mats.mass, 1)
     ops[STIFF_D], ops[STIFF_O, :-1] = np.diagonal(kc), np.diagonal(kc, 1)

@@ -201,8 +201,11 @@ def plot_observer(result, outdir: str | Path) -> list[Path]:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     o = cfg.observer
-    written = plot_kernel(solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method,
-                                      max_gain=o.max_gain), out)
+    kind = result.extra.get("observer_kind", "backstepping")
+    written: list[Path] = []
+    if kind == "backstepping":  # figures 3-4: the kernel; the modal observer has none
+        written = plot_kernel(solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method,
+                                          max_gain=o.max_gain), out)
     plain_cfg = replaced(cfg, {"observer.enabled": False})
     collocated = simulate(plain_cfg)
     # "uncontrolled" in the paper: U = 0 with the base clamped (a free base drifts)
@@ -257,7 +260,8 @@ def plot_observer(result, outdir: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, result.extra["observer_error_norm"],
-            label=f"{o.variant} observer (settles {result.extra['observer_error_settling_time_s']:.2f})")
+            label=f"{o.variant if kind == 'backstepping' else kind} observer (settles "
+                  f"{result.extra['observer_error_settling_time_s']:.2f})")
     ax.set_yscale("log")
     ax.set_xlabel("t")
     ax.set_ylabel("‖w − ŵ‖")

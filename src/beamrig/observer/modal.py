@@ -23,7 +23,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from .modal_design import KalmanDesign, ModalModel, kalman_gain, modal_model, sensor_sigmas
-from .modal_step import CUR, MEAS_WT0, PREV, PRIMED, _modal_step, allocate, initial_slice
+from .modal_step import (CUR, MEAS_W0, MEAS_WT0, PREV, PRIMED, W_PREV, _modal_step, allocate,
+                         initial_slice)
 from .storage import _storage_energy, factorise
 
 
@@ -102,7 +103,7 @@ class ModalObserver:
                 raise ConfigError("initial_shape: must be finite")
         self._vec[self._init] = self.model.projection @ shape[:-1]
         self._grid[:] = shape
-        self._vec[:PRIMED + 1] = np.r_[self.dt, np.zeros(PRIMED)]
+        self._vec[W_PREV] = self._vec[MEAS_W0] = self._vec[MEAS_WT0] = self._vec[PRIMED] = 0.0
 
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next sample and advance (see the module notes)."""

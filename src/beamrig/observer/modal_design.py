@@ -146,7 +146,8 @@ def discretise(model: ModalModel, dt: float) -> tuple[np.ndarray, np.ndarray, np
     big[k:n, :k] = -np.diag(model.omega**2)
     big[k:n, n] = model.forcing
     big *= dt
-    big[n, n + 1] = 1.0  # d/dτ of the ramp's slope input, in units of the step
+    # inputs: W (column n) and the ramp r = W_{k+1} − W_k (column n+1), W(τ) = W_k + r τ/Δt
+    big[n, n + 1] = 1.0
     e = scipy.linalg.expm(big)
     a, hold, ramp = e[:n, :n], e[:n, n], e[:n, n + 1]
     return a, hold - ramp, ramp

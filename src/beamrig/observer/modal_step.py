@@ -16,11 +16,15 @@ observer does, so ŵ_t(1) and V̂ are the same backward differences.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 
 from .step import CUR, PREV  # the shape rows, at the same indices as the backstepping grid
+
+if TYPE_CHECKING:
+    from .modal_design import KalmanDesign, ModalModel
 
 GRID_ROWS = 2
 #: extra columns of ``dyn`` after the 2K state columns: W_k, W_{k+1}, w(0), φ(0)
@@ -77,7 +81,8 @@ def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
     vec[MEAS_W0] = w0
 
 
-def allocate(design, model, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def allocate(design: "KalmanDesign", model: "ModalModel",
+             dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``grid`` (2×N), ``dyn`` (2K × 2K+4), ``shape_map`` (N−1 × K+1), ``vec`` for :func:`_modal_step`."""
     k = model.k
     n = 2 * k

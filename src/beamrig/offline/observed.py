@@ -78,6 +78,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     result.extra.update({
         "observer_variant": cfg.observer.variant,
         "observer_kind": obs.kind,  # observer.kind resolved (auto → backstepping or modal)
+        **({"observer_modes": obs.modes} if obs.kind == "modal" else {}),
         "observer_error_settling_time_s": round(settling_time(result.t, error_norm), 10),
         "observer_error_final": float(error_norm[-1]),
         "observer_error_initial": float(error_norm[0]),

@@ -97,3 +97,24 @@ def test_paper_scheme_keeps_its_bound(paper_config_path):
 
     with pytest.raises(ConfigError, match=r"time\.dt: .*paper scheme's stability bound"):
         config.load(paper_config_path, list(SLENDER))
+
+
+def test_paper_plant_refuses_a_step_beyond_its_bound(paper_config_path):
+    """An energy-scheme config (any Δt) handed to the paper plant (``plant --scheme paper``)."""
+    from beamrig.errors import NumericsError
+    from beamrig.model.simulation import make_plant
+
+    cfg = _cfg(paper_config_path, "time.dt=0.05")
+    make_plant(cfg).step(0.0)
+    with pytest.raises(NumericsError, match=r"time\.dt: 0\.05 exceeds the paper scheme's"):
+        make_plant(cfg, scheme="paper")
+
+
+def test_live_step_is_accepted_for_a_slender_energy_config():
+    """rig_config no longer refuses the loop period for energy-scheme configs (the strip at 1 kHz)."""
+    from beamrig.rig.loop_config import rig_config
+
+    strip = config.load("embedded:aluminium-strip")
+    live = rig_config(strip)
+    assert live.time.dt == pytest.approx(1e-3 / 0.0857181732, rel=1e-6)
+    assert live.time.dt > 200 * live.grid.dx * np.sqrt(live.model.eps)

@@ -108,6 +108,11 @@ class PaperScheme:
                 f"sim.scheme: paper: eps = {self.eps:g} gives b = 1/sqrt(eps) = {b:.3g} > {MAX_B:g}; "
                 f"(23) subtracts terms of size cosh(b) ~ {math.exp(min(b, 700)) / 2:.2g}, which "
                 "cancel to noise; use sim.scheme: energy")
+        bound = self.dx * math.sqrt(self.eps)
+        if self.dt > bound * (1 + 1e-12):  # config checks sim.scheme; a plant node may pick paper
+            raise NumericsError(
+                f"time.dt: {self.dt:.6g} exceeds the paper scheme's stability bound dx*sqrt(eps) = "
+                f"{bound:.6g}; use the energy scheme (sim.scheme: energy, plant --scheme energy)")
         self._sinh_bx = np.sinh(b * self.x)
         self._cosh_bx = np.cosh(b * self.x)
         self._tip_weights = tip_weights(self.x, b)

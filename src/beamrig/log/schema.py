@@ -76,6 +76,10 @@ STEP_FIELDS: tuple[Field, ...] = (
     Field("overrun", "bool", "", "this cycle finished after its period"),
 )
 STEP_NAMES: tuple[str, ...] = tuple(f.name for f in STEP_FIELDS)
+_PYTHON_TYPES = {"bool": bool, "float32": float, "float64": float}  # the rest are integers
+#: One ``/step`` record, generated from ``STEP_FIELDS``: built with keywords (they bind
+#: to parameters, so no per-cycle dict) and packed positionally (``*record``).
+StepRecord = NamedTuple("StepRecord", [(f.name, _PYTHON_TYPES.get(f.ros_type, int)) for f in STEP_FIELDS])
 
 
 def _layout(fields: tuple[Field, ...]) -> tuple[str, list[int]]:

@@ -29,7 +29,6 @@ import atexit
 import json
 import multiprocessing
 import multiprocessing.connection
-import operator
 import os
 import signal
 import struct
@@ -46,7 +45,7 @@ from ..errors import OutputExistsError
 from .metadata import config_dict
 from .output import refuse_existing
 from .schema import (CDR_HEADER, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS, STEP_NAMES, STEP_STRUCT,
-                     TOPIC_ID, ShapeLayout, encode_log)
+                     TOPIC_ID, ShapeLayout, StepRecord, encode_log)
 from .sink import RECORD_HEADER, McapSink, SinkSetup
 _STEP_RECORD = struct.Struct(RECORD_HEADER.format + STEP_STRUCT.format[1:])
 _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
@@ -63,7 +62,6 @@ _TOPIC_STEP = TOPIC_ID["/step"]
 _TOPIC_SHAPE = TOPIC_ID["/observer/shape"]
 _TOPIC_EVENTS = TOPIC_ID["/events"]
 _FRAME_TOPIC = {"rx": TOPIC_ID["/can/rx"], "tx": TOPIC_ID["/can/tx"]}
-_step_values = operator.itemgetter(*STEP_NAMES)
 
 
 class LogWriter:
@@ -158,20 +156,26 @@ class LogWriter:
     # -- the loop thread's API ---------------------------------------------------
     def step(self, t_ns: int | None = None, **fields: float) -> None:
         """Log one ``/step`` record; ``fields`` are exactly :data:`~beamrig.log.schema.STEP_NAMES`."""
+        try:
+            record = StepRecord(**fields)
+        except TypeError as exc:
+            raise TypeError(f"step() needs exactly the fields {STEP_NAMES}; "
+                            f"unknown: {sorted(set(fields) - set(STEP_NAMES))}, "
+                            f"missing: {sorted(set(STEP_NAMES) - set(fields))}") from exc
+        self.step_record(record, t_ns)
+
+    def step_record(self, record: StepRecord, t_ns: int | None = None) -> None:
+        """Log one ``/step`` record built as a :class:`~beamrig.log.schema.StepRecord`."""
         now = time.monotonic_ns() if t_ns is None else t_ns
         pos = self._reserve(_STEP_RECORD.size, now)
         if pos < 0:
             return
-        if len(fields) != len(STEP_NAMES):
-            self._unreserve(pos)
-            raise TypeError(f"step() needs exactly the fields {STEP_NAMES}; "
-                            f"unknown: {sorted(set(fields) - set(STEP_NAMES))}")
         try:
             _STEP_RECORD.pack_into(self._buf, pos, now + self._clock_offset_ns, _STEP_SIZE,
-                                   _TOPIC_STEP, CDR_HEADER, *_step_values(fields))
-        except (KeyError, struct.error) as exc:
+                                   _TOPIC_STEP, CDR_HEADER, *record)
+        except struct.error as exc:
             self._unreserve(pos)
-            raise TypeError(f"step(): bad or missing field: {exc}") from exc
+            raise TypeError(f"step(): bad field value: {exc}") from exc
 
     def frame(self, direction: str, msg: Any, t_ns: int | None = None) -> None:
         """Log a raw CAN frame (a ``can.Message``) on ``/can/rx`` or ``/can/tx``.

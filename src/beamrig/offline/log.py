@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import operator
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -26,14 +25,13 @@ import numpy as np
 
 from ..log.metadata import config_dict
 from ..log.output import atomic_output
-from ..log.schema import CDR_HEADER, STEP_NAMES, STEP_STRUCT, TOPIC_ID, ShapeLayout
+from ..log.schema import CDR_HEADER, STEP_STRUCT, TOPIC_ID, ShapeLayout, StepRecord
 from ..log.sink import RECORD_HEADER, McapSink, SinkSetup
 from ..model.simulation import SimulationResult, make_plant
 from ..protocol.frames import DriveState
 from ..rig.phase import Phase
 from ..units import Scaling
 
-_STEP_VALUES = operator.itemgetter(*STEP_NAMES)
 _BATCH_LEVELS = 1000  #: levels framed per batch handed to the sink
 
 
@@ -114,7 +112,7 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
                     step["w_hat_t_1"] = float((w_hat[j, -1] - w_hat[max(j - 1, 0), -1]) / cfg.time.dt)
                     step["v_hat"] = float(v_hat[j])
                 batch += RECORD_HEADER.pack(log_time, STEP_STRUCT.size, TOPIC_ID["/step"])
-                batch += STEP_STRUCT.pack(CDR_HEADER, *_STEP_VALUES(step))
+                batch += STEP_STRUCT.pack(CDR_HEADER, *StepRecord(**step))
                 if layout is not None:
                     batch += RECORD_HEADER.pack(log_time, layout.size, TOPIC_ID["/observer/shape"])
                     batch += layout.pack(w_hat[j])

@@ -39,6 +39,7 @@ import can
 from ..config import Config
 from ..control import PassivityLaw
 from ..errors import ConfigError
+from ..log.schema import StepRecord
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import USABLE, FrameStatus
@@ -442,7 +443,8 @@ class ControllerNode(BusNode):
         status.frames_lost = counters.frames_lost
         log = self.log
         if log is not None:
-            log.step(deadline, cycle=self._cycle, t=(deadline - self._t0_ns) / 1e9,
+            log.step_record(StepRecord(
+                     cycle=self._cycle, t=(deadline - self._t0_ns) / 1e9,
                      w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
                      w0=s.length_from_si(self._w0), phi0=self._phi0,
                      base_w=s.length_from_si(self._base),
@@ -454,7 +456,7 @@ class ControllerNode(BusNode):
                      w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=compute.v_hat,
                      lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
                      frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
-                     frames_bad=counters.frames_bad, overrun=overrun)
+                     frames_bad=counters.frames_bad, overrun=overrun), deadline)
             log.shape(compute.observer.shape)
 
     def _internal_error(self, exc: Exception) -> None:

@@ -1,9 +1,21 @@
 # Template for the bench rig (beamrig control --bus can0 --config configs/bench.yaml).
 # Replace the model.physical block with YOUR beam and stage; the numbers below describe a
-# soft-core sandwich strip (shear-flexible, as the shear-beam model assumes) and are
-# placeholders. With them: eps = EI/(kGA L^2) = 0.2, m = eps M/(rhoA L) = 0.667,
-# time unit L^2 sqrt(rhoA/EI) = 96.8 ms, force unit kGA = 40 N, length unit L = 0.5 m.
-# Check the modes first:  beamrig modes configs/bench.yaml
+# soft-core sandwich strip (shear-flexible) and are placeholders.
+#
+# From a real beam to this file (README "Your beam"; configs/aluminium-strip.yaml is a
+# worked example of a plain metal strip):
+#   1. length = free length L [m] from the clamp to the tip sensor; rho_A = mass per metre
+#      [kg/m] (rho * b * t for a b x t strip); EI = E * b t^3/12 [N m^2]; kappa_G_A =
+#      kappa * G * b t [N] (kappa = 5/6 for a rectangle); base_mass = the moving carriage
+#      plus what rides on it [kg].  beamrig derives eps = EI/(kGA L^2) and m from these.
+#   2. beamrig modes configs/bench.yaml: check the first mode against a hand estimate
+#      (Euler-Bernoulli cantilever: 0.5596 sqrt(EI/(rhoA L^4)) Hz) and see which modes the
+#      grid has converged ("?") and which lie above the loop's Nyquist frequency ("*").
+#   3. beamrig tune configs/bench.yaml: paste its stiffness/damping into control.physical
+#      (and keep force_limit_N to what the drive can do).
+#   4. beamrig simulate configs/bench.yaml, then the live run.
+# With the numbers below: eps = 0.2, m = 0.667, time unit L^2 sqrt(rhoA/EI) = 96.8 ms, force
+# unit kGA = 40 N, length unit L = 0.5 m.
 model:
   physical:
     length: 0.5        # L [m]
@@ -12,14 +24,15 @@ model:
     EI: 2.0            # bending stiffness [N m^2]
     base_mass: 0.5     # moving stage mass M [kg]
 grid:
-  dx: 0.025            # 41 nodes; at 1 kHz the step is 0.0103 model units <= dx*sqrt(eps) = 0.0112
+  dx: 0.025            # 41 nodes: the first 5 closed-loop modes converge (beamrig modes)
 time:
   dt: 0.01             # offline simulations only; the live loop's step is one period
   duration: 100.0      # model units (9.7 s); beamrig control runs until Ctrl-C unless --duration
 control:
-  c0: 1.0
-  c1: 1.75
-  force_limit: 0.5     # model units = 20 N at the stage
+  physical:            # from: beamrig tune configs/bench.yaml (K = 2 modes; 2 % decay in 3.2 s)
+    stiffness_N_per_m: 571.4
+    damping_Ns_per_m: 28.61
+    force_limit_N: 20.0  # what the drive may push; tune keeps max |U| within it
 observer:
   c0_tilde: 0.75
   enabled: true

@@ -28,6 +28,9 @@ def test_si_gains_convert_with_the_beam_units():
 def test_si_gains_survive_round_trips():
     cfg = config.load("embedded:bench", [SI])
     assert config.from_dict(config.to_tree(cfg)) == cfg
+    for drop in ({"model.physical": None}, {"model.eps": 0.3}):  # the units go: same law, model units
+        plain = config.replaced(cfg, drop).control
+        assert plain.physical is None and (plain.c0, plain.c1) == (cfg.control.c0, cfg.control.c1)
     assert config.replaced(cfg, {"rig.rate_hz": 500.0}).control == cfg.control
     model_units = config.replaced(cfg, {"control.c0": 2.0})  # model-unit gain replaces the SI block
     assert model_units.control.physical is None and model_units.control.c0 == 2.0
@@ -35,7 +38,9 @@ def test_si_gains_survive_round_trips():
 
 
 @pytest.mark.parametrize("path, overrides, match", [
-    ("embedded:bench", ["control.physical={stiffness_N_per_m: 1, damping_Ns_per_m: 1, force_limit_N: 1}"],
+    ("embedded:bench", ["control.c0=1.0"],
+     r"control: give either c0/c1/force_limit or physical, not both \(got physical and c0\)"),
+    ("embedded:paper", ["control.physical={stiffness_N_per_m: 1, damping_Ns_per_m: 1, force_limit_N: 1}"],
      r"control: give either c0/c1/force_limit or physical, not both"),
     ("embedded:paper", [SI], r"control\.physical: SI gains need model\.physical"),
     ("embedded:bench", ["control={c0: 1.0, force_limit: 1.0}"], r"control\.c1: missing"),
@@ -57,6 +62,6 @@ def test_simulate_summary_shows_both_forms(capsys):
 
 
 def test_both_forms_is_one_error_line(capsys):
-    code = main(["simulate", "embedded:bench", "--set", "control.physical.stiffness_N_per_m=1"])
+    code = main(["simulate", "embedded:bench", "--set", "control.c1=1"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and err.startswith("error: ")

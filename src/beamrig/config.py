@@ -157,7 +157,7 @@ class RigConfig:
     """The live loop (``beamrig control``/``plant``/``demo``); all optional."""
 
     rate_hz: float = 1000.0  #: loop rate; the rig's observer/plant step is 1/rate in model time
-    collect_window: float = 0.5  #: sensor frames are awaited until this fraction of the period
+    collect_window: float = 0.6  #: sensor frames are awaited until this fraction of T (PROTOCOL.md §5 COLLECT_DEADLINE)
     spin_us: float = 300.0  #: busy-wait before each deadline (sleep-then-spin)
     #: poll the bus without blocking while collecting a cycle's frames: lower and steadier
     #: latency and compute time (the core and its caches stay ours), at the cost of a busy
@@ -519,6 +519,11 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
         _assign(tree, path, copy.deepcopy(value), "")
     if model.get("physical", ...) is None and "eps" not in model:  # physical dropped: keep ε, m
         model.update(eps=cfg.model.eps, base_mass=cfg.model.base_mass)
+    gains = cfg.control.physical
+    if (model.get("physical") is None and gains is not None
+            and tree["control"].get("physical") == dataclasses.asdict(gains)):
+        # the SI units went with model.physical: keep the same law, in model units
+        tree["control"] = {k: getattr(cfg.control, k) for k in ("c0", "c1", "force_limit")}
     return from_dict(tree)
 
 

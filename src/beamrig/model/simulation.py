@@ -120,9 +120,10 @@ def _check_finite(plant: Plant, force: float, dt: float) -> None:
     """Raise :class:`DivergenceError` naming the step and the quantity if the run blew up."""
     # fast path (two dot products, ~1 µs; the per-quantity maxima cost ~35 µs a step):
     # a sum of squares <= DIVERGED² means every entry is finite and within the limit
-    total = force * force + float(plant.w @ plant.w)
-    if isinstance(plant, EnergyScheme):
-        total += float(plant.wt @ plant.wt)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow here is a divergence below
+        total = force * force + float(plant.w @ plant.w)
+        if isinstance(plant, EnergyScheme):
+            total += float(plant.wt @ plant.wt)
     if total <= DIVERGED * DIVERGED:
         return
     quantities = [("force U", np.array([force])), ("displacement w", plant.w)]

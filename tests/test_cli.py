@@ -175,3 +175,8 @@ def test_log_is_not_overwritten_without_force(capsys, tmp_path):
     assert log.read_bytes() == b"precious"
     assert run_cli(capsys, *argv, "--force")[0] == 0
     assert log.read_bytes()[:8] != b"precious"
+
+
+def test_modes_with_overflowing_gain_is_one_line(capsys):
+    assert_one_error_line(*run_cli(capsys, "modes", "embedded:paper", "--set", "control.c1=1e308"),
+                          2, "modes:", "control.c1")

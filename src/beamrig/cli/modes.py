@@ -24,6 +24,17 @@ def add_subparser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..errors import NumericsError
+
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+            return _run(args)
+    except np.linalg.LinAlgError as exc:  # a valid but extreme parameter overflowed a matrix
+        raise NumericsError(f"modes: {exc}: model.eps, model.base_mass, control.c0 or control.c1 "
+                            "is too extreme for the model matrices") from exc
+
+
+def _run(args: argparse.Namespace) -> int:
     from ..config import MAX_NODES
     from ..model import modes as M
     from ..units import Scaling

@@ -180,3 +180,10 @@ def test_log_is_not_overwritten_without_force(capsys, tmp_path):
 def test_modes_with_overflowing_gain_is_one_line(capsys):
     assert_one_error_line(*run_cli(capsys, "modes", "embedded:paper", "--set", "control.c1=1e308"),
                           2, "modes:", "control.c1")
+
+
+def test_diverging_observer_is_exit_1_not_instant_settling(capsys):
+    """A blown-up estimate used to report observer_error_settling_time_s 0.0."""
+    code, out, err = run_cli(capsys, "simulate", "embedded:paper-observer", "--set",
+                             "observer.c0_tilde=1e300", "--json")
+    assert_one_error_line(code, out, err, 1, "simulation diverged at step", "estimate")

@@ -116,24 +116,23 @@ def _finite_or_none(value: float) -> float | None:
 DIVERGED = 1e100
 
 
-def _check_finite(plant: Plant, force: float, dt: float) -> None:
-    """Raise :class:`DivergenceError` naming the step and the quantity if the run blew up."""
-    # fast path (two dot products, ~1 µs; the per-quantity maxima cost ~35 µs a step):
-    # a sum of squares <= DIVERGED² means every entry is finite and within the limit
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow here is a divergence below
-        total = force * force + float(plant.w @ plant.w)
-        if isinstance(plant, EnergyScheme):
-            total += float(plant.wt @ plant.wt)
-    if total <= DIVERGED * DIVERGED:
-        return
-    quantities = [("force U", np.array([force])), ("displacement w", plant.w)]
-    if isinstance(plant, EnergyScheme):
-        quantities.append(("velocity w_t", plant.wt))
+def check_finite(step: int, dt: float, quantities) -> None:
+    """Raise :class:`DivergenceError` naming the step and the quantity if a run blew up.
+
+    ``quantities``: ``(name, array)`` pairs; beyond :data:`DIVERGED` (or NaN) is diverged.
+    """
     for name, values in quantities:
         peak = np.max(np.abs(values))
         if not peak <= DIVERGED:  # NaN too
-            raise DivergenceError(f"simulation diverged at step {plant.n} (t = {plant.n * dt:g}): "
+            raise DivergenceError(f"simulation diverged at step {step} (t = {step * dt:g}): "
                                   f"max |{name}| = {peak:.3g} (limit {DIVERGED:g})")
+
+
+def _check_plant(plant: Plant, force: float, dt: float) -> None:
+    quantities = [("force U", np.array([force])), ("displacement w", plant.w)]
+    if isinstance(plant, EnergyScheme):
+        quantities.append(("velocity w_t", plant.wt))
+    check_finite(plant.n, dt, quantities)
 
 
 def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
@@ -161,7 +160,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     if has_velocity:
         wt[plant.n] = plant.wt
     c = cfg.control
-    _check_finite(plant, 0.0, cfg.time.dt)
+    _check_plant(plant, 0.0, cfg.time.dt)
     while plant.n < steps:
         j = plant.n
         if controller is not None:
@@ -173,7 +172,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
             u = 0.0
             plant.step(0.0)
         force[j] = u
-        _check_finite(plant, u, cfg.time.dt)
+        _check_plant(plant, u, cfg.time.dt)
         if after_step is not None:
             after_step(plant)
         w[plant.n] = plant.w

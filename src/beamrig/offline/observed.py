@@ -13,13 +13,16 @@ README "Reproduction").
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..config import Config
+from ..config import Config, replaced
 from ..control import PassivityLaw
 from ..model.beam import grid_norm, initial_shape, settling_time
-from ..model.simulation import SimulationResult, simulate
+from ..model.simulation import SimulationResult, check_finite, simulate
 from ..observer import make_observer
+from ..observer.kernel import Kernel, solve_kernel
 
 
 class Sensors:
@@ -58,6 +61,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     def record(plant) -> None:
         w_hat[plant.n] = obs.shape
         energy_hat[plant.n] = obs.energy
+        check_finite(plant.n, cfg.time.dt, [("estimate ŵ", w_hat[plant.n])])
 
     def controller(plant) -> float:
         if not obs.primed:
@@ -89,3 +93,29 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
         "observer_energy": energy_hat,
     })
     return result
+
+
+@dataclass(frozen=True)
+class CompanionRuns:
+    """What the paper's observer figures compare an observer-based run with."""
+
+    collocated: SimulationResult  #: the collocated law (22), no observer
+    free: SimulationResult  #: U = 0, base clamped ("uncontrolled" in the paper)
+    free_observed: SimulationResult  #: the same, with the observer watching
+    kernel: Kernel | None  #: the backstepping gain kernel (None: the modal observer)
+
+
+def companion_runs(result: SimulationResult) -> CompanionRuns:
+    """The companion runs of ``result`` (an observer-based run) for its figures.
+
+    "Uncontrolled" in the paper is U = 0 with the base clamped: a free base drifts
+    with nonzero momentum.
+    """
+    cfg = result.config
+    o = cfg.observer
+    plain = replaced(cfg, {"observer.enabled": False})
+    kernel = None
+    if result.extra.get("observer_kind", "backstepping") == "backstepping":
+        kernel = solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method, max_gain=o.max_gain)
+    return CompanionRuns(collocated=simulate(plain), free=simulate(plain, base="clamped"),
+                         free_observed=simulate_observed(cfg, base="clamped"), kernel=kernel)

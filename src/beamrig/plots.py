@@ -188,13 +188,15 @@ def plot_kernel(kernel, outdir: str | Path) -> list[Path]:
     return written
 
 
-def plot_observer(result, outdir: str | Path) -> list[Path]:
-    """The paper's figures 3, 4 and 7–16 around an observer-based run."""
-    from .config import replaced
+def plot_observer(result, companions, outdir: str | Path) -> list[Path]:
+    """The paper's figures 3, 4 and 7–16 around an observer-based run.
+
+    ``companions`` are the runs the figures compare it with
+    (:func:`beamrig.offline.observed.companion_runs`): ``collocated``, ``free`` and
+    ``free_observed`` (U = 0, base clamped) and the gain ``kernel`` (None for an
+    observer without one).
+    """
     from .model.beam import grid_norm, initial_shape
-    from .model.simulation import simulate
-    from .observer import solve_kernel
-    from .offline.observed import simulate_observed
 
     cfg = result.config
     plt = pyplot()
@@ -203,14 +205,10 @@ def plot_observer(result, outdir: str | Path) -> list[Path]:
     o = cfg.observer
     kind = result.extra.get("observer_kind", "backstepping")
     written: list[Path] = []
-    if kind == "backstepping":  # figures 3-4: the kernel; the modal observer has none
-        written = plot_kernel(solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method,
-                                          max_gain=o.max_gain), out)
-    plain_cfg = replaced(cfg, {"observer.enabled": False})
-    collocated = simulate(plain_cfg)
-    # "uncontrolled" in the paper: U = 0 with the base clamped (a free base drifts)
-    free = simulate(plain_cfg, base="clamped")
-    free_observed = simulate_observed(cfg, base="clamped")
+    if companions.kernel is not None:  # figures 3-4; the modal observer has no kernel
+        written = plot_kernel(companions.kernel, out)
+    collocated, free = companions.collocated, companions.free
+    free_observed = companions.free_observed
     t, x = result.t, result.x
     every = max(1, t.size // 200)
     w_hat = result.extra["observer_w_hat"]

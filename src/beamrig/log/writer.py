@@ -1,13 +1,13 @@
 """MCAP logging off the real-time path: a writer process fed through a shared-memory ring.
 
-Measured on this machine, ``mcap.Writer.add_message`` on the loop thread ruins 1 kHz
+Measured (``docs/timing.md``), ``mcap.Writer.add_message`` on the loop thread ruins 1 kHz
 timing (a chunk close stalls 4–36 ms) and a writer *thread* still holds the GIL for
 milliseconds.  So the loop thread only packs records (precompiled ``struct``) into a
 slot of a shared-memory ring; every ``batch_period_s`` it publishes the slot with a
-12-byte note over a socket pair and moves on to the next free slot.  A separate
-process (``spawn``) owns the ``mcap.Writer``: it copies each published slot out,
-frees it, writes the messages and flushes every ``flush_period_s``, so a SIGKILL of
-everything loses at most about one batch plus one flush period.
+16-byte note (slot, bytes used, drop count) over a pipe and moves on to the next free
+slot.  A separate process (``spawn``) owns the ``mcap.Writer``: it copies each
+published slot out, frees it, writes the messages and flushes every
+``flush_period_s``, so a SIGKILL of everything loses at most about one batch plus one flush period.
 
 The hand-off never blocks: at most ``n_slots`` notes are ever in flight (far below
 the socket buffer), and when no slot is free the record is dropped and counted

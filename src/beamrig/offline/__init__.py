@@ -31,5 +31,6 @@ def plot_configured(result: SimulationResult, outdir: str | Path) -> list[Path]:
     from ..plots import plot_observer, plot_simulation
     written = plot_simulation(result, outdir)
     if "observer_w_hat" in result.extra:
-        written += plot_observer(result, outdir)
+        from .observed import companion_runs
+        written += plot_observer(result, companion_runs(result), outdir)
     return written

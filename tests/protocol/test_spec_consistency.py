@@ -119,3 +119,10 @@ def test_consumed_ids_never_include_own_frames(node):
     own = {f.can_id for f in F.FRAMES if f.sender is node}
     assert not own & set(F.consumed_ids(node))
     assert F.ESTOP.can_id in F.consumed_ids(node)
+
+
+def test_the_rig_config_defaults_are_the_spec_deadlines():
+    from beamrig.config import RigConfig
+
+    assert RigConfig().collect_window == F.COLLECT_DEADLINE < F.COMMAND_DEADLINE < 1
+    assert f"`COLLECT_DEADLINE = {F.COLLECT_DEADLINE}`" in (FIRMWARE / "PROTOCOL.md").read_text()

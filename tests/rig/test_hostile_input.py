@@ -343,3 +343,25 @@ def test_the_demo_leaves_no_plant_behind(tmp_path, signum, after):
     finally:
         demo.kill()
         demo.wait()
+
+
+# ------------------------------------------------------------------ protocol obligations (PROTOCOL.md §8)
+
+def test_a_saturated_sensor_is_a_travel_limit_event():
+    with open_bus(unique_bus()) as bus:
+        node = ControllerNode(rig_cfg(), bus)
+        sensor = Encoder(F.Node.TIP_SENSOR)
+        node._dispatch(frame_message(F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(9.0, 0.0, 0)))
+    assert node.fault.name == "TRAVEL_LIMIT"
+    assert "tip_displacement_saturated" in node.fault.message
+    assert node.status.phase is not None and node.status.phase == 2
+
+
+def test_an_enable_that_is_never_confirmed_ends_after_the_retries(monkeypatch):
+    from beamrig.protocol.drive import DriveStateMachine
+
+    monkeypatch.setattr(DriveStateMachine, "_enable", lambda self, now_s: None)
+    summary, node, plant = run_pair(rig_cfg(), duration_s=5.0)
+    assert summary["fault"] == "ENABLE_REJECTED"
+    assert f"after {F.CONTROL_RETRY_CYCLES} requests" in summary["fault_message"]
+    assert plant.drive.state == F.DriveState.DISABLED

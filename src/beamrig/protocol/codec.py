@@ -131,7 +131,7 @@ class Encoder:
         """TIP_SENSOR from w(0) [m] and φ(0) [rad]; both saturate (flagged).
 
         ``cycle``: the SYNC cycle this sample answers; its low 4 bits become the alive
-        counter (PROTOCOL.md §3), so the controller knows which SYNC a sample belongs to.
+        counter (PROTOCOL.md §4, SYNC), so the controller knows which SYNC a sample belongs to.
         """
         flags = 0
         if not -_L_LIMIT <= displacement_m <= _L_LIMIT:

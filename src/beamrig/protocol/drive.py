@@ -1,4 +1,4 @@
-"""The drive's state machine of PROTOCOL.md section 7, as pure logic (no physics, no I/O).
+"""The drive's state machine of PROTOCOL.md §7, as pure logic (no physics, no I/O).
 
 A drive node (the real firmware's reference, or the simulated plant) feeds it every
 decoded frame and the time on its own monotonic clock, calls :meth:`poll` regularly

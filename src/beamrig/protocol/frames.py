@@ -118,15 +118,21 @@ TIMEOUT_FLOOR_S = 0.020
 def timeout_s(cycles: int, period_s: float) -> float:
     """A cycle-counted timeout in seconds: max(cycles·T, TIMEOUT_FLOOR_S)."""
     return max(cycles * period_s, TIMEOUT_FLOOR_S)
+
+
+def timeout_cycles(cycles: int, period_s: float) -> int:
+    """:func:`timeout_s` in whole cycles of ``period_s`` (rounded up), for cycle counters."""
+    return max(cycles, math.ceil(timeout_s(cycles, period_s) / period_s - 1e-9))
+
+
 CONTROL_RETRY_CYCLES = 10  #: controller: resend a DRIVE_CONTROL request each cycle, at most this often
 HEARTBEAT_PERIOD_S = 0.100
 HEARTBEAT_TIMEOUT_S = 0.250
 ESTOP_REPEAT_S = 0.010  #: an asserted e-stop is resent this often
 ESTOP_CLEAR_S = 0.100  #: CLEAR_FAULT after an e-stop needs this long without e-stop frames
-#: Deadlines inside one cycle (PROTOCOL.md, "Cycle timing"), fractions of T after SYNC is queued.
-SAMPLE_REPLY_S = 50e-6  #: sensor/drive queue their measurement frames ≤ 50 µs after SYNC
-COLLECT_DEADLINE = 0.6  #: controller stops waiting for this cycle's measurements
-COMMAND_DEADLINE = 0.7  #: controller has queued FORCE_COMMAND
+#: Deadlines inside one cycle (PROTOCOL.md §5), fractions of T after SYNC is queued.
+COLLECT_DEADLINE = 0.6  #: controller stops waiting for this cycle's measurements (rig.collect_window)
+COMMAND_DEADLINE = 0.7  #: controller has queued FORCE_COMMAND (later: counted as a late command)
 
 
 # --------------------------------------------------------------------- table types
@@ -362,12 +368,6 @@ RESERVED_RANGES: tuple[tuple[int, int, str], ...] = (
     (0x704, 0x70F, "heartbeat of future nodes 4..15"),
     (0x710, 0x7FF, "not used"),
 )
-
-
-def node_of(can_id: int) -> Node | None:
-    """The sender encoded in a per-node ID (EMCY, heartbeat), else None."""
-    frame = BY_ID.get(can_id)
-    return frame.sender if frame is not None and frame.kind in (FrameKind.EMCY, FrameKind.HEARTBEAT) else None
 
 
 def consumed_ids(node: Node) -> tuple[int, ...]:

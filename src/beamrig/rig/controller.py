@@ -148,10 +148,11 @@ class ControllerNode(BusNode):
         self.realtime_report: list[str] = []
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
         period_s = 1.0 / self.rate_hz
-        self._sensor_timeout = math.ceil(
-            F.timeout_s(self.cfg.rig.sensor_timeout_cycles, period_s) * self.rate_hz - 1e-9)
-        self._status_timeout = math.ceil(
-            F.timeout_s(F.STATUS_TIMEOUT_CYCLES, period_s) * self.rate_hz - 1e-9)
+        self._sensor_timeout = F.timeout_cycles(self.cfg.rig.sensor_timeout_cycles, period_s)
+        self._status_timeout = F.timeout_cycles(F.STATUS_TIMEOUT_CYCLES, period_s)
+        self._command_deadline_ns = round(F.COMMAND_DEADLINE * self.period_ns)
+        self.late_commands = 0  #: FORCE_COMMANDs queued after COMMAND_DEADLINE·T
+        self._enable_requests = self._disable_requests = 0  #: DRIVE_CONTROL requests sent
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
         # latest decoded measurements (SI) and drive state
         self._w0 = self._phi0 = self._base = 0.0
@@ -264,15 +265,19 @@ class ControllerNode(BusNode):
                 self._repeated(kind, data)
             return 0
         counters.frames_ok += 1
-        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §3): a late reply
-        # to an earlier SYNC updates the values but does not complete this cycle.
+        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4, SYNC): a late
+        # reply to an earlier SYNC updates the values but does not complete this cycle.
         if kind is _TIP_SENSOR:
             self._taken[kind] = data
             self._w0, self._phi0 = values[0], values[1]
+            if values[2] or values[3]:
+                self._saturated(kind, values)
             return _TIP if self._tip_checker.last == self._cycle & 0xF else 0
         if kind is _BASE_ENCODER:
             self._taken[kind] = data
             self._base = values[0]
+            if values[2] or values[3]:
+                self._saturated(kind, values)
             return _BASE if self._base_checker.last == self._cycle & 0xF else 0
         if kind is _DRIVE_STATUS:
             self._taken[kind] = data
@@ -285,6 +290,13 @@ class ControllerNode(BusNode):
             self.event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {values[0].name} "
                        f"({values[1].name.lower()}, detail {values[2]})")
         return 0
+
+    def _saturated(self, kind: F.FrameKind, values: tuple) -> None:
+        """A sensor at its range (a ``_saturated`` flag): a travel-limit event (PROTOCOL.md §8)."""
+        flags = [sig.name for sig, value in zip(F.BY_ID[F.TIP_SENSOR.can_id if kind is _TIP_SENSOR
+                                                        else F.BASE_ENCODER.can_id].signals, values)
+                 if sig.rule == "flag" and value]
+        self._fail(F.FaultCode.TRAVEL_LIMIT, f"{kind.name}: {', '.join(flags)} (sensor at its range)")
 
     def _repeated(self, kind: F.FrameKind, data: bytes) -> None:
         """A cycle frame with the counter of the one already taken: a second sender?"""
@@ -346,6 +358,8 @@ class ControllerNode(BusNode):
         t_computed = time.monotonic_ns()
         self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(compute.u_n, cycle))
         t_sent = time.monotonic_ns()
+        if t_sent - deadline > self._command_deadline_ns:
+            self.late_commands += 1
         self._transition(phase, cycle)
         self._record(deadline, late_ns, got, last_rx, phase, t_compute, t_computed, t_sent)
         return self.status.phase is not _DONE
@@ -412,8 +426,13 @@ class ControllerNode(BusNode):
                 status.phase = _RUNNING
                 self._run_start_cycle = cycle
                 self.event("info", "ENABLED", f"drive enabled at cycle {cycle}")
+            elif self._enable_requests >= F.CONTROL_RETRY_CYCLES:
+                self._fail(F.FaultCode.ENABLE_REJECTED,
+                           f"drive did not confirm ENABLE after {self._enable_requests} requests "
+                           f"(state {self._drive_state})")
             elif self._sampling and self._missing == 0 and self._drive_armed:
                 self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
+                self._enable_requests += 1
             if cycle > self._enable_timeout_cycles and status.phase is _ARMING:
                 self._fail(F.FaultCode.ENABLE_REJECTED,
                            f"drive not enabled within {self._enable_timeout_cycles / self.rate_hz:g} s "
@@ -423,11 +442,16 @@ class ControllerNode(BusNode):
                 self.event("info", "DONE", f"duration {self.duration_s:g} s reached")
                 status.phase = _STOPPING
         elif phase is _STOPPING:
-            if self._drive_state is _ENABLED:
+            enabled = self._drive_state is _ENABLED
+            if enabled and self._disable_requests < F.CONTROL_RETRY_CYCLES:
                 self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.DISABLE))
+                self._disable_requests += 1
+            elif enabled and self._disable_requests == F.CONTROL_RETRY_CYCLES:
+                self._disable_requests += 1  # reported once; zero force goes on, the drive's watchdog ends it
+                self.event("error", "DISABLE_UNCONFIRMED",
+                           f"drive still ENABLED after {F.CONTROL_RETRY_CYCLES} DISABLE requests")
             self._stop_left -= 1
-            if self._stop_left <= 0 or (self._drive_state is not _ENABLED
-                                        and self._stop_left < STOP_CYCLES - 2):
+            if self._stop_left <= 0 or (not enabled and self._stop_left < STOP_CYCLES - 2):
                 status.phase = _DONE
 
     def _record(self, deadline: int, late_ns: int, got: int, last_rx: int, phase: Phase,
@@ -492,6 +516,7 @@ class ControllerNode(BusNode):
             "frames_bad": self.counters.frames_bad,
             "sensor_misses": self.counters.sensor_misses,
             "duplicate_frames": self.counters.duplicates,
+            "late_commands": self.late_commands,
             "send_errors": self.send_errors,
             "receive_errors": self.receive_errors,
             "e2e_lost": sum(c.lost for c in decoder.checkers.values()),

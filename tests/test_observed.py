@@ -29,7 +29,8 @@ def test_plant_trajectory_identical_to_collocated_law(runs):
 
 
 def test_observer_error_settling_times(runs):
-    """The notes' reference implementation: 4.90 s complete, 5.41 s paper (25)."""
+    """4.89 s complete, 5.40 s paper (25); an independent implementation gave 4.90 and 5.41
+    (docs/model-and-observer.md §3)."""
     complete, paper = runs["complete"].extra, runs["paper"].extra
     assert complete["observer_error_settling_time_s"] == pytest.approx(4.90, abs=0.05)
     assert paper["observer_error_settling_time_s"] == pytest.approx(5.41, abs=0.05)

@@ -17,4 +17,5 @@ def test_closed_loop_is_stable_and_damps_the_first_mode():
     lam = closed_loop_eigenvalues(1.0, 0.05, 41, 1.0, 1.75)
     assert lam.size == 82
     assert np.all(lam.real < 0)
-    assert lam.real.max() > -1e-2  # high modes barely damped with a base mass (notes)
+    # high modes barely damped with a base mass (docs/model-and-observer.md §1)
+    assert lam.real.max() > -1e-2

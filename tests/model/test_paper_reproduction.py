@@ -16,7 +16,7 @@ def test_paper_settling_time(paper_config_path):
 
 
 def test_paper_wt_reading_is_slower(paper_config_path):
-    """(45) taken as w_t: the notes measured 8.09 s."""
+    """(45) taken as w_t: 8.09 s (docs/model-and-observer.md §1)."""
     result = simulate(config.load(paper_config_path, ["initial.velocity=paper_wt"]))
     assert result.settling_time == pytest.approx(8.09, abs=0.05)
 

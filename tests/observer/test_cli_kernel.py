@@ -26,7 +26,8 @@ def test_json_has_the_gains(capsys):
     out = run_json(capsys)
     assert len(out["x"]) == len(out["p_x0"]) == len(out["py_x0"]) == 41
     assert out["p00"] == pytest.approx(-0.5)
-    assert out["p_x0"][20] == pytest.approx(-0.3084726, abs=1e-3)  # notes, x = 0.5
+    # docs/model-and-observer.md §4, x = 0.5
+    assert out["p_x0"][20] == pytest.approx(-0.3084726, abs=1e-3)
     assert out["method"] == "march" and out["max_gain"] == 1000.0
 
 

@@ -16,7 +16,7 @@ from tests.reference.kernel_reference import characteristics_reference, march_re
 
 METHODS = ["march", "characteristics"]
 
-# shared/notes/model-and-observer.md, ε = 1, Richardson-extrapolated (error <= 2e-4)
+# docs/model-and-observer.md §4, ε = 1, Richardson-extrapolated (both solvers agree to 1e-7)
 REF_X = [0.0, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0]
 REF_P = [-0.5, -0.4265558, -0.3504601, -0.3084726, -0.2620848, -0.1499613, 0.0]
 REF_PY = [0.125, 0.1876525, 0.2149196, 0.2134864, 0.2005575, 0.1341250, 0.0]

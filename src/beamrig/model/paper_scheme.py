@@ -9,7 +9,7 @@ Three time rows w^{j−1}, w^j → w^{j+1}, nodes i = 0…N−1 (tip x = 0, base
   :math:`(w_1 - w_0)/\Delta x`;
 * tip: :math:`(w_1 - w_0)/\Delta x = \varphi(0)` with φ(0) from (B5), trapezoid
   rule, all at the new level (the printed (40) is garbled; derivation in
-  ``shared/notes/model-and-observer.md``):
+  ``docs/model-and-observer.md`` §2):
   :math:`w_0(-1/\Delta x + b\tanh b - \tfrac12 b^2\Delta x) = b^2\Delta x\, S/\cosh b - w_1/\Delta x`.
 
 The Volterra sum is O(N) with exponential running sums

@@ -1,6 +1,6 @@
 r"""The backstepping observer: tip measurements in, the whole beam's estimate out.
 
-The complete observer (``shared/notes/model-and-observer.md``; the paper's (25)
+The complete observer (``docs/model-and-observer.md`` §3; the paper's (25)
 lacks the last term, ``variant="paper"`` omits it):
 
 .. math::

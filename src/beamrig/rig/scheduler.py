@@ -1,6 +1,6 @@
 """Fixed-rate timing: absolute deadlines on the monotonic clock, sleep-then-spin.
 
-Measured on this kind of machine (``shared/notes/realtime-can-mcap-facts.md``):
+Measured on this kind of machine (``docs/timing.md``):
 ``time.sleep`` alone wakes 78 µs late at the median and up to milliseconds at
 the tail; sleeping until ~300 µs before the deadline and spinning the rest gives
 sub-µs median lateness.  Deadlines are absolute (``next += period``), so errors

@@ -1,0 +1,8 @@
+"""The beam model: discretisations, energy, modes and the offline closed loop.
+
+Nothing is imported here (the schemes pull in numba); each module declares its
+public names in ``__all__``.
+"""
+
+__all__ = ["beam", "energy_scheme", "fem", "modes", "paper_scheme", "resolution", "simulation",
+           "tuning"]

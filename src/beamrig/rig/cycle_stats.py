@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["CycleStats", "PERCENTILES"]
+
 PERCENTILES = (50.0, 99.0, 99.9)
 
 

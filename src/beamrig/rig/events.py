@@ -33,6 +33,8 @@ class Event:
         """The event as a printout line."""
         return f"{self.t:8.3f} s {self.level:<7} {self.name}: {self.message}"
 
+    __str__ = line
+
 
 class _Tally:
     __slots__ = ("count", "first_t", "last_t", "recorded_t", "held", "held_level")

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import can
 import numpy as np
 
+__all__ = ["FaultInjector", "FaultPlan"]
+
 
 @dataclass(frozen=True)
 class FaultPlan:

@@ -17,6 +17,8 @@ import os
 import time
 from dataclasses import dataclass
 
+__all__ = ["PeriodicTimer", "RealtimeRequest", "apply_realtime", "freeze_heap"]
+
 _PR_SET_TIMERSLACK = 29
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 

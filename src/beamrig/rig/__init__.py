@@ -1,7 +1,7 @@
 """The live rig: the nodes on the bus and what they share.
 
 :mod:`.controller` (the fixed-rate loop) and :mod:`.plant_node` (the simulated plant)
-are :class:`.node.BusNode`\ s; :mod:`.control_step` is the observer and law of one
+are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
 cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.events`
 the rate-limited event log, :mod:`.faults` the plant's fault injection,
 :mod:`.lifeline` ties a child plant to its parent, :mod:`.cycle_stats` the timing

@@ -166,7 +166,7 @@ def test_grid_node_limit_is_named(paper_config_path):
 def test_physical_block_that_overflows_eps(raw):
     raw["model"] = {"physical": {"length": 1e-200, "rho_A": 1.0, "kappa_G_A": 1e-200, "EI": 1e200,
                                  "base_mass": 1.0}}
-    with pytest.raises(ConfigError, match=r"model\.eps: must be a finite number"):
+    with pytest.raises(ConfigError, match=r"model\.(eps: must be a finite number|physical\.EI: gives)"):
         config.from_dict(raw)
 
 

@@ -36,6 +36,21 @@ class PhysicalConfig:
     EI: float  #: bending stiffness EI [N m²]
     base_mass: float  #: moving-stage mass M [kg]
 
+    def __post_init__(self) -> None:
+        # Checked here, not in _validate: ε, m, the units and SI gains are derived from
+        # these while the tree is built.
+        for f in dataclasses.fields(self):
+            if not getattr(self, f.name) > 0:
+                raise ConfigError(f"{f.name}: must be > 0, got {getattr(self, f.name)}")
+        from .units import Scaling  # units imports this module
+
+        scale = Scaling.from_physical(self)
+        for key, name, unit in (("length", "length unit L", scale.length_m),
+                                ("EI", "time unit L²√(ρA/EI)", scale.time_s),
+                                ("kappa_G_A", "force unit κGA", scale.force_n)):
+            if not (0 < unit < math.inf and 0 < 1 / unit < math.inf):
+                raise ConfigError(f"{key}: gives a {name} of {unit:g}, not a usable scale")
+
 
 @dataclass(frozen=True)
 class ModelConfig:
@@ -267,14 +282,8 @@ def _validate(cfg: Config) -> None:
         value = _lookup(cfg, key)
         if value is not None and not value > 0:
             raise ConfigError(f"{key}: must be > 0, got {value}")
-    if cfg.model.physical is not None:
-        from .units import Scaling
-
-        scale = Scaling.from_config(cfg)
-        for unit in (scale.length_m, scale.time_s, scale.force_n):
-            if not (0 < unit < math.inf and 0 < 1 / unit < math.inf):
-                raise ConfigError(f"model.physical: gives a unit of {unit:g} (length L, time "
-                                  "L²√(ρA/EI), force κGA): not a usable scale")
+        if value is not None and not math.isfinite(value):  # derived (SI gains) may overflow
+            raise ConfigError(f"{key}: must be a finite number, got {value}")
     for key in _NON_NEGATIVE:
         value = _lookup(cfg, key)
         if value is not None and not value >= 0:

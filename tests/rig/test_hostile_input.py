@@ -365,3 +365,37 @@ def test_an_enable_that_is_never_confirmed_ends_after_the_retries(monkeypatch):
     assert summary["fault"] == "ENABLE_REJECTED"
     assert f"after {F.CONTROL_RETRY_CYCLES} requests" in summary["fault_message"]
     assert plant.drive.state == F.DriveState.DISABLED
+
+
+# ------------------------------------------------------------------ the other stops of the fault matrix
+
+def test_an_estop_frame_stops_the_run_and_faults_the_drive():
+    bus = unique_bus()
+    estop = [(F.ESTOP.can_id, b"\x09")]  # wrong DLC: acted on by ID alone
+    summary, node, plant = run_pair(rig_cfg(), duration_s=5.0, bus=bus,
+                                    during=_intruder(bus, estop, start_s=1.0))
+    assert summary["fault"] == "EMERGENCY_STOP"
+    assert plant.drive.state == F.DriveState.FAULT and plant.drive.fault == F.FaultCode.EMERGENCY_STOP
+    assert plant.drive.force_n == 0.0
+
+
+def test_a_non_finite_estimate_stops_the_run(monkeypatch):
+    from beamrig.rig.control_step import ControlStep
+
+    calls = {"n": 0}
+
+    def finite(self):
+        calls["n"] += 1
+        return calls["n"] < 60
+
+    monkeypatch.setattr(ControlStep, "finite", property(finite))
+    summary, node, plant = run_pair(rig_cfg(), duration_s=5.0)
+    assert summary["fault"] == "NON_FINITE_STATE"
+    assert plant.drive.state == F.DriveState.DISABLED and plant.drive.force_n == 0.0
+
+
+def test_the_controller_stops_at_its_own_travel_limit():
+    # the plant's stage has the same limit; the controller checks the encoder before the status
+    summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004"), duration_s=5.0)
+    assert summary["fault"] == "TRAVEL_LIMIT" and "beyond the travel limit" in summary["fault_message"]
+    assert _drive_safe(plant)

@@ -187,3 +187,13 @@ def test_diverging_observer_is_exit_1_not_instant_settling(capsys):
     code, out, err = run_cli(capsys, "simulate", "embedded:paper-observer", "--set",
                              "observer.c0_tilde=1e300", "--json")
     assert_one_error_line(code, out, err, 1, "simulation diverged at step", "estimate")
+
+
+@pytest.mark.parametrize("command", [["control", "--bus", "virtual:cli-dur"],
+                                     ["plant", "--bus", "virtual:cli-dur"], ["demo"]])
+@pytest.mark.parametrize("duration", ["0", "-1", "inf", "nan"])
+def test_duration_must_be_finite_positive(capsys, command, duration):
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--duration", duration])
+    out, err = capsys.readouterr()
+    assert_one_error_line(info.value.code, out, err, 2, "--duration", "finite number > 0")

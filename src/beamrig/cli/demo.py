@@ -32,7 +32,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
                         help=f"config (default {DEFAULT_RIG_CONFIG})")
     add_set_argument(parser)
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
+    parser.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="seconds of control (default: time.duration of the config, in s)")
     parser.add_argument("--rate", type=positive, default=DEMO_RATE_HZ, metavar="HZ",
                         help=f"loop rate (default {DEMO_RATE_HZ:g} Hz, so that the demo rides through "

@@ -33,6 +33,7 @@ from beamrig.rig.loop_config import rig_config
 TARGETS = {
     "replay_speed_x": (">=", 200.0),
     "replay_max_abs_command_diff": ("<=", 0.0),
+    "replay_mismatches": ("<=", 0.0),  # the log's cross-checks (replay/consistency.py)
 }
 
 RATE_HZ = 1000
@@ -96,6 +97,7 @@ def run() -> dict[str, float]:
     return {
         "replay_speed_x": statistics.median(r.replay_speed_x for r in results),
         "replay_max_abs_command_diff": max(r.max_abs_command_diff for r in results),
+        "replay_mismatches": float(max(len(r.mismatches) for r in results)),
         "replay_read_s": read_s,
         "replay_steps": float(cycles),
     }

@@ -1,7 +1,11 @@
-"""MCAP run logs: format (:mod:`.schema`), writing off the real-time path (:mod:`.writer`),
-robust reading and recovery (:mod:`.reader`), summaries (:mod:`.info`), export (:mod:`.export`).
+"""MCAP run logs: format (:mod:`.schema`), the file's head, batches and close record
+(:mod:`.sink`), writing off the real-time path (:mod:`.writer`), robust reading and
+recovery (:mod:`.reader`), summaries (:mod:`.info`), export (:mod:`.export`), outputs
+that never destroy data (:mod:`.output`).
 
-See ``docs/log-format.md``.
+A leaf package: it imports nothing of ``rig/``, the model or the observer (replay is
+:mod:`beamrig.replay`, the offline run log :mod:`beamrig.offline.log`).  See
+``docs/log-format.md``.
 """
 
 from .reader import Event, LogContents, Series, read_log, recover

@@ -235,10 +235,6 @@ class LogWriter:
         start = pos + RECORD_HEADER.size
         self._buf[start:start + len(payload)] = payload
 
-    def handoff(self) -> None:
-        """Publish the current batch now (it is also published every ``batch_period_s``)."""
-        self._handoff(time.monotonic_ns())
-
     @property
     def writer_pid(self) -> int | None:
         """Process id of the writer process."""

@@ -27,14 +27,17 @@ def rig_cfg(*overrides: str):
 
 
 def run_pair(cfg, *, duration_s: float, plant_kwargs: dict | None = None, log=None,
-             during=None, bus: str | None = None):
-    """Run plant (thread) and controller (this thread) on one virtual bus; return both."""
+             during=None, bus: str | None = None, control_bus=lambda bus: bus):
+    """Run plant (thread) and controller (this thread) on one virtual bus; return both.
+
+    ``control_bus(bus)`` may wrap the controller's bus (e.g. to make it fail).
+    """
     bus = bus or unique_bus()
-    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+    with open_bus(bus) as plant_bus, open_bus(bus) as controller_bus:
         plant = PlantNode(cfg, plant_bus, **(plant_kwargs or {}))
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
-        node = ControllerNode(cfg, control_bus, duration_s=duration_s, log=log)
+        node = ControllerNode(cfg, control_bus(controller_bus), duration_s=duration_s, log=log)
         if during is not None:
             threading.Thread(target=during, args=(node, plant), daemon=True).start()
         try:

@@ -110,20 +110,9 @@ class _FlakyBus:
 
 
 def _flaky_run(cfg, action, duration_s: float):
-    bus = unique_bus()
-    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
-        plant = PlantNode(cfg, plant_bus)
-        thread = threading.Thread(target=plant.run, daemon=True)
-        thread.start()
-        flaky = _FlakyBus(control_bus)
-        node = ControllerNode(cfg, flaky, duration_s=duration_s)
-        threading.Thread(target=action, args=(node, flaky), daemon=True).start()
-        try:
-            summary = node.run()
-        finally:
-            plant.stop()
-            thread.join(5)
-    return summary, node, plant
+    flaky = []
+    return run_pair(cfg, duration_s=duration_s, control_bus=lambda bus: flaky.append(_FlakyBus(bus)) or flaky[0],
+                    during=lambda node, plant: action(node, flaky[0]))
 
 
 def test_stray_undecodable_frames_are_counted_and_dropped():

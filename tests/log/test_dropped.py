@@ -26,6 +26,15 @@ def _log_steps(log: LogWriter, first: int, count: int, t0: int, pace_s: float = 
     return slowest
 
 
+def _drained(log: LogWriter, timeout_s: float = 120.0) -> None:
+    """Wait (on a condition, not a guess of the machine's speed) until the writer process
+    has freed every published slot."""
+    deadline = time.monotonic() + timeout_s
+    while log._words[0] < log._published:
+        assert time.monotonic() < deadline, "the writer process did not drain the ring"
+        time.sleep(0.005)
+
+
 def test_stalled_writer_drops_and_counts(tmp_path):
     path = tmp_path / "stalled.mcap"
     # 4 slots of 4 KiB ≈ 4 × 30 steps: a stalled writer fills the ring quickly.
@@ -40,8 +49,10 @@ def test_stalled_writer_drops_and_counts(tmp_path):
         finally:
             os.kill(log.writer_pid, signal.SIGCONT)
         assert slowest < 0.5  # never waits for the writer (a stalled writer would hang it)
-        time.sleep(0.3)  # the writer drains the ring
-        _log_steps(log, 2000, 100, t0, pace_s=1e-3)
+        for first in range(2000, 2100, 20):  # 20 steps fit in one slot: no drop once drained
+            _drained(log)
+            _log_steps(log, first, 20, t0)
+            log._handoff(time.monotonic_ns())
         dropped, logged = log.dropped, log.logged
     contents = read_log(path)
     cycles = contents.steps.data["cycle"]

@@ -150,22 +150,34 @@ def test_validation_raises_only_config_errors():
     body()
 
 
-@pytest.mark.parametrize("command", ["simulate", "modes", "kernel"])
-def test_offline_commands(tmp_path, command):
-    @FUZZ
+def fuzz_command(tmp_path, argv, max_examples: int) -> None:
+    """Run ``argv(path)`` on mutated configs written to ``path``."""
+    path = tmp_path / "fuzz.yaml"
+
+    @settings(FUZZ, max_examples=max_examples)
     @given(st.sampled_from(sorted(BASES)), mutations)
     def body(base, ops):
         tree = runnable(mutate(BASES[base], ops))
-        if tree is None:
-            return
-        path = tmp_path / "fuzz.yaml"
-        path.write_text(yaml.safe_dump(tree, allow_unicode=True))
-        check(*run([command, str(path), "--json"]))
+        if tree is not None:
+            path.write_text(yaml.safe_dump(tree, allow_unicode=True))
+            check(*run(argv(str(path))))
 
     body()
 
 
-def test_set_values(tmp_path):
+@pytest.mark.parametrize("command", ["simulate", "modes", "kernel"])
+def test_offline_commands(tmp_path, command):
+    fuzz_command(tmp_path, lambda path: [command, path, "--json"], 40)
+
+
+@pytest.mark.parametrize("command", ["plant", "control"])
+def test_live_commands(tmp_path, command):
+    """The live entries with a fuzzed config, no peer, a tenth of a second each."""
+    fuzz_command(tmp_path, lambda path: [command, "--bus", "virtual:fuzz", "--config", path,
+                                         "--duration", "0.1"], 12)
+
+
+def test_set_values():
     """Random ``--set`` strings (the value parsed as YAML) on a small run."""
 
     @FUZZ
@@ -173,23 +185,6 @@ def test_set_values(tmp_path):
     def body(key, text):
         check(*run(["simulate", "embedded:paper", "--set", "time.duration=0.05",
                     "--set", f"{key}={text}"]))
-
-    body()
-
-
-@pytest.mark.parametrize("command", ["plant", "control"])
-def test_live_commands(tmp_path, command):
-    """The live entries with a fuzzed config, no peer, a tenth of a second each."""
-
-    @settings(FUZZ, max_examples=12)
-    @given(st.sampled_from(sorted(BASES)), mutations)
-    def body(base, ops):
-        tree = runnable(mutate(BASES[base], ops))
-        if tree is None:
-            return
-        path = tmp_path / "fuzz.yaml"
-        path.write_text(yaml.safe_dump(tree, allow_unicode=True))
-        check(*run([command, "--bus", "virtual:fuzz", "--config", str(path), "--duration", "0.1"]))
 
     body()
 

@@ -150,7 +150,7 @@ class ObserverConfig:
     #: under ``max_gain`` and Δt ≤ Δx√ε, else modal (:mod:`beamrig.observer.select`)
     kind: Literal["auto", "backstepping", "modal"] = "auto"
     modes: int | None = None  #: modal: K; default all modes below half the Nyquist frequency
-    process_noise: float = 1.0e-3  #: modal: σ of white modal accelerations (model units)
+    process_noise: float = 1.0e-5  #: modal: σ of white accelerations of the unit-L² modes (model units)
 
 
 @dataclass(frozen=True)

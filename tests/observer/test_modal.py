@@ -144,7 +144,7 @@ def test_modal_and_backstepping_on_the_paper_run():
             for kind in ("backstepping", "modal")}
     np.testing.assert_array_equal(runs["modal"].force, runs["backstepping"].force)
     settle = {k: r.extra["observer_error_settling_time_s"] for k, r in runs.items()}
-    # measured: backstepping 4.89, modal (K = 40, every mode of the grid) 2.06
+    # measured: backstepping 4.89, modal (K = 40, every mode of the grid) 3.12
     assert settle["backstepping"] == pytest.approx(4.89)
     assert 1.0 < settle["modal"] < settle["backstepping"]
     for r in runs.values():
@@ -158,18 +158,19 @@ def test_strip_error_reaches_its_noise_floor():
     The floor is the steady-state σ of ŵ − w that the sensor noise alone leaves
     (:meth:`ModalObserver.error_floor`: a discrete Lyapunov equation of the error
     dynamics, (I − LC)A driven by the noise through the gain and the W columns);
-    in the grid norm it is √Σσ_i² = 2.4e-5 (model units; 12 µm over 41 nodes) for
-    σ = 1 µm, 10 µrad, 1 µm.  The plant starts at rest and is moved by a smooth
+    in the grid norm it is √Σσ_i² = 8.5e-6 (model units; 4 µm over 41 nodes) for
+    σ = 1 µm, 10 µrad, 1 µm and the default process noise.  The plant starts at rest and is moved by a smooth
     1 N, 0.1 s force pulse (in the observer's band: the energy plant keeps every mode
     it excites undamped, and the modes above K, which the filter cannot see, would
     else set the floor); the estimate starts 19 % of a tip deflection wrong.
-    Measured: RMS error over the last second 2.3e-5.
+    Measured: RMS error over the last second 7.8e-6.
     """
     cfg = strip_config("initial.shape_amplitude=0")
     scale = Scaling.from_config(cfg)
     sigma = np.array([scale.length_from_si(1e-6), 1e-5, scale.length_from_si(1e-6)])
     x = np.linspace(0.0, 1.0, cfg.nodes)
-    obs = ModalObserver(eps=cfg.model.eps, nodes=cfg.nodes, dt=cfg.time.dt, process_noise=1e-3,
+    obs = ModalObserver(eps=cfg.model.eps, nodes=cfg.nodes, dt=cfg.time.dt,
+                        process_noise=cfg.observer.process_noise,  # the default, 1e-5
                         noise=tuple(sigma), initial_shape=1.5 * initial_shape(x, 0.1))
     assert obs.modes == 4
     floor = float(np.sqrt(np.sum(obs.error_floor() ** 2)))
@@ -186,6 +187,6 @@ def test_strip_error_reaches_its_noise_floor():
         error[k] = np.linalg.norm(plant.w - obs.shape)
     assert error[0] > 0.1
     tail = np.sqrt(np.mean(error[cfg.steps // 2:] ** 2))
-    assert 1e-5 < floor < 5e-5
+    assert 1e-6 < floor < 5e-5
     assert 0.5 * floor < tail < 1.5 * floor
     assert np.abs(plant.w).max() > 100 * floor  # the beam did move

@@ -37,8 +37,9 @@ it is used with; a zero-order hold would delay the input by T/2):
 matrix exponential.  Measurements z = (w(0), φ(0)) = C x + D W.
 
 Noise (:func:`kalman_gain`): white modal accelerations of spectral density σ_p²
-(``observer.process_noise``; mass-normalised coordinates), discretised by Van
-Loan's method; sensor variances σ² + q²/12 (noise and quantisation) plus
+(``observer.process_noise``) on the modes normalised to unit ∫₀¹w² dx — so that σ_p
+means the same at any ε (the M_II-normalised q is √ε times that coordinate) —
+discretised by Van Loan's method; sensor variances σ² + q²/12 (noise and quantisation) plus
 :data:`NOISE_FLOOR`² so that a noise-free configuration still gives a regular
 DARE; the encoder's noise enters through Γ0, Γ1 and D (its correlation between
 the process and measurement noise is neglected).
@@ -70,6 +71,7 @@ NOISE_FLOOR = 1.0e-6
 class ModalModel:
     """The reduced continuous model on the first K clamped-base modes."""
 
+    eps: float  #: ε of the model (M = ε M1 + …)
     omega: np.ndarray  #: ω_1…ω_K (model units)
     modes: np.ndarray  #: Φ_K at the non-base nodes, (N−1, K), M_II-orthonormal
     forcing: np.ndarray  #: Φ_Kᵀ g, (K,)
@@ -133,7 +135,7 @@ def modal_model(eps: float, nodes: int, dt: float, modes: int | None = None) -> 
     g = k_ii @ s - k_ib
     forcing = phi_k.T @ g
     static = 1.0 - phi_k @ (forcing / omega2[:k])
-    return ModalModel(omega=omega[:k], modes=phi_k, forcing=forcing, static=static,
+    return ModalModel(eps=eps, omega=omega[:k], modes=phi_k, forcing=forcing, static=static,
                       projection=phi_k.T @ m_ii, phi0_row=mats.phi0_row.copy(), all_omega=omega)
 
 
@@ -154,14 +156,15 @@ def discretise(model: ModalModel, dt: float) -> tuple[np.ndarray, np.ndarray, np
 
 
 def process_covariance(model: ModalModel, dt: float, sigma: float) -> np.ndarray:
-    """Van Loan: ∫₀ᵀ e^{Aτ} G G^T e^{Aᵀτ} dτ · σ², G = (0, I) (white modal accelerations)."""
+    """Van Loan: ∫₀ᵀ e^{Aτ} G G^T e^{Aᵀτ} dτ, G = (0, σ√ε I): white accelerations of density
+    σ² on the modes normalised to unit ∫w² (q = √ε × that coordinate, since M = εM1)."""
     k = model.k
     n = 2 * k
     a = np.zeros((n, n))
     a[:k, k:] = np.eye(k)
     a[k:, :k] = -np.diag(model.omega**2)
     gq = np.zeros((n, n))
-    gq[k:, k:] = sigma**2 * np.eye(k)
+    gq[k:, k:] = model.eps * sigma**2 * np.eye(k)
     big = np.block([[-a, gq], [np.zeros((n, n)), a.T]]) * dt
     e = scipy.linalg.expm(big)
     q = e[n:, n:].T @ e[:n, n:]

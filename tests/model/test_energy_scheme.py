@@ -118,3 +118,10 @@ def test_live_step_is_accepted_for_a_slender_energy_config():
     live = rig_config(strip)
     assert live.time.dt == pytest.approx(1e-3 / 0.0857181732, rel=1e-6)
     assert live.time.dt > 200 * live.grid.dx * np.sqrt(live.model.eps)
+
+
+def test_eps_beyond_double_precision_is_one_error(paper_config_path):
+    from beamrig.errors import NumericsError
+
+    with pytest.raises(NumericsError, match=r"model\.eps: 1e-30 .* too extreme"):
+        EnergyScheme(_cfg(paper_config_path, "model.eps=1e-30"))

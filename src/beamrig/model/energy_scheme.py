@@ -44,6 +44,7 @@ import numpy as np
 from scipy.linalg import cholesky_banded
 
 from ..config import Config
+from ..errors import NumericsError
 from .beam import initial_shape, initial_velocity
 from .fem import BeamMatrices, assemble
 
@@ -52,6 +53,11 @@ from .fem import BeamMatrices, assemble
 MASS_D, MASS_O, STIFF_D, STIFF_O, G_D, G_U, G_L, LOAD, FREE_V, FREE_PHI = range(10)
 OPS_ROWS = 10
 BANDWIDTH = 3  # interleaved (v̄_0, φ̄_0, v̄_1, φ̄_1, …): node i couples to node i+1 only
+#: In model units the shear term (φ − w_x)² and the bending term ε φ_x² of a slender beam
+#: cancel to O(ε): the element matrices keep ~16 + log10(ε) digits (6e-11 relative at
+#: ε = 1e-6, 2e-10 at 1e-7, 1e-6 at 1e-10 against the dense reference step).
+ILL_CONDITIONED = ("model.eps: {eps:.3g} (or model.base_mass, control.c0, control.c1) is too extreme "
+                   "for {what} in double precision: the shear and bending terms cancel to ~1e-16/eps")
 
 
 @numba.njit(cache=True)
@@ -131,7 +137,11 @@ def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float 
     bands = np.zeros((BANDWIDTH + 1, 2 * n))
     for k in range(BANDWIDTH + 1):
         bands[k, : 2 * n - k] = np.diagonal(big, -k)
-    chol = cholesky_banded(bands, lower=True)
+    try:
+        chol = cholesky_banded(bands, lower=True)
+    except np.linalg.LinAlgError as exc:
+        raise NumericsError(ILL_CONDITIONED.format(what="the energy scheme's step matrix",
+                                                   eps=mats.eps)) from exc
     chol[0] = 1.0 / chol[0]  # the kernel multiplies by the reciprocal diagonal
     ops = np.zeros((OPS_ROWS, n))
     ops[MASS_D], ops[MASS_O, :-1] = np.diagonal(mats.mass), np.diagonal(mats.mass, 1)

@@ -31,6 +31,7 @@ import numpy as np
 class BeamMatrices:
     """Assembled discrete operators for one (ε, m, N)."""
 
+    eps: float  #: ε the matrices were assembled for
     x: np.ndarray  #: node coordinates, tip to base
     mass: np.ndarray  #: M = ε M1 + m e_N e_Nᵀ  (N × N)
     stiffness: np.ndarray  #: K, φ eliminated  (N × N)
@@ -82,7 +83,7 @@ def assemble(eps: float, base_mass: float, nodes: int) -> BeamMatrices:
     stiffness = 0.5 * (stiffness + stiffness.T)  # symmetric to round-off
     mass = eps * m1
     mass[-1, -1] += base_mass
-    return BeamMatrices(x=x, mass=mass, stiffness=stiffness, phi_of_w=phi_of_w, k1=k1, coupling=g,
+    return BeamMatrices(eps=eps, x=x, mass=mass, stiffness=stiffness, phi_of_w=phi_of_w, k1=k1, coupling=g,
                         phi_stiffness=a_phi)
 
 

@@ -30,6 +30,7 @@ from scipy.linalg import eigh
 from scipy.optimize import brentq
 
 from ..config import Config
+from ..errors import NumericsError
 from ..units import Scaling
 from .fem import assemble
 
@@ -61,7 +62,11 @@ def undamped_frequencies(cfg: Config, base: str | None = None) -> np.ndarray:
         k, m = k[:-1, :-1], m[:-1, :-1]
     elif base == "controlled":
         k[-1, -1] += cfg.control.c0
-    omega2 = eigh(k, m, eigvals_only=True)
+    try:
+        omega2 = eigh(k, m, eigvals_only=True)
+    except np.linalg.LinAlgError as exc:
+        from .energy_scheme import ILL_CONDITIONED
+        raise NumericsError(ILL_CONDITIONED.format(what="the mode solver", eps=cfg.model.eps)) from exc
     return np.sqrt(np.clip(omega2, 0.0, None))
 
 

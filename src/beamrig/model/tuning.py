@@ -45,7 +45,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..config import Config, replaced
-from ..errors import ConfigError
+from ..errors import ConfigError, NumericsError
 from .energy_scheme import EnergyScheme
 from .modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
 
@@ -129,6 +129,16 @@ class TuneResult:
 
 
 def tune(cfg: Config, modes: int = 2) -> TuneResult:
+    """See :func:`_tune`; an eigenvalue problem that fails is a :class:`NumericsError`."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _tune(cfg, modes)
+    except np.linalg.LinAlgError as exc:
+        raise NumericsError(f"tune: {exc}: model.eps, model.base_mass or the gains are too extreme "
+                            "for the model matrices") from exc
+
+
+def _tune(cfg: Config, modes: int) -> TuneResult:
     """(c0, c1) maximising :func:`slowest_decay` over the first ``modes`` modes, |U| within the limit.
 
     Raises

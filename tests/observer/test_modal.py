@@ -2,6 +2,7 @@
 correction, bad input, and the error it reaches (ε = 1 beside the backstepping observer;
 ε = 4.24e-6, the aluminium strip, down to its sensor-noise floor)."""
 
+import json
 import math
 
 import numpy as np
@@ -190,3 +191,28 @@ def test_strip_error_reaches_its_noise_floor():
     assert 1e-6 < floor < 5e-5
     assert 0.5 * floor < tail < 1.5 * floor
     assert np.abs(plant.w).max() > 100 * floor  # the beam did move
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["observer.kind=backstepping"], "error: observer kernel gain 1.342e+285"),
+    (["observer.modes=9"], "error: observer.modes: mode 9 (omega = 752.1) is above the loop's Nyquist"),
+    (["time.dt=50", "time.duration=100"], "error: observer.modes: no clamped-base mode below 0.5 x"),
+])
+def test_cli_bad_observer_input_is_one_line_exit_2(capsys, sets, message):
+    from beamrig.cli.main import main
+
+    argv = ["simulate", str(CONFIGS / "aluminium-strip.yaml")]
+    for item in sets:
+        argv += ["--set", item]
+    assert main(argv) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and err[0].startswith(message)
+
+
+def test_simulate_json_names_the_observer(capsys):
+    from beamrig.cli.main import main
+
+    assert main(["simulate", str(CONFIGS / "aluminium-strip.yaml"), "--json",
+                 "--set", "time.duration=1.0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["observer_kind"] == "modal" and out["observer_modes"] == 4

@@ -119,7 +119,8 @@ def modal_model(eps: float, nodes: int, dt: float, modes: int | None = None) -> 
             raise ConfigError(
                 f"observer.modes: no clamped-base mode below {NYQUIST_FRACTION:g} x the loop's "
                 f"Nyquist frequency (pi/dt = {nyquist:.4g} model units at dt = {dt:.4g}; the "
-                f"lowest mode has omega = {omega[0]:.4g}); raise the loop rate")
+                f"lowest mode has omega = {omega[0]:.4g}); shorten time.dt (offline) or raise "
+                "rig.rate_hz (live)")
     else:
         k = modes
         if not 1 <= k <= omega.size:

@@ -11,32 +11,42 @@ def _cfg(path, *overrides):
     return config.load(path, ["sim.scheme=energy", *overrides])
 
 
+def _energy_drift(plant, steps=1000):
+    """max |V^n − V^0| over ``steps`` unforced steps."""
+    e0 = plant.storage()
+    drift = 0.0
+    for _ in range(steps):
+        plant.step(0.0)
+        drift = max(drift, abs(plant.storage() - e0))
+    return drift
+
+
+def _dissipation_residual(plant, c0, c1, steps=1000):
+    """max over steps of |ΔL + Δt c1 (V^{n+½})²|, L = V + c0 W²/2, under the midpoint law."""
+    lyap = lambda: plant.storage() + 0.5 * c0 * plant.base_position**2  # noqa: E731
+    worst = 0.0
+    for _ in range(steps):
+        before, v_old = lyap(), plant.base_velocity
+        plant.step_collocated(c0, c1, np.inf)
+        v_mid = 0.5 * (v_old + plant.base_velocity)
+        worst = max(worst, abs((lyap() - before) + plant.dt * c1 * v_mid**2))
+    return worst
+
+
 @pytest.mark.parametrize("base", ["free", "clamped"])
 @pytest.mark.parametrize("velocity", ["zero", "paper_wt"])
 def test_energy_conserved_without_force(paper_config_path, base, velocity):
     plant = EnergyScheme(_cfg(paper_config_path, f"sim.base={base}", f"initial.velocity={velocity}"))
     e0 = plant.storage()
-    drift = 0.0
-    for _ in range(1000):
-        plant.step(0.0)
-        drift = max(drift, abs(plant.storage() - e0))
-    assert drift / e0 < 1e-12
+    assert _energy_drift(plant) / e0 < 1e-12
 
 
 def test_controlled_dissipation_identity(paper_config_path):
     """[V + c0 W²/2]^{n+1} − [·]^n = −Δt c1 (W_t^{n+½})² step by step."""
     cfg = _cfg(paper_config_path)
-    c0, c1, dt = cfg.control.c0, cfg.control.c1, cfg.time.dt
     plant = EnergyScheme(cfg)
-    lyap = lambda: plant.storage() + 0.5 * c0 * plant.base_position**2  # noqa: E731
-    scale = lyap()
-    worst = 0.0
-    for _ in range(1000):
-        before, v_old = lyap(), plant.base_velocity
-        plant.step_collocated(c0, c1, np.inf)
-        v_mid = 0.5 * (v_old + plant.base_velocity)
-        worst = max(worst, abs((lyap() - before) + dt * c1 * v_mid**2))
-    assert worst / scale < 1e-13
+    scale = plant.storage() + 0.5 * cfg.control.c0 * plant.base_position**2
+    assert _dissipation_residual(plant, cfg.control.c0, cfg.control.c1) / scale < 1e-13
 
 
 def test_external_force_power_identity(paper_config_path):
@@ -67,28 +77,17 @@ def test_slender_large_step_accepted_and_conservative(paper_config_path):
     cfg = _cfg(paper_config_path, *SLENDER, "sim.base=free")
     assert cfg.time.dt > 200 * cfg.grid.dx * np.sqrt(cfg.model.eps)
     plant = EnergyScheme(cfg)
-    e0, scale = plant.storage(), _term_scale(plant)
-    drift = 0.0
-    for _ in range(1000):
-        plant.step(0.0)
-        drift = max(drift, abs(plant.storage() - e0))
-    assert drift / scale < 1e-12
+    assert _energy_drift(plant) / _term_scale(plant) < 1e-12
 
 
 def test_slender_large_step_dissipation_identity(paper_config_path):
     """The law's identity ΔL = −Δt c1 (V^{n+½})² at slender ε and large Δt, and L decays."""
     cfg = _cfg(paper_config_path, *SLENDER, "control.c0=2e-4", "control.c1=4e-4")
-    c0, c1, dt = cfg.control.c0, cfg.control.c1, cfg.time.dt
+    c0 = cfg.control.c0
     plant = EnergyScheme(cfg)
     lyap = lambda: plant.storage() + 0.5 * c0 * plant.base_position**2  # noqa: E731
     initial, scale = lyap(), _term_scale(plant)
-    worst = 0.0
-    for _ in range(1000):
-        before, v_old = lyap(), plant.base_velocity
-        plant.step_collocated(c0, c1, np.inf)
-        v_mid = 0.5 * (v_old + plant.base_velocity)
-        worst = max(worst, abs((lyap() - before) + dt * c1 * v_mid**2))
-    assert worst / scale < 1e-12
+    assert _dissipation_residual(plant, c0, cfg.control.c1) / scale < 1e-12
     assert lyap() < 0.75 * initial  # the law dissipates (51 % left after 1 s at these gains)
 
 

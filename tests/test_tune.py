@@ -137,3 +137,13 @@ def test_strip_runs_through_simulate_and_modes(capsys):
     assert [m["above_nyquist"] for m in modes] == [m["hz"] > 500.0 for m in modes]
     assert not modes[-1]["converged"]  # the grid's last mode is never converged
     assert len(data["closed_loop"]) == 2 * data["nodes"]
+
+
+def test_plant_node_runs_the_strip_and_warns(capsys):
+    """The realtime plant steps the strip at the 1 kHz period (no rate refusal) and names the
+    under-resolved modes."""
+    code = main(["plant", "--bus", "virtual:n1-strip-plant", "--config", STRIP, "--mode", "realtime",
+                 "--duration", "0.05", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0 and json.loads(out)["drive_fault"] == "NONE"
+    assert err.startswith("warning: time.dt = 0.01167 (1 ms) resolves modes 1-3")

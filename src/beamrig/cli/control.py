@@ -44,7 +44,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite)
         try:
             warn_under_resolved(node.cfg, announce=announce)
-            announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {cfg.observer.variant}, "
+            announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
             request = stop if stop is not None else StopRequest()
             with stop_on_signals(request):

@@ -137,5 +137,12 @@ class ControlStep:
         return u_n
 
     @property
+    def observer_label(self) -> str:
+        """``backstepping (complete)`` or ``modal (K = 4)``, for start-up lines."""
+        if self._modal:
+            return f"modal (K = {self.observer.modes})"
+        return f"backstepping ({self.observer.variant})"
+
+    @property
     def finite(self) -> bool:
         return math.isfinite(self.position) and math.isfinite(self.velocity) and math.isfinite(self.v_hat)

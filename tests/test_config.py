@@ -270,3 +270,9 @@ def test_physical_block_with_unusable_scale(raw):
                                  "base_mass": 1.0}}
     with pytest.raises(ConfigError, match=r"^model\.(eps|physical)"):
         config.from_dict(raw)
+
+
+@pytest.mark.parametrize("item", [".=1", "a..b=1", "=1", "control.=1"])
+def test_set_needs_a_dotted_key(paper_config_path, item):
+    with pytest.raises(ConfigError, match="expected key.path=value"):
+        config.load(paper_config_path, [item])

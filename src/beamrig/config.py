@@ -462,7 +462,7 @@ def parse_sets(overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for item in overrides:
         path, sep, raw = item.partition("=")
-        if not sep or not path:
+        if not sep or not all(path.split(".")):
             raise ConfigError(f"--set {quote(item)}: expected key.path=value")
         out[path] = parse_yaml(raw, f"--set {cut(path)}")
     return out
@@ -570,7 +570,7 @@ def _read_text(path: str | Path) -> str:
     if name.startswith("embedded:"):
         res = resources.files("beamrig").joinpath("configs", name[len("embedded:"):] + ".yaml")
         if not res.is_file():
-            raise ConfigError(f"{name}: no such embedded config (have: {', '.join(embedded_names())})")
+            raise ConfigError(f"{cut(name)}: no such embedded config (have: {', '.join(embedded_names())})")
         return res.read_text()
     try:
         with open(path, "rb") as handle:

@@ -119,20 +119,23 @@ DIVERGED = 1e100
 def check_finite(step: int, dt: float, quantities) -> None:
     """Raise :class:`DivergenceError` naming the step and the quantity if a run blew up.
 
-    ``quantities``: ``(name, array)`` pairs; beyond :data:`DIVERGED` (or NaN) is diverged.
+    ``quantities``: ``(name, 1-D array)`` pairs; any entry beyond :data:`DIVERGED` (or
+    NaN) is diverged.  Detection is one dot product per array (Σv² ≤ DIVERGED², false
+    for NaN and on overflow), so it costs ~1 µs a step.
     """
     for name, values in quantities:
-        peak = np.max(np.abs(values))
-        if not peak <= DIVERGED:  # NaN too
+        if not values @ values <= DIVERGED * DIVERGED:
+            peak = np.max(np.abs(values))
             raise DivergenceError(f"simulation diverged at step {step} (t = {step * dt:g}): "
                                   f"max |{name}| = {peak:.3g} (limit {DIVERGED:g})")
 
 
 def _check_plant(plant: Plant, force: float, dt: float) -> None:
-    quantities = [("force U", np.array([force])), ("displacement w", plant.w)]
+    if not abs(force) <= DIVERGED:
+        check_finite(plant.n, dt, [("force U", np.array([force]))])
+    check_finite(plant.n, dt, [("displacement w", plant.w)])
     if isinstance(plant, EnergyScheme):
-        quantities.append(("velocity w_t", plant.wt))
-    check_finite(plant.n, dt, quantities)
+        check_finite(plant.n, dt, [("velocity w_t", plant.wt)])
 
 
 def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,

@@ -12,7 +12,7 @@ from beamrig.cli.live import DEFAULT_RIG_CONFIG
 from beamrig.log.reader import read_log
 from beamrig.model.beam import settling_time
 from beamrig.rig.phase import Phase
-from tests.socketcan.offline_reference import offline_reference
+from tests.socketcan.offline_reference import offline_reference, replay_commands
 
 
 def _demo(tmp_path, *args: str) -> tuple[dict, object]:
@@ -41,16 +41,22 @@ def test_demo_runs_logs_and_plots(tmp_path, mode):
 
 @pytest.mark.slow
 def test_demo_settles_as_the_same_loop_offline(tmp_path):
-    """The plant's settling time is the one of the same lockstep loop simulated offline
-    (same phases, same quantisation): a plant stepping the wrong period settles never
-    (it reported ``nan`` when it stepped 1 ms per 10 ms SYNC)."""
+    """The plant's settling time is the one of the offline plant under the run's logged
+    commands (what the lockstep plant is, if it steps the SYNC's period); and close to the
+    same loop closed offline.  A plant stepping the wrong period settles never (it
+    reported ``nan`` when it stepped 1 ms per 10 ms SYNC)."""
     rate = 50.0
     summary, log = _demo(tmp_path, "--duration", "10", "--rate", str(rate), "--in-process")
     plant = summary["plant"]
     steps = read_log(log).steps.data
-    reference = offline_reference(config.load(DEFAULT_RIG_CONFIG), rate, steps["phase"] == Phase.RUNNING,
-                                  through_codec=True)
-    expected = settling_time(np.arange(reference.norm.size) / rate, reference.norm)
+    cfg = config.load(DEFAULT_RIG_CONFIG)
+    t = np.arange(steps.size) / rate
+    under_commands = replay_commands(cfg, rate, steps["u_n"])
+    closed_loop = offline_reference(cfg, rate, steps["phase"] == Phase.RUNNING, through_codec=True)
+    expected = settling_time(t, under_commands.norm)
     assert np.isfinite(expected) and expected < 10.0
-    assert plant["settling_time_s"] == pytest.approx(expected, abs=1.5 / rate)
+    # a command that reached the plant after the next SYNC (a stalled thread) shifts it slightly
+    assert plant["settling_time_s"] == pytest.approx(expected, abs=0.1)
+    # held samples (a reply after its collect window) make the live loop differ a little
+    assert plant["settling_time_s"] == pytest.approx(settling_time(t, closed_loop.norm), abs=0.5)
     assert plant["drive_state"] == "DISABLED"

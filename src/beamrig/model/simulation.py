@@ -163,24 +163,26 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     if has_velocity:
         wt[plant.n] = plant.wt
     c = cfg.control
-    _check_plant(plant, 0.0, cfg.time.dt)
-    while plant.n < steps:
-        j = plant.n
-        if controller is not None:
-            u = controller(plant)
-            plant.step(u)
-        elif plant.base == "controlled":
-            u = plant.step_collocated(c.c0, c.c1, c.force_limit)
-        else:
-            u = 0.0
-            plant.step(0.0)
-        force[j] = u
-        _check_plant(plant, u, cfg.time.dt)
-        if after_step is not None:
-            after_step(plant)
-        w[plant.n] = plant.w
-        if has_velocity:
-            wt[plant.n] = plant.wt
+    # A blow-up is reported by the checks (DivergenceError), not as overflow warnings.
+    with np.errstate(over="ignore", invalid="ignore"):
+        _check_plant(plant, 0.0, cfg.time.dt)
+        while plant.n < steps:
+            j = plant.n
+            if controller is not None:
+                u = controller(plant)
+                plant.step(u)
+            elif plant.base == "controlled":
+                u = plant.step_collocated(c.c0, c.c1, c.force_limit)
+            else:
+                u = 0.0
+                plant.step(0.0)
+            force[j] = u
+            _check_plant(plant, u, cfg.time.dt)
+            if after_step is not None:
+                after_step(plant)
+            w[plant.n] = plant.w
+            if has_velocity:
+                wt[plant.n] = plant.wt
     force[-1] = force[-2]
     if not has_velocity:
         wt = np.gradient(w, cfg.time.dt, axis=0)  # second order inside, first at the ends

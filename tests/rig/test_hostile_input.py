@@ -388,3 +388,34 @@ def test_the_controller_stops_at_its_own_travel_limit():
     summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004"), duration_s=5.0)
     assert summary["fault"] == "TRAVEL_LIMIT" and "beyond the travel limit" in summary["fault_message"]
     assert _drive_safe(plant)
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_the_demo_disables_the_drive_before_the_plant_stops(tmp_path):
+    """A terminal's Ctrl-C goes to the whole foreground process group: the plant must not
+    stop before the controller's DISABLE (the summary said ENABLED)."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    demo = subprocess.Popen([sys.executable, "-m", "beamrig", "demo", "--rate", "50", "--duration", "30",
+                             "--log", str(tmp_path / "demo.mcap"), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # a process group of its own, as in a shell
+    try:
+        for line in demo.stderr:
+            if line.startswith("demo: simulated plant running"):
+                break
+        time.sleep(2.0)
+        os.killpg(demo.pid, signal.SIGINT)
+        out, _ = demo.communicate(timeout=60)
+    finally:
+        demo.kill()
+        demo.wait()
+    assert demo.returncode == 0
+    summary = json.loads(out)
+    assert summary["fault"] is None
+    assert summary["plant"]["drive_state"] == "DISABLED"
+    assert any("STOP" in e for e in summary["events"])

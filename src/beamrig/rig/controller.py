@@ -154,6 +154,7 @@ class ControllerNode(BusNode):
         self.late_commands = 0  #: FORCE_COMMANDs queued after COMMAND_DEADLINE·T
         self._enable_requests = self._disable_requests = 0  #: DRIVE_CONTROL requests sent
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
+        self._travel_limit = self.cfg.rig.travel_limit
         # latest decoded measurements (SI) and drive state
         self._w0 = self._phi0 = self._base = 0.0
         self._wt0 = math.nan
@@ -381,14 +382,15 @@ class ControllerNode(BusNode):
         phase = self.status.phase
         if phase > _RUNNING:
             return
-        if (failure := self.bus_failure(self._sampling and self._missing >= self._sensor_timeout)):
+        if self.rx_failing and (failure := self.bus_failure(
+                self._sampling and self._missing >= self._sensor_timeout)):
             self._fail(F.FaultCode.INTERNAL, failure)  # the cause of a sensor timeout, if both
         elif self._sampling and self._missing >= self._sensor_timeout:
             self._fail(F.FaultCode.SENSOR_TIMEOUT,
                        f"no valid tip-sensor and encoder frames for {self._missing} cycles")
         elif not self.compute.finite:
             self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
-        elif abs(self.scale.length_from_si(self._base)) > self.cfg.rig.travel_limit:
+        elif abs(self.scale.length_from_si(self._base)) > self._travel_limit:
             self._fail(F.FaultCode.TRAVEL_LIMIT,
                        f"base at {self._base:+.6f} m beyond the travel limit "
                        f"{self.scale.length_to_si(self.cfg.rig.travel_limit):.6f} m")
@@ -429,14 +431,15 @@ class ControllerNode(BusNode):
             elif self._enable_requests >= F.CONTROL_RETRY_CYCLES:
                 self._fail(F.FaultCode.ENABLE_REJECTED,
                            f"drive did not confirm ENABLE after {self._enable_requests} requests "
-                           f"(state {self._drive_state})")
+                           f"(state {self._drive_state.name})")
             elif self._sampling and self._missing == 0 and self._drive_armed:
                 self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
                 self._enable_requests += 1
             if cycle > self._enable_timeout_cycles and status.phase is _ARMING:
                 self._fail(F.FaultCode.ENABLE_REJECTED,
                            f"drive not enabled within {self._enable_timeout_cycles / self.rate_hz:g} s "
-                           f"(state {self._drive_state}, samples {'yes' if self._sampling else 'none'})")
+                           f"(state {getattr(self._drive_state, 'name', 'unknown: no DRIVE_STATUS')}, "
+                           f"samples {'yes' if self._sampling else 'none'})")
         elif phase is _RUNNING:
             if self.duration_s is not None and cycle - self._run_start_cycle >= self.duration_s * self.rate_hz:
                 self.event("info", "DONE", f"duration {self.duration_s:g} s reached")

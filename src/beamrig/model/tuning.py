@@ -33,7 +33,8 @@ exact maximum of the discrete run — or until ``time.duration``.
 Search.  Gains are scaled by the beam's own units, c0_ref = (ε + m) ω1² and
 c1_ref = (ε + m) ω1 (ω1 the first clamped-base frequency: the gains that make
 the base a spring and a damper of the beam's size); a grid of 10^{±3} around
-them, then Nelder–Mead in (log c0, log c1) from the best admissible grid point.
+them, then Nelder–Mead in (log c0, log c1) from the best admissible grid point,
+with the eigenproblems on at most :data:`SEARCH_NODES` nodes.
 """
 
 from __future__ import annotations
@@ -52,6 +53,10 @@ from .modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
 SEARCH_DECADES = 3.0  #: grid ± this many decades around the reference gains
 GRID_POINTS = 9  #: per axis
 CHECK_EVERY = 25  #: steps between evaluations of the energy bound in the force run
+#: The search solves its eigenproblems on at most this many nodes (a dense 2N eigenproblem
+#: each: 4 ms at 41 nodes, 0.2 s at 161); the low modes it optimises have converged there
+#: (aluminium strip: the first 5 within 1 %).  Decay rates are reported on the config's grid.
+SEARCH_NODES = 41
 
 
 def tuned_modes(modes: np.ndarray, count: int) -> np.ndarray:
@@ -149,7 +154,8 @@ def _tune(cfg: Config, modes: int) -> TuneResult:
     """
     if modes < 1:
         raise ConfigError(f"--modes: must be >= 1, got {modes}")
-    eps, m, n = cfg.model.eps, cfg.model.base_mass, cfg.nodes
+    eps, m = cfg.model.eps, cfg.model.base_mass
+    n = min(cfg.nodes, SEARCH_NODES)
     ref0, ref1 = reference_gains(cfg)
     cache: dict[tuple[float, float], float] = {}
     feasible: dict[tuple[float, float], ForceCheck] = {}
@@ -192,7 +198,10 @@ def _tune(cfg: Config, modes: int) -> TuneResult:
                              "initial_simplex": [start, start + [0.25, 0.0], start + [0.0, 0.25]]})
     p = best.x if np.isfinite(best.fun) and -best.fun >= decay(start) else start
     c0, c1 = ref0 * 10 ** p[0], ref1 * 10 ** p[1]
-    before = slowest_decay(mode_list(closed_loop_eigenvalues(eps, m, n, cfg.control.c0,
-                                                             cfg.control.c1)), modes)
-    return TuneResult(c0=float(c0), c1=float(c1), decay_rate=decay(p), decay_rate_before=before,
+
+    def on_grid(g0: float, g1: float) -> float:  # the config's own grid
+        return slowest_decay(mode_list(closed_loop_eigenvalues(eps, m, cfg.nodes, g0, g1)), modes)
+
+    return TuneResult(c0=float(c0), c1=float(c1), decay_rate=on_grid(c0, c1),
+                      decay_rate_before=on_grid(cfg.control.c0, cfg.control.c1),
                       force=force_check(cfg, c0, c1, simulate=True), modes=modes, evaluations=len(cache))

@@ -1,5 +1,6 @@
-"""Fuzzed configs through every CLI entry that reads one: exit 0, 1 or 2, one ``error:``
-line, never a traceback, never a hang.
+"""Fuzzed configs through every CLI entry that reads one (simulate, modes, kernel, tune,
+plant, control, demo, replay --config, --set): exit 0, 1 or 2, one ``error:`` line,
+never a traceback, never a hang.
 
 Each example mutates a shipped config tree (random keys set or deleted, hostile values:
 non-finite, huge, negative, wrong types, YAML specials) and runs it.  Valid examples
@@ -175,6 +176,32 @@ def test_live_commands(tmp_path, command):
     """The live entries with a fuzzed config, no peer, a tenth of a second each."""
     fuzz_command(tmp_path, lambda path: [command, "--bus", "virtual:fuzz", "--config", path,
                                          "--duration", "0.1"], 12)
+
+
+def test_tune(tmp_path):
+    fuzz_command(tmp_path, lambda path: ["tune", path, "--json"], 4)
+
+
+def test_demo(tmp_path):
+    """The whole demo (plant thread, controller, log, figures) on a fuzzed config."""
+    log = str(tmp_path / "demo.mcap")
+    fuzz_command(tmp_path, lambda path: ["demo", "--in-process", "--config", path, "--duration",
+                                         "0.2", "--rate", "50", "--log", log, "--force"], 3)
+
+
+def test_replay_override(tmp_path):
+    """``replay LOG --config OVERRIDE`` with a fuzzed override tree."""
+    log = tmp_path / "run.mcap"
+    assert run(["simulate", "embedded:paper", "--set", "time.duration=0.3", "--log", str(log)])[0] == 0
+    path = tmp_path / "override.yaml"
+
+    @settings(FUZZ, max_examples=15)
+    @given(mutations)
+    def body(ops):
+        path.write_text(yaml.safe_dump(mutate({}, ops), allow_unicode=True))
+        check(*run(["replay", str(log), "--config", str(path), "--json"]))
+
+    body()
 
 
 def test_set_values():

@@ -36,7 +36,9 @@ sim:
   scheme: energy       # implicit: any time step (the paper scheme would need dt <= 5e-5)
   base: controlled
 rig:
-  rate_hz: 1000.0
+  rate_hz: 1000.0      # 24 samples per period of the 41 Hz second beam mode, the highest the tuned
+                       # law damps (modes 1-3 resolved by the 1 ms step, beamrig modes); classic
+                       # CAN at 1 Mbit/s tops out near 1.5 kHz
   collect_window: 0.6
   sensor_timeout_cycles: 5
   slew_limit: 1.0e-3   # model force per model time: 20 N in 15 ms

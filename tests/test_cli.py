@@ -197,3 +197,18 @@ def test_duration_must_be_finite_positive(capsys, command, duration):
         main([*command, "--duration", duration])
     out, err = capsys.readouterr()
     assert_one_error_line(info.value.code, out, err, 2, "--duration", "finite number > 0")
+
+
+def test_subcommand_that_does_not_import_is_exit_3(capsys, monkeypatch):
+    import importlib
+
+    real = importlib.import_module
+
+    def broken(name, *args):
+        if name.endswith(".cli.kernel"):
+            raise ImportError("no module named numbr")
+        return real(name, *args)
+
+    monkeypatch.setattr(importlib, "import_module", broken)
+    code, out, err = run_cli(capsys, "simulate", "embedded:paper")
+    assert code == 3 and err.startswith("error: internal error: ImportError: no module named numbr")

@@ -47,8 +47,23 @@ def _one_line(exc: BaseException | str) -> str:
     return " ".join(str(exc).split())
 
 
+def _internal_error(exc: Exception) -> int:
+    message = _one_line(exc)
+    if len(message) > MESSAGE_CHARS:
+        message = message[: MESSAGE_CHARS - 1] + "…"
+    print(f"error: internal error: {type(exc).__name__}: {message} "
+          "(run with --debug for the traceback)", file=sys.stderr)
+    return INTERNAL_ERROR
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        parser = build_parser()
+    except Exception as exc:  # a subcommand module that does not import: a bug
+        if "--debug" in argv:
+            raise
+        return _internal_error(exc)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
@@ -68,12 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # a bug: one line, a distinct status, the traceback on --debug
         if args.debug:
             raise
-        message = _one_line(exc)
-        if len(message) > MESSAGE_CHARS:
-            message = message[: MESSAGE_CHARS - 1] + "…"
-        print(f"error: internal error: {type(exc).__name__}: {message} "
-              "(run with --debug for the traceback)", file=sys.stderr)
-        return INTERNAL_ERROR
+        return _internal_error(exc)
 
 
 if __name__ == "__main__":

@@ -191,9 +191,6 @@ class ControllerNode(BusNode):
 
     # ------------------------------------------------------------------ bus I/O
 
-    def _transmit(self, msg: can.Message) -> None:
-        self.bus.send(msg, timeout=0.0005)
-
     def _sent(self, msg: can.Message) -> None:
         if self.log is not None:
             self.log.frame("tx", msg)
@@ -325,7 +322,10 @@ class ControllerNode(BusNode):
                 pass
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
-        self.eventlog.flush()
+        try:
+            self.eventlog.flush()
+        except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
+            pass
         return self.summary()
 
     def _start(self) -> None:

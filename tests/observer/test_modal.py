@@ -216,3 +216,25 @@ def test_simulate_json_names_the_observer(capsys):
                  "--set", "time.duration=1.0"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["observer_kind"] == "modal" and out["observer_modes"] == 4
+
+
+def test_doubling_solves_the_same_riccati_equation_as_scipy():
+    from beamrig.observer.modal_design import _doubling, _solve_dare, kalman_gain, sensor_sigmas
+
+    model = modal_model(1.0, 41, 0.01, modes=6)
+    design = kalman_gain(model, 0.01, 1e-2, sensor_sigmas((1e-4, 1e-3, 1e-4), (0, 0, 0)))
+    q = process_covariance(model, 0.01, 1e-2) + 1e-8 * (np.outer(design.hold, design.hold)
+                                                       + np.outer(design.ramp, design.ramp))
+    r = design.measurement
+    p_scipy = _solve_dare(design.a, design.c, q, r, model)
+    p_sda = _doubling(design.a, design.c, q, r, model.k)
+    np.testing.assert_allclose(p_sda, p_scipy, rtol=1e-7, atol=1e-9 * np.abs(p_scipy).max())
+
+
+@pytest.mark.parametrize("modes", [1, 2, 3, 4, 5])
+def test_strip_designs_for_every_admissible_k(modes):
+    """K = 3 and 5 made scipy's DARE fail its Schur reordering before the balancing."""
+    cfg = config.replaced(config.load(CONFIGS / "aluminium-strip.yaml"), {"observer.modes": modes})
+    obs = make_observer(cfg)
+    closed = (np.eye(2 * modes) - obs.design.gain @ obs.design.c) @ obs.design.a
+    assert obs.modes == modes and np.abs(np.linalg.eigvals(closed)).max() < 1.0

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ..errors import ConfigError
+from ..errors import ConfigError, NumericsError
 from ..model.fem import assemble
 
 #: Modes used by default: those with ω·T below this fraction of π (the Nyquist
@@ -204,7 +204,70 @@ def kalman_gain(model: ModalModel, dt: float, process_noise: float,
     q = (process_covariance(model, dt, process_noise)
          + sw**2 * (np.outer(hold, hold) + np.outer(ramp, ramp)))
     r = np.diag(sigmas[:2] ** 2) + sw**2 * np.outer(d, d)
-    p = scipy.linalg.solve_discrete_are(a.T, c.T, q, r)
-    p = 0.5 * (p + p.T)
+    p = _solve_dare(a, c, q, r, model)
     gain = np.linalg.solve(c @ p @ c.T + r, c @ p).T
+    radius = float(np.max(np.abs(np.linalg.eigvals((np.eye(a.shape[0]) - gain @ c) @ a))))
+    if not (np.all(np.isfinite(gain)) and radius < 1.0):
+        raise NumericsError(
+            f"observer.process_noise: the modal observer's Kalman design (K = {model.k}) is "
+            f"not stable (spectral radius {radius:.6g}); change observer.process_noise, "
+            "observer.noise.* or observer.modes")
     return KalmanDesign(a=a, hold=hold, ramp=ramp, c=c, d=d, gain=gain, prior=p, measurement=r)
+
+
+def _solve_dare(a: np.ndarray, c: np.ndarray, q: np.ndarray, r: np.ndarray,
+                model: ModalModel) -> np.ndarray:
+    """P = A P Aᵀ − A P Cᵀ (C P Cᵀ + R)⁻¹ C P Aᵀ + Q, the filter's stabilising solution.
+
+    Solved in balanced coordinates, (q, q̇/ω) — where the undamped modes' A is a rotation —
+    and with Q, R divided by max |R| (P scales alike, the gain not at all): unbalanced,
+    ``scipy.linalg.solve_discrete_are`` failed its Schur reordering for some (ε, Δt, K,
+    σ_p).  If it still fails, or its residual is poor, the structured doubling algorithm
+    (:func:`_doubling`) solves the same equation.
+    """
+    k = model.k
+    t = np.r_[np.ones(k), 1.0 / model.omega]  # x' = T x, T = diag(t)
+    a_b = a * t[:, None] / t[None, :]
+    c_b = c / t[None, :]
+    scale = float(np.max(np.abs(r)))
+    q_b = q * np.outer(t, t) / scale
+    r_b = r / scale
+    try:
+        p_b = scipy.linalg.solve_discrete_are(a_b.T, c_b.T, q_b, r_b)
+    except (ValueError, np.linalg.LinAlgError):
+        p_b = None
+    if p_b is None or _riccati_residual(a_b, c_b, q_b, r_b, p_b) > 1e-8:
+        p_b = _doubling(a_b, c_b, q_b, r_b, model.k)
+    p_b = 0.5 * (p_b + p_b.T)
+    return scale * p_b / np.outer(t, t)
+
+
+def _riccati_residual(a, c, q, r, p) -> float:
+    s = c @ p @ c.T + r
+    rhs = a @ p @ a.T - a @ p @ c.T @ np.linalg.solve(s, c @ p @ a.T) + q
+    return float(np.max(np.abs(rhs - p)) / max(np.max(np.abs(p)), np.max(np.abs(q)), 1e-300))
+
+
+def _doubling(a, c, q, r, k: int, iterations: int = 200) -> np.ndarray:
+    """Structured doubling (Chu, Fan, Lin 2005) for the filter DARE; converges quadratically.
+
+    With F = Aᵀ, G = Cᵀ R⁻¹ C, H = Q: F ← F (I + G H)⁻¹ F, G ← G + F (I + G H)⁻¹ G Fᵀ,
+    H ← H + Fᵀ H (I + G H)⁻¹ F; H tends to P.
+    """
+    f = a.T.copy()
+    g = c.T @ np.linalg.solve(r, c)
+    h = q.copy()
+    eye = np.eye(a.shape[0])
+    for _ in range(iterations):
+        w = eye + g @ h
+        wf = np.linalg.solve(w, f)
+        f_new = f @ wf
+        g_new = g + f @ np.linalg.solve(w, g) @ f.T
+        h_new = h + f.T @ h @ wf
+        done = np.max(np.abs(h_new - h)) <= 1e-14 * max(np.max(np.abs(h_new)), 1e-300)
+        f, g, h = f_new, 0.5 * (g_new + g_new.T), 0.5 * (h_new + h_new.T)
+        if done:
+            return h
+    raise NumericsError(
+        f"observer.process_noise: the modal observer's Kalman design (DARE, K = {k}) did not "
+        "converge; change observer.process_noise, observer.noise.* or observer.modes")

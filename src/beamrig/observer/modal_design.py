@@ -42,7 +42,8 @@ means the same at any ε (the M_II-normalised q is √ε times that coordinate) 
 discretised by Van Loan's method; sensor variances σ² + q²/12 (noise and quantisation) plus
 :data:`NOISE_FLOOR`² so that a noise-free configuration still gives a regular
 DARE; the encoder's noise enters through Γ0, Γ1 and D (its correlation between
-the process and measurement noise is neglected).
+the process and measurement noise is neglected).  Derivation, defaults and measured
+behaviour: ``docs/modal-observer.md``.
 """
 
 from __future__ import annotations

@@ -276,3 +276,12 @@ def test_physical_block_with_unusable_scale(raw):
 def test_set_needs_a_dotted_key(paper_config_path, item):
     with pytest.raises(ConfigError, match="expected key.path=value"):
         config.load(paper_config_path, [item])
+
+
+def test_rig_config_at_a_high_rate_names_the_rate(paper_config_path):
+    from beamrig.rig.loop_config import rig_config
+
+    fine = config.load(paper_config_path, ["grid.dx=0.00078125", "time.dt=0.0001",
+                                           "time.duration=1"])
+    with pytest.raises(ConfigError, match=r"^rig\.rate_hz: 100000 Hz .*values per history"):
+        rig_config(fine, 100_000.0)

@@ -23,4 +23,7 @@ def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
         if str(exc).startswith("time.dt"):  # the loop period is the rig's time step
             raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
                               f"{exc}; raise the rate or coarsen grid.dx") from None
+        if str(exc).startswith("time.duration"):  # so many periods the history bound is hit
+            raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
+                              f"{exc}") from None
         raise

@@ -78,9 +78,13 @@ def run(args: argparse.Namespace) -> int:
     request = StopRequest()
     with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
         cfg = config.load(args.config, args.set)
+        log_file = log_path(args.log)
+        if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
+            from ..log.output import refuse_existing
+            refuse_existing(log_file, args.force)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
-                                 log_file=log_path(args.log), announce=announce,
+                                 log_file=log_file, announce=announce,
                                  bus_options=bus_options(args), overwrite=args.force, stop=request)
     if args.json:
         print_json(summary)

@@ -83,6 +83,8 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
         sink = McapSink(SinkSetup(
             path=str(tmp), config_json=json.dumps(config_dict(cfg)), start_time_ns=start_ns,
             metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
+                      **({"observer_kind": result.extra["observer_kind"]}
+                         if "observer_kind" in result.extra else {}),
                       **dict(metadata or {})},
             compression=compression, overwrite=True))
         try:

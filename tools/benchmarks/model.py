@@ -11,6 +11,7 @@ from _timing import median_us
 
 from beamrig import config
 from beamrig.model.simulation import make_plant, simulate
+from beamrig.offline import simulate_configured
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # tests.reference
 from tests.reference import plant_reference  # noqa: E402
@@ -65,4 +66,7 @@ def run() -> dict[str, float]:
     strip = config.load("embedded:aluminium-strip", ["observer.enabled=false"])
     second = config.replaced(strip, {"time.duration": strip.time.dt * 1000})  # 1 s at 1 kHz
     out["slender_sim_ms_per_s"] = _median_ms(lambda: simulate(second))
+    # informational: the same second on the shipped config's observer (design at start-up included)
+    observed = config.replaced(second, {"observer.enabled": True})
+    out["slender_sim_observed_ms_per_s"] = _median_ms(lambda: simulate_configured(observed), repeats=3)
     return out

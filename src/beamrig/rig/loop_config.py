@@ -2,7 +2,8 @@
 
 The observer and the simulated plant step once per cycle, so in a live run
 Δt = 1/rate in model units (:class:`beamrig.units.Scaling`), validated like any
-config (the CFL bound then limits how slow the loop may run).
+config (for a ``sim.scheme: paper`` config the CFL bound then limits how slow the loop
+may run; the energy scheme takes any period).
 """
 
 from __future__ import annotations

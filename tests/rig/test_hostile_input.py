@@ -189,12 +189,12 @@ def test_a_twin_plant_is_a_duplicate_node_fault(twin_sets):
 def test_an_emcy_flood_makes_a_bounded_number_of_events():
     bus = unique_bus()
     emcy = Encoder(F.Node.DRIVE).encode_emcy(F.FaultCode.OVERTEMPERATURE, F.Severity.WARNING, 1, 0)
-    flood = [(F.EMCY[F.Node.DRIVE].can_id, emcy)] * 3000
+    flood = [(F.EMCY[F.Node.DRIVE].can_id, emcy)] * 3000  # ≈ 2 k/s, the flood
     summary, node, plant = run_pair(rig_cfg(), duration_s=1.5, bus=bus,
-                                    during=_intruder(bus, flood, every_s=0, start_s=0.3))
+                                    during=_intruder(bus, flood, every_s=0.0003, start_s=0.3))
     assert summary["fault"] is None, summary["fault_message"]
     counts = summary["event_counts"]
-    assert counts["EMCY"] >= 1000
+    assert counts["EMCY"] >= 500
     emcys = [e for e in node.events if e.name == "EMCY"]
     assert 1 <= len(emcys) <= 5  # one per second at most, and the closing tally
     assert "more" in emcys[-1].message

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
         return 0
-    unit = "Hz" if cfg.model.physical is not None else "1/(2 pi model time)"
+    unit = "Hz" if cfg.model.physical is not None else "per model time"
     for label, key, c0, c1 in (("before", "before", cfg.control.c0, cfg.control.c1),
                                ("after", "after", result.c0, result.c1)):
         gains = Scaling.gains_summary(cfg, c0, c1)

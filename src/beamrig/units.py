@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .config import Config
+from .config import Config, PhysicalConfig, PhysicalGains
 
 
 @dataclass(frozen=True)
@@ -23,8 +23,10 @@ class Scaling:
     @classmethod
     def from_config(cls, cfg: Config) -> "Scaling":
         p = cfg.model.physical
-        if p is None:
-            return cls()
+        return cls() if p is None else cls.from_physical(p)
+
+    @classmethod
+    def from_physical(cls, p: PhysicalConfig) -> "Scaling":
         return cls(length_m=p.length, time_s=p.length**2 * math.sqrt(p.rho_A / p.EI),
                    force_n=p.kappa_G_A)
 
@@ -56,3 +58,34 @@ class Scaling:
     def frequency_to_hz(self, omega: float) -> float:
         """Angular frequency in model units → Hz."""
         return omega / (2.0 * math.pi * self.time_s)
+
+    # The law's gains: U = −c0 W − c1 W_t in model units is U_SI = −k W_SI − b W_t,SI with
+    # k = c0 F/L and b = c1 F T/L (F, L, T the force, length and time units).
+    def stiffness_to_si(self, c0: float) -> float:
+        return c0 * self.force_n / self.length_m
+
+    def damping_to_si(self, c1: float) -> float:
+        return c1 * self.force_n * self.time_s / self.length_m
+
+    def gains_from_si(self, gains: PhysicalGains) -> tuple[float, float, float]:
+        """(c0, c1, force_limit) in model units from ``control.physical``."""
+        return (gains.stiffness_N_per_m * self.length_m / self.force_n,
+                gains.damping_Ns_per_m * self.length_m / (self.force_n * self.time_s),
+                self.force_from_si(gains.force_limit_N))
+
+    @classmethod
+    def gains_summary(cls, cfg: Config, c0: float | None = None,
+                      c1: float | None = None) -> dict[str, float]:
+        """The law's gains in both forms (the config's, or ``c0``/``c1``), for summaries.
+
+        Keys ``c0``, ``c1``, ``force_limit`` (model units) and ``stiffness_N_per_m``,
+        ``damping_Ns_per_m``, ``force_limit_N`` (SI; equal to the model numbers
+        without ``model.physical``, whose scale is the identity).
+        """
+        scale = cls.from_config(cfg)
+        c0 = cfg.control.c0 if c0 is None else c0
+        c1 = cfg.control.c1 if c1 is None else c1
+        return {"c0": c0, "c1": c1, "force_limit": cfg.control.force_limit,
+                "stiffness_N_per_m": scale.stiffness_to_si(c0),
+                "damping_Ns_per_m": scale.damping_to_si(c1),
+                "force_limit_N": scale.force_to_si(cfg.control.force_limit)}

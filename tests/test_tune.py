@@ -147,3 +147,16 @@ def test_plant_node_runs_the_strip_and_warns(capsys):
     out, err = capsys.readouterr()
     assert code == 0 and json.loads(out)["drive_fault"] == "NONE"
     assert err.startswith("warning: time.dt = 0.01167 (1 ms) resolves modes 1-3")
+
+
+@pytest.mark.slow
+def test_tune_respects_an_active_force_limit(strip_tuned):
+    """With a 0.3 N drive the free optimum (1.2 N) is out of reach: tune stops on the limit."""
+    cfg, free = strip_tuned
+    limited_cfg = config.replaced(cfg, {"control.physical.force_limit_N": 0.3,
+                                        "time.duration": 11.666})  # |U| peaks in the first second
+    limited = tune(limited_cfg, 2)
+    assert limited.force.simulated
+    assert limited.force.max_abs_force <= limited_cfg.control.force_limit * (1 + 1e-12)
+    assert limited.force.max_abs_force > 0.9 * limited_cfg.control.force_limit  # on the limit
+    assert limited.decay_rate_before < limited.decay_rate < free.decay_rate

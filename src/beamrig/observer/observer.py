@@ -98,7 +98,9 @@ class Observer:
             raise ConfigError(f"observer.c0_tilde: must be > 0, got {c0_tilde}")
         bound = dx * math.sqrt(eps)
         if not 0 < dt <= bound * (1 + 1e-12):
-            raise ConfigError(f"time.dt: {dt} must be in (0, dx*sqrt(eps) = {bound:.6g}]")
+            raise ConfigError(f"time.dt: {dt} must be in (0, dx*sqrt(eps) = {bound:.6g}] for the "
+                              "backstepping observer's explicit step (in a live run one loop "
+                              "period: raise rig.rate_hz); observer.kind: modal or auto takes any step")
         self.kernel = kernel
         self.variant = variant
         self.eps, self.dt, self.dx, self.c0_tilde = float(eps), float(dt), float(dx), float(c0_tilde)

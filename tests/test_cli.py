@@ -212,3 +212,11 @@ def test_subcommand_that_does_not_import_is_exit_3(capsys, monkeypatch):
     monkeypatch.setattr(importlib, "import_module", broken)
     code, out, err = run_cli(capsys, "simulate", "embedded:paper")
     assert code == 3 and err.startswith("error: internal error: ImportError: no module named numbr")
+
+
+@pytest.mark.parametrize("spec", ["seed=" + "9" * 5000, "drop=" + "1" * 500, "x" * 500,
+                                  "delay_s=" + "x" * 500])
+def test_long_faults_values_are_cut(capsys, spec):
+    code, out, err = run_cli(capsys, "plant", "--bus", "virtual:cli-long", "--faults", spec)
+    assert_one_error_line(code, out, err, 2, "--faults")
+    assert len(err) < 300

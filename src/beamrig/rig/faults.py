@@ -37,6 +37,7 @@ class FaultPlan:
     @classmethod
     def parse(cls, text: str) -> "FaultPlan":
         """``drop=0.01,corrupt=0.001,silent_after_s=3`` → FaultPlan (CLI ``--faults``)."""
+        from ..config import cut, quote  # error messages quote at most 80 characters
         from ..errors import ConfigError
 
         kwargs: dict = {}
@@ -44,16 +45,16 @@ class FaultPlan:
         for item in filter(None, (part.strip() for part in text.split(","))):
             key, sep, value = item.partition("=")
             if not sep or key not in fields or key == "only_ids":
-                raise ConfigError(f"--faults {item!r}: expected one of "
+                raise ConfigError(f"--faults {quote(item)}: expected one of "
                                   f"{', '.join(k for k in fields if k != 'only_ids')} as key=value")
             try:
                 kwargs[key] = int(value) if key == "seed" else float(value)
             except ValueError as exc:
-                raise ConfigError(f"--faults {key}: not a number: {value!r}") from exc
+                raise ConfigError(f"--faults {key}: not a number: {quote(value)}") from exc
             if not 0 <= kwargs[key] < float("inf"):  # NaN, inf and a negative seed too
-                raise ConfigError(f"--faults {key}: must be a finite number >= 0, got {value}")
+                raise ConfigError(f"--faults {key}: must be a finite number >= 0, got {cut(value)}")
             if key in ("drop", "corrupt", "duplicate", "delay") and not 0 <= kwargs[key] <= 1:
-                raise ConfigError(f"--faults {key}: a probability in [0, 1], got {value}")
+                raise ConfigError(f"--faults {key}: a probability in [0, 1], got {cut(value)}")
         return cls(**kwargs)
 
 

@@ -1,9 +1,13 @@
 """Run configuration: YAML → typed, frozen dataclasses, validated once at start-up.
 
 Every key is checked when the file is loaded: unknown keys, missing keys, wrong
-types, non-positive parameters and an unstable time step are errors that name the
-key (``grid.dx``, ``time.dt`` …) and, where there is one, the bound.  Nothing
-downstream re-validates.
+types, non-finite numbers, non-positive parameters, an unstable time step and a
+grid or history beyond :data:`MAX_NODES` / :data:`MAX_HISTORY` are errors that name
+the key (``grid.dx``, ``time.dt`` …) and, where there is one, the bound.  Nothing
+downstream re-validates.  The YAML is read without anchors and aliases, and error
+messages quote at most :data:`QUOTE_CHARS` characters of a value, so hostile input
+costs neither memory nor screenfuls.  :func:`replaced` is the one way to derive a
+config from another (``{"rig.rate_hz": 500.0}``).
 
 All numbers are in the paper's nondimensional model units; ``model.physical``
 (optional) ties them to SI, see :mod:`beamrig.units`.

@@ -65,3 +65,13 @@ def test_both_forms_is_one_error_line(capsys):
     code = main(["simulate", "embedded:bench", "--set", "control.c1=1"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and err.startswith("error: ")
+
+
+def test_derived_gains_belong_to_their_model():
+    """Rebuilding a config on another beam converts the same SI gains again, leaving the first alone."""
+    import dataclasses
+
+    cfg = config.load("embedded:aluminium-strip")
+    longer = dataclasses.replace(cfg, model=config.replaced(cfg, {"model.physical.length": 0.6}).model)
+    assert longer.control.c0 != cfg.control.c0
+    assert cfg.control.c0 == pytest.approx(970.2 * 0.5 / 1.3e6, rel=1e-12)

@@ -211,8 +211,10 @@ class Config:
         from .units import Scaling  # units imports this module
 
         c0, c1, limit = Scaling.from_physical(self.model.physical).gains_from_si(gains)
+        control = copy.copy(self.control)  # own copy: the derived gains belong to this model
         for key, value in (("c0", c0), ("c1", c1), ("force_limit", limit)):
-            object.__setattr__(self.control, key, value)
+            object.__setattr__(control, key, value)
+        object.__setattr__(self, "control", control)
 
     @property
     def nodes(self) -> int:

@@ -238,3 +238,15 @@ def test_strip_designs_for_every_admissible_k(modes):
     obs = make_observer(cfg)
     closed = (np.eye(2 * modes) - obs.design.gain @ obs.design.c) @ obs.design.a
     assert obs.modes == modes and np.abs(np.linalg.eigvals(closed)).max() < 1.0
+
+
+def test_priming_starts_at_rest_like_the_backstepping_observer():
+    x = np.linspace(0.0, 1.0, 41)
+    obs = ModalObserver(eps=1.0, nodes=41, dt=0.01, modes=5, process_noise=1e-5,
+                        initial_shape=initial_shape(x, 0.1) + 0.02)
+    obs.step(0.01, 0.0, 0.03)  # the carriage is not where the initial shape put it
+    assert obs.primed and obs.base_position == 0.03 and obs.base_velocity == 0.0
+    np.testing.assert_array_equal(obs.previous_shape, obs.shape)
+    obs.reset(np.zeros(41))
+    obs.step(0.0, 0.0, 0.0)
+    assert obs.energy == 0.0 and not obs.shape.any()  # at rest and flat: no stored energy

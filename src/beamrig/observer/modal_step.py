@@ -40,7 +40,7 @@ def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
     """Advance x by one sample; write ŵ into grid[CUR] (old row into grid[PREV]).
 
     The first call after a reset starts x at rest at the initial shape (for this
-    W) and does not advance; ``wt0`` NaN means "estimate by backward difference"
+    W; both rows, so ŵ_t = 0 as with the backstepping observer) and does not advance; ``wt0`` NaN means "estimate by backward difference"
     (it is reported, not used: the filter has no tip-velocity channel).
     """
     n = dyn.shape[0]
@@ -50,7 +50,8 @@ def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
     nxt = vec[SCALARS + n:SCALARS + 2 * n]
     cur = grid[CUR]
     prev = grid[PREV]
-    if vec[PRIMED] == 0.0:
+    priming = vec[PRIMED] == 0.0
+    if priming:
         init = vec[SCALARS + 2 * n:SCALARS + 2 * n + k]
         init_w = vec[SCALARS + 2 * n + k:SCALARS + 2 * n + 2 * k]
         for j in range(k):
@@ -73,9 +74,9 @@ def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
         acc = shape_map[i, k] * base
         for j in range(k):
             acc += shape_map[i, j] * x[j]
-        prev[i] = cur[i]
+        prev[i] = acc if priming else cur[i]  # primed: both rows, at rest (ŵ_t = 0)
         cur[i] = acc
-    prev[nodes - 1] = cur[nodes - 1]
+    prev[nodes - 1] = base if priming else cur[nodes - 1]
     cur[nodes - 1] = base
     vec[W_PREV] = base
     vec[MEAS_W0] = w0

@@ -43,7 +43,8 @@ class ModalObserver:
         K; default all modes below :data:`.modal_design.NYQUIST_FRACTION` of the
         Nyquist frequency.
     process_noise : float
-        σ_p ≥ 0 of the white modal accelerations the filter allows for.
+        σ_p ≥ 0 of the white accelerations, on the modes normalised to unit ∫w², that
+        the filter allows for (:func:`.modal_design.process_covariance`).
     noise, quantisation : (float, float, float)
         Sensor noise σ and quantisation steps of w(0), φ(0), W.
     initial_shape : array_like, optional
@@ -59,6 +60,10 @@ class ModalObserver:
             raise ConfigError(f"observer.process_noise: must be >= 0, got {process_noise}")
         if not dt > 0:
             raise ConfigError(f"time.dt: must be > 0, got {dt}")
+        if not (eps > 0 and math.isfinite(eps)):
+            raise ConfigError(f"model.eps: must be a finite number > 0, got {eps}")
+        if not nodes >= 5:
+            raise ConfigError(f"grid.dx: the modal observer needs at least 5 nodes, got {nodes}")
         self.eps, self.dt, self.nodes = float(eps), float(dt), int(nodes)
         self.dx = 1.0 / (self.nodes - 1)
         self.model: ModalModel = modal_model(self.eps, self.nodes, self.dt, modes)

@@ -409,8 +409,9 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
 
 # ---------------------------------------------------------------- YAML
 
-#: Largest config file read (a real one is a few kB).
-MAX_CONFIG_BYTES = 1 << 20
+#: Largest config text read: a real one is a few kB, and the pure-Python parser (the
+#: one that can refuse aliases) takes ≈ 1 s for 64 kB of YAML, ≈ 15 s for 1 MB.
+MAX_CONFIG_BYTES = 1 << 16
 
 
 class _TreeLoader(yaml.SafeLoader):

@@ -27,7 +27,9 @@ class Scaling:
 
     @classmethod
     def from_physical(cls, p: PhysicalConfig) -> "Scaling":
-        return cls(length_m=p.length, time_s=p.length**2 * math.sqrt(p.rho_A / p.EI),
+        # L·L, not L**2: a float power raises OverflowError where a product gives inf,
+        # which the config's validation reports as an unusable unit naming the key
+        return cls(length_m=p.length, time_s=p.length * p.length * math.sqrt(p.rho_A / p.EI),
                    force_n=p.kappa_G_A)
 
     # Displacements (w, W) are lengths; angles (φ) are already dimensionless.

@@ -194,7 +194,7 @@ def test_strip_error_reaches_its_noise_floor():
 
 
 @pytest.mark.parametrize("sets, message", [
-    (["observer.kind=backstepping"], "error: observer kernel gain 1.342e+285"),
+    (["observer.kind=backstepping"], "error: observer kernel gain "),
     (["observer.modes=9"], "error: observer.modes: mode 9 (omega = 752.1) is above the loop's Nyquist"),
     (["time.dt=50", "time.duration=100"], "error: observer.modes: no clamped-base mode below 0.5 x"),
 ])
@@ -207,6 +207,8 @@ def test_cli_bad_observer_input_is_one_line_exit_2(capsys, sets, message):
     assert main(argv) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
     assert len(err) == 1 and err[0].startswith(message)
+    if "kernel gain" in message:
+        assert "exceeds observer.max_gain = 1000" in err[0]
 
 
 def test_simulate_json_names_the_observer(capsys):

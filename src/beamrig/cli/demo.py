@@ -103,6 +103,8 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from ..log.output import refuse_existing
     from ..log.reader import read_log
     from ..plots import plot_run
+    from ..report import write_report
+    from .report import report_path
     from ..units import Scaling
 
     cfg = config.load(args.config, args.set)
@@ -159,6 +161,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     contents = read_log(log_file)
     summary["figures"] = str(figures)
     summary["figure_files"] = [str(p) for p in plot_run(contents, figures)]
+    summary["report"] = str(write_report(contents, report_path(log_file), overwrite=args.force))
     summary["plant"] = plant_summary
     if args.json:
         print_json(summary)
@@ -170,4 +173,5 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
                   f"energy at end {plant_summary.get('energy_final', float('nan')):.3g}, drive "
                   f"{plant_summary['drive_state']}")
         print(f"figures: {figures}/")
+        print(f"report: {summary['report']}")
     return 0 if summary["fault"] is None else 1

@@ -20,11 +20,14 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    parser.add_argument("--excite", metavar="SPEC", default=None,
+                        help="identification run, the law off: 'hold' (tap test: the base held) or "
+                             "'chirp:F0:F1:T:AMP' (Hz, Hz, s, N: a base-force chirp, then the hold)")
     parser.set_defaults(func=run)
 
 
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
-                   overwrite: bool = False, stop: StopRequest | None = None):
+                   overwrite: bool = False, stop: StopRequest | None = None, excite=None):
     """Open the bus and the log, run the loop with signal handling; return the summary.
 
     ``stop``: the command's :class:`~beamrig.cli.live.StopRequest`, installed before
@@ -38,14 +41,16 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     from ..rig.controller import ControllerNode, open_controller_log
 
     with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER), **(bus_options or {})) as bus:
-        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration)
+        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite)
         log = None
         if log_file is not None:
-            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite)
+            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
+                                                 excitation=node.excitation)
         try:
             warn_under_resolved(node.cfg, announce=announce)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
-                     f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else ""))
+                     f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
+                     + (f", excitation {excite} (law off)" if excite is not None else ""))
             request = stop if stop is not None else StopRequest()
             with stop_on_signals(request):
                 request.attach(node.stop)
@@ -59,6 +64,8 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     summary = box["result"]
     summary["events"] = [e.line() for e in node.events]
     summary.update(Scaling.gains_summary(node.cfg))
+    if excite is not None:
+        summary["excitation"] = str(excite)
     if log is not None:
         summary["log"] = str(log_file)
         summary["log_dropped"] = log.dropped
@@ -78,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
     request = StopRequest()
     with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
         cfg = config.load(args.config, args.set)
+        from ..rig.excitation import ExcitationSpec
+        excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
             from ..log.output import refuse_existing
@@ -85,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce,
-                                 bus_options=bus_options(args), overwrite=args.force, stop=request)
+                                 bus_options=bus_options(args), overwrite=args.force, stop=request,
+                                 excite=excite)
     if args.json:
         print_json(summary)
     else:

@@ -47,6 +47,7 @@ from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .events import Event
+from .excitation import Excitation
 from .loop_config import rig_config
 from .node import BusNode
 from .phase import Phase
@@ -114,7 +115,8 @@ class ControllerNode(BusNode):
     """
 
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
-                 duration_s: float | None = None, log=None, kernel_cache_dir=None) -> None:
+                 duration_s: float | None = None, log=None, kernel_cache_dir=None,
+                 excitation=None) -> None:
         self.cfg = rig_config(cfg, rate_hz)
         self.log = log
         self.duration_s = duration_s
@@ -171,6 +173,8 @@ class ControllerNode(BusNode):
         self._repeats = 0
         self._conflict = False
         self._duplicate_cycles = 0
+        #: ``--excite`` (an ExcitationSpec): rig/excitation.py's command replaces the law's
+        self.excitation = None if excitation is None else Excitation(self.cfg, excitation)
 
     # ------------------------------------------------------------------ events
 
@@ -350,7 +354,11 @@ class ControllerNode(BusNode):
         t_compute = time.monotonic_ns()
         compute = self.compute
         was_running = self.status.phase is _RUNNING
-        compute(self._w0, self._phi0, self._base, self._wt0, was_running)
+        excite = self.excitation
+        compute(self._w0, self._phi0, self._base, self._wt0, was_running and excite is None)
+        if excite is not None and was_running:  # an identification run: the law is off
+            compute.u_n = excite(cycle - self._run_start_cycle - 1, self._base)
+            compute.u = self.scale.force_from_si(compute.u_n)
         self._supervise(got)
         phase = self.status.phase
         if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
@@ -534,7 +542,7 @@ class ControllerNode(BusNode):
         return out
 
 
-def open_controller_log(path, rig_cfg: Config, bus_spec: str, **options):
+def open_controller_log(path, rig_cfg: Config, bus_spec: str, *, excitation=None, **options):
     """The MCAP log of a live run: the rig config (the rate and Δt the loop ran at),
     the observer grid for ``/observer/shape`` and the run's metadata; ``options`` go to
     :class:`~beamrig.log.writer.LogWriter` (e.g. ``overwrite``)."""
@@ -546,4 +554,6 @@ def open_controller_log(path, rig_cfg: Config, bus_spec: str, **options):
     key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
     return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
                      metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key,
-                               "observer_kind": observer_kind(rig_cfg)}, **options)
+                               "observer_kind": observer_kind(rig_cfg),
+                               **(excitation.metadata() if excitation is not None else {})},
+                     **options)

@@ -1,0 +1,103 @@
+"""CiA 301 / 402 objects beamrig uses, their units, and the identifiers on a mixed bus.
+
+Units (a linear stage in cyclic synchronous torque mode: "torque" objects are forces):
+
+* 0x6076 motor rated torque: mN (a linear motor's rated force);
+* 0x6071 target torque, 0x6072 max torque, 0x6077 torque actual: per mille of 0x6076,
+  so a command is quantised to 0.1 % of the rated force (:func:`permille`);
+* 0x6064 position actual: counts (``rig.cia402.counts_per_m``);
+* 0x606C velocity actual, 0x6080 max motor speed: velocity units
+  (``rig.cia402.velocity_units_per_mps``).
+
+Identifier plan (PROTOCOL.md §11): CANopen SYNC 0x080 and the node's 0x080+n EMCY,
+0x180+n / 0x280+n TPDO1/2, 0x200+n RPDO1, 0x580+n / 0x600+n SDO, 0x700+n heartbeat,
+beside beamrig's 0x001–0x140 and 0x701–0x703.  Node IDs 1–3 would put the drive's EMCY
+and heartbeat on beamrig's (0x081–0x083, 0x701–0x703): :func:`check_node_id` refuses them.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..protocol import frames as F
+
+DEVICE_TYPE = 0x1000
+ERROR_REGISTER = 0x1001
+COB_ID_SYNC = 0x1005
+CYCLE_PERIOD = 0x1006  #: communication cycle period, µs
+CONSUMER_HEARTBEAT = 0x1016  #: sub 1: (node << 16) | time in ms
+PRODUCER_HEARTBEAT = 0x1017  #: ms
+ABORT_CONNECTION = 0x6007
+ERROR_CODE = 0x603F
+CONTROLWORD = 0x6040
+STATUSWORD = 0x6041
+QUICK_STOP_OPTION = 0x605A
+MODES_OF_OPERATION = 0x6060
+MODES_DISPLAY = 0x6061
+POSITION_ACTUAL = 0x6064
+VELOCITY_ACTUAL = 0x606C
+TARGET_TORQUE = 0x6071
+MAX_TORQUE = 0x6072
+RATED_TORQUE = 0x6076
+TORQUE_ACTUAL = 0x6077
+MAX_MOTOR_SPEED = 0x6080
+INTERPOLATION_PERIOD = 0x60C2  #: sub 1 value, sub 2 index (10^index s)
+SUPPORTED_MODES = 0x6502
+
+PROFILE_402 = 402  #: 0x1000 low 16 bits of a drive
+MODE_CST = 10  #: 0x6060 cyclic synchronous torque
+CST_SUPPORTED_BIT = 1 << 9  #: 0x6502 bit 9
+#: 0x6007 option codes (CiA 402): what the drive does on a lost heartbeat
+ABORT_CODES = {"fault": 1, "disable_voltage": 2, "quick_stop": 3}
+
+SYNC_ID = 0x080
+NMT_ID = 0x000
+EMCY_BASE, TPDO1_BASE, TPDO2_BASE, RPDO1_BASE = 0x080, 0x180, 0x280, 0x200
+SDO_TX_BASE, SDO_RX_BASE, HEARTBEAT_BASE = 0x580, 0x600, 0x700
+#: The controller's heartbeat is beamrig's own (0x701): its first byte is the CANopen
+#: NMT state, so a drive's heartbeat consumer for node 1 watches it.
+CONTROLLER_NODE = int(F.Node.CONTROLLER)
+#: Heartbeat producer period of both sides (the beamrig HEARTBEAT period).
+HEARTBEAT_PERIOD_MS = round(F.HEARTBEAT_PERIOD_S * 1000)
+
+#: EMCY error codes the simulated drive raises (CiA 301/402 generic codes).
+EMCY_HEARTBEAT = 0x8130  #: life guard / heartbeat error
+EMCY_TRAVEL = 0x7300  #: sensor (here: the stage's soft travel limit)
+EMCY_INTERNAL = 0x6100  #: internal software
+EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
+EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbeat error",
+                     EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
+                     EMCY_SYNC: "SYNC period", 0x2310: "over-current", 0x3210: "DC link over-voltage",
+                     0x4310: "drive over-temperature", 0x5441: "safe torque off", 0xFF00: "device specific"}
+
+
+def drive_ids(node_id: int) -> dict[str, int]:
+    """The identifiers of drive ``node_id`` (and the CANopen broadcast ones)."""
+    return {"NMT": NMT_ID, "SYNC": SYNC_ID, "EMCY": EMCY_BASE + node_id,
+            "TPDO1": TPDO1_BASE + node_id, "TPDO2": TPDO2_BASE + node_id,
+            "RPDO1": RPDO1_BASE + node_id, "SDO_TX": SDO_TX_BASE + node_id,
+            "SDO_RX": SDO_RX_BASE + node_id, "HEARTBEAT": HEARTBEAT_BASE + node_id}
+
+
+def check_node_id(node_id: int, key: str = "node_id") -> None:
+    """Refuse a node ID outside 1–127 or one whose identifiers collide with beamrig's."""
+    if not 1 <= node_id <= 127:
+        raise ConfigError(f"{key}: a CANopen node ID is 1..127, got {node_id}")
+    beamrig = {frame.can_id: frame.name for frame in F.FRAMES}
+    for name, can_id in drive_ids(node_id).items():
+        if name not in ("NMT", "SYNC") and can_id in beamrig:
+            raise ConfigError(f"{key}: {node_id} puts the drive's {name} on 0x{can_id:03X}, "
+                              f"beamrig's {beamrig[can_id]} (use 4..127)")
+
+
+def shipped_eds() -> Path:
+    """The simulated drive's EDS (package data; the same file as firmware-protocol/cia402/)."""
+    return Path(str(resources.files("beamrig").joinpath("cia402", "beamrig-sim-drive.eds")))
+
+
+def permille(force_n: float, rated_n: float) -> int:
+    """0x6071 for ``force_n``: per mille of the rated force, rounded, in int16."""
+    value = round(1000.0 * force_n / rated_n)
+    return -32768 if value < -32768 else 32767 if value > 32767 else value

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from mcap.writer import Writer
 
 from beamrig import config
 from beamrig.cli.main import main
@@ -62,9 +63,9 @@ def small_path(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def small_log(small_path) -> bytes:
+def bare_path(small_path) -> Path:
     """The small log with every record bare: no chunk CRC stops a flipped byte."""
-    return rewritten(small_path, small_path.with_name("bare.mcap"), chunked=False).read_bytes()
+    return rewritten(small_path, small_path.with_name("bare.mcap"), chunked=False)
 
 
 def _run(tmp_path, capsys, data: bytes, action: str) -> None:
@@ -83,10 +84,10 @@ def _run(tmp_path, capsys, data: bytes, action: str) -> None:
     assert not leftovers
 
 
-def test_the_undamaged_log_passes_every_entry(small_log, tmp_path, capsys):
+def test_the_undamaged_log_passes_every_entry(bare_path, tmp_path, capsys):
     for action in ACTIONS:
         src = tmp_path / "small.mcap"
-        src.write_bytes(small_log)
+        src.write_bytes(bare_path.read_bytes())
         assert main(ACTIONS[action](str(src), str(tmp_path / "out.file"))) in (0, 1), action
         capsys.readouterr()
 
@@ -98,16 +99,17 @@ _SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
 @pytest.mark.parametrize("action", ACTIONS)
 @_SETTINGS
 @given(cut=st.floats(0.0, 1.0))
-def test_truncated_anywhere(small_log, tmp_path, capsys, action, cut):
-    _run(tmp_path, capsys, small_log[:int(cut * len(small_log))], action)
+def test_truncated_anywhere(bare_path, tmp_path, capsys, action, cut):
+    data = bare_path.read_bytes()  # (a path, not bytes, is what hypothesis prints on failure)
+    _run(tmp_path, capsys, data[:int(cut * len(data))], action)
 
 
 @pytest.mark.parametrize("action", ACTIONS)
 @_SETTINGS
 @given(flips=st.lists(st.tuples(st.floats(0.0, 1.0, exclude_max=True), st.integers(1, 255)),
                       min_size=1, max_size=8))
-def test_flipped_bytes(small_log, tmp_path, capsys, action, flips):
-    data = bytearray(small_log)
+def test_flipped_bytes(bare_path, tmp_path, capsys, action, flips):
+    data = bytearray(bare_path.read_bytes())
     for where, mask in flips:
         data[int(where * len(data))] ^= mask
     _run(tmp_path, capsys, bytes(data), action)
@@ -152,3 +154,19 @@ def test_issue_cases_name_the_file_and_the_damage(small_path, tmp_path, capsys, 
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and err.startswith(f"error: {bad}: corrupt ")
     assert ("dropped_messages" in err) if "metadata" in damage else ("Step schema" in err)
+
+
+def test_log_time_beyond_int64_is_corrupt(tmp_path, capsys):
+    """Found by the byte flips: a log time with its top bit set (MCAP allows uint64)."""
+    path = tmp_path / "late.mcap"
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        writer.start(profile="", library="beamrig test")
+        schema = writer.register_schema("beamrig.Config", "jsonschema", b"{}")
+        channel = writer.register_channel("/config", "json", schema)
+        writer.add_message(channel, 2**63 + 5, b"{}", 0)
+        writer.finish()
+    for action in ("info", "csv", "replay"):
+        assert main(ACTIONS[action](str(path), str(tmp_path / "out.file"))) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {path}: corrupt message: log time") and err.count("\n") == 1

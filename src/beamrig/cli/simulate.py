@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..units import Scaling
 from .common import add_config_arguments, load_config, print_json, print_table, warn_under_resolved
 
 
@@ -23,6 +22,7 @@ def add_subparser(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..offline import simulate_configured  # numba import deferred to here
+    from ..study.points import simulation_summary
 
     cfg = load_config(args)
     if args.log:  # refuse an existing log before the run, not after it
@@ -30,8 +30,7 @@ def run(args: argparse.Namespace) -> int:
         refuse_existing(args.log, args.force)
     warn_under_resolved(cfg)
     result = simulate_configured(cfg)
-    summary = result.summary()
-    summary.update(Scaling.gains_summary(cfg))
+    summary = simulation_summary(cfg, result)  # the one summary, shared with beamrig sweep
     if args.log:
         from ..offline.log import write_simulation_log
         # one /step per computed command (docs/log-format.md: the paper scheme has one fewer)

@@ -28,6 +28,7 @@ from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_DTYPE, FRAME_STRUCT, LEVEL
                      unpack_shape)
 
 _MAGIC = b"\x89MCAP0\r\n"
+_MAX_LOG_TIME = 2**63 - 1  #: log times are int64 ns since the epoch
 _LIBRARY_PREFIX = "beamrig"
 
 
@@ -170,6 +171,9 @@ def read_log(path: str | Path) -> LogContents:
     attachments: dict[str, bytes] = {}
     for record in scan:
         if isinstance(record, Message):
+            if record.log_time > _MAX_LOG_TIME:
+                raise LogFormatError(f"{scan.path}: corrupt message: log time {record.log_time} ns "
+                                     f"is past the year 2262 (beyond int64)")
             times, datas = payloads.setdefault(record.channel_id, ([], []))
             times.append(record.log_time)
             datas.append(record.data)

@@ -98,7 +98,8 @@ def test_exact_replay_reproduces_every_command(contents, exact):
     assert np.abs(steps["u_n"]).max() > 0.01  # the law did act
     assert (exact.rate_hz, exact.rate_source, exact.what_if) == (RATE_HZ, "config", False)
     assert exact.missing_cycles == 0 and exact.clean
-    assert exact.consistent and exact.mismatches == ()  # copies agree, U, ŵ(1), V̂, ‖ŵ‖ too
+    # the copies of the config agree, and so do U, ŵ(1), V̂ and ‖ŵ‖
+    assert exact.consistent, [m.message for m in exact.mismatches]
 
 
 def test_replay_is_deterministic(live_log, exact):

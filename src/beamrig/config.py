@@ -188,6 +188,9 @@ class RigConfig:
     realtime_priority: int | None = None  #: SCHED_FIFO priority of the loop thread (needs root)
     cpu: int | None = None  #: pin the loop thread to this CPU
     lock_memory: bool = False  #: mlockall before the loop starts
+    #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
+    #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
+    lockstep: bool = False
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,8 @@ from beamrig.protocol import frames as F
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.faults import FaultPlan
 from beamrig.rig.plant_node import PlantNode
-from tests.rig.live import RIG_CONFIG, rig_cfg, run_pair
+from beamrig.rig.sync_clock import LOCKSTEP_STALL_S
+from tests.rig.live import RIG_CONFIG, StallMeter, realtime_cfg, rig_cfg, run_pair
 
 RIG_SETS = ["--set", "rig.rate_hz=50", "--set", "rig.collect_window=0.9"]
 
@@ -65,7 +66,7 @@ def test_two_processes_on_udp_multicast_settle(tmp_path):
         wait_for_line(plant.stderr, "plant: ready")
         control = subprocess.run(
             [sys.executable, "-m", "beamrig", "control", "--bus", bus, "--config", str(RIG_CONFIG),
-             *RIG_SETS, "--duration", "10", "--log", str(tmp_path / "run.mcap"), "--json"],
+             *RIG_SETS, "--lockstep", "--duration", "10", "--log", str(tmp_path / "run.mcap"), "--json"],
             capture_output=True, text=True, timeout=120)
     finally:
         plant.send_signal(signal.SIGTERM)
@@ -147,7 +148,7 @@ def test_plant_killed_mid_run_is_a_sensor_timeout(tmp_path):
     plant = beamrig("plant", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS)
     wait_for_line(plant.stderr, "plant: ready")
     control = beamrig("control", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS,
-                      "--duration", "20", "--json", "--log", str(tmp_path / "run.mcap"))
+                      "--lockstep", "--duration", "20", "--json", "--log", str(tmp_path / "run.mcap"))
     time.sleep(6.0)
     plant.kill()
     plant.wait()
@@ -159,22 +160,24 @@ def test_plant_killed_mid_run_is_a_sensor_timeout(tmp_path):
     assert contents.clean and any(e.name == "SENSOR_TIMEOUT" for e in contents.events)
 
 
-@pytest.mark.slow
-def test_controller_killed_mid_run_drive_goes_safe_within_its_timeout():
-    cfg = rig_cfg()
+def _kill_controller_and_time_the_drive(plant_cfg, control_args: list[str], meter, **plant_kwargs):
+    """Run ``beamrig control`` against a plant thread, SIGKILL it once the drive is enabled;
+    return (plant, seconds until the drive left ENABLED)."""
     bus = udp_bus()
-    plant, thread, plant_bus = plant_in_thread(cfg, bus)
+    plant, thread, plant_bus = plant_in_thread(plant_cfg, bus, **plant_kwargs)
     try:
         control = beamrig("control", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS,
-                          "--duration", "30")
+                          "--duration", "30", *control_args)
         t_end = time.monotonic() + 60
         while plant.drive.state != F.DriveState.ENABLED and time.monotonic() < t_end:
             time.sleep(0.01)
+        if plant.drive.state != F.DriveState.ENABLED:
+            meter.skip_if_stalled(0.02, "the realtime run faulted before the kill")
         assert plant.drive.state == F.DriveState.ENABLED
         time.sleep(1.0)
         control.kill()
         t_kill = time.monotonic()
-        while plant.drive.state == F.DriveState.ENABLED and time.monotonic() - t_kill < 5:
+        while plant.drive.state == F.DriveState.ENABLED and time.monotonic() - t_kill < 10:
             time.sleep(0.001)
         reaction = time.monotonic() - t_kill
         control.wait()
@@ -182,12 +185,36 @@ def test_controller_killed_mid_run_drive_goes_safe_within_its_timeout():
         plant.stop()
         thread.join(5)
         plant_bus.shutdown()
-    timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 50)
     # SYNC and commands stop together; whichever watchdog expires first names the fault
     assert plant.drive.state == F.DriveState.FAULT
     assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
     assert plant.drive.force_n == 0.0
+    return plant, reaction
+
+
+@pytest.mark.slow
+def test_controller_killed_mid_run_drive_goes_safe_within_its_timeout():
+    """The wall-clock watchdog (realtime mode): 0 N within max(3 T, 20 ms) of the last
+    command.  Meant to fail on a host stall, so a measured stall skips it."""
+    timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 50)
+    with StallMeter() as meter:
+        _, reaction = _kill_controller_and_time_the_drive(realtime_cfg(), [], meter, mode="realtime")
+        if reaction >= timeout + 0.1:
+            meter.skip_if_stalled(0.05, f"drive went safe after {reaction * 1e3:.0f} ms")
     assert reaction < timeout + 0.1, f"drive went safe after {reaction * 1e3:.0f} ms"
+
+
+@pytest.mark.slow
+def test_a_lockstep_drive_rides_through_a_silence_up_to_the_stall_limit_then_faults():
+    """The lockstep plant's watchdog counts SYNC cycles: a silent bus is a stalled controller
+    for LOCKSTEP_STALL_S, a dead one after that plus the timeout."""
+    timeout = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1 / 50)
+    with StallMeter() as meter:
+        _, reaction = _kill_controller_and_time_the_drive(rig_cfg(), ["--lockstep"], meter)
+        assert reaction > LOCKSTEP_STALL_S  # a stall shorter than the limit is no fault
+        if reaction >= LOCKSTEP_STALL_S + timeout + 0.1:
+            meter.skip_if_stalled(0.05, f"drive went safe after {reaction * 1e3:.0f} ms")
+    assert reaction < LOCKSTEP_STALL_S + timeout + 0.1, f"drive went safe after {reaction * 1e3:.0f} ms"
 
 
 # ------------------------------------------------------------------ (d)
@@ -200,7 +227,7 @@ def test_ctrl_c_stops_safely_and_leaves_a_complete_log(tmp_path):
     log = tmp_path / "run.mcap"
     try:
         control = beamrig("control", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS,
-                          "--duration", "60", "--log", str(log), "--json")
+                          "--lockstep", "--duration", "60", "--log", str(log), "--json")
         t_end = time.monotonic() + 60
         while plant.drive.state != F.DriveState.ENABLED and time.monotonic() < t_end:
             time.sleep(0.01)

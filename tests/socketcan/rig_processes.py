@@ -139,13 +139,15 @@ class PlantProcess:
 
 
 class ControlProcess:
-    """``beamrig control --json --log LOG`` on ``iface`` for ``duration_s`` after enabling."""
+    """``beamrig control --lockstep --json --log LOG`` on ``iface`` for ``duration_s`` after
+    enabling (lockstep: it waits for each cycle's replies, so a stall of the guest or the
+    host loses no frame; the plant's drive counts SYNC cycles: ``rig/sync_clock.py``)."""
 
     def __init__(self, iface: str, rate_hz: float, duration_s: float, log: Path) -> None:
         self.log = log
         self.process = subprocess.Popen(
             _beamrig("control", "--bus", iface, "--rate", f"{rate_hz:g}",
-                     "--duration", f"{duration_s:g}", "--log", str(log), "--json"),
+                     "--duration", f"{duration_s:g}", "--log", str(log), "--json", "--lockstep"),
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             env=_env())
         self._stdout = _Lines(self.process.stdout)

@@ -19,7 +19,9 @@ pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 
 RATE_HZ = 50.0
 RUNNING_BEFORE_DOWN_S = 1.0
-DOWN_FOR_S = 2.0
+#: longer than the lockstep drive's stall limit (LOCKSTEP_STALL_S = 2 s, rig/sync_clock.py):
+#: the silence it rides through before its watchdog runs
+DOWN_FOR_S = 3.0
 
 
 def _link(iface: str, state: str) -> None:
@@ -69,7 +71,8 @@ def test_interface_down_leaves_a_readable_log(link_down_run):
 
 
 def test_the_drive_goes_safe_on_its_own(link_down_run):
-    """Seen from the plant: SYNC and commands stop, its watchdog faults the drive (zero force)."""
+    """Seen from the plant: SYNC and commands stop, its watchdog faults the drive (zero force)
+    once the silence outlasts the stall limit."""
     _, _, drive = link_down_run
     assert drive.summary is not None, drive.describe()
     assert drive.summary["drive_state"] == "FAULT"

@@ -40,7 +40,7 @@ def _virtual_run(rate_hz: float, seconds: float) -> dict:
     cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}"])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
     with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
-        plant = PlantNode(cfg, plant_bus)
+        plant = PlantNode(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         try:
@@ -57,7 +57,7 @@ RT_SETS = ["rig.realtime_priority=80", "rig.cpu=1"]
 def _udp_run(seconds: float, extra: list[str] = ()) -> dict:
     bus = f"udp_multicast:{random.randrange(20000, 60000)}"
     plant = subprocess.Popen([sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config",
-                              CONFIG], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+                              CONFIG, "--watchdog", "wall"], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
         for line in plant.stderr:
             if line.startswith("plant: ready"):

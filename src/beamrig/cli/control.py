@@ -20,6 +20,9 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="against a lockstep plant: wait for each cycle's replies, riding "
+                             "through host stalls (= --set rig.lockstep=true)")
     parser.add_argument("--excite", metavar="SPEC", default=None,
                         help="identification run, the law off: 'hold' (tap test: the base held) or "
                              "'chirp:F0:F1:T:AMP' (Hz, Hz, s, N: a base-force chirp, then the hold)")
@@ -84,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
     request = StopRequest()
     with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
-        cfg = config.load(args.config, args.set)
+        cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else [])])
         from ..rig.excitation import ExcitationSpec
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)

@@ -108,6 +108,8 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from ..units import Scaling
 
     cfg = config.load(args.config, args.set)
+    if args.mode == "lockstep":  # the controller waits for the lockstep plant (rig/sync_clock.py)
+        cfg = config.replaced(cfg, {"rig.lockstep": True})
     duration = args.duration
     if duration is None:
         duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)

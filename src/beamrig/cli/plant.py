@@ -18,6 +18,9 @@ def add_subparser(subparsers) -> None:
     add_live_arguments(parser)
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                         help="lockstep: one period per SYNC (deterministic); realtime: own clock")
+    parser.add_argument("--watchdog", choices=("cycles", "wall"), default=None,
+                        help="the drive's clock: cycles (lockstep default: SYNC periods, host "
+                             "stalls up to 2 s ridden through) or wall (realtime default)")
     parser.add_argument("--scheme", choices=("energy", "paper"), default="energy",
                         help="plant discretisation (default energy)")
     parser.add_argument("--faults", default="", metavar="SPEC",
@@ -73,7 +76,7 @@ def _run(args: argparse.Namespace, request: StopRequest):
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
     with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
         node = PlantNode(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
-                         scheme=args.scheme, send_tip_rate=args.tip_rate)
+                         scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)

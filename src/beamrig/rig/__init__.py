@@ -4,10 +4,11 @@
 are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
 cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.events`
 the rate-limited event log, :mod:`.faults` the plant's fault injection,
-:mod:`.lifeline` ties a child plant to its parent, :mod:`.cycle_stats` the timing
+:mod:`.lifeline` ties a child plant to its parent, :mod:`.sync_clock` the lockstep run's
+time (host stalls ride through), :mod:`.cycle_stats` the timing
 record and :mod:`.loop_config` the config at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "events", "faults", "lifeline",
-           "loop_config", "node", "phase", "plant_node", "scheduler"]
+           "loop_config", "node", "phase", "plant_node", "scheduler", "sync_clock"]

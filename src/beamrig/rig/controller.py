@@ -4,7 +4,8 @@ Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md`` §5):
 
 1. wake at the absolute deadline (sleep-then-spin), send SYNC;
 2. collect this cycle's TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS until
-   ``rig.collect_window``·T, each E2E-checked by the decoder;
+   ``rig.collect_window``·T, each E2E-checked by the decoder (``rig.lockstep``: until
+   they are in, within the stall limit — :meth:`ControllerNode._collect`);
 3. step the observer with w(0), φ(0), W (model units; a missing sample holds the
    last one so the observer stays on the clock);
 4. supervise (:meth:`ControllerNode._supervise`): any fault moves the loop to
@@ -52,6 +53,7 @@ from .loop_config import rig_config
 from .node import BusNode
 from .phase import Phase
 from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+from .sync_clock import LOCKSTEP_STALL_S
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
            "ENABLE_TIMEOUT_S", "STOP_CYCLES", "DUPLICATE_WARN_CYCLES", "DUPLICATE_NODE_CYCLES"]
@@ -139,6 +141,10 @@ class ControllerNode(BusNode):
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
+        self._lockstep = self.cfg.rig.lockstep
+        self._stall_ns = round(LOCKSTEP_STALL_S * 1e9)
+        self._peer_silent = False  #: lockstep: a whole stall limit passed without a reply
+        self.lockstep_waits = 0  #: lockstep: cycles whose replies came after the collect window
         enable_s = ENABLE_TIMEOUT_S if duration_s is None else min(ENABLE_TIMEOUT_S, duration_s)
         self._enable_timeout_cycles = max(round(enable_s * self.rate_hz), ENABLE_MIN_CYCLES)
         cycles = (duration_s or 600.0) * self.rate_hz + self._enable_timeout_cycles + STOP_CYCLES
@@ -217,13 +223,23 @@ class ControllerNode(BusNode):
         Returns which of them arrived (``_TIP | _BASE | _STATUS`` bits) and when the last
         measurement did (monotonic ns).  A failed receive drops that one frame; two in a
         row end the collection for this cycle (the bus-failure rule: :mod:`.node`).
+
+        ``rig.lockstep`` (against a lockstep plant, whose model waits for SYNC anyway): a
+        host stall of either process must not lose frames, so once the peer has answered,
+        the deadline is the stall limit L (:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S`)
+        while nothing of this cycle has come, then ``collect_window``·T after the latest
+        reply (a lost or corrupted frame costs a window, not L).  A cycle that waits all
+        of L for nothing marks the peer silent: later cycles wait the window only, until
+        one gets all its replies (a silent plant is a sensor timeout after L + K cycles).
         """
         got = 0
         last_rx = 0
         until = deadline_ns + self._collect_ns
+        stall = self._lockstep and self.counters.frames_ok > 0 and not self._peer_silent
+        end = deadline_ns + self._stall_ns if stall else until
         busy = self.cfg.rig.busy_poll
         while got != _ALL_FRAMES:
-            remaining = until - time.monotonic_ns()
+            remaining = end - time.monotonic_ns()
             if remaining <= 0:
                 break
             msg = self._receive(0.0 if busy else remaining / 1e9)
@@ -236,9 +252,20 @@ class ControllerNode(BusNode):
                     continue
                 break
             new = self._dispatch(msg)
-            if new & (_TIP | _BASE):
-                last_rx = time.monotonic_ns()
+            if new:
+                now = time.monotonic_ns()
+                if new & (_TIP | _BASE):
+                    last_rx = now
+                if stall:
+                    end = max(until, min(deadline_ns + self._stall_ns, now + self._collect_ns))
             got |= new
+        if stall:
+            if got == 0:
+                self._peer_silent = True
+            elif time.monotonic_ns() > until:
+                self.lockstep_waits += 1
+        elif got == _ALL_FRAMES:
+            self._peer_silent = False
         return got, last_rx
 
     def _dispatch(self, msg: can.Message) -> int:
@@ -528,6 +555,8 @@ class ControllerNode(BusNode):
             "sensor_misses": self.counters.sensor_misses,
             "duplicate_frames": self.counters.duplicates,
             "late_commands": self.late_commands,
+            "lockstep": self._lockstep,
+            "lockstep_waits": self.lockstep_waits,
             "send_errors": self.send_errors,
             "receive_errors": self.receive_errors,
             "e2e_lost": sum(c.lost for c in decoder.checkers.values()),

@@ -23,6 +23,14 @@ Modes
     The model advances on the node's own clock at the configured rate with a
     zero-order hold of the drive's applied force; SYNC only samples.
 
+Watchdog clock
+--------------
+``watchdog="cycles"`` (the lockstep default) feeds the drive the time of
+:class:`~beamrig.rig.sync_clock.SyncClock` — SYNC periods, and bus silence beyond
+:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S` — so a host stall of either process does
+not trip its 20 ms timeouts; ``watchdog="wall"`` (realtime mode, and a lockstep plant in
+``tools/bench``) keeps the host's monotonic clock, as the drive's firmware does.
+
 Safety of the node itself: an exception while serving puts the drive in FAULT
 ``INTERNAL`` (disabled, zero applied force), is reported on the bus (EMCY, one
 DRIVE_STATUS) and as an event, and ends :meth:`PlantNode.run`.  A plant started
@@ -53,6 +61,7 @@ from .lifeline import ParentWatch
 from .loop_config import rig_config
 from .node import BusNode
 from .scheduler import PeriodicTimer
+from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
 
@@ -109,14 +118,23 @@ class PlantNode(BusNode):
         Gaussian σ (SI) added to w(0) [m], φ(0) [rad], W [m] before encoding.
     scheme : {"energy", "paper"}
         Plant discretisation (default: the energy-conserving one).
+    watchdog : {"cycles", "wall"}, optional
+        The drive's clock (module docstring); default ``cycles`` in lockstep mode,
+        ``wall`` in realtime mode (the only one it takes).
     """
 
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
                  mode: str = "lockstep", faults: FaultPlan | None = None,
                  noise: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 scheme: str = "energy", send_tip_rate: bool = False) -> None:
+                 scheme: str = "energy", send_tip_rate: bool = False,
+                 watchdog: str | None = None) -> None:
         if mode not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be lockstep or realtime, got {mode!r}")
+        watchdog = watchdog or ("cycles" if mode == "lockstep" else "wall")
+        if watchdog not in ("cycles", "wall") or (watchdog == "cycles" and mode == "realtime"):
+            raise ValueError(f"watchdog must be cycles (lockstep mode) or wall, got {watchdog!r}")
+        self.watchdog = watchdog
+        self._clock = SyncClock() if watchdog == "cycles" else None
         self._base_cfg = cfg
         self.mode = mode
         self.scheme = scheme
@@ -263,18 +281,26 @@ class PlantNode(BusNode):
 
     # ------------------------------------------------------------------ frame handling
 
-    def _handle(self, msg: can.Message, now: float) -> None:
+    def _drive_time(self, wall_s: float, sync_period_s: float = 0.0) -> float:
+        """The drive's time at wall time ``wall_s`` (a usable SYNC: its period)."""
+        clock = self._clock
+        if clock is None:
+            return wall_s
+        return clock.sync(wall_s, sync_period_s) if sync_period_s else clock.now(wall_s)
+
+    def _handle(self, msg: can.Message, wall_s: float) -> None:
         if msg.is_error_frame or msg.arbitration_id not in self._consumed:
             return  # our own echo (udp_multicast) or someone else's frame
         if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
             self.stats.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
             return
         kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
+        usable = status in USABLE
+        now = self._drive_time(wall_s, values[1] * 1e-6 if kind is _SYNC and usable else 0.0)
         drive = self.drive
         if kind is _ESTOP:
             drive.on_estop(now)
             return
-        usable = status in USABLE
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
@@ -361,7 +387,7 @@ class PlantNode(BusNode):
                     msg = self._receive(0.0)
                 now = time.monotonic()
                 self.sender.flush_delayed(now)
-                self._supervise(now)  # the watchdog runs on the node's own clock, SYNC or not
+                self._supervise(self._drive_time(now))  # the watchdog runs, SYNC or not
         except Exception as exc:  # noqa: BLE001 - the guard of the serving thread
             self._internal_error(exc)
         finally:

@@ -1,0 +1,104 @@
+"""Lockstep runs ride through host stalls: a stalled plant loses the controller no frame,
+a stalled controller trips no drive watchdog (``rig/sync_clock.py``); the realtime
+semantics still fault on the same stalls (each case is run both ways)."""
+
+import time
+
+import pytest
+
+from beamrig.protocol import frames as F
+from beamrig.rig.controller import ControllerNode
+from beamrig.rig.plant_node import PlantNode
+from beamrig.rig.sync_clock import SyncClock
+from tests.rig.live import realtime_cfg, rig_cfg
+
+STALL_S = 0.3  #: 15 periods at 50 Hz: far beyond every 20-100 ms wall-clock timeout
+STALL_CYCLE = 40  #: well after the drive is enabled (ARMING takes ~10 cycles)
+
+
+# ------------------------------------------------------------------ the clock itself
+
+def test_sync_clock_counts_periods_and_only_silence_beyond_the_limit():
+    clock = SyncClock(stall_s=1.0)
+    assert clock.now(100.0) == 0.0  # before the first SYNC
+    assert clock.sync(100.0, 0.02) == 0.0
+    assert clock.now(100.9) == 0.0  # a pause shorter than the limit: the clock stands still
+    assert clock.sync(100.9, 0.02) == pytest.approx(0.02)  # one period, whatever the wall says
+    assert clock.sync(100.91, 0.02) == pytest.approx(0.04)
+    assert clock.now(102.41) == pytest.approx(0.04 + 0.5)  # silence beyond the limit runs
+    assert clock.sync(102.41, 0.02) == pytest.approx(0.04 + 0.5 + 0.02)  # and is kept: monotonic
+    assert clock.now(102.5) == pytest.approx(0.56)
+
+
+def test_watchdog_choice_is_checked():
+    cfg = rig_cfg()
+    with pytest.raises(ValueError, match="watchdog"):
+        PlantNode(cfg, None, mode="realtime", watchdog="cycles")
+    with pytest.raises(ValueError, match="watchdog"):
+        PlantNode(cfg, None, watchdog="sometimes")
+
+
+# ------------------------------------------------------------------ stalls in a run
+
+class StallingPlant(PlantNode):
+    """Stops serving for STALL_S before it answers SYNC STALL_CYCLE (a descheduled plant)."""
+
+    def _on_sync(self, now, cycle, period_us):
+        if cycle == STALL_CYCLE:
+            time.sleep(STALL_S)
+        super()._on_sync(now, cycle, period_us)
+
+
+class StallingController(ControllerNode):
+    """Stops for STALL_S after it sends command STALL_CYCLE (a descheduled controller)."""
+
+    def _transition(self, phase, cycle):
+        if cycle == STALL_CYCLE:
+            time.sleep(STALL_S)
+        super()._transition(phase, cycle)
+
+
+def _run(cfg, *, plant=PlantNode, controller=ControllerNode, **plant_kwargs):
+    import threading
+
+    from beamrig.protocol.bus import open_bus
+    from tests.rig.live import unique_bus
+
+    bus = unique_bus()
+    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+        node = plant(cfg, plant_bus, **plant_kwargs)
+        thread = threading.Thread(target=node.run, daemon=True)
+        thread.start()
+        try:
+            summary = controller(cfg, control_bus, duration_s=1.5).run()
+        finally:
+            node.stop()
+            thread.join(5.0)
+    return summary, node
+
+
+def test_a_stalled_lockstep_plant_loses_no_frame():
+    summary, plant = _run(rig_cfg(), plant=StallingPlant)
+    assert summary["fault"] is None, summary["fault_message"]
+    assert summary["frames_lost"] == 0 and summary["sensor_misses"] == 0
+    assert summary["lockstep_waits"] >= 1  # the controller did wait for cycle STALL_CYCLE
+    assert plant.summary()["drive_state"] == "DISABLED"
+
+
+def test_the_same_plant_stall_is_a_sensor_timeout_in_realtime_semantics():
+    summary, _ = _run(realtime_cfg(), plant=StallingPlant, watchdog="wall")
+    assert summary["fault"] == "SENSOR_TIMEOUT"
+
+
+def test_a_stalled_controller_trips_no_lockstep_drive_watchdog():
+    summary, plant = _run(rig_cfg(), controller=StallingController)
+    assert summary["fault"] is None, summary["fault_message"]
+    assert summary["frames_lost"] == 0
+    assert plant.summary()["drive_state"] == "DISABLED"
+
+
+def test_the_same_controller_stall_trips_the_wall_clock_watchdog():
+    summary, plant = _run(realtime_cfg(), controller=StallingController, watchdog="wall")
+    assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
+    assert summary["fault"] == "DRIVE_FAULT"
+

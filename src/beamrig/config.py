@@ -28,6 +28,7 @@ from typing import Any, Literal, Mapping, Union, get_args, get_origin
 import yaml
 
 from .errors import ConfigError
+from .plant_config import PlantConfig, validate as _validate_plant
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,41 @@ class SimConfig:
 
 
 @dataclass(frozen=True)
+class Cia402Config:
+    """A CiA 402 (CANopen) drive in cyclic synchronous torque mode (:mod:`beamrig.cia402`)."""
+
+    node_id: int = 4  #: 4..127: 1..3 put its EMCY/heartbeat on beamrig's IDs
+    mode: Literal["cst"] = "cst"  #: 0x6060 = 10
+    rated_force_N: float | None = None  #: 0x6076 in N (None: read it from the drive, in mN)
+    counts_per_m: float = 1.0e6  #: 0x6064 position counts per metre of base travel
+    velocity_units_per_mps: float = 1.0e6  #: 0x606C units per m/s
+    heartbeat_ms: int = 250  #: heartbeat consumer time, both ways (producers every 100 ms)
+    #: 0x6007: what the drive does when the controller's heartbeat is lost
+    abort_connection: Literal["quick_stop", "fault", "disable_voltage"] = "quick_stop"
+    max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
+    max_speed: int | None = None  #: 0x6080 in velocity units (None: the drive's own)
+    eds: str | None = None  #: the drive's EDS (None: the simulated drive's)
+
+    def __post_init__(self) -> None:
+        from .cia402.objects import HEARTBEAT_PERIOD_MS, check_node_id
+
+        check_node_id(self.node_id)
+        for key in ("rated_force_N", "counts_per_m", "velocity_units_per_mps", "max_force_N", "max_speed"):
+            value = getattr(self, key)
+            if value is not None and not value > 0:
+                raise ConfigError(f"{key}: must be > 0, got {value}")
+        if not 2 * HEARTBEAT_PERIOD_MS <= self.heartbeat_ms <= 0xFFFF:
+            raise ConfigError(f"heartbeat_ms: must be in {2 * HEARTBEAT_PERIOD_MS}..65535 (two "
+                              f"{HEARTBEAT_PERIOD_MS} ms heartbeat periods at least), got {self.heartbeat_ms}")
+        if self.max_speed is not None and self.max_speed > 0xFFFFFFFF:
+            raise ConfigError(f"max_speed: 0x6080 is 32 bits, got {self.max_speed}")
+        if (self.rated_force_N is not None and self.max_force_N is not None
+                and self.max_force_N > 65.535 * self.rated_force_N):
+            raise ConfigError(f"max_force_N: {self.max_force_N:g} N exceeds 0x6072's 65535 per mille "
+                              f"of rated_force_N {self.rated_force_N:g} N")
+
+
+@dataclass(frozen=True)
 class RigConfig:
     """The live loop (``beamrig control``/``plant``/``demo``); all optional."""
 
@@ -191,6 +227,16 @@ class RigConfig:
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
+    #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``)
+    drive: Literal["beamrig", "cia402"] = "beamrig"
+    cia402: Cia402Config | None = None  #: with ``drive: cia402`` (default settings if absent)
+
+    def __post_init__(self) -> None:
+        if self.drive == "cia402" and self.cia402 is None:
+            object.__setattr__(self, "cia402", Cia402Config())
+        elif self.drive == "beamrig" and self.cia402 is not None:
+            raise ConfigError("cia402: settings for a CiA 402 drive, but rig.drive is beamrig "
+                              "(set rig.drive: cia402, or remove rig.cia402)")
 
 
 @dataclass(frozen=True)
@@ -203,6 +249,8 @@ class Config:
     initial: InitialConfig
     sim: SimConfig
     rig: RigConfig = field(default_factory=RigConfig)
+    #: the simulated plant's non-idealities (:mod:`beamrig.plant_config`); None: plant = model
+    plant: PlantConfig | None = None
 
     def __post_init__(self) -> None:
         gains = self.control.physical
@@ -329,6 +377,7 @@ def _validate(cfg: Config) -> None:
         raise ConfigError(f"time.duration: {cfg.time.duration:g} / time.dt {cfg.time.dt:g} steps × "
                           f"{cfg.nodes} nodes = {values:.3g} values per history, more than "
                           f"{MAX_HISTORY:.3g}: shorten time.duration or coarsen grid.dx")
+    _validate_plant(cfg)
     shape = abs(cfg.initial.shape_amplitude) * max(1.0, cfg.observer.initial_scale)
     if not math.isfinite(shape):
         raise ConfigError("initial.shape_amplitude: times observer.initial_scale "

@@ -1,0 +1,184 @@
+"""Start-up configuration of a CiA 402 drive over SDO, with canopen's master objects.
+
+:func:`configure` runs before the loop (it may block): the drive to PRE-OPERATIONAL,
+checks of 0x1000 (a 402 device) and 0x6502 (CST supported), the cycle (0x1006, 0x60C2),
+0x6060 = 10 read back in 0x6061, the rated force (0x6076 unless configured), the safety
+objects (0x6072 max torque, 0x6080 max speed, 0x6007 abort connection), heartbeats both
+ways (0x1017 producer; 0x1016 consumer of the controller's heartbeat), the PDO mapping of
+:mod:`.pdo` (transmission type 1, every other PDO disabled), an optional fault reset
+(a person asked: ``--clear-fault``), then NMT OPERATIONAL.
+
+The loop owns the bus afterwards: canopen's :class:`~canopen.Network` stays attached
+without a notifier, and the loop feeds it the EMCY and heartbeat frames it receives
+(:meth:`canopen.Network.notify`), so decoding stays canopen's and the loop never blocks.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import can
+import canopen
+from canopen.sdo import SdoAbortedError, SdoCommunicationError
+
+from ..errors import ConfigError, ProtocolError
+from . import objects as O
+from . import pdo as P
+from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
+
+SDO_TIMEOUT_S = 1.0  #: per SDO response (a simulated drive shares two busy cores)
+FAULT_RESET_TIMEOUT_S = 1.0
+
+
+@dataclass(frozen=True)
+class DriveSetup:
+    """What the start-up found and set."""
+
+    rated_force_n: float  #: 0x6076 / 1000 (or the configured rated_force_N)
+    max_force_permille: int  #: 0x6072 written
+    device_type: int
+    supported_modes: int
+    state: State | None  #: 402 state after the start-up
+    fault_code: int  #: 0x603F after the start-up (0: none)
+    lines: tuple[str, ...]  #: what was checked and set, for the start report
+
+
+def interpolation_period(period_us: int) -> tuple[int, int]:
+    """0x60C2 (value u8, index i8 with period = value·10^index s) for a period in µs."""
+    for index in (-3, -4, -5, -6):
+        step = 10 ** (6 + index)
+        if period_us % step == 0 and period_us // step <= 255:
+            return period_us // step, index
+    raise ConfigError(f"rig.rate_hz: a {period_us} us period does not fit 0x60C2 (value 1..255 × 10^index s)")
+
+
+def eds_path(settings) -> Path:
+    if settings.eds is None:
+        return O.shipped_eds()
+    path = Path(settings.eds)
+    if not path.is_file():
+        raise ConfigError(f"rig.cia402.eds: no such file {str(path)!r}")
+    return path
+
+
+def load_od(settings):
+    """The drive's object dictionary from its EDS (errors name rig.cia402.eds)."""
+    path = eds_path(settings)
+    try:
+        return canopen.import_od(str(path), settings.node_id)
+    except Exception as exc:  # noqa: BLE001 - any parse failure of a user file is a bad input
+        raise ConfigError(f"rig.cia402.eds: {path}: not a usable EDS ({type(exc).__name__}: {exc})") from exc
+
+
+class Master:
+    """canopen's network and :class:`~canopen.RemoteNode` for one drive on ``bus``."""
+
+    def __init__(self, bus: can.BusABC, settings) -> None:
+        self.settings = settings
+        self.network = canopen.Network(bus)
+        self.node = canopen.RemoteNode(settings.node_id, load_od(settings))
+        self.node.sdo.RESPONSE_TIMEOUT = SDO_TIMEOUT_S
+        self.network.add_node(self.node)
+
+    def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
+        """The start-up sequence of the module docstring; blocks, raises ProtocolError."""
+        notifier = can.Notifier(self.network.bus, self.network.listeners, timeout=0.02)
+        self.network.notifier = notifier
+        try:
+            return self._configure(period_us, force_limit_n, clear_fault)
+        except (SdoCommunicationError, SdoAbortedError) as exc:
+            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: SDO failed: {exc}") from exc
+        finally:
+            notifier.stop(0.5)
+            self.network.notifier = None
+
+    def _configure(self, period_us: int, force_limit_n: float, clear_fault: bool) -> DriveSetup:
+        s, sdo, n = self.settings, self.node.sdo, self.settings.node_id
+        lines = []
+        self.node.nmt.send_command(0x80)  # PRE-OPERATIONAL: SDO only, no PDOs
+        device = sdo[O.DEVICE_TYPE].raw
+        if device & 0xFFFF != O.PROFILE_402:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x1000 device type 0x{device:08X} is not a "
+                                "402 drive (low 16 bits 0x0192)")
+        modes = sdo[O.SUPPORTED_MODES].raw
+        if not modes & O.CST_SUPPORTED_BIT:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6502 supported modes 0x{modes:08X} lack "
+                                "cyclic synchronous torque (bit 9)")
+        sdo[O.CYCLE_PERIOD].raw = period_us
+        value, index = interpolation_period(period_us)
+        sdo[O.INTERPOLATION_PERIOD][1].raw = value
+        sdo[O.INTERPOLATION_PERIOD][2].raw = index
+        sdo[O.MODES_OF_OPERATION].raw = O.MODE_CST
+        shown = sdo[O.MODES_DISPLAY].raw
+        if shown != O.MODE_CST:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 10 (CST)")
+        rated = s.rated_force_N if s.rated_force_N is not None else sdo[O.RATED_TORQUE].raw / 1000.0
+        if not rated > 0:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6076 rated torque is 0: set rig.cia402.rated_force_N")
+        max_force = s.max_force_N if s.max_force_N is not None else force_limit_n
+        max_permille = min(0xFFFF, max(1, round(1000.0 * max_force / rated)))
+        sdo[O.MAX_TORQUE].raw = max_permille
+        if s.max_speed is not None:
+            sdo[O.MAX_MOTOR_SPEED].raw = s.max_speed
+        sdo[O.ABORT_CONNECTION].raw = O.ABORT_CODES[s.abort_connection]
+        sdo[O.PRODUCER_HEARTBEAT].raw = O.HEARTBEAT_PERIOD_MS
+        sdo[O.CONSUMER_HEARTBEAT][1].raw = O.CONTROLLER_NODE << 16 | s.heartbeat_ms
+        lines.append(f"0x6076 rated {rated:g} N, 0x6072 {max_permille} per mille "
+                     f"({max_permille * rated / 1000:g} N), 0x6080 "
+                     f"{'unchanged' if s.max_speed is None else s.max_speed}, 0x6007 {s.abort_connection}")
+        self._map_pdos()
+        sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
+        state, code = self._state()
+        if state is State.FAULT and clear_fault:
+            state, code = self._fault_reset(code)
+            lines.append("fault reset (--clear-fault)")
+        self.node.nmt.send_command(0x01)  # OPERATIONAL: PDOs on every SYNC
+        lines.append(f"node {n} OPERATIONAL, CST, {period_us} us cycle, state "
+                     f"{state.label if state is not None else 'unknown'}")
+        return DriveSetup(rated, max_permille, device, modes, state, code, tuple(lines))
+
+    def _map_pdos(self) -> None:
+        n = self.settings.node_id
+        wanted = {("rpdo", 1): (P.RPDO1, O.RPDO1_BASE + n), ("tpdo", 1): (P.TPDO1, O.TPDO1_BASE + n),
+                  ("tpdo", 2): (P.TPDO2, O.TPDO2_BASE + n)}
+        for kind in ("rpdo", "tpdo"):
+            maps = getattr(self.node, kind).map
+            for number, pdo_map in maps.items():
+                entries, cob_id = wanted.get((kind, number), ((), None))
+                pdo_map.clear()
+                for index, bits, _ in entries:
+                    pdo_map.add_variable(index, 0, bits)
+                pdo_map.cob_id = cob_id if cob_id is not None else pdo_map.predefined_cob_id
+                if pdo_map.cob_id is None:
+                    continue  # beyond the predefined set and never read: leave it alone
+                pdo_map.trans_type = P.TRANSMISSION_SYNC
+                pdo_map.enabled = cob_id is not None
+                pdo_map.save()
+        # The loop decodes the PDOs itself (struct): canopen's subscriptions would parse each twice.
+        for cob_id in (O.TPDO1_BASE + n, O.TPDO2_BASE + n, O.RPDO1_BASE + n):
+            self.network.subscribers.pop(cob_id, None)
+
+    def _state(self) -> tuple[State | None, int]:
+        return decode_statusword(self.node.sdo[O.STATUSWORD].raw), self.node.sdo[O.ERROR_CODE].raw
+
+    def _fault_reset(self, code: int) -> tuple[State | None, int]:
+        sdo = self.node.sdo
+        sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
+        sdo[O.CONTROLWORD].raw = CW_FAULT_RESET  # the rising edge of bit 7
+        t_end = time.monotonic() + FAULT_RESET_TIMEOUT_S
+        while True:
+            state, code_now = self._state()
+            if state is not State.FAULT:
+                sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
+                return state, code_now
+            if time.monotonic() > t_end:
+                raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: still in FAULT "
+                                    f"(0x603F = 0x{code_now:04X}) after a fault reset: its cause persists")
+            time.sleep(0.02)
+
+    def close(self) -> None:
+        """Detach canopen from the bus (the bus is the caller's)."""
+        self.network.subscribers.clear()
+        self.network.notifier = None

@@ -1,0 +1,167 @@
+"""The simulated plant with a CiA 402 drive: ``beamrig plant --drive cia402``.
+
+The same beam model, tip sensor and node guard as :class:`~beamrig.rig.plant_node.PlantNode`;
+the stage drive is :class:`~beamrig.cia402.sim_drive.SimulatedDrive` on CANopen instead
+of beamrig's DRIVE_STATUS / BASE_ENCODER / FORCE_COMMAND.  Per cycle:
+
+* CANopen SYNC (0x080): the drive latches the RPDO (controlword, 0x6071); in lockstep
+  mode the model then steps one period with the force of the previous cycle's RPDO
+  (exactly the native plant's timing: a command applies from the SYNC after it), and
+  the TPDOs carry W (0x6064), W_t (0x606C), the statusword and the applied force;
+* beamrig SYNC (0x010, sent after the CANopen one): TIP_SENSOR of the same state.
+
+The lockstep step is the 0x1006 period the master wrote (rebuilt before the first step,
+as the native plant adopts the SYNC's period).  ESTOP and the stage's travel limit are
+drive faults (EMCY 0xFF01, 0x7300); an internal error of the node faults it (0x6100).
+"""
+
+from __future__ import annotations
+
+import can
+
+from ..protocol import frames as F
+from ..rig.plant_node import PlantNode
+from . import objects as O
+from .sim_drive import SimulatedDrive
+from .state import State
+
+_TO_NATIVE = {State.OPERATION_ENABLED: F.DriveState.ENABLED, State.FAULT: F.DriveState.FAULT,
+              State.FAULT_REACTION_ACTIVE: F.DriveState.FAULT}
+_EMCY_OF = {F.FaultCode.TRAVEL_LIMIT: O.EMCY_TRAVEL, F.FaultCode.INTERNAL: O.EMCY_INTERNAL,
+            F.FaultCode.EMERGENCY_STOP: O.EMCY_ESTOP, F.FaultCode.PERIOD_MISMATCH: O.EMCY_SYNC}
+
+
+class _DriveSeam:
+    """What :class:`PlantNode` asks of its drive, answered by the CiA 402 drive.
+
+    beamrig's own drive frames (FORCE_COMMAND, DRIVE_CONTROL) are not this drive's
+    protocol and are ignored; the controller's beamrig heartbeat is its CANopen one.
+    """
+
+    def __init__(self, sim: SimulatedDrive) -> None:
+        self.sim = sim
+        self.events: list = []  # the drive sends its own EMCY frames
+        self.fault = F.FaultCode.NONE
+        self.cycle = 0
+
+    @property
+    def force_n(self) -> float:
+        return self.sim.force_n
+
+    @force_n.setter
+    def force_n(self, value: float) -> None:
+        self.sim.force_n = value
+
+    @property
+    def state(self) -> F.DriveState:
+        return _TO_NATIVE.get(self.sim.state, F.DriveState.DISABLED)
+
+    def poll(self, now: float) -> None:
+        self.sim.poll(now)
+
+    def raise_fault(self, fault: F.FaultCode, detail: int = 0) -> None:
+        if self.sim.state not in (State.FAULT, State.FAULT_REACTION_ACTIVE):
+            self.fault = fault
+        self.sim.fault(_EMCY_OF.get(fault, 0xFF00), f"{fault.name} (detail {detail})")
+
+    def on_estop(self, now: float) -> None:
+        self.raise_fault(F.FaultCode.EMERGENCY_STOP)
+
+    def on_controller_heartbeat(self, now: float, status, version: int) -> None:
+        self.sim.controller_heartbeat(now)
+
+    def on_sync(self, now: float, cycle: int, period_us: int) -> None:
+        self.cycle = cycle
+
+    def on_command(self, now, status, force_n) -> None:
+        pass
+
+    def on_control(self, now, status, request) -> None:
+        pass
+
+
+class Cia402PlantNode(PlantNode):
+    """:class:`PlantNode` whose drive is the simulated CiA 402 drive (``rig.cia402``)."""
+
+    def __init__(self, cfg, bus: can.BusABC, **options) -> None:
+        super().__init__(cfg, bus, **options)
+        self.sim = SimulatedDrive(self.cfg.rig.cia402, self._send)
+        self.drive = _DriveSeam(self.sim)
+        ids = O.drive_ids(self.sim.node_id)
+        self._canopen = frozenset((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"],
+                                   O.RPDO1_BASE + 0x100 + self.sim.node_id))
+        self._consumed = self._consumed | self._canopen
+        self._reported = 0
+
+    def _handle(self, msg: can.Message, wall_s: float) -> None:
+        can_id = msg.arbitration_id
+        if can_id not in self._canopen or msg.is_error_frame:
+            return super()._handle(msg, wall_s)
+        if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
+            self.stats.frames_bad += 1
+            return
+        if can_id == O.SYNC_ID:
+            period_s = self.sim.period_us * 1e-6
+            self._on_canopen_sync(self._drive_time(wall_s, period_s if period_s > 0 else 0.0))
+        else:
+            self.sim.handle(can_id, bytes(msg.data), self._drive_time(wall_s))
+
+    def _on_canopen_sync(self, now: float) -> None:
+        if self.mode == "lockstep":
+            period_us = self.sim.period_us
+            if period_us and period_us != self.period_us and not self._adopt_period(period_us):
+                self.sim.on_sync(now)
+                return
+            if self._synced:
+                self._advance()
+            self._synced = True
+        self._check_travel()
+        with self._lock:
+            self.sim.position_m = self.scale.length_to_si(self.plant.base_position)
+            self.sim.velocity_mps = self.scale.velocity_to_si(self.plant.base_velocity)
+        self.sim.on_sync(now)
+        self.stats.commands_ok += 1 if self.sim.table.enabled else 0
+
+    def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
+        """beamrig SYNC: the tip sensor samples the state the CANopen SYNC stepped to."""
+        self.drive.cycle = cycle
+        self._sample(cycle)
+
+    def _sample(self, cycle: int) -> None:
+        s = self.scale
+        with self._lock:
+            w0, phi0, wt0 = self.plant.tip_displacement, self.plant.tip_rotation, self.plant.tip_velocity
+        sw, sp, _ = self.noise
+        if sw or sp:
+            dw, dp, _ = self._rng.normal(size=3)
+            w0 += sw * dw / s.length_m
+            phi0 += sp * dp
+        self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(s.length_to_si(w0), phi0, cycle))
+        if self.send_tip_rate:
+            self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(s.velocity_to_si(wt0), cycle))
+
+    def _send_status(self, cycle: int) -> None:
+        """No DRIVE_STATUS: the statusword travels in TPDO1."""
+
+    def _heartbeats(self, now: float) -> None:
+        """The tip sensor's beamrig heartbeat; the drive's is CANopen's (SimulatedDrive.poll)."""
+        if now < self._next_heartbeat_s:
+            return
+        self._next_heartbeat_s = now + F.HEARTBEAT_PERIOD_S
+        self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+        if self._parent is not None and not self._parent.alive():
+            self.event("warning", "ORPHANED", f"parent process {self._parent.pid} is gone: stopping")
+            self._stop.set()
+
+    def _supervise(self, now: float) -> None:
+        super()._supervise(now)
+        for code, text in self.sim.faults[self._reported:]:
+            self.event("info" if code == 0 else "error", f"CIA402_EMCY_{code:04X}",
+                       f"drive EMCY 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}: {text}")
+        self._reported = len(self.sim.faults)
+
+    def summary(self) -> dict:
+        out = super().summary()
+        out["cia402_state"] = self.sim.state.name
+        out["cia402_nmt"] = self.sim.node.nmt.state
+        return out

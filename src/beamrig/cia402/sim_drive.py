@@ -1,0 +1,245 @@
+"""A simulated CiA 402 drive in CST mode: canopen's ``LocalNode`` plus our 402 state machine.
+
+What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-drive.eds``):
+
+* SDO server over the whole dictionary; read-only objects refuse writes (canopen's
+  server); 0x6041, 0x6061, 0x603F, 0x1001 and the actual values are live on read;
+* NMT slave: boot-up, PRE-OPERATIONAL, OPERATIONAL (PDOs only there), STOPPED;
+* the PDO mapping the master wrote (0x1400–0x1A01), read back at OPERATIONAL and
+  honoured: RPDOs are latched and applied at the next SYNC (synchronous transmission
+  types 0–240), TPDOs of type n go out on every n-th SYNC with the mapped objects;
+* the 402 state machine (:class:`~beamrig.cia402.state.DriveStateTable`) with 0x605A;
+* heartbeat producer (0x1017) and consumer (0x1016) with the 0x6007 reaction on loss,
+  and EMCY (0x080+n) with 0x603F/0x1001 on every fault and at a fault reset;
+* torque: 0x6071 per mille of 0x6076 (mN), limited to ±0x6072, applied only in
+  OPERATION ENABLED — so the force is quantised to 0.1 % of the rated force.
+
+Its clock is the caller's ``now`` (seconds): wall time in realtime mode; in lockstep
+mode the plant's :class:`~beamrig.rig.sync_clock.SyncClock` advanced by 0x1006 at each
+SYNC, so heartbeat supervision counts cycles, not host time.
+"""
+
+from __future__ import annotations
+
+import struct
+
+import canopen
+
+from . import objects as O
+from .state import DriveStateTable, State
+
+_U16 = struct.Struct("<H")
+_NMT_OPERATIONAL = "OPERATIONAL"
+
+
+class _Network(canopen.Network):
+    """canopen's network whose sends go through the node's own (counted) send."""
+
+    def __init__(self, send) -> None:
+        super().__init__(None)
+        self._send_frame = send
+
+    def send_message(self, can_id: int, data, remote: bool = False) -> None:
+        self._send_frame(can_id, bytes(data))
+
+
+class SimulatedDrive:
+    """The drive of node ``settings.node_id``; frames in through :meth:`handle`.
+
+    Parameters
+    ----------
+    settings : Cia402Config
+        Node ID, position and velocity scaling (the rest is written by the master).
+    send : callable
+        ``send(can_id, data)``: the node's frame output.
+    """
+
+    def __init__(self, settings, send) -> None:
+        self.settings = settings
+        self.node_id = settings.node_id
+        self.network = _Network(send)
+        self.node = canopen.LocalNode(self.node_id, canopen.import_od(str(O.shipped_eds()), self.node_id))
+        # the heartbeat is produced by poll() on the drive's clock, not by a library thread
+        self.node._write_callbacks.remove(self.node.nmt.on_write)
+        self.node.add_write_callback(self._on_write)
+        self.node.add_read_callback(self._on_read)
+        self.network.add_node(self.node)
+        self.table = DriveStateTable(self.node.sdo[O.QUICK_STOP_OPTION].raw)
+        self.force_n = 0.0  #: force applied now
+        self.limited = False  #: 0x6072 clipped the last target
+        self.position_m = self.velocity_mps = 0.0  #: the stage, set by the plant before SYNC
+        self.syncs = 0
+        self.faults: list[tuple[int, str]] = []  #: (EMCY code, text) raised, for the plant's events
+        self._target_permille = 0
+        self._pdo_operational = False
+        self._rpdos: list = []
+        self._tpdos: list = []
+        self._heartbeat_seen_s: float | None = None
+        self._heartbeat_lost = False
+        self._next_heartbeat_s = 0.0
+        self._started = False
+
+    # ------------------------------------------------------------------ dictionary hooks
+
+    def _on_read(self, index: int, subindex: int, od):
+        if index == O.STATUSWORD:
+            return self.table.statusword | (1 << 11 if self.limited else 0)
+        if index == O.ERROR_CODE:
+            return self.table.fault_code
+        if index == O.ERROR_REGISTER:
+            return 1 if self.table.fault_code else 0
+        if index == O.MODES_DISPLAY:
+            return self.node.sdo[O.MODES_OF_OPERATION].raw  # CST is the only mode it has
+        if index == O.POSITION_ACTUAL:
+            return self._counts()
+        if index == O.VELOCITY_ACTUAL:
+            return self._velocity_units()
+        if index == O.TORQUE_ACTUAL:
+            return self._torque_permille()
+        return None
+
+    def _on_write(self, index: int, subindex: int, od, data: bytes) -> None:
+        if index == O.CONTROLWORD:
+            self._controlword(_U16.unpack(data)[0])  # an SDO write acts at once
+        elif index == O.QUICK_STOP_OPTION:
+            self.table.quick_stop_option = struct.unpack("<h", data)[0]
+        elif index == O.MODES_OF_OPERATION and struct.unpack("<b", data)[0] != O.MODE_CST:
+            raise canopen.sdo.SdoAbortedError(0x06090030)  # value range: CST only
+
+    # ------------------------------------------------------------------ values
+
+    def _rated_n(self) -> float:
+        return self.node.sdo[O.RATED_TORQUE].raw / 1000.0
+
+    def _counts(self) -> int:
+        return max(-2**31, min(2**31 - 1, round(self.position_m * self.settings.counts_per_m)))
+
+    def _velocity_units(self) -> int:
+        return max(-2**31, min(2**31 - 1, round(self.velocity_mps * self.settings.velocity_units_per_mps)))
+
+    def _torque_permille(self) -> int:
+        rated = self._rated_n()
+        return round(1000.0 * self.force_n / rated) if rated > 0 else 0
+
+    # ------------------------------------------------------------------ bus input
+
+    def start(self) -> None:
+        """Power-on: boot-up message, PRE-OPERATIONAL (transitions 0 and 1 follow)."""
+        if not self._started:
+            self._started = True
+            self.network.send_message(O.HEARTBEAT_BASE + self.node_id, b"\x00")
+            self.node.nmt.send_command(0x80)
+            self.table.tick()  # transition 1: self-test passed
+
+    @property
+    def period_us(self) -> int:
+        """0x1006 as the master wrote it (0: not yet)."""
+        return self.node.sdo[O.CYCLE_PERIOD].raw
+
+    def controller_heartbeat(self, now: float) -> None:
+        """The controller's heartbeat (node 1): supervision starts with the first one."""
+        self._heartbeat_seen_s = now
+        self._heartbeat_lost = False
+
+    def handle(self, can_id: int, data: bytes, now: float) -> None:
+        """A received frame (SDO, NMT, RPDO); SYNC: :meth:`on_sync`."""
+        if can_id == O.HEARTBEAT_BASE + O.CONTROLLER_NODE:
+            self.controller_heartbeat(now)
+            return
+        self.network.notify(can_id, data, now)
+        operational = self.node.nmt.state == _NMT_OPERATIONAL
+        if operational != self._pdo_operational:
+            self._pdo_operational = operational
+            if operational:
+                self._read_mapping()
+
+    def _read_mapping(self) -> None:
+        """The mapping the master wrote, from the dictionary (canopen's PdoMap.read)."""
+        self.node.rpdo.read()  # subscribes the enabled RPDOs to the network
+        self.node.tpdo.read()
+        self._rpdos = [m for m in self.node.rpdo.map.values() if m.enabled and m.trans_type <= 240]
+        self._tpdos = [m for m in self.node.tpdo.map.values() if m.enabled and 1 <= m.trans_type <= 240]
+
+    def on_sync(self, now: float) -> None:
+        """A CANopen SYNC: latch the RPDOs, apply them, send the TPDOs due."""
+        self.syncs += 1
+        table = self.table
+        table.tick()
+        if self._pdo_operational:
+            for pdo_map in self._rpdos:
+                if pdo_map.is_received:
+                    for var in pdo_map.map:
+                        if var.index == O.CONTROLWORD:
+                            self._controlword(var.raw)
+                        elif var.index == O.TARGET_TORQUE:
+                            self._target_permille = var.raw
+                    pdo_map.is_received = False
+        self._apply_torque()
+        if self._pdo_operational:
+            values = {O.STATUSWORD: table.statusword | (1 << 11 if self.limited else 0),
+                      O.POSITION_ACTUAL: self._counts(), O.VELOCITY_ACTUAL: self._velocity_units(),
+                      O.TORQUE_ACTUAL: self._torque_permille(), O.MODES_DISPLAY: O.MODE_CST}
+            for pdo_map in self._tpdos:
+                if self.syncs % pdo_map.trans_type == 0:
+                    for var in pdo_map.map:
+                        var.raw = values.get(var.index, 0)
+                    pdo_map.transmit()
+
+    def _controlword(self, cw: int) -> None:
+        in_fault = self.table.state is State.FAULT
+        self.table.controlword(cw)
+        if in_fault and self.table.state is not State.FAULT:
+            self.faults.append((0, "fault reset"))
+            self.node.emcy.reset()
+
+    def _apply_torque(self) -> None:
+        if not self.table.enabled:
+            self.force_n, self.limited = 0.0, False
+            return
+        limit = self.node.sdo[O.MAX_TORQUE].raw
+        target = self._target_permille
+        self.limited = not -limit <= target <= limit
+        self.force_n = max(-limit, min(limit, target)) * self._rated_n() / 1000.0
+
+    # ------------------------------------------------------------------ supervision
+
+    def poll(self, now: float) -> None:
+        """Heartbeat producer and consumer (0x6007 reaction); call at least once per cycle."""
+        self.start()
+        producer_ms = self.node.sdo[O.PRODUCER_HEARTBEAT].raw
+        if producer_ms and now >= self._next_heartbeat_s:
+            self._next_heartbeat_s = now + producer_ms / 1000.0
+            state = 0x05 if self.node.nmt.state == _NMT_OPERATIONAL else 0x7F
+            self.network.send_message(O.HEARTBEAT_BASE + self.node_id, bytes((state,)))
+        consumer = self.node.sdo[O.CONSUMER_HEARTBEAT][1].raw
+        node, time_ms = consumer >> 16 & 0xFF, consumer & 0xFFFF
+        seen = self._heartbeat_seen_s
+        if (time_ms and node == O.CONTROLLER_NODE and seen is not None and not self._heartbeat_lost
+                and now - seen > time_ms / 1000.0):
+            self._heartbeat_lost = True
+            self._abort_connection(now - seen)
+
+    def _abort_connection(self, silent_s: float) -> None:
+        option = self.node.sdo[O.ABORT_CONNECTION].raw
+        text = f"controller heartbeat lost ({silent_s * 1000:.0f} ms), 0x6007 = {option}"
+        if option == 1:
+            self.fault(O.EMCY_HEARTBEAT, text)
+            return
+        self.faults.append((O.EMCY_HEARTBEAT, text))  # reported, though not a 402 fault here
+        self.node.emcy.send(O.EMCY_HEARTBEAT, 0)
+        if option == 2:
+            self.table.disable_voltage()
+        elif option == 3:
+            self.table.quick_stop()
+        self._apply_torque()
+
+    def fault(self, code: int, text: str) -> None:
+        """A local fault (travel limit, internal error): FAULT REACTION ACTIVE, zero torque, EMCY."""
+        if self.table.fault(code):
+            self.faults.append((code, text))
+            self.node.emcy.send(code, 1)  # error register bit 0: generic error
+        self._apply_torque()
+
+    @property
+    def state(self) -> State:
+        return self.table.state

@@ -14,18 +14,29 @@ from typing import Union
 import numpy as np
 
 from ..config import Config
-from ..errors import DivergenceError
+from ..errors import ConfigError, DivergenceError
 from .beam import grid_norm, scaled_norm, settling_time
 from .energy_scheme import EnergyScheme
 from .fem import assemble, storage
 from .paper_scheme import PaperScheme
+from .plant import NonIdealPlant
 
-Plant = Union[PaperScheme, EnergyScheme]
+Plant = Union[PaperScheme, EnergyScheme, NonIdealPlant]
 
 
 def make_plant(cfg: Config, base: str | None = None, scheme: str | None = None) -> Plant:
-    """The plant for ``sim.scheme`` (or ``scheme``), with ``sim.base`` (or ``base``)."""
+    """The plant for ``sim.scheme`` (or ``scheme``), with ``sim.base`` (or ``base``).
+
+    A ``plant:`` block with beam or drive effects gives the energy scheme's
+    :class:`~beamrig.model.plant.NonIdealPlant` (the paper scheme refuses them);
+    without one, or with sensor effects only, the plant is the model's own scheme.
+    """
     kind = scheme or cfg.sim.scheme
+    if cfg.plant is not None and cfg.plant.beam_keys:
+        if kind == "paper":
+            raise ConfigError(f"{cfg.plant.beam_keys[0]}: the paper scheme cannot represent it "
+                              "(use the energy scheme)")
+        return NonIdealPlant(cfg, base=base)
     return (PaperScheme if kind == "paper" else EnergyScheme)(cfg, base=base)
 
 
@@ -60,7 +71,12 @@ class SimulationResult:
 
     @property
     def storage(self) -> np.ndarray:
-        """Storage function V (paper (9)) on the element energy of :mod:`.fem`."""
+        """Storage function V (paper (9)) on the element energy of :mod:`.fem`.
+
+        A non-ideal plant's own energy (rotary inertia and tip mass included) when it ran one.
+        """
+        if "plant_energy" in self.extra:
+            return self.extra["plant_energy"]
         cfg = self.config
         mats = assemble(cfg.model.eps, cfg.model.base_mass, self.w.shape[1])
         return storage(mats, self.w, self.wt)
@@ -134,7 +150,7 @@ def _check_plant(plant: Plant, force: float, dt: float) -> None:
     if not abs(force) <= DIVERGED:
         check_finite(plant.n, dt, [("force U", np.array([force]))])
     check_finite(plant.n, dt, [("displacement w", plant.w)])
-    if isinstance(plant, EnergyScheme):
+    if plant.scheme == "energy":
         check_finite(plant.n, dt, [("velocity w_t", plant.wt)])
 
 
@@ -156,7 +172,11 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     w = np.empty((steps + 1, n_nodes))
     wt = np.full((steps + 1, n_nodes), np.nan)
     force = np.zeros(steps + 1)
-    has_velocity = isinstance(plant, EnergyScheme)
+    has_velocity = plant.scheme == "energy"
+    terms = None
+    if isinstance(plant, NonIdealPlant):  # per step: work, damping loss, friction loss, E
+        terms = np.zeros((steps + 1, 4))
+        terms[0, 3] = plant.terms[3]
     if isinstance(plant, PaperScheme):
         w[0] = plant.w_previous
     w[plant.n] = plant.w
@@ -177,6 +197,8 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
                 u = 0.0
                 plant.step(0.0)
             force[j] = u
+            if terms is not None:
+                terms[plant.n] = plant.terms
             _check_plant(plant, u, cfg.time.dt)
             if after_step is not None:
                 after_step(plant)
@@ -187,5 +209,11 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     if not has_velocity:
         wt = np.gradient(w, cfg.time.dt, axis=0)  # second order inside, first at the ends
     t = np.arange(steps + 1) * cfg.time.dt
-    return SimulationResult(config=cfg, scheme=plant.scheme, base=plant.base, t=t, w=w, wt=wt,
-                            force=force)
+    result = SimulationResult(config=cfg, scheme=plant.scheme, base=plant.base, t=t, w=w, wt=wt,
+                              force=force)
+    if terms is not None:
+        # entry j > 0: the step from t_{j-1} to t_j (entry 0: zeros and the initial energy)
+        result.extra.update({"plant_work": terms[:, 0], "plant_damping_loss": terms[:, 1],
+                             "plant_friction_loss": terms[:, 2], "plant_energy": terms[:, 3],
+                             "plant_effects": ", ".join(cfg.plant.beam_keys)})
+    return result

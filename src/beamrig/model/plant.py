@@ -1,0 +1,446 @@
+r"""The non-ideal plant: the energy scheme with rotary inertia, a tip mass, damping, stage friction and a drive.
+
+Used whenever ``cfg.plant`` sets a beam or drive key (:func:`make_plant`); the controller's
+model stays ``model:``.  Unknowns per node: w, v = w_t, φ and ψ = φ_t.  Energy
+
+.. math::
+
+    E = \tfrac12 v^T M v + \tfrac12 \psi^T R \psi
+        + \tfrac12\bigl(w^T K_1 w - 2\varphi^T G w + \varphi^T A \varphi\bigr),
+    \qquad M = \varepsilon M_1 + m e_N e_N^T + m_{tip} e_1 e_1^T,\quad R = \mu M_1,
+
+(K1, G, A = εK1 + P the tridiagonal pieces of :mod:`beamrig.model.fem`).  Forces: the
+drive's mean force F̄ and the law (when stepped implicitly) at the base; Kelvin–Voigt
+damping η (the potential's gradient at the rates); modal damping D = U C Uᵀ (C = 2ζω
+of the clamped-base modes, acting on the velocity relative to the base); friction
+−c_v V − F_c tanh(V/v_s) at the base.  Implicit midpoint with h = Δt/2, unknowns the
+midpoint velocity v̄ and ξ = (h + η) ψ̄:
+
+.. math::
+
+    \begin{pmatrix} M + h(h+\eta)K_1 + h^2 c_0 ee^T + h(c_1 + c_v) ee^T + hD & -hG^T\\
+                    -hG & R/(h+\eta)^2 + hA/(h+\eta)\end{pmatrix}
+    \begin{pmatrix}\bar v\\ \xi\end{pmatrix} =
+    \begin{pmatrix} Mv^n - hK_1w^n + hG^T\varphi^n - hc_0 e W^n + he(\bar F + F_f)\\
+                    (R\psi^n - hA\varphi^n + hGw^n)/(h+\eta)\end{pmatrix}
+
+Symmetric positive definite and banded (half-bandwidth 3, w and φ interleaved) for
+every μ ≥ 0 (μ = 0: the φ row is the constraint Aφ̄ = Gw̄, kept exactly because it is
+linear); D is a rank-r term, applied by Woodbury with precomputed S⁻¹U.  Friction is
+the only nonlinearity and acts on the base velocity alone: with g = (S⁻¹e)_base the
+base's midpoint velocity solves the scalar equation V̄ = y − h g F_c tanh(V̄/v_s)
+(strictly monotone: one root, safeguarded Newton), then x = y − hF_c tanh(V̄/v_s) S⁻¹e.
+
+Each step satisfies, to round-off (``docs/plant-model.md``),
+
+.. math::
+
+    E^{n+1} - E^n = \underbrace{\Delta t\,(\bar F + U_{law})\bar V}_{\text{work}}
+     - \underbrace{\Delta t\,[\eta\,Q(\bar v, \bar\psi) + \bar v^T D \bar v]}_{\text{damping}}
+     - \underbrace{\Delta t\,\bar V (c_v\bar V + F_c\tanh(\bar V/v_s))}_{\text{friction}},
+
+Q the potential form; :attr:`NonIdealPlant.last_terms` holds the four numbers of the
+last step (work, damping, friction, E^{n+1}).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from scipy.linalg import cho_solve_banded, cholesky_banded
+
+from ..config import Config
+from ..errors import NumericsError
+from ..units import Scaling
+from .actuator import Actuator
+from .beam import initial_shape, initial_velocity
+from .energy_scheme import ILL_CONDITIONED
+from .fem import BeamMatrices, assemble
+
+(M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
+OPS_ROWS = 14
+BANDWIDTH = 3
+#: ``par`` entries of the kernel
+(P_H, P_CP, P_ETA, P_C0, P_C1, P_CV, P_FC, P_VS) = range(8)
+NEWTON_ITERATIONS = 60
+
+
+@numba.njit(cache=True)
+def _tri(ops, d, o, x, i, n):
+    """(T x)_i for the symmetric tridiagonal T with diagonal ops[d] and off-diagonal ops[o]."""
+    acc = ops[d, i] * x[i]
+    if i > 0:
+        acc += ops[o, i - 1] * x[i - 1]
+    if i < n - 1:
+        acc += ops[o, i] * x[i + 1]
+    return acc
+
+
+@numba.njit(cache=True)
+def _plant_step(ops, chol, col, ut, wy, cmod, par, z, force, rhs, tmp, out, terms):
+    """One midpoint step of z = (w, v, φ, ψ) (4N) under the mean drive force ``force``.
+
+    ``chol``: banded Cholesky factor with reciprocal diagonal (as in energy_scheme);
+    ``col`` = S⁻¹e (2N); ``ut`` (r × N), ``wy`` = S⁻¹Ũ·cap (2N × r), ``cmod`` (r): the
+    modal damping's Woodbury pieces (r = 0: none); ``rhs`` (2N), ``tmp`` (r) scratch;
+    ``terms`` ← (work, damping loss, friction loss, E^{n+1}).
+    """
+    n = ops.shape[1]
+    h, cp, eta, c0, c1, cv, fc, vs = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
+    w, v, phi, psi = z[:n], z[n:2 * n], z[2 * n:3 * n], z[3 * n:]
+    for i in range(n):
+        gtp = ops[G_D, i] * phi[i]
+        gw = ops[G_D, i] * w[i]
+        if i > 0:
+            gtp += ops[G_U, i - 1] * phi[i - 1]
+            gw += ops[G_L, i - 1] * w[i - 1]
+        if i < n - 1:
+            gtp += ops[G_L, i] * phi[i + 1]
+            gw += ops[G_U, i] * w[i + 1]
+        mv = _tri(ops, M_D, M_O, v, i, n)
+        kw = _tri(ops, K_D, K_O, w, i, n)
+        rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * gtp + h * ops[LOAD, i] * force)
+        rp = _tri(ops, R_D, R_O, psi, i, n) - h * _tri(ops, A_D, A_O, phi, i, n) + h * gw
+        rhs[2 * i + 1] = ops[FREE_PHI, i] * rp * cp
+    b = 2 * (n - 1)
+    rhs[b] -= ops[FREE_V, n - 1] * h * c0 * w[n - 1]
+    m = 2 * n
+    for j in range(m):  # L y = rhs
+        acc = rhs[j]
+        for k in range(1, min(j, BANDWIDTH) + 1):
+            acc -= chol[k, j - k] * rhs[j - k]
+        rhs[j] = acc * chol[0, j]
+    for j in range(m - 1, -1, -1):  # Lᵀ x = y
+        acc = rhs[j]
+        for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
+            acc -= chol[k, j] * rhs[j + k]
+        rhs[j] = acc * chol[0, j]
+    r = cmod.size
+    if r > 0:  # Woodbury: x = y − wy (Ũᵀ y)
+        for k in range(r):
+            acc = 0.0
+            for i in range(n):
+                acc += ut[k, i] * rhs[2 * i]
+            tmp[k] = acc
+        for j in range(m):
+            acc = 0.0
+            for k in range(r):
+                acc += wy[j, k] * tmp[k]
+            rhs[j] -= acc
+    friction = 0.0
+    if fc > 0.0:  # scalar Newton on the base's midpoint velocity, bracketed
+        y, g = rhs[b], col[b]
+        lo, hi = min(y, y - h * g * fc * np.sign(y)), max(y, y - h * g * fc * np.sign(y))
+        vb = y
+        for _ in range(NEWTON_ITERATIONS):
+            t = np.tanh(vb / vs)
+            res = vb - y + h * g * fc * t
+            if res > 0.0:
+                hi = vb
+            else:
+                lo = vb
+            step = res / (1.0 + h * g * fc * (1.0 - t * t) / vs)
+            nxt = vb - step
+            if not lo <= nxt <= hi:
+                nxt = 0.5 * (lo + hi)
+            if abs(nxt - vb) <= 1e-15 * (abs(vb) + vs):
+                vb = nxt
+                break
+            vb = nxt
+        friction = -fc * np.tanh(vb / vs)
+        for j in range(m):
+            rhs[j] += h * friction * col[j]
+    vbar = rhs[b]
+    # energy terms (tridiagonal quadratic forms of the midpoint rates)
+    qkv = 0.0
+    for i in range(n):
+        vi, pi = rhs[2 * i], rhs[2 * i + 1] * cp
+        qkv += vi * _tri(ops, K_D, K_O, rhs[0::2], i, n) - 2.0 * pi * (
+            ops[G_D, i] * vi + (ops[G_U, i] * rhs[2 * i + 2] if i < n - 1 else 0.0)
+            + (ops[G_L, i - 1] * rhs[2 * i - 2] if i > 0 else 0.0))
+        qkv += pi * _tri(ops, A_D, A_O, rhs[1::2], i, n) * cp
+    modal = 0.0
+    for k in range(r):
+        acc = 0.0
+        for i in range(n):
+            acc += ut[k, i] * rhs[2 * i]
+        modal += cmod[k] * acc * acc
+    for i in range(n):
+        vm, xi = rhs[2 * i], rhs[2 * i + 1]
+        out[i] = w[i] + 2.0 * h * vm
+        out[n + i] = 2.0 * vm - v[i]
+        out[2 * n + i] = phi[i] + 2.0 * h * cp * xi
+        out[3 * n + i] = 2.0 * cp * xi - psi[i]
+    wbar = w[n - 1] + h * vbar
+    law = ops[LOAD, n - 1] * (-c0 * wbar - c1 * vbar)
+    terms[0] = 2.0 * h * (ops[LOAD, n - 1] * force + law) * vbar
+    terms[1] = 2.0 * h * (eta * qkv + modal)
+    terms[2] = 2.0 * h * ops[FREE_V, n - 1] * vbar * (cv * vbar - friction)
+    terms[3] = _energy(ops, out, n)
+
+
+@numba.njit(cache=True)
+def _energy(ops, z, n):
+    w, v, phi, psi = z[:n], z[n:2 * n], z[2 * n:3 * n], z[3 * n:]
+    e = 0.0
+    for i in range(n):
+        gw = ops[G_D, i] * w[i]
+        if i > 0:
+            gw += ops[G_L, i - 1] * w[i - 1]
+        if i < n - 1:
+            gw += ops[G_U, i] * w[i + 1]
+        e += v[i] * _tri(ops, M_D, M_O, v, i, n) + psi[i] * _tri(ops, R_D, R_O, psi, i, n)
+        e += w[i] * _tri(ops, K_D, K_O, w, i, n) - 2.0 * phi[i] * gw + phi[i] * _tri(ops, A_D, A_O, phi, i, n)
+    return 0.5 * e
+
+
+def _bands(matrix: np.ndarray) -> np.ndarray:
+    bands = np.zeros((BANDWIDTH + 1, matrix.shape[0]))
+    for k in range(BANDWIDTH + 1):
+        bands[k, : matrix.shape[0] - k] = np.diagonal(matrix, -k)
+    return bands
+
+
+def plant_matrices(cfg: Config) -> tuple[BeamMatrices, np.ndarray, np.ndarray]:
+    """(beam matrices with the tip mass in M, R = μM1 on the free φ, M1) of the plant."""
+    mats = assemble(cfg.model.eps, cfg.model.base_mass, cfg.nodes)
+    n = cfg.nodes
+    p = cfg.plant
+    mass = mats.mass.copy()
+    mass[0, 0] += tip_mass(cfg)
+    m1 = mats.mass.copy()
+    m1[-1, -1] -= cfg.model.base_mass
+    m1 /= cfg.model.eps
+    rot = np.zeros((n, n))
+    rot[:-1, :-1] = p.rotary_inertia * m1[:-1, :-1]
+    return BeamMatrices(eps=mats.eps, x=mats.x, mass=mass, stiffness=mats.stiffness,
+                        phi_of_w=mats.phi_of_w, k1=mats.k1, coupling=mats.coupling,
+                        phi_stiffness=mats.phi_stiffness), rot, m1
+
+
+def tip_mass(cfg: Config) -> float:
+    """The plant's tip mass in model units (``plant.tip_mass`` or ``plant.tip_mass_kg``)."""
+    p = cfg.plant
+    if p.tip_mass is not None:
+        return p.tip_mass
+    if p.tip_mass_kg is not None:
+        ph = cfg.model.physical
+        return cfg.model.eps * p.tip_mass_kg / (ph.rho_A * ph.length)
+    return 0.0
+
+
+def modal_damping(cfg: Config, mats: BeamMatrices, eta: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(U, c): D = U diag(c) Uᵀ, c = 2ζω of the plant's clamped-base modes (w part, φ eliminated).
+
+    U = Tᵀ M Φ with T v = v − V·1 (relative to the base), Φ mass-normalised on nodes 0…N−2.
+    """
+    zeta = cfg.plant.damping.modal_ratio
+    n = mats.x.size
+    if zeta == 0.0:
+        return np.zeros((n, 0)), np.zeros(0)
+    k, mm = mats.stiffness[:-1, :-1], mats.mass[:-1, :-1]
+    chol = np.linalg.cholesky(mm)
+    inv = np.linalg.inv(chol)
+    omega2, vecs = np.linalg.eigh(inv @ k @ inv.T)
+    phi = np.zeros((n, n - 1))
+    phi[:-1] = inv.T @ vecs  # Φᵀ M Φ = I on the free nodes
+    u = mats.mass @ phi
+    u[-1] = -u[:-1].sum(axis=0)  # Tᵀ = I − e_N 1ᵀ: row N of MΦ − Σ_i (MΦ)_i
+    return u, 2.0 * zeta * np.sqrt(np.clip(omega2, 0.0, None))
+
+
+class NonIdealPlant:
+    """The energy scheme with ``cfg.plant``'s beam and drive effects, stepped one Δt at a time.
+
+    Same interface as :class:`beamrig.model.energy_scheme.EnergyScheme` (the plant node and
+    the offline loop drive both); ``step(force)`` takes the *commanded* force, which the
+    drive (:class:`beamrig.model.actuator.Actuator`) quantises, delays and lags.
+    """
+
+    scheme = "energy"
+
+    def __init__(self, cfg: Config, base: str | None = None) -> None:
+        self.base = base or cfg.sim.base
+        self.dt = cfg.time.dt
+        self.dx = cfg.grid.dx
+        p = cfg.plant
+        scale = Scaling.from_config(cfg)
+        n = self._n = cfg.nodes
+        self.matrices, self._rot, _ = plant_matrices(cfg)
+        self.x = self.matrices.x
+        self._eta = scale.time_from_si(p.damping.kelvin_voigt)
+        self._cv = p.friction.viscous_Ns_per_m * scale.length_m / (scale.force_n * scale.time_s)
+        self._fc = scale.force_from_si(p.friction.coulomb_N)
+        self._vs = scale.velocity_from_si(p.friction.regularisation_m_per_s)
+        a = p.actuator
+        tau = None if a.bandwidth_hz is None else scale.time_from_si(1.0 / (2.0 * np.pi * a.bandwidth_hz))
+        self.actuator = Actuator(self.dt, tau, scale.time_from_si(a.delay_s),
+                                 scale.force_from_si(a.force_resolution))
+        self._modal = modal_damping(cfg, self.matrices)
+        clamped = self.base == "clamped"
+        self._c0, self._c1 = cfg.control.c0, cfg.control.c1
+        self._free = self._operators(0.0, 0.0, clamped)
+        # the law is implicit at the midpoint (exact dissipation) only with an ideal drive
+        self._law = self._operators(self._c0, self._c1, clamped) if self.actuator.ideal else None
+        self._rhs = np.zeros(2 * n)
+        self._tmp = np.zeros(self._modal[1].size)
+        z = np.zeros(4 * n)
+        z[:n] = initial_shape(self.x, cfg.initial.shape_amplitude)
+        z[n:2 * n] = initial_velocity(cfg, self.x)
+        if clamped:
+            z[n - 1] = z[2 * n - 1] = 0.0
+        z[2 * n:3 * n] = self.matrices.phi_of_w @ z[:n]  # the static rotation of the shape
+        z[3 * n:] = self.matrices.phi_of_w @ z[n:2 * n]
+        self._z, self._next = z, np.zeros(4 * n)
+        self.terms = np.zeros(4)  #: last step: work, damping loss, friction loss, E^{n+1}
+        self.terms[3] = self.storage()
+        self.n = 0
+        self.last_force = 0.0  #: the drive's mean force over the last step
+        self.last_command = 0.0
+
+    def _operators(self, c0: float, c1: float, clamped: bool):
+        mats, n, h, eta = self.matrices, self._n, 0.5 * self.dt, self._eta
+        cp = 1.0 / (h + eta)
+        d = np.zeros(n)
+        if not clamped:
+            d[-1] = c1 + self._cv
+        free_v, free_phi = np.ones(n), np.ones(n)
+        free_phi[-1] = 0.0
+        if clamped:
+            free_v[-1] = 0.0
+        a_phi = np.zeros((n, n))
+        a_phi[:-1, :-1] = mats.phi_stiffness
+        g = mats.coupling
+        s_vv = mats.mass + np.diag(h * d) + h * (h + eta) * mats.k1
+        s_vv[-1, -1] += h * h * (0.0 if clamped else c0)
+        u, cm = self._modal
+        if clamped:
+            u = u.copy()
+            u[-1] = 0.0
+        big = np.zeros((2 * n, 2 * n))
+        v, p = slice(0, 2 * n, 2), slice(1, 2 * n, 2)
+        big[v, v] = s_vv
+        big[v, p] = -h * g.T
+        big[p, v] = -h * g
+        big[p, p] = self._rot * cp * cp + h * cp * a_phi
+        mask = np.empty(2 * n)
+        mask[v], mask[p] = free_v, free_phi
+        big *= np.outer(mask, mask)
+        big[np.diag_indices(2 * n)] += 1.0 - mask
+        bands = _bands(big)
+        try:
+            chol = cholesky_banded(bands, lower=True)
+        except np.linalg.LinAlgError as exc:
+            raise NumericsError(ILL_CONDITIONED.format(what="the plant's step matrix", eps=mats.eps)) from exc
+        ut_full = np.zeros((2 * n, cm.size))
+        ut_full[v] = u * free_v[:, None]
+        if cm.size:
+            z = cho_solve_banded((chol, True), ut_full)
+            cap = np.linalg.inv(np.diag(1.0 / (h * cm)) + ut_full.T @ z)
+            wy = np.ascontiguousarray(z @ cap)
+        else:
+            wy = np.zeros((2 * n, 0))
+        load = np.zeros(2 * n)
+        load[2 * (n - 1)] = 0.0 if clamped else 1.0
+        col = cho_solve_banded((chol, True), load)
+        if cm.size:
+            col = col - wy @ (ut_full.T @ col)
+        chol = np.ascontiguousarray(chol)
+        chol[0] = 1.0 / chol[0]
+        ops = np.zeros((OPS_ROWS, n))
+        for dg, of, mat in ((M_D, M_O, mats.mass), (K_D, K_O, mats.k1), (A_D, A_O, a_phi),
+                            (R_D, R_O, self._rot)):
+            ops[dg], ops[of, :-1] = np.diagonal(mat), np.diagonal(mat, 1)
+        ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
+        ops[LOAD, -1] = 0.0 if clamped else 1.0
+        ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
+        par = np.array([h, cp, eta, c0, c1, self._cv, self._fc, self._vs])
+        return ops, chol, col, np.ascontiguousarray(u.T * free_v), wy, cm.copy(), par
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def t(self) -> float:
+        return self.n * self.dt
+
+    @property
+    def w(self) -> np.ndarray:
+        return self._z[: self._n]
+
+    @property
+    def wt(self) -> np.ndarray:
+        return self._z[self._n: 2 * self._n]
+
+    @property
+    def phi(self) -> np.ndarray:
+        return self._z[2 * self._n: 3 * self._n]
+
+    @property
+    def base_position(self) -> float:
+        return float(self._z[self._n - 1])
+
+    @property
+    def base_velocity(self) -> float:
+        return float(self._z[2 * self._n - 1])
+
+    @property
+    def tip_displacement(self) -> float:
+        return float(self._z[0])
+
+    @property
+    def tip_rotation(self) -> float:
+        return float(self._z[2 * self._n])
+
+    @property
+    def tip_velocity(self) -> float:
+        return float(self._z[self._n])
+
+    @property
+    def drive_force(self) -> float:
+        """The drive's force F at the current time (after its lag)."""
+        return self.actuator.force
+
+    def storage(self) -> float:
+        """The plant's energy E (kinetic incl. rotary and tip mass, shear and bending)."""
+        return float(_energy(self._free[0], self._z, self._n))
+
+    # ------------------------------------------------------------------ stepping
+
+    def _advance(self, operators, force: float) -> None:
+        ops, chol, col, ut, wy, cm, par = operators
+        _plant_step(ops, chol, col, ut, wy, cm, par, self._z, force, self._rhs, self._tmp,
+                    self._next, self.terms)
+        self._z, self._next = self._next, self._z
+        self.n += 1
+
+    def step(self, force: float) -> None:
+        """Advance one Δt with ``force`` commanded (held) over the step."""
+        self.last_command = float(force)
+        applied = 0.0 if self.base == "clamped" else self.actuator.mean_force(self.last_command)
+        self.last_force = applied
+        self._advance(self._free, applied)
+
+    def step_collocated(self, c0: float, c1: float, limit: float) -> float:
+        """U = −c0 W − c1 W_t: implicit at the midpoint with an ideal drive, else sampled and held.
+
+        A drive with lag, delay or quantisation sits between the law and the beam, so the
+        law is evaluated on the state at the start of the step, as a digital controller does.
+        """
+        if (c0, c1) != (self._c0, self._c1):
+            raise ValueError("step_collocated gains differ from the config's control gains")
+        if self._law is None or self.base == "clamped":
+            u = 0.0 if self.base == "clamped" else -c0 * self.base_position - c1 * self.base_velocity
+            u = min(max(u, -limit), limit)
+            self.step(u)
+            return u
+        w_old, v_old = self.base_position, self.base_velocity
+        saved = self._z.copy()
+        self._advance(self._law, 0.0)
+        u = -c0 * 0.5 * (w_old + self.base_position) - c1 * 0.5 * (v_old + self.base_velocity)
+        if abs(u) <= limit:
+            self.last_force = self.last_command = u
+            return u
+        self._z[:] = saved  # redo the step with the saturated force
+        self.n -= 1
+        self.step(limit if u > 0 else -limit)
+        return self.last_force

@@ -6,7 +6,9 @@ import argparse
 import sys
 
 from ..units import Scaling
+from ..errors import BeamrigError
 from .common import print_json, warn_under_resolved
+from .live_view import add_live_view_argument, live_address
 from .live import (StopRequest, add_live_arguments, bus_options, log_path, run_in_thread,
                    stop_on_signals, wait_with_status)
 
@@ -20,6 +22,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    add_live_view_argument(parser)
     parser.add_argument("--lockstep", action="store_true",
                         help="against a lockstep plant: wait for each cycle's replies, riding "
                              "through host stalls (= --set rig.lockstep=true)")
@@ -30,14 +33,16 @@ def add_subparser(subparsers) -> None:
 
 
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
-                   overwrite: bool = False, stop: StopRequest | None = None, excite=None):
+                   overwrite: bool = False, stop: StopRequest | None = None, excite=None,
+                   live=None):
     """Open the bus and the log, run the loop with signal handling; return the summary.
 
     ``stop``: the command's :class:`~beamrig.cli.live.StopRequest`, installed before
     anything slow ran (a signal that came before the loop stops it in its first cycle).
 
     An existing ``log_file`` is refused (:class:`~beamrig.errors.OutputExistsError`)
-    unless ``overwrite``.
+    unless ``overwrite``.  ``live``: a :class:`~beamrig.log.live_view.LiveAddress`
+    the log's writer process also serves the run at (needs ``log_file``).
     """
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
@@ -47,7 +52,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite)
         log = None
         if log_file is not None:
-            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
+            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite, live=live,
                                                  excitation=node.excitation)
         try:
             warn_under_resolved(node.cfg, announce=announce)
@@ -94,10 +99,13 @@ def run(args: argparse.Namespace) -> int:
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
             from ..log.output import refuse_existing
             refuse_existing(log_file, args.force)
+        elif args.live is not None:  # the live view is served by the log's writer process
+            raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
+        live = live_address(args)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce,
-                                 bus_options=bus_options(args), overwrite=args.force, stop=request,
+                                 bus_options=bus_options(args), overwrite=args.force, stop=request, live=live,
                                  excite=excite)
     if args.json:
         print_json(summary)

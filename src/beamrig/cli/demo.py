@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .common import add_set_argument, positive, print_json
 from .control import print_summary, run_controller
+from .live_view import add_live_view_argument, live_address
 from .live import DEFAULT_RIG_CONFIG, StopRequest, stop_on_signals
 
 DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
@@ -45,6 +46,7 @@ def add_subparser(subparsers) -> None:
                         help="run the plant as a thread on a virtual bus instead of a process")
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_live_view_argument(parser)
     parser.set_defaults(func=run)
 
 
@@ -116,6 +118,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     log_file = Path(args.log) if args.log else Path("runs") / f"demo-{stamp}.mcap"
     refuse_existing(log_file, args.force)  # before the plant starts, not after
+    live = live_address(args)  # a busy port, too
     log_file.parent.mkdir(parents=True, exist_ok=True)
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
@@ -133,7 +136,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
             try:
                 summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
                                          log_file=log_file, announce=announce,
-                                         overwrite=args.force, stop=request)
+                                         overwrite=args.force, stop=request, live=live)
             finally:
                 plant.stop()
                 thread.join(2.0)
@@ -148,7 +151,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
             announce(f"demo: simulated plant running as process {proc.pid} on {bus}")
             summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
                                      log_file=log_file, announce=announce,
-                                     overwrite=args.force, stop=request)
+                                     overwrite=args.force, stop=request, live=live)
         finally:
             proc.terminate()  # the plant stops on SIGTERM and prints its summary
             try:

@@ -46,6 +46,7 @@ from .metadata import config_dict
 from .output import refuse_existing
 from .schema import (CDR_HEADER, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS, STEP_NAMES, STEP_STRUCT,
                      TOPIC_ID, ShapeLayout, StepRecord, encode_log)
+from .live_view import LiveAddress, open_sink
 from .sink import RECORD_HEADER, McapSink, SinkSetup
 _STEP_RECORD = struct.Struct(RECORD_HEADER.format + STEP_STRUCT.format[1:])
 _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
@@ -92,6 +93,9 @@ class LogWriter:
         How long to wait for the writer process to have the file's head on disk.
     overwrite
         Replace an existing file at ``path`` (``--force``).
+    live
+        Also serve the records to Foxglove clients at this address, from the writer
+        process (:mod:`beamrig.log.live_view`; decimated there, the file gets all).
 
     Notes
     -----
@@ -105,7 +109,8 @@ class LogWriter:
                  metadata: Mapping[str, str] | None = None, batch_period_s: float = 0.02,
                  flush_period_s: float = 0.1, ring_bytes: int = 8 << 20,
                  slot_bytes: int = 256 << 10, compression: str = "zstd",
-                 start_timeout_s: float = 30.0, overwrite: bool = False) -> None:
+                 start_timeout_s: float = 30.0, overwrite: bool = False,
+                 live: LiveAddress | None = None) -> None:
         if not 0 < batch_period_s <= flush_period_s:
             raise ValueError("need 0 < batch_period_s <= flush_period_s")
         if compression not in ("zstd", "lz4", "none"):
@@ -139,7 +144,7 @@ class LogWriter:
                           start_time_ns=start_wall_ns, metadata=dict(metadata or {}),
                           compression=compression, overwrite=overwrite)
         ring = _Ring(self._shm.name, self._n_slots, slot_bytes, flush_period_s)
-        self._process = ctx.Process(target=_writer_main, args=(setup, ring, child_conn),
+        self._process = ctx.Process(target=_writer_main, args=(setup, ring, child_conn, live),
                                     name="beamrig-log-writer", daemon=True)
         # daemon: if close() is forgotten, exit terminates the writer, and SIGTERM
         # makes it finish the file rather than hang the interpreter's exit.
@@ -357,8 +362,8 @@ class _Ring:
 
 
 def _writer_main(setup: SinkSetup, ring: _Ring,
-                 conn: multiprocessing.connection.Connection) -> None:
-    """Entry point of the writer process: own the MCAP sink until told to close."""
+                 conn: multiprocessing.connection.Connection, live: LiveAddress | None = None) -> None:
+    """Entry point of the writer process: own the MCAP sink (and live view) until told to close."""
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Yield the CPU to the loop on a busy machine: the ring absorbs seconds of delay.
@@ -366,7 +371,7 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
     try:
-        sink = McapSink(setup)
+        sink = open_sink(setup, live)
     except Exception as exc:  # report why the file could not be started, then exit
         conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
         return

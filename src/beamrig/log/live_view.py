@@ -1,0 +1,259 @@
+"""Live view: the log's channels served to Foxglove over WebSocket, off the real-time path.
+
+A :class:`LiveServer` is a Foxglove WebSocket server (``foxglove-sdk``, protocol
+``foxglove.websocket.v1``) advertising exactly the channels of the MCAP log —
+:data:`~beamrig.log.schema.TOPICS`: same topics, schema names, schema encodings and
+text, message encodings — so one Foxglove layout serves a live run and its file.
+
+Where it runs: in the log writer process (:func:`open_sink` puts it beside the MCAP
+sink, :class:`LiveTee` hands it every batch the writer copied out of the ring), or in
+``beamrig replay --live``'s own process (:func:`stream_log`).  Never on the loop
+thread: a client that connects, disconnects or stalls costs the loop nothing, and the
+SDK keeps a bounded queue per client (``message_backlog_size``) and drops that
+client's oldest messages when it fills, so a stalled client cannot stall the writer.
+
+Decimation (live clients only; the log keeps every record): a topic listed in
+:data:`LIVE_MAX_RATE_HZ` forwards at most one message per 1/rate window of log time
+(the first message of each window), every other topic forwards everything.  The
+protocol has no authentication: the server binds 127.0.0.1 unless a host is given.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import socket
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import BeamrigError
+from .schema import TOPIC_ID, TOPICS
+from .sink import RECORD_HEADER, McapSink, SinkSetup
+
+#: Most messages per second a live client gets, per topic (absent: every message).
+#: ≥ 50 Hz keeps Foxglove's plots smooth; the shape is 41+ doubles per message.
+LIVE_MAX_RATE_HZ = {"/step": 50.0, "/observer/shape": 20.0, "/can/rx": 200.0, "/can/tx": 200.0}
+#: Per-client queue of the SDK (messages); full: that client's oldest are dropped.
+BACKLOG = 1024
+DEFAULT_HOST = "127.0.0.1"
+_CONFIG = TOPIC_ID["/config"]
+
+
+class LiveViewError(BeamrigError):
+    """A ``--live`` address that is malformed or cannot be served."""
+
+
+@dataclass(frozen=True)
+class LiveAddress:
+    """Where the live view listens."""
+
+    host: str
+    port: int  #: 1–65535 once :func:`resolve` ran (0 asks for a free port)
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}"
+
+    @property
+    def loopback(self) -> bool:
+        """Only this host can connect (127.0.0.0/8, ::1, ``localhost``)."""
+        if self.host == "localhost":
+            return True
+        try:
+            return ipaddress.ip_address(self.host).is_loopback
+        except ValueError:
+            return False
+
+
+def parse_address(text: str) -> LiveAddress:
+    """``[HOST:]PORT`` (an IPv6 host in brackets: ``[::1]:8765``); host 127.0.0.1 by default."""
+    host, sep, port_text = text.rpartition(":")
+    if not sep:
+        host = DEFAULT_HOST
+    elif host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    elif not host or ":" in host:
+        raise LiveViewError(f"--live {text!r}: expected [HOST:]PORT (IPv6 as [ADDR]:PORT)")
+    try:
+        port = int(port_text)
+    except ValueError:
+        port = -1
+    if not 0 <= port <= 65535:
+        raise LiveViewError(f"--live {text!r}: the port must be an integer 0–65535")
+    return LiveAddress(host, port)
+
+
+def resolve(address: LiveAddress) -> LiveAddress:
+    """Check that ``address`` can be listened on (port 0: pick a free port) before the
+    run starts, so a busy port is one error line, not a failed run."""
+    try:
+        infos = socket.getaddrinfo(address.host, address.port, type=socket.SOCK_STREAM)
+        family, _, _, _, sockaddr = infos[0]
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            probe.bind(sockaddr)
+            port = probe.getsockname()[1]
+    except OSError as exc:
+        raise LiveViewError(f"--live {address.host}:{address.port}: cannot listen there "
+                            f"({exc.strerror or exc})") from exc
+    return LiveAddress(address.host, port)
+
+
+def _subscriptions(config_wanted: threading.Event):
+    """Server callbacks (run on SDK threads): note that a client asked for ``/config``."""
+    from foxglove.websocket import ServerListener
+
+    class Subscriptions(ServerListener):  # the protocol's other callbacks do nothing
+        def on_subscribe(self, client, channel) -> None:
+            if channel.topic == "/config":
+                config_wanted.set()
+
+    return Subscriptions()
+
+
+class LiveServer:
+    """A Foxglove WebSocket server with the log's channels.
+
+    Parameters
+    ----------
+    address
+        Host and port to listen on (port 0 is refused: :func:`resolve` first).
+    config_json
+        The run's config, sent on ``/config`` whenever a client subscribes to it (it
+        is logged once, first; a live client usually connects later).
+    """
+
+    def __init__(self, address: LiveAddress, config_json: str | None = None) -> None:
+        import foxglove
+
+        self.address = address
+        self._config = config_json
+        self._interval_ns = [int(1e9 / LIVE_MAX_RATE_HZ[t.topic]) if t.topic in LIVE_MAX_RATE_HZ
+                             else 0 for t in TOPICS]
+        self._window = [-1] * len(TOPICS)
+        self._config_wanted = threading.Event()
+        self._closed = False
+        self.forwarded = 0  #: messages handed to the server
+        self._context = foxglove.Context()  # our channels only, never the SDK's global one
+        try:
+            self._server = foxglove.start_server(
+                name="beamrig", host=address.host, port=address.port, context=self._context,
+                server_listener=_subscriptions(self._config_wanted), message_backlog_size=BACKLOG)
+        except Exception as exc:  # the SDK raises its own error types
+            raise LiveViewError(f"live view on {address.url}: {exc}") from exc
+        self._channels = [
+            foxglove.Channel(t.topic, message_encoding=t.message_encoding, context=self._context,
+                             schema=foxglove.Schema(name=t.schema_name, encoding=t.schema_encoding,
+                                                    data=t.schema.encode()))
+            for t in TOPICS]
+
+    @property
+    def port(self) -> int:
+        return self._server.port
+
+    def publish(self, topic: int, log_time_ns: int, payload: bytes) -> None:
+        """Forward one message of topic id ``topic`` unless its topic's window had one."""
+        if self._config_wanted.is_set() and self._config is not None:
+            self._config_wanted.clear()
+            self._channels[_CONFIG].log(self._config.encode(), log_time=time.time_ns())
+        interval = self._interval_ns[topic]
+        if interval:
+            window = log_time_ns // interval
+            if window == self._window[topic]:
+                return
+            self._window[topic] = window
+        self._channels[topic].log(payload, log_time=log_time_ns)
+        self.forwarded += 1
+
+    def write_batch(self, batch: bytes) -> None:
+        """Publish every framed record of a writer batch (framing: :mod:`.sink`)."""
+        pos, header, n = 0, RECORD_HEADER.size, len(batch)
+        while pos < n:
+            log_time, length, topic = RECORD_HEADER.unpack_from(batch, pos)
+            pos += header
+            self.publish(topic, log_time, batch[pos:pos + length])
+            pos += length
+
+    def close(self) -> None:
+        """Stop serving (idempotent): clients see the connection close."""
+        if self._closed:
+            return
+        self._closed = True
+        for channel in self._channels:
+            channel.close()
+        self._server.stop()
+
+    def __enter__(self) -> "LiveServer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class LiveTee:
+    """The writer process's sink with a live view beside it: the MCAP sink gets every
+    batch first and in full; the live server gets it after (decimated)."""
+
+    def __init__(self, sink: McapSink, live: LiveServer) -> None:
+        self.sink, self.live = sink, live
+
+    def write_batch(self, batch: bytes) -> None:
+        self.sink.write_batch(batch)
+        self.live.write_batch(batch)
+
+    def flush(self) -> None:
+        self.sink.flush()
+
+    def note_dropped(self, dropped: int, force: bool = False) -> None:
+        self.sink.note_dropped(dropped, force)
+
+    def finish(self, reason: str) -> None:
+        try:
+            self.sink.finish(reason)
+        finally:
+            self.live.close()
+
+
+def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
+    """The writer process's sink: the MCAP file, with a live server if ``live`` is given.
+
+    The server starts first, so a failure to serve leaves no file behind.
+    """
+    if live is None:
+        return McapSink(setup)
+    server = LiveServer(live, setup.config_json)
+    try:
+        return LiveTee(McapSink(setup), server)
+    except BaseException:
+        server.close()
+        raise
+
+
+def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0,
+               sleep: Callable[[float], None] = time.sleep) -> int:
+    """Send the messages of the log at ``path`` to ``server`` at ``speed`` × real time
+    (log-time order as written; a truncated log up to its last complete record).
+    Returns how many messages were read."""
+    from mcap.records import Channel, Message
+
+    from .reader import RecordScan
+
+    if not speed > 0:
+        raise LiveViewError(f"--speed must be > 0, got {speed}")
+    topic_of: dict[int, int] = {}
+    start_wall = start_log = None
+    count = 0
+    for record in RecordScan(path):
+        if isinstance(record, Channel) and record.topic in TOPIC_ID:
+            topic_of[record.id] = TOPIC_ID[record.topic]
+        elif isinstance(record, Message) and record.channel_id in topic_of:
+            if start_wall is None:
+                start_wall, start_log = time.monotonic(), record.log_time
+            wait = start_wall + (record.log_time - start_log) / 1e9 / speed - time.monotonic()
+            if wait > 0:
+                sleep(wait)
+            server.publish(topic_of[record.channel_id], record.log_time, record.data)
+            count += 1
+    return count

@@ -1,0 +1,76 @@
+"""A minimal Foxglove WebSocket client (protocol ``foxglove.websocket.v1``) on ``websockets``.
+
+Server → client: JSON text ops (``serverInfo``, ``advertise``, …) and binary frames;
+opcode 0x01 is a message: ``<B I Q`` = opcode, subscription id, log time [ns], then
+the payload (the channel's message encoding, here exactly the MCAP record's bytes).
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import time
+from dataclasses import dataclass, field
+
+#: foxglove-sdk ≥ 0.x speaks the protocol as ``foxglove.sdk.v1`` (the same protocol as the
+#: legacy ``foxglove.websocket.v1``, renamed); a client offers both, the server picks.
+SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
+_MESSAGE = struct.Struct("<BIQ")
+
+
+@dataclass
+class Received:
+    server_info: dict | None = None
+    channels: dict[str, dict] = field(default_factory=dict)  #: topic → advertised channel
+    messages: dict[str, list[tuple[int, bytes]]] = field(default_factory=dict)  #: topic → (log time, payload)
+
+
+def connect(url: str, timeout_s: float = 30.0):
+    """Open a connection, retrying until the server listens (it starts with the run)."""
+    from websockets.sync.client import connect as ws_connect
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            return ws_connect(url, subprotocols=list(SUBPROTOCOLS), max_size=None, open_timeout=5)
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
+
+
+def handshake(ws, topics: tuple[str, ...], got: Received, timeout_s: float = 30.0) -> None:
+    """Read serverInfo and advertisements until ``topics`` are advertised, subscribe to them."""
+    deadline = time.monotonic() + timeout_s
+    while got.server_info is None or not set(topics) <= set(got.channels):
+        _handle(ws.recv(timeout=max(0.1, deadline - time.monotonic())), got, {})
+    subs = [{"id": i, "channelId": got.channels[t]["id"]} for i, t in enumerate(topics)]
+    ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+    got.subscriptions = {i: t for i, t in enumerate(topics)}
+
+
+def receive(ws, got: Received, until, timeout_s: float = 60.0) -> None:
+    """Collect messages until ``until(got)`` is true or the server closes."""
+    from websockets.exceptions import ConnectionClosed
+
+    deadline = time.monotonic() + timeout_s
+    while not until(got) and time.monotonic() < deadline:
+        try:
+            data = ws.recv(timeout=max(0.1, deadline - time.monotonic()))
+        except (ConnectionClosed, TimeoutError):
+            return
+        _handle(data, got, got.subscriptions)
+
+
+def _handle(data, got: Received, subscriptions: dict[int, str]) -> None:
+    if isinstance(data, str):
+        msg = json.loads(data)
+        if msg.get("op") == "serverInfo":
+            got.server_info = msg
+        elif msg.get("op") == "advertise":
+            for ch in msg["channels"]:
+                got.channels[ch["topic"]] = ch
+        return
+    if data[0] == 0x01:
+        _, sub, log_time = _MESSAGE.unpack_from(data)
+        got.messages.setdefault(subscriptions[sub], []).append((log_time, bytes(data[_MESSAGE.size:])))

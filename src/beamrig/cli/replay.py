@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
-from .common import add_config_arguments, print_json, print_table
+from .common import add_config_arguments, positive, print_json, print_table
+from .live_view import add_live_view_argument, live_address
 
 
 def add_subparser(subparsers) -> None:
@@ -21,6 +23,10 @@ def add_subparser(subparsers) -> None:
     add_config_arguments(parser, required=False)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="DIR", help="write the comparison figure into DIR")
+    add_live_view_argument(parser)
+    parser.add_argument("--speed", type=positive, default=1.0, metavar="X",
+                        help="with --live: stream the log at X times real time (default 1), "
+                             "from the first client's subscription")
     parser.set_defaults(func=run)
 
 
@@ -28,7 +34,10 @@ def run(args: argparse.Namespace) -> int:
     """Exit 0, or 1 when the log disagrees with itself or (exact replay) with its replay."""
     from ..replay import plot_replay, replay
 
+    live = live_address(args)  # a busy port is refused before the work
     result = replay(args.file, override=args.config, sets=args.set)
+    if live is not None:
+        _stream(args.file, live, args.speed)
     summary = result.summary()
     if args.plot:
         summary["figures"] = [str(p) for p in plot_replay(result, args.plot)]
@@ -56,6 +65,20 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"\nfigure written to {summary['figures'][0]}")
     return _verdict(result)
+
+
+def _stream(path: str, address, speed: float) -> None:
+    """Serve the log's channels at ``address`` and stream its messages once a client subscribes."""
+    from ..log.live_view import LiveServer, stream_log
+
+    with LiveServer(address) as server:
+        print(f"live view: waiting for a client to subscribe on {address.url} (Ctrl-C: stop)",
+              file=sys.stderr)
+        while not server.subscribed.wait(0.5):  # a timeout keeps Ctrl-C responsive
+            pass
+        count = stream_log(path, server, speed)
+        print(f"live view: streamed {count} messages at {speed:g}x", file=sys.stderr)
+        time.sleep(1.0)  # let the clients' queues drain before the server closes
 
 
 def _verdict(result) -> int:

@@ -101,12 +101,13 @@ def resolve(address: LiveAddress) -> LiveAddress:
     return LiveAddress(address.host, port)
 
 
-def _subscriptions(config_wanted: threading.Event):
-    """Server callbacks (run on SDK threads): note that a client asked for ``/config``."""
+def _subscriptions(config_wanted: threading.Event, subscribed: threading.Event):
+    """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``."""
     from foxglove.websocket import ServerListener
 
     class Subscriptions(ServerListener):  # the protocol's other callbacks do nothing
         def on_subscribe(self, client, channel) -> None:
+            subscribed.set()
             if channel.topic == "/config":
                 config_wanted.set()
 
@@ -134,13 +135,14 @@ class LiveServer:
                              else 0 for t in TOPICS]
         self._window = [-1] * len(TOPICS)
         self._config_wanted = threading.Event()
+        self.subscribed = threading.Event()  #: set when a client first subscribes to a channel
         self._closed = False
         self.forwarded = 0  #: messages handed to the server
         self._context = foxglove.Context()  # our channels only, never the SDK's global one
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
-                server_listener=_subscriptions(self._config_wanted), message_backlog_size=BACKLOG)
+                server_listener=_subscriptions(self._config_wanted, self.subscribed), message_backlog_size=BACKLOG)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
         self._channels = [
@@ -158,6 +160,8 @@ class LiveServer:
         if self._config_wanted.is_set() and self._config is not None:
             self._config_wanted.clear()
             self._channels[_CONFIG].log(self._config.encode(), log_time=time.time_ns())
+        if topic == _CONFIG:  # (a replayed log's) config: what a late subscriber gets
+            self._config = payload.decode(errors="replace")
         interval = self._interval_ns[topic]
         if interval:
             window = log_time_ns // interval
@@ -231,11 +235,15 @@ def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
         raise
 
 
-def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0,
+def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0, *,
+               clock: Callable[[], float] = time.monotonic,
                sleep: Callable[[float], None] = time.sleep) -> int:
     """Send the messages of the log at ``path`` to ``server`` at ``speed`` × real time
-    (log-time order as written; a truncated log up to its last complete record).
-    Returns how many messages were read."""
+    (in file order, paced by log time; a truncated log up to its last complete record).
+    Returns how many messages were read.
+
+    Message k waits until ``(t_k − t_0) / speed`` after the first one (no drift: the
+    schedule is absolute, a late message is sent at once)."""
     from mcap.records import Channel, Message
 
     from .reader import RecordScan
@@ -250,8 +258,8 @@ def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0,
             topic_of[record.id] = TOPIC_ID[record.topic]
         elif isinstance(record, Message) and record.channel_id in topic_of:
             if start_wall is None:
-                start_wall, start_log = time.monotonic(), record.log_time
-            wait = start_wall + (record.log_time - start_log) / 1e9 / speed - time.monotonic()
+                start_wall, start_log = clock(), record.log_time
+            wait = start_wall + (record.log_time - start_log) / 1e9 / speed - clock()
             if wait > 0:
                 sleep(wait)
             server.publish(topic_of[record.channel_id], record.log_time, record.data)

@@ -165,3 +165,12 @@ class Cia402PlantNode(PlantNode):
         out["cia402_state"] = self.sim.state.name
         out["cia402_nmt"] = self.sim.node.nmt.state
         return out
+
+
+def plant_filters(cfg) -> list:
+    """Receive filters of the CiA 402 drive's frames (NMT, SYNC, SDO, RPDOs)."""
+    from ..protocol.bus import filters_for
+
+    n = cfg.rig.cia402.node_id
+    ids = O.drive_ids(n)
+    return filters_for((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"], O.RPDO1_BASE + 0x100 + n))

@@ -9,8 +9,8 @@ from ..units import Scaling
 from ..errors import BeamrigError
 from .common import print_json, warn_under_resolved
 from .live_view import add_live_view_argument, live_address
-from .live import (StopRequest, add_live_arguments, bus_options, log_path, run_in_thread,
-                   stop_on_signals, wait_with_status)
+from .live import (StopRequest, add_drive_argument, add_live_arguments, bus_options, drive_sets,
+                   log_path, run_in_thread, stop_on_signals, wait_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -23,18 +23,22 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
     add_live_view_argument(parser)
-    parser.add_argument("--lockstep", action="store_true",
-                        help="against a lockstep plant: wait for each cycle's replies, riding "
-                             "through host stalls (= --set rig.lockstep=true)")
     parser.add_argument("--excite", metavar="SPEC", default=None,
                         help="identification run, the law off: 'hold' (tap test: the base held) or "
                              "'chirp:F0:F1:T:AMP' (Hz, Hz, s, N: a base-force chirp, then the hold)")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="against a lockstep plant: wait for each cycle's replies, riding "
+                             "through host stalls (= --set rig.lockstep=true)")
+    add_drive_argument(parser)
+    parser.add_argument("--clear-fault", action="store_true",
+                        help="reset a drive fault at start (a person's decision: only after its cause "
+                             "is understood and gone)")
     parser.set_defaults(func=run)
 
 
 def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
                    overwrite: bool = False, stop: StopRequest | None = None, excite=None,
-                   live=None):
+                   live=None, clear_fault: bool = False):
     """Open the bus and the log, run the loop with signal handling; return the summary.
 
     ``stop``: the command's :class:`~beamrig.cli.live.StopRequest`, installed before
@@ -47,9 +51,12 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.controller import ControllerNode, open_controller_log
+    from ..rig.drive_backend import drive_filters
 
-    with open_bus(bus_spec, filters=receive_filters(Node.CONTROLLER), **(bus_options or {})) as bus:
-        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite)
+    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
+    with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
+        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
+                              clear_fault=clear_fault)
         log = None
         if log_file is not None:
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite, live=live,
@@ -92,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
 
     request = StopRequest()
     with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
-        cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else [])])
+        cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
+                                        *drive_sets(args)])
         from ..rig.excitation import ExcitationSpec
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)
@@ -106,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce,
                                  bus_options=bus_options(args), overwrite=args.force, stop=request, live=live,
-                                 excite=excite)
+                                 excite=excite, clear_fault=args.clear_fault)
     if args.json:
         print_json(summary)
     else:

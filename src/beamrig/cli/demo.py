@@ -20,7 +20,7 @@ from pathlib import Path
 from .common import add_set_argument, positive, print_json
 from .control import print_summary, run_controller
 from .live_view import add_live_view_argument, live_address
-from .live import DEFAULT_RIG_CONFIG, StopRequest, stop_on_signals
+from .live import DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, stop_on_signals
 
 DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
 
@@ -44,6 +44,7 @@ def add_subparser(subparsers) -> None:
                         help="plant mode (default lockstep)")
     parser.add_argument("--in-process", action="store_true",
                         help="run the plant as a thread on a virtual bus instead of a process")
+    add_drive_argument(parser)
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_live_view_argument(parser)
@@ -56,6 +57,8 @@ def _plant_command(args, bus: str, duration: float) -> list[str]:
     for item in args.set:
         cmd += ["--set", item]
     cmd += ["--rate", str(args.rate)]
+    if args.drive is not None:
+        cmd += ["--drive", args.drive]
     return cmd
 
 
@@ -109,7 +112,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from .report import report_path
     from ..units import Scaling
 
-    cfg = config.load(args.config, args.set)
+    cfg = config.load(args.config, [*args.set, *drive_sets(args)])
     if args.mode == "lockstep":  # the controller waits for the lockstep plant (rig/sync_clock.py)
         cfg = config.replaced(cfg, {"rig.lockstep": True})
     duration = args.duration
@@ -129,7 +132,10 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
         from ..rig.plant_node import PlantNode
 
         bus = f"virtual:demo-{stamp}-{random.randrange(1 << 30)}"
-        with open_bus(bus) as plant_bus:
+        # the default filters pass beamrig's IDs only; the CiA 402 drive needs its CANopen ones too
+        with open_bus(bus, **({"filters": None} if cfg.rig.drive == "cia402" else {})) as plant_bus:
+            if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive
+                from ..cia402.plant import Cia402PlantNode as PlantNode
             plant = PlantNode(cfg, plant_bus, rate_hz=args.rate, mode=args.mode)
             thread = threading.Thread(target=plant.run, name="plant", daemon=True)
             thread.start()

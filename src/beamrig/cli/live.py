@@ -31,6 +31,17 @@ def add_live_arguments(parser) -> None:
                         help="run time in seconds (default: until Ctrl-C)")
 
 
+def add_drive_argument(parser) -> None:
+    parser.add_argument("--drive", choices=("beamrig", "cia402"), default=None,
+                        help="stage drive: beamrig (native frames) or cia402 (CANopen CST; "
+                             "= --set rig.drive=…; default: rig.drive of the config)")
+
+
+def drive_sets(args) -> list[str]:
+    """``--drive`` as a ``--set`` item (applied last, so it wins)."""
+    return [] if getattr(args, "drive", None) is None else [f"rig.drive={args.drive}"]
+
+
 def bus_options(args) -> dict:
     """open_bus keyword arguments from --bitrate / --fd."""
     return {"bitrate": args.bitrate, "fd": args.fd}

@@ -7,7 +7,8 @@ import math
 import sys
 
 from .common import print_json, warn_under_resolved
-from .live import StopRequest, add_live_arguments, bus_options, run_in_thread, stop_on_signals
+from .live import (StopRequest, add_drive_argument, add_live_arguments, bus_options, drive_sets,
+                   run_in_thread, stop_on_signals)
 
 
 def add_subparser(subparsers) -> None:
@@ -16,6 +17,7 @@ def add_subparser(subparsers) -> None:
         description="Simulated plant: runs the beam model and acts as tip sensor, encoder and "
                     "drive per firmware-protocol/PROTOCOL.md.")
     add_live_arguments(parser)
+    add_drive_argument(parser)
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                         help="lockstep: one period per SYNC (deterministic); realtime: own clock")
     parser.add_argument("--watchdog", choices=("cycles", "wall"), default=None,
@@ -72,13 +74,17 @@ def _run(args: argparse.Namespace, request: StopRequest):
 
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
-    cfg = config.load(args.config, args.set)
+    cfg = config.load(args.config, [*args.set, *drive_sets(args)])
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
+    node_class = PlantNode
+    if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive instead of the native one
+        from ..cia402.plant import Cia402PlantNode, plant_filters
+        node_class, filters = Cia402PlantNode, filters + plant_filters(cfg)
     with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
-        node = PlantNode(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
+        node = node_class(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
-        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, "
+        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         request.attach(node.stop)
         thread, box = run_in_thread(lambda: node.run(args.duration), "plant")

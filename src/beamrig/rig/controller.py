@@ -50,6 +50,7 @@ from .cycle_stats import CycleStats
 from .events import Event
 from .excitation import Excitation
 from .loop_config import rig_config
+from .drive_backend import make_drive
 from .node import BusNode
 from .phase import Phase
 from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
@@ -118,7 +119,7 @@ class ControllerNode(BusNode):
 
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
                  duration_s: float | None = None, log=None, kernel_cache_dir=None,
-                 excitation=None) -> None:
+                 excitation=None, clear_fault: bool = False) -> None:
         self.cfg = rig_config(cfg, rate_hz)
         self.log = log
         self.duration_s = duration_s
@@ -135,6 +136,9 @@ class ControllerNode(BusNode):
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.decoder = Decoder()
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
+        self.drive = make_drive(self, clear_fault)  # native frames or CiA 402 (rig/drive_backend.py)
+        self._drive_ids = self.drive.ids
+        self._consumed = self._consumed | self._drive_ids
         self._tip_checker = self.decoder.checkers[_TIP_SENSOR]
         self._base_checker = self.decoder.checkers[_BASE_ENCODER]
         self._status_checker = self.decoder.checkers[_DRIVE_STATUS]
@@ -284,6 +288,8 @@ class ControllerNode(BusNode):
             counters.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
             return 0
         data = msg.data
+        if can_id in self._drive_ids:  # the backend's own frames (CiA 402: PDOs, EMCY, heartbeat)
+            return self._drive_frame(can_id, data, msg.timestamp)
         kind, values, status = self.decoder.decode(can_id, data)
         if kind is _ESTOP:  # acted on by ID alone, whatever the payload (PROTOCOL.md §4)
             self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
@@ -319,6 +325,15 @@ class ControllerNode(BusNode):
             self.event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {values[0].name} "
                        f"({values[1].name.lower()}, detail {values[2]})")
         return 0
+
+    def _drive_frame(self, can_id: int, data, timestamp: float) -> int:
+        drive = self.drive
+        got = drive.dispatch(can_id, data, timestamp)
+        self._drive_state, self._drive_fault, self._drive_armed = drive.state, drive.fault, drive.armed
+        if got:
+            self.counters.frames_ok += 1
+            self._base = drive.base_m
+        return got
 
     def _saturated(self, kind: F.FrameKind, values: tuple) -> None:
         """A sensor at its range (a ``_saturated`` flag): a travel-limit event (PROTOCOL.md §8)."""
@@ -361,6 +376,9 @@ class ControllerNode(BusNode):
 
     def _start(self) -> None:
         rt = self.cfg.rig
+        lines = self.drive.start()  # before the heap freeze: SDO configuration may block
+        if lines:
+            self.event("info", "DRIVE", "; ".join(lines))
         self._before_loop()
         self.realtime_report = apply_realtime(RealtimeRequest(
             priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
@@ -374,6 +392,9 @@ class ControllerNode(BusNode):
         cycle = self._cycle + 1
         self._drain()  # before SYNC: whatever is queued answers an earlier one
         self._cycle = cycle
+        self.drive.sync(cycle)  # CiA 402: CANopen SYNC first, so the plant steps before the tip samples
+        if self.drive.state is _FAULT:
+            self._drive_state, self._drive_fault = _FAULT, self.drive.fault  # heartbeat lost
         self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
         if cycle % self._heartbeat_every == 1:
             self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
@@ -392,7 +413,7 @@ class ControllerNode(BusNode):
             compute.law.reset()
             compute.u = compute.u_n = 0.0
         t_computed = time.monotonic_ns()
-        self._send(F.FORCE_COMMAND.can_id, self.encoder.encode_force_command(compute.u_n, cycle))
+        self.drive.command(compute.u_n, cycle)
         t_sent = time.monotonic_ns()
         if t_sent - deadline > self._command_deadline_ns:
             self.late_commands += 1
@@ -468,7 +489,7 @@ class ControllerNode(BusNode):
                            f"drive did not confirm ENABLE after {self._enable_requests} requests "
                            f"(state {self._drive_state.name})")
             elif self._sampling and self._missing == 0 and self._drive_armed:
-                self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.ENABLE))
+                self.drive.request(F.DriveRequest.ENABLE)
                 self._enable_requests += 1
             if cycle > self._enable_timeout_cycles and status.phase is _ARMING:
                 self._fail(F.FaultCode.ENABLE_REJECTED,
@@ -482,7 +503,7 @@ class ControllerNode(BusNode):
         elif phase is _STOPPING:
             enabled = self._drive_state is _ENABLED
             if enabled and self._disable_requests < F.CONTROL_RETRY_CYCLES:
-                self._send(F.DRIVE_CONTROL.can_id, self.encoder.encode_drive_control(F.DriveRequest.DISABLE))
+                self.drive.request(F.DriveRequest.DISABLE)
                 self._disable_requests += 1
             elif enabled and self._disable_requests == F.CONTROL_RETRY_CYCLES:
                 self._disable_requests += 1  # reported once; zero force goes on, the drive's watchdog ends it
@@ -524,12 +545,7 @@ class ControllerNode(BusNode):
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
         for round_ in range(_SAFE_STOP_ROUNDS):  # each send may fail on its own
-            for can_id, payload in ((F.FORCE_COMMAND.can_id, lambda: self.encoder.encode_force_command(0.0, self._cycle)),
-                                    (F.DRIVE_CONTROL.can_id, lambda: self.encoder.encode_drive_control(F.DriveRequest.DISABLE))):
-                try:
-                    self._send(can_id, payload())
-                except Exception:  # noqa: BLE001 - keep trying the other frames
-                    pass
+            self.drive.safe_stop(self._cycle)  # zero force and disable, each send on its own
             if round_ + 1 < _SAFE_STOP_ROUNDS:
                 time.sleep(self.period_ns / 1e9)
         message = f"loop stopped by {type(exc).__name__}: {exc}"
@@ -568,6 +584,7 @@ class ControllerNode(BusNode):
             "realtime": self.realtime_report,
         }
         out.update(self.stats.summary())
+        out.update(self.drive.summary())
         return out
 
 

@@ -129,6 +129,7 @@ class Cia402Drive(DriveBackend):
         self.state402: S.State | None = None
         self._heartbeat_cycles = max(1, math.ceil(settings.heartbeat_ms * 1e-3 * node.rate_hz))
         self._heartbeat_cycle: int | None = None
+        self._heartbeat_lost = False
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
@@ -155,7 +156,9 @@ class Cia402Drive(DriveBackend):
     def _set_state(self, state) -> None:
         S = self._S
         self.state402 = state
-        if state is S.State.OPERATION_ENABLED:
+        if self._heartbeat_lost:
+            self.state, self.fault = _FAULT, F.FaultCode.HEARTBEAT_LOST  # until the run ends
+        elif state is S.State.OPERATION_ENABLED:
             self.state = _ENABLED
         elif state in (S.State.FAULT, S.State.FAULT_REACTION_ACTIVE):
             self.state, self.fault = _FAULT, self._emcy_fault
@@ -204,7 +207,8 @@ class Cia402Drive(DriveBackend):
         self._cycle = cycle
         self.node._send(self._O.SYNC_ID, b"")
         seen = self._heartbeat_cycle
-        if seen is not None and cycle - seen > self._heartbeat_cycles and self.fault is not F.FaultCode.HEARTBEAT_LOST:
+        if seen is not None and cycle - seen > self._heartbeat_cycles and not self._heartbeat_lost:
+            self._heartbeat_lost = True
             self.state, self.fault = _FAULT, F.FaultCode.HEARTBEAT_LOST
             self.node.event("error", "HEARTBEAT_LOST", f"CiA 402 drive {self.settings.node_id}: no heartbeat "
                             f"for {cycle - seen} cycles (heartbeat_ms {self.settings.heartbeat_ms})")
@@ -234,7 +238,7 @@ class Cia402Drive(DriveBackend):
         return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),
                 "cia402_rated_force_N": self.rated_n,
                 "cia402_quantisation_step_N": self.rated_n / 1000.0,
-                "cia402_quantisation_max_N": self.quantisation_max_n,
+                "cia402_quantisation_max_N": float(self.quantisation_max_n),
                 "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}
 
     def close(self) -> None:

@@ -74,3 +74,35 @@ def _handle(data, got: Received, subscriptions: dict[int, str]) -> None:
     if data[0] == 0x01:
         _, sub, log_time = _MESSAGE.unpack_from(data)
         got.messages.setdefault(subscriptions[sub], []).append((log_time, bytes(data[_MESSAGE.size:])))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m tests.live.client URL [--stall]``: subscribe to every channel, say
+    ``subscribed``, then read until the server closes (print the count) or, with
+    ``--stall``, never read again (a stalled client; the tiny receive buffer fills)."""
+    import argparse
+    import socket
+    import sys
+
+    from beamrig.log.schema import TOPICS
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("url")
+    ap.add_argument("--stall", action="store_true")
+    args = ap.parse_args(argv)
+    got = Received()
+    with connect(args.url, timeout_s=120) as ws:
+        if args.stall:
+            ws.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        handshake(ws, tuple(t.topic for t in TOPICS), got, timeout_s=120)
+        print("subscribed", flush=True)
+        if args.stall:
+            sys.stdin.read()  # until the parent closes our stdin
+            return 0
+        receive(ws, got, lambda g: False, timeout_s=3600)
+    print(sum(len(m) for m in got.messages.values()), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

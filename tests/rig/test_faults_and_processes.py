@@ -33,7 +33,7 @@ def beamrig(*args: str, **kwargs) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-def wait_for_line(stream, prefix: str, timeout_s: float = 60.0) -> None:
+def wait_for_line(stream, prefix: str, timeout_s: float = 120.0) -> None:
     box = {}
 
     def read():
@@ -46,6 +46,21 @@ def wait_for_line(stream, prefix: str, timeout_s: float = 60.0) -> None:
     reader.start()
     reader.join(timeout_s)
     assert "line" in box, f"no line starting with {prefix!r}"
+
+
+def wait_for_drive_enabled(bus_obj, timeout_s: float = 120.0) -> None:
+    """Until a DRIVE_STATUS on ``bus_obj`` reports ENABLED."""
+    from beamrig.protocol.codec import Decoder
+
+    decoder = Decoder()
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        msg = bus_obj.recv(0.1)
+        if msg is not None and msg.arbitration_id == F.DRIVE_STATUS.can_id:
+            _, values, _ = decoder.decode(msg.arbitration_id, msg.data)
+            if values is not None and values[0] is F.DriveState.ENABLED:
+                return
+    raise AssertionError(f"the drive was not enabled within {timeout_s:g} s")
 
 
 def plant_in_thread(cfg, bus: str, **kwargs):
@@ -147,9 +162,11 @@ def test_plant_killed_mid_run_is_a_sensor_timeout(tmp_path):
     bus = udp_bus()
     plant = beamrig("plant", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS)
     wait_for_line(plant.stderr, "plant: ready")
-    control = beamrig("control", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS,
-                      "--lockstep", "--duration", "20", "--json", "--log", str(tmp_path / "run.mcap"))
-    time.sleep(6.0)
+    with open_bus(bus) as watch:  # a loaded host may take long to start the controller: wait for it
+        control = beamrig("control", "--bus", bus, "--config", str(RIG_CONFIG), *RIG_SETS,
+                          "--lockstep", "--duration", "20", "--json", "--log", str(tmp_path / "run.mcap"))
+        wait_for_drive_enabled(watch)
+    time.sleep(1.0)
     plant.kill()
     plant.wait()
     out, err = control.communicate(timeout=60)

@@ -43,13 +43,19 @@ def _run(args: argparse.Namespace) -> int:
     warn_under_resolved(cfg)
     eps, m, n = cfg.model.eps, cfg.model.base_mass, cfg.nodes
     c0, c1 = cfg.control.c0, cfg.control.c1
-    omega = M.clamped_frequencies(eps, m, n)
-    lam = M.closed_loop_eigenvalues(eps, m, n, c0, c1)
+    model_omega = M.clamped_frequencies(eps, m, n)
+    plant = cfg.plant is not None and bool(cfg.plant.beam_keys or cfg.plant.sensor.delay_s)
+    if plant:  # the plant's modes (μ, tip mass, damping, drive lag, Padé delay); Coulomb left out
+        omega = M.plant_clamped_frequencies(cfg)
+        lam = M.plant_eigenvalues(cfg, c0, c1)
+    else:
+        omega = model_omega
+        lam = M.closed_loop_eigenvalues(eps, m, n, c0, c1)
     scale = Scaling.from_config(cfg)
     modes = M.mode_list(lam)
     rows = M.describe(modes, scale.time_s)
     nyquist_hz = 0.5 * cfg.rig.rate_hz  # the loop's period is 1/rate s (model time × scale)
-    checked = M.refined_nodes(n) <= MAX_NODES
+    checked = M.refined_nodes(n) <= MAX_NODES and not plant
     ok = M.converged(eps, m, n, c0, c1, modes) if checked else np.zeros(modes.size, dtype=bool)
     for row, good in zip(rows, ok):
         row["above_nyquist"] = row["hz"] > nyquist_hz
@@ -62,8 +68,16 @@ def _run(args: argparse.Namespace) -> int:
         "nyquist_hz": nyquist_hz,
         "convergence_tolerance": M.CONVERGENCE_TOLERANCE,
     }
+    if plant:
+        out["model_clamped"] = model_omega.tolist()
+        out["plant_effects"] = cfg.plant.beam_keys + (["plant.sensor.delay_s"] if cfg.plant.sensor.delay_s else [])
+        out["delay_model"] = f"Pade [{M.PADE_ORDER}/{M.PADE_ORDER}]"
+        out["nonlinear_left_out"] = [k for k in cfg.plant.beam_keys
+                                     if k in ("plant.friction.coulomb_N", "plant.actuator.force_resolution")]
     if cfg.model.physical is not None:
         out["clamped_hz"] = [scale.frequency_to_hz(w) for w in omega]
+        if plant:
+            out["model_clamped_hz"] = [scale.frequency_to_hz(w) for w in model_omega]
         out["closed_loop_hz"] = [[z.real / (2 * np.pi * scale.time_s),
                                   z.imag / (2 * np.pi * scale.time_s)] for z in lam]
         out["closed_loop_modes"] = rows
@@ -74,10 +88,16 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     physical = cfg.model.physical is not None
     print(f"{n} nodes, eps = {eps:g}, m = {m:g}, c0 = {c0:g}, c1 = {c1:g}")
-    print("clamped-base natural frequencies (rad per model time unit):")
+    if plant:
+        print(f"plant: {', '.join(out['plant_effects'])} (delay: {out['delay_model']}"
+              + (f"; not linear, left out: {', '.join(out['nonlinear_left_out'])}" if out["nonlinear_left_out"] else "")
+              + ")")
+    print("clamped-base natural frequencies (rad per model time unit"
+          + ("; plant, damped, and the controller's model" if plant else "") + "):")
     for k, w in enumerate(omega[: args.count], 1):
         hz = f"  {scale.frequency_to_hz(w):.4g} Hz" if physical else ""
-        print(f"  {k:3d}  {w:12.6g}{hz}")
+        mod = f"   model {model_omega[k - 1]:12.6g}" if plant and k <= model_omega.size else ""
+        print(f"  {k:3d}  {w:12.6g}{hz}{mod}")
     unit = "Hz" if physical else "per model time"
     print(f"closed-loop modes ({unit}; * above the loop's Nyquist frequency {nyquist_hz:g} Hz, "
           f"? not converged in the grid{'' if checked else ' (not checked: grid too fine)'}):")

@@ -105,3 +105,125 @@ def describe(modes: np.ndarray, time_unit_s: float = 1.0) -> list[dict]:
              "decay_rate_per_s": float(s / time_unit_s),
              "decay_time_s": float(t * time_unit_s) if np.isfinite(t) else None}
             for z, zt, s, t in zip(modes, zeta, sigma, times)]
+
+
+# ---------------------------------------------------------------- the plant (``plant:`` block)
+
+#: Order of the Padé approximant e^{-sd} ≈ P(−sd)/P(sd) that puts a delay into the plant's
+#: linear model (its phase is within 1 % of the exact −ωd for ωd ≲ 4.5).
+PADE_ORDER = 4
+
+
+def pade(delay: float, order: int = PADE_ORDER) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    r"""State space (A, B, C, D) of the [p/p] Padé approximant of :math:`e^{-s d}`.
+
+    :math:`P(x) = \sum_k \frac{(2p-k)!\,p!}{(2p)!\,k!\,(p-k)!} x^k`, approximant
+    P(−sd)/P(sd); d = 0 gives the identity (no states).
+    """
+    from math import factorial
+
+    from scipy.signal import tf2ss
+
+    if delay <= 0.0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    p = order
+    coef = np.array([factorial(2 * p - k) * factorial(p) / (factorial(2 * p) * factorial(k) * factorial(p - k))
+                     * delay**k for k in range(p + 1)])
+    num = (coef * (-1.0) ** np.arange(p + 1))[::-1]  # highest power first
+    den = coef[::-1]
+    return tf2ss(num, den)
+
+
+def plant_system(cfg, c0: float, c1: float, *, clamped: bool = False, delay: float | None = None) -> np.ndarray:
+    r"""State matrix of the plant's linear model under U = −c0 W − c1 W_t (model units).
+
+    States: w, w_t (φ eliminated when μ = 0; else φ, φ_t on the free nodes too), the
+    drive's force F (τ Ḟ = U_d − F, with ``plant.actuator.bandwidth_hz``) and the
+    Padé states of the loop's delay U_d(t) = U(t − d), d = actuator + sensor delay
+    (:func:`pade`).  Damping: Kelvin–Voigt, modal, the stage's viscous friction.
+    Coulomb friction and quantisation are not linear and are left out.
+    ``clamped``: the base held (W ≡ 0), no law, no drive.
+    """
+    from ..units import Scaling
+    from .plant import modal_damping, plant_matrices
+
+    scale = Scaling.from_config(cfg)
+    p = cfg.plant
+    mats, rot, _ = plant_matrices(cfg)
+    n = cfg.nodes
+    eta = scale.time_from_si(p.damping.kelvin_voigt)
+    cv = p.friction.viscous_Ns_per_m * scale.length_m / (scale.force_n * scale.time_s)
+    u, cm = modal_damping(cfg, mats)
+    damp = (u * cm) @ u.T
+    rotary = p.rotary_inertia > 0.0
+    if rotary:  # (w, φ_free) second-order system, potential [[K1, −Gᵀ], [−G, A]]
+        g = mats.coupling[:-1, :]
+        k = np.block([[mats.k1, -g.T], [-g, mats.phi_stiffness]])
+        mass = np.block([[mats.mass, np.zeros((n, n - 1))], [np.zeros((n - 1, n)), rot[:-1, :-1]]])
+        dmat = np.zeros_like(k)
+        dmat[:n, :n] = damp
+    else:
+        k, mass, dmat = mats.stiffness.copy(), mats.mass.copy(), damp.copy()
+    dmat += eta * k
+    dof = k.shape[0]
+    base = n - 1
+    keep = [i for i in range(dof) if not (clamped and i == base)]
+    k, mass, dmat = k[np.ix_(keep, keep)], mass[np.ix_(keep, keep)], dmat[np.ix_(keep, keep)]
+    dof = len(keep)
+    minv = np.linalg.inv(mass)
+    second = np.block([[np.zeros((dof, dof)), np.eye(dof)], [-minv @ k, -minv @ dmat]])
+    if clamped:
+        return second
+    dmat_b = dmat.copy()
+    dmat_b[base, base] += cv
+    second[dof:, dof:] = -minv @ dmat_b
+    load = np.zeros(2 * dof)
+    load[dof:] = minv[:, base]  # ẍ gets M⁻¹ e F
+    law = np.zeros(2 * dof)  # U = law · x
+    law[base], law[dof + base] = -c0, -c1
+    a = p.actuator
+    d = (scale.time_from_si(a.delay_s + p.sensor.delay_s)) if delay is None else delay
+    pa, pb, pc, pd = pade(d)
+    tau = None if a.bandwidth_hz is None else scale.time_from_si(1.0 / (2.0 * np.pi * a.bandwidth_hz))
+    s = 2 * dof
+    q = pa.shape[0]
+    size = s + q + (1 if tau is not None else 0)
+    out = np.zeros((size, size))
+    out[:s, :s] = second
+    out[s:s + q, :s] = np.outer(pb[:, 0], law)  # Padé states driven by U
+    out[s:s + q, s:s + q] = pa
+    ud_x = pd[0, 0] * law  # U_d = C x_p + D U
+    ud_p = pc[0]
+    if tau is None:  # F = U_d
+        out[:s, :s] += np.outer(load, ud_x)
+        out[:s, s:s + q] += np.outer(load, ud_p)
+    else:
+        f = s + q
+        out[:s, f] = load
+        out[f, :s] = ud_x / tau
+        out[f, s:s + q] = ud_p / tau
+        out[f, f] = -1.0 / tau
+    return out
+
+
+def plant_eigenvalues(cfg, c0: float, c1: float) -> np.ndarray:
+    """Closed-loop eigenvalues of the plant (:func:`plant_system`), sorted as :func:`closed_loop_eigenvalues`."""
+    lam = np.linalg.eigvals(plant_system(cfg, c0, c1))
+    return lam[np.lexsort((lam.real, np.abs(lam.imag)))]
+
+
+def plant_clamped_frequencies(cfg) -> np.ndarray:
+    """Damped angular frequencies Im λ ≥ 0 of the plant with the base held, ascending."""
+    lam = np.linalg.eigvals(plant_system(cfg, 0.0, 0.0, clamped=True))
+    return np.sort(np.abs(lam[lam.imag > 0].imag)) if np.any(lam.imag > 0) else np.zeros(0)
+
+
+def spectral_abscissa(cfg, c0: float, c1: float) -> float | None:
+    """max Re λ of the plant's closed loop; None where it is not linear (Coulomb friction)."""
+    if cfg.plant is not None and cfg.plant.friction.coulomb_N > 0.0:
+        return None
+    if cfg.plant is None:
+        lam = closed_loop_eigenvalues(cfg.model.eps, cfg.model.base_mass, cfg.nodes, c0, c1)
+    else:
+        lam = plant_eigenvalues(cfg, c0, c1)
+    return float(lam.real.max())

@@ -21,12 +21,14 @@ from ..config import Config, replaced
 from ..control import PassivityLaw
 from ..model.beam import grid_norm, initial_shape, settling_time
 from ..model.simulation import SimulationResult, check_finite, simulate
+from ..model.sensors import sensor_chain
 from ..observer import make_observer
 from ..observer.kernel import Kernel, solve_kernel
 
 
 class Sensors:
-    """Measurement chain: w(0), φ(0), W with seeded Gaussian noise, then quantisation."""
+    """Measurement chain: w(0), φ(0), W through ``plant.sensor`` (:mod:`beamrig.model.sensors`),
+    then ``observer.noise`` (seeded Gaussian) and ``observer.quantisation``."""
 
     def __init__(self, cfg: Config) -> None:
         o = cfg.observer
@@ -34,9 +36,12 @@ class Sensors:
         self.step = np.array([o.quantisation.w0, o.quantisation.phi0, o.quantisation.W])
         self.rng = np.random.default_rng(o.noise_seed)
         self.measured_velocity = o.tip_velocity == "measured"
+        self.chain = sensor_chain(cfg)  #: ``plant.sensor`` (the plant's truth), applied first
 
     def read(self, plant) -> tuple[float, float, float, float]:
         values = np.array([plant.tip_displacement, plant.tip_rotation, plant.base_position])
+        if self.chain is not None:
+            values = self.chain.read(*values)
         if self.sigma.any():
             values = values + self.sigma * self.rng.standard_normal(3)
         q = self.step

@@ -50,6 +50,7 @@ import numpy as np
 
 from ..config import Config
 from ..errors import ConfigError
+from ..model.sensors import sensor_chain
 from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
@@ -167,6 +168,7 @@ class PlantNode(BusNode):
         self.period_us = round(self.period_s * 1e6)
         make_plant(self.cfg, base="controlled", scheme=self.scheme).step(0.0)  # JIT before serving
         self.plant: PlantModel = make_plant(self.cfg, base="controlled", scheme=self.scheme)
+        self.sensors = sensor_chain(self.cfg)  #: ``plant.sensor``: delay, bias, noise, quantisation
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
 
@@ -225,6 +227,8 @@ class PlantNode(BusNode):
             wt0 = self.plant.tip_velocity
             base = self.plant.base_position
             base_v = self.plant.base_velocity
+        if self.sensors is not None:  # the config's sensor model (model units), then --noise (SI)
+            w0, phi0, base = self.sensors.read(w0, phi0, base)
         sw, sp, sb = self.noise
         if sw or sp or sb:
             dw, dp, db = self._rng.normal(size=3)

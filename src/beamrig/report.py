@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import struct
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ddd;padding
 th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .fault{color:#b00;font-weight:bold}.ok{color:#070;font-weight:bold}.warn{color:#a60}
 .figures{display:grid;grid-template-columns:repeat(auto-fit,minmax(460px,1fr));gap:1em}
-figure{margin:0}figure img{max-width:100%;border:1px solid #eee}
+figure{margin:0}figure.wide{grid-column:1/-1}figure img{max-width:100%;border:1px solid #eee}
 figcaption{color:#555;font-size:.9em}details{margin:.5em 0}
 .level-error,.level-fatal{color:#b00}.level-warning{color:#a60}
 """
@@ -117,7 +118,7 @@ def render(contents: LogContents) -> str:
     metrics = run_metrics(contents)
     info = summarize(contents)
     with tempfile.TemporaryDirectory(prefix="beamrig-report-") as tmp:
-        figures = [(path.stem, _data_uri(path)) for path in _figures(contents, Path(tmp))]
+        figures = [(path.stem, _data_uri(path), _wide(path)) for path in _figures(contents, Path(tmp))]
     faults = info["faults"]
     title = f"beamrig run {html.escape(contents.path.name)}"
     parts = [
@@ -132,8 +133,8 @@ def render(contents: LogContents) -> str:
         + ".</p>",
         "<h2>Run</h2>", _table(_run_rows(contents, info, metrics)),
         "<h2>Figures</h2>", '<div class="figures">',
-        *(f'<figure><img alt="{html.escape(name)}" src="{uri}"><figcaption>{html.escape(name)}'
-          "</figcaption></figure>" for name, uri in figures),
+        *(f'<figure{" class=wide" if wide else ""}><img alt="{html.escape(name)}" src="{uri}">'
+          f"<figcaption>{html.escape(name)}</figcaption></figure>" for name, uri, wide in figures),
         "</div>",
         "<h2>Events</h2>", _events(info["events"]),
         "<h2>Timing</h2>", _timing_table(metrics),
@@ -164,6 +165,12 @@ def _figures(contents: LogContents, outdir: Path) -> list[Path]:
         save(fig, outdir, "run_frame_counters.png", written)
         plt.close("all")
     return written
+
+
+def _wide(path: Path) -> bool:
+    """A PNG more than twice as wide as high (a row of histograms) spans the page."""
+    width, height = struct.unpack(">II", path.read_bytes()[16:24])  # the IHDR chunk
+    return width > 2 * height
 
 
 def _data_uri(path: Path) -> str:

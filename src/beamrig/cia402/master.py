@@ -114,7 +114,13 @@ class Master:
         shown = sdo[O.MODES_DISPLAY].raw
         if shown != O.MODE_CST:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 10 (CST)")
-        rated = s.rated_force_N if s.rated_force_N is not None else sdo[O.RATED_TORQUE].raw / 1000.0
+        if s.rated_force_N is not None:  # 0x6071 is per mille of 0x6076: the two must agree
+            try:
+                sdo[O.RATED_TORQUE].raw = round(s.rated_force_N * 1000.0)
+            except SdoAbortedError as exc:
+                raise ConfigError(f"rig.cia402.rated_force_N: drive {n} refuses 0x6076 ({exc}); leave "
+                                  "it unset to use the drive's own rated force") from exc
+        rated = sdo[O.RATED_TORQUE].raw / 1000.0
         if not rated > 0:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6076 rated torque is 0: set rig.cia402.rated_force_N")
         max_force = s.max_force_N if s.max_force_N is not None else force_limit_n

@@ -107,20 +107,24 @@ class Cia402PlantNode(PlantNode):
             self.sim.handle(can_id, bytes(msg.data), self._drive_time(wall_s))
 
     def _on_canopen_sync(self, now: float) -> None:
+        step = False
         if self.mode == "lockstep":
             period_us = self.sim.period_us
             if period_us and period_us != self.period_us and not self._adopt_period(period_us):
                 self.sim.on_sync(now)
                 return
-            if self._synced:
-                self._advance()
-            self._synced = True
+            step, self._synced = self._synced, True
+        self.sim.on_sync(now, lambda: self._stage(step))
         self._check_travel()
-        with self._lock:
-            self.sim.position_m = self.scale.length_to_si(self.plant.base_position)
-            self.sim.velocity_mps = self.scale.velocity_to_si(self.plant.base_velocity)
-        self.sim.on_sync(now)
         self.stats.commands_ok += 1 if self.sim.table.enabled else 0
+
+    def _stage(self, step: bool) -> tuple[float, float]:
+        """Lockstep: one period with the force the drive latched at this SYNC; then W, W_t."""
+        if step:
+            self._advance()
+        with self._lock:
+            return (self.scale.length_to_si(self.plant.base_position),
+                    self.scale.velocity_to_si(self.plant.base_velocity))
 
     def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
         """beamrig SYNC: the tip sensor samples the state the CANopen SYNC stepped to."""

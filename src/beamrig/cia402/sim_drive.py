@@ -160,8 +160,12 @@ class SimulatedDrive:
         self._rpdos = [m for m in self.node.rpdo.map.values() if m.enabled and m.trans_type <= 240]
         self._tpdos = [m for m in self.node.tpdo.map.values() if m.enabled and 1 <= m.trans_type <= 240]
 
-    def on_sync(self, now: float) -> None:
-        """A CANopen SYNC: latch the RPDOs, apply them, send the TPDOs due."""
+    def on_sync(self, now: float, stage=None) -> None:
+        """A CANopen SYNC: latch the RPDOs, apply them, send the TPDOs due.
+
+        ``stage()``, called between the two, moves the stage (a lockstep model step with
+        the force just latched) and returns its (position m, velocity m/s) for the TPDOs.
+        """
         self.syncs += 1
         table = self.table
         table.tick()
@@ -175,6 +179,8 @@ class SimulatedDrive:
                             self._target_permille = var.raw
                     pdo_map.is_received = False
         self._apply_torque()
+        if stage is not None:
+            self.position_m, self.velocity_mps = stage()
         if self._pdo_operational:
             values = {O.STATUSWORD: table.statusword | (1 << 11 if self.limited else 0),
                       O.POSITION_ACTUAL: self._counts(), O.VELOCITY_ACTUAL: self._velocity_units(),

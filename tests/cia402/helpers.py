@@ -1,0 +1,50 @@
+"""Run the controller against the simulated plant in this process, with either drive."""
+
+from __future__ import annotations
+
+import threading
+
+from beamrig.cia402.plant import Cia402PlantNode
+from beamrig.protocol.bus import open_bus
+from beamrig.rig.controller import ControllerNode
+from beamrig.rig.plant_node import PlantNode
+from tests.rig.live import unique_bus
+
+
+def run_loop(cfg, *, duration_s: float, armed_from: int = 0):
+    """Lockstep plant thread + controller on one virtual bus; the commands per cycle too.
+
+    ``armed_from``: the drive backend reports "armed" from this SYNC cycle on, so the
+    enable (and the controlled part of the run) starts at a chosen cycle.
+    """
+    bus = unique_bus()
+    plant_class = Cia402PlantNode if cfg.rig.drive == "cia402" else PlantNode
+    with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as controller_bus:
+        plant = plant_class(cfg, plant_bus, mode="lockstep")
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        node = ControllerNode(cfg, controller_bus, duration_s=duration_s)
+        commands: dict[int, float] = {}
+        send = node.drive.command
+
+        def record(force_n: float, cycle: int) -> None:
+            if node.status.phase.name == "RUNNING":
+                commands[cycle] = force_n
+            send(force_n, cycle)
+
+        node.drive.command = record
+        dispatch = node.drive.dispatch
+
+        def held(can_id, data, timestamp):
+            got = dispatch(can_id, data, timestamp)
+            if node._cycle < armed_from:
+                node.drive.armed = False
+            return got
+
+        node.drive.dispatch = held
+        try:
+            summary = node.run()
+        finally:
+            plant.stop()
+            thread.join(5.0)
+    return summary, node, plant, commands

@@ -151,6 +151,13 @@ def test_keys_a_replay_cannot_change_are_refused_by_name(contents, override):
         replay(contents, sets=[override])
 
 
+def test_plant_section_is_refused_by_name(contents):
+    """The simulated plant's non-idealities never reach the replayed computation."""
+    with pytest.raises(ConfigError, match=r"^plant\.[a-z_.]+: cannot change in a replay .*"
+                                          "only the simulated plant uses it"):
+        replay(contents, sets=["plant.sensor.delay_s=0.001"])
+
+
 def test_unchanged_fixed_keys_are_accepted(contents):
     assert not replay(contents, sets=[f"rig.rate_hz={RATE_HZ}"]).what_if
 

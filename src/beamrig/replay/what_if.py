@@ -29,6 +29,19 @@ FIXED_KEYS: dict[str, str] = {
                  *(f"observer.{kind}.{f.name}" for kind in ("noise", "quantisation")
                    for f in dataclasses.fields(ChannelNoise)))},
 }
+#: Sections a replay refuses to change as a whole (every key below them), and why.
+FIXED_SECTIONS: dict[str, str] = {
+    "plant": "only the simulated plant uses it; replay reads the logged measurements",
+    "rig.cia402": "only the live loop's drive backend uses it",
+}
+
+
+def fixed_reason(key: str) -> str | None:
+    """Why a replay cannot change the dotted ``key`` (None: it can)."""
+    if key in FIXED_KEYS:
+        return FIXED_KEYS[key]
+    return next((why for section, why in FIXED_SECTIONS.items()
+                 if key == section or key.startswith(section + ".")), None)
 
 
 def config_tree(logged: Mapping[str, Any]) -> dict[str, Any]:
@@ -79,7 +92,8 @@ def what_if_config(logged: Config, override: Mapping[str, Any] | None = None,
     Raises
     ------
     ConfigError
-        The result is invalid, or it changes a key of :data:`FIXED_KEYS` (named).
+        The result is invalid, or it changes a key of :data:`FIXED_KEYS` or below
+        :data:`FIXED_SECTIONS` (named).
     """
     overrides = _leaves(override or {})
     overrides.update(parse_sets(list(sets)))
@@ -88,8 +102,9 @@ def what_if_config(logged: Config, override: Mapping[str, Any] | None = None,
     changed = {k: (before.get(k), after.get(k))
                for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)}
     for key, (a, b) in changed.items():
-        if key in FIXED_KEYS:
-            raise ConfigError(f"{key}: cannot change in a replay ({a} → {b}): {FIXED_KEYS[key]}")
+        why = fixed_reason(key)
+        if why is not None:
+            raise ConfigError(f"{key}: cannot change in a replay ({a} → {b}): {why}")
     return cfg, changed
 
 

@@ -8,6 +8,14 @@ a FIFO thread that polls trips the kernel's RT throttling); then sweeps the rate
 highest one with < 0.1 % missed cycles and no fault.  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
+
+Each 1 kHz run has ``cyclictest`` beside it (``_cyclictest.py``: same rate, priority,
+CPU and mlockall, same duration): ``cyclictest_*`` is what the machine gives any
+periodic thread, ``loop_vs_cyclictest_p999_ratio*`` how much the loop adds to it.  The
+plant's drive keeps its 20 ms wall-clock watchdog here (``watchdog="wall"``: realtime
+semantics); a run it faults is reported with the cause and, when cyclictest in the
+same run woke later than that watchdog, as a machine stall
+(``faulted_1khz_*_machine_stall``).
 """
 
 from __future__ import annotations
@@ -17,6 +25,9 @@ import random
 import subprocess
 import sys
 import threading
+
+from _allocations import thread_allocations
+from _cyclictest import Cyclictest
 
 from beamrig import config
 from beamrig.protocol import frames as F
@@ -29,14 +40,28 @@ CONFIG = "embedded:paper-observer"
 SWEEP_HZ = (250, 500, 1000, 1500, 2000, 2500, 3000, 4000, 5000)
 
 TARGETS = {
-    "loop_compute_p99_us": ("<=", 20.0),
+    "loop_vs_cyclictest_p999_ratio": ("<=", 2.0),
+    "loop_compute_p99_us": ("<=", 15.0),
     "sensor_to_command_p99_us": ("<=", 200.0),
     "missed_cycle_fraction_1khz": ("<", 0.001),
     "max_rate_hz": (">=", 2000.0),
 }
 
 
-def _virtual_run(rate_hz: float, seconds: float) -> dict:
+def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
+    """``node.run()``, with cyclictest at the loop's settings for exactly as long."""
+    if not cyclictest:
+        return node.run()
+    rt = node.cfg.rig
+    with Cyclictest(node.rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory) as ct:
+        summary = node.run()
+    summary["cyclictest"] = ct.result
+    if ct.problem:
+        print(f"bench: {ct.problem}", file=sys.stderr)
+    return summary
+
+
+def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False) -> dict:
     cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}"])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
     with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
@@ -44,7 +69,7 @@ def _virtual_run(rate_hz: float, seconds: float) -> dict:
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         try:
-            return ControllerNode(cfg, control_bus, duration_s=seconds).run()
+            return _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), cyclictest)
         finally:
             plant.stop()
             thread.join(5)
@@ -64,15 +89,82 @@ def _udp_run(seconds: float, extra: list[str] = ()) -> dict:
                 break
         cfg = config.load(CONFIG, ["rig.rate_hz=1000", *extra])
         with open_bus(bus) as control_bus:
-            return ControllerNode(cfg, control_bus, duration_s=seconds).run()
+            return _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), True)
     finally:
         plant.terminate()
         plant.wait(10)
 
 
+class _CountingController(ControllerNode):
+    """Reads the loop thread's allocator-call counter at two cycles while RUNNING."""
+
+    window = (1000, 3000)  #: cycles counted: after ARMING, before the end of a 4 s run
+    allocations = None
+
+    def _cycle_once(self) -> bool:
+        cycle = self._cycle + 1
+        if cycle == self.window[0]:
+            self.allocations = thread_allocations()
+        elif cycle == self.window[1]:
+            self.allocations = thread_allocations() - self.allocations
+        return super()._cycle_once()
+
+
+def _allocations() -> dict[str, float]:
+    """Allocator calls per 1 kHz cycle on the loop thread (virtual bus), and of one send."""
+    thread_allocations()  # build and install the counter before anything is measured
+    cfg = config.load(CONFIG, ["rig.rate_hz=1000", "rig.lockstep=true"])  # no fault on a stall
+    bus = f"virtual:bench-alloc-{os.getpid()}-{random.random()}"
+    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+        plant = PlantNode(cfg, plant_bus)
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        try:
+            node = _CountingController(cfg, control_bus, duration_s=4.0)
+            summary = node.run()
+        finally:
+            plant.stop()
+            thread.join(5)
+        cycles = node.window[1] - node.window[0]
+        # one send as the loop does it: python-can's Message, and the virtual bus's copy of it
+        payload = node.encoder.encode_sync(1, 1000)
+        node._send(F.SYNC.can_id, payload)
+        before = thread_allocations()
+        for _ in range(1000):
+            node._send(F.SYNC.can_id, payload)
+        per_send = (thread_allocations() - before) / 1000
+    sends = 2 + 1 / node._heartbeat_every  # SYNC, FORCE_COMMAND, a heartbeat every 100 ms
+    if summary["fault"] is not None or summary["cycles"] < node.window[1]:
+        print(f"bench: allocation run ended early: {summary['fault_message']}", file=sys.stderr)
+        return {}
+    per_cycle = node.allocations / cycles
+    return {"allocations_per_cycle": per_cycle, "allocations_per_send": per_send,
+            "allocations_per_cycle_beyond_messages": per_cycle - sends * per_send}
+
+
+def _machine(out: dict, name: str, s: dict) -> None:
+    """cyclictest's figures of the run ``name`` beside the loop's; a fault explained or not."""
+    suffix = "" if name == "virtual" else f"_{name}"
+    ct = s.get("cyclictest")
+    if ct is not None:
+        for key in ("p99_us", "p999_us", "max_us"):
+            out[f"cyclictest_{key}{suffix}"] = ct[key]
+        out[f"loop_vs_cyclictest_p999_ratio{suffix}"] = s["lateness_p999_us"] / max(ct["p999_us"], 1.0)
+    if s["fault"] is None:
+        return
+    watchdog_us = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) * 1e6
+    stalled = ct is not None and ct["max_us"] > watchdog_us
+    out[f"faulted_1khz_{name}_machine_stall"] = float(stalled)
+    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {watchdog_us / 1e3:g} ms "
+           "watchdog): the machine stalled" if stalled else
+           "cyclictest " + ("unavailable" if ct is None else
+                            f"max {ct['max_us'] / 1e3:.1f} ms, within the watchdog: a rig problem"))
+    print(f"bench: 1 kHz {name} run faulted: {s['fault']}: {s['fault_message']}; {why}", file=sys.stderr)
+
+
 def run() -> dict[str, float]:
     out: dict[str, float] = {}
-    virtual = _virtual_run(1000, SECONDS)
+    virtual = _virtual_run(1000, SECONDS, cyclictest=True)
     udp = _udp_run(SECONDS)
     udp_rt = _udp_run(SECONDS, RT_SETS)  # SCHED_FIFO + own CPU, where permitted
     out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
@@ -82,6 +174,7 @@ def run() -> dict[str, float]:
             out[f"{key}_1khz_{name}"] = s[key]
         out[f"missed_cycle_fraction_1khz_{name}"] = s["missed_cycle_fraction"]
         out[f"faulted_1khz_{name}"] = float(s["fault"] is not None)
+        _machine(out, name, s)
     out["loop_compute_p99_us"] = virtual["compute_p99_us"]
     out["sensor_to_command_p99_us"] = virtual["latency_p99_us"]
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
@@ -94,6 +187,7 @@ def run() -> dict[str, float]:
         else:
             break
     out["max_rate_hz"] = best
+    out.update(_allocations())
     wire = F.cycle_wire_time_s(1e-3)
     out["can_cycle_wire_time_us_1mbit"] = wire * 1e6
     out["can_max_rate_hz_1mbit"] = 1.0 / F.cycle_wire_time_s(1e-3, worst_case=True)

@@ -66,6 +66,12 @@ class PeriodicTimer:
         sleep_ns = deadline - self.spin_ns - time.monotonic_ns()
         if sleep_ns > 0:
             time.sleep(sleep_ns / 1e9)
+        # spin on the float clock: a float comes from the free list, where each int of
+        # monotonic_ns() is a heap allocation (≈ 3000 per 300 µs spin, measured); its
+        # rounding (< 1 ns at today's uptimes) is made up on the ns clock below
+        until = deadline / 1e9
+        while time.monotonic() < until:
+            pass
         while (now := time.monotonic_ns()) < deadline:
             pass
         self.deadline_ns = deadline + self.period_ns

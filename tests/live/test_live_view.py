@@ -152,3 +152,19 @@ def test_control_live_needs_a_log():
 def test_decimation_rates_are_at_least_foxgloves_plot_rate():
     assert set(LIVE_MAX_RATE_HZ) <= {t.topic for t in TOPICS}
     assert min(LIVE_MAX_RATE_HZ.values()) >= 20
+
+
+def test_a_live_view_that_cannot_start_leaves_no_log_file(tmp_path):
+    """The writer process starts the server before the file: a port taken after the
+    command's check fails the start, naming the port, with no file left behind."""
+    from beamrig.log.live_view import LiveAddress
+    from beamrig.log.writer import LogWriter
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        path = tmp_path / "x.mcap"
+        with pytest.raises(OSError, match=str(port)):
+            LogWriter(path, {"x": 1}, live=LiveAddress("127.0.0.1", port))
+    assert not path.exists()

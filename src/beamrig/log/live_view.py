@@ -120,10 +120,11 @@ class LiveServer:
     Parameters
     ----------
     address
-        Host and port to listen on (port 0 is refused: :func:`resolve` first).
+        Host and port to listen on (port 0: any free one, see :attr:`port`).
     config_json
-        The run's config, sent on ``/config`` whenever a client subscribes to it (it
-        is logged once, first; a live client usually connects later).
+        The run's config, sent on ``/config`` again (stamped with the next message's
+        log time) whenever a client subscribes to it: the log has it once, first, and a
+        live client usually connects later.
     """
 
     def __init__(self, address: LiveAddress, config_json: str | None = None) -> None:
@@ -142,7 +143,8 @@ class LiveServer:
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
-                server_listener=_subscriptions(self._config_wanted, self.subscribed), message_backlog_size=BACKLOG)
+                server_listener=_subscriptions(self._config_wanted, self.subscribed),
+                message_backlog_size=BACKLOG)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
         self._channels = [
@@ -159,7 +161,7 @@ class LiveServer:
         """Forward one message of topic id ``topic`` unless its topic's window had one."""
         if self._config_wanted.is_set() and self._config is not None:
             self._config_wanted.clear()
-            self._channels[_CONFIG].log(self._config.encode(), log_time=time.time_ns())
+            self._channels[_CONFIG].log(self._config.encode(), log_time=log_time_ns)
         if topic == _CONFIG:  # (a replayed log's) config: what a late subscriber gets
             self._config = payload.decode(errors="replace")
         interval = self._interval_ns[topic]

@@ -30,6 +30,7 @@ from .state import DriveStateTable, State
 
 _U16 = struct.Struct("<H")
 _NMT_OPERATIONAL = "OPERATIONAL"
+_NMT_CODES = {"STOPPED": 0x04, "OPERATIONAL": 0x05, "PRE-OPERATIONAL": 0x7F}  #: heartbeat byte
 
 
 class _Network(canopen.Network):
@@ -215,7 +216,7 @@ class SimulatedDrive:
         producer_ms = self.node.sdo[O.PRODUCER_HEARTBEAT].raw
         if producer_ms and now >= self._next_heartbeat_s:
             self._next_heartbeat_s = now + producer_ms / 1000.0
-            state = 0x05 if self.node.nmt.state == _NMT_OPERATIONAL else 0x7F
+            state = _NMT_CODES.get(self.node.nmt.state, 0x7F)
             self.network.send_message(O.HEARTBEAT_BASE + self.node_id, bytes((state,)))
         consumer = self.node.sdo[O.CONSUMER_HEARTBEAT][1].raw
         node, time_ms = consumer >> 16 & 0xFF, consumer & 0xFFFF

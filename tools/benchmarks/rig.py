@@ -3,8 +3,9 @@
 Runs the controller in this process against (1) a plant thread on a virtual bus
 and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
 (default 60) at 1 kHz, (3) the same with the bench rig's real-time settings
-(SCHED_FIFO 80 and a CPU of its own; applied only where permitted — no busy poll:
-a FIFO thread that polls trips the kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
+(SCHED_FIFO 80 and a CPU of its own, the plant process SCHED_FIFO 70 on the other CPU;
+applied only where permitted — no busy poll: a FIFO thread that polls trips the
+kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
 highest one with < 0.1 % missed cycles and no fault.  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
@@ -77,12 +78,16 @@ def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False) -> di
 
 #: the optional real-time settings of the bench rig (reported in the summary's ``realtime``)
 RT_SETS = ["rig.realtime_priority=80", "rig.cpu=1"]
+#: the plant process of the real-time run: a drive is a real-time node too (SCHED_FIFO 70, CPU 0)
+PLANT_RT_SETS = ["rig.realtime_priority=70", "rig.cpu=0"]
 
 
-def _udp_run(seconds: float, extra: list[str] = ()) -> dict:
+def _udp_run(seconds: float, extra: list[str] = (), plant_extra: list[str] = ()) -> dict:
     bus = f"udp_multicast:{random.randrange(20000, 60000)}"
+    sets = [arg for item in plant_extra for arg in ("--set", item)]
     plant = subprocess.Popen([sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config",
-                              CONFIG, "--watchdog", "wall"], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+                              CONFIG, "--watchdog", "wall", *sets],
+                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
         for line in plant.stderr:
             if line.startswith("plant: ready"):
@@ -166,7 +171,7 @@ def run() -> dict[str, float]:
     out: dict[str, float] = {}
     virtual = _virtual_run(1000, SECONDS, cyclictest=True)
     udp = _udp_run(SECONDS)
-    udp_rt = _udp_run(SECONDS, RT_SETS)  # SCHED_FIFO + own CPU, where permitted
+    udp_rt = _udp_run(SECONDS, RT_SETS, PLANT_RT_SETS)  # SCHED_FIFO + own CPU, where permitted
     out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
     for name, s in (("virtual", virtual), ("udp", udp), ("udp_rt", udp_rt)):
         for key in ("lateness_p50_us", "lateness_p99_us", "lateness_p999_us", "lateness_max_us",

@@ -61,7 +61,7 @@ from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
 from .loop_config import rig_config
 from .node import BusNode
-from .scheduler import PeriodicTimer
+from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
@@ -369,6 +369,10 @@ class PlantNode(BusNode):
         (FAULT ``INTERNAL``: disabled, zero force), is reported and ends the run.
         """
         self._before_loop()
+        rt = self.cfg.rig  # the same optional real-time settings as the loop (its model thread inherits them)
+        for line in apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                                   lock_memory=rt.lock_memory)):
+            self.event("info", "REALTIME", line)
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)

@@ -11,11 +11,12 @@ from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import unique_bus
 
 
-def run_loop(cfg, *, duration_s: float, armed_from: int = 0):
+def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None):
     """Lockstep plant thread + controller on one virtual bus; the commands per cycle too.
 
     ``armed_from``: the drive backend reports "armed" from this SYNC cycle on, so the
-    enable (and the controlled part of the run) starts at a chosen cycle.
+    enable (and the controlled part of the run) starts at a chosen cycle.  ``before(node,
+    plant)`` runs just before the loop (to wrap what a test watches).
     """
     bus = unique_bus()
     plant_class = Cia402PlantNode if cfg.rig.drive == "cia402" else PlantNode
@@ -42,6 +43,8 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0):
             return got
 
         node.drive.dispatch = held
+        if before is not None:
+            before(node, plant)
         try:
             summary = node.run()
         finally:

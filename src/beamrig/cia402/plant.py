@@ -101,10 +101,14 @@ class Cia402PlantNode(PlantNode):
             self.stats.frames_bad += 1
             return
         if can_id == O.SYNC_ID:
-            period_s = self.sim.period_us * 1e-6
-            self._on_canopen_sync(self._drive_time(wall_s, period_s if period_s > 0 else 0.0))
+            self._on_canopen_sync(self._drive_time(wall_s, self.sim.period_us * 1e-6, canopen=True))
         else:
             self.sim.handle(can_id, bytes(msg.data), self._drive_time(wall_s))
+
+    def _drive_time(self, wall_s: float, sync_period_s: float = 0.0, canopen: bool = False) -> float:
+        """Lockstep: the CANopen SYNC advances the drive's clock by 0x1006, beamrig's does not
+        (one cycle, one advance: the drive's heartbeat supervision counts cycles)."""
+        return super()._drive_time(wall_s, sync_period_s if canopen else 0.0)
 
     def _on_canopen_sync(self, now: float) -> None:
         step = False

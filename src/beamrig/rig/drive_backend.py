@@ -130,6 +130,7 @@ class Cia402Drive(DriveBackend):
         self._heartbeat_cycles = max(1, math.ceil(settings.heartbeat_ms * 1e-3 * node.rate_hz))
         self._heartbeat_cycle: int | None = None
         self._heartbeat_lost = False
+        self._was_enabled = self._left_reported = False
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
@@ -160,6 +161,15 @@ class Cia402Drive(DriveBackend):
             self.state, self.fault = _FAULT, F.FaultCode.HEARTBEAT_LOST  # until the run ends
         elif state is S.State.OPERATION_ENABLED:
             self.state = _ENABLED
+            self._was_enabled = True
+        elif self._was_enabled and self._target is S.State.OPERATION_ENABLED:
+            # the drive left OPERATION ENABLED by itself (its 0x6007 reaction, a quick stop
+            # input, …): a fault for the loop, which did not ask for it
+            self.state, self.fault = _FAULT, self._emcy_fault
+            if not self._left_reported:
+                self._left_reported = True
+                self.node.event("error", "DRIVE_LEFT_ENABLED", f"CiA 402 drive {self.settings.node_id} "
+                                f"left OPERATION ENABLED: {getattr(state, 'label', 'unknown statusword')}")
         elif state in (S.State.FAULT, S.State.FAULT_REACTION_ACTIVE):
             self.state, self.fault = _FAULT, self._emcy_fault
         else:

@@ -15,6 +15,7 @@ without a notifier, and the loop feeds it the EMCY and heartbeat frames it recei
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,10 @@ from canopen.sdo import SdoAbortedError, SdoCommunicationError
 
 from ..errors import ConfigError, ProtocolError
 from . import objects as O
+
+# canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
+# line, an event), so they must not reach stderr through logging's last-resort handler
+logging.getLogger("canopen").addHandler(logging.NullHandler())
 from . import pdo as P
 from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
 

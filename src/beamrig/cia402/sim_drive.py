@@ -21,11 +21,16 @@ SYNC, so heartbeat supervision counts cycles, not host time.
 
 from __future__ import annotations
 
+import logging
 import struct
 
 import canopen
 
 from . import objects as O
+
+# canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
+# line, an event), so they must not reach stderr through logging's last-resort handler
+logging.getLogger("canopen").addHandler(logging.NullHandler())
 from .state import DriveStateTable, State
 
 _U16 = struct.Struct("<H")

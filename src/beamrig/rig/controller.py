@@ -451,7 +451,8 @@ class ControllerNode(BusNode):
                        f"base at {self._base:+.6f} m beyond the travel limit "
                        f"{self.scale.length_to_si(self.cfg.rig.travel_limit):.6f} m")
         elif self._drive_state is _FAULT:
-            self._fail(F.FaultCode.DRIVE_FAULT, f"drive reports FAULT {self._drive_fault.name}")
+            self._fail(F.FaultCode.DRIVE_FAULT, f"drive reports FAULT {self._drive_fault.name}"
+                       + self.drive.fault_detail())
         elif self._status_age >= self._status_timeout and phase is _RUNNING:
             self._fail(F.FaultCode.DRIVE_FAULT, f"no drive status for {self._status_age} cycles")
         elif self._duplicate_cycles >= DUPLICATE_NODE_CYCLES:

@@ -67,6 +67,10 @@ class DriveBackend:
             except Exception:  # noqa: BLE001 - keep trying the other frame
                 pass
 
+    def fault_detail(self) -> str:
+        """More on the drive's fault for the stop message ("" when there is nothing more)."""
+        return ""
+
     def summary(self) -> dict:
         return {}
 
@@ -133,6 +137,7 @@ class Cia402Drive(DriveBackend):
         self._was_enabled = self._left_reported = False
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
+        self._last_emcy = 0  #: the last EMCY error code (or 0x603F at start-up)
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
         self.limited_commands = 0  #: commands beyond 0x6072 (saturated by the drive)
         self.emcy_count = 0
@@ -147,9 +152,8 @@ class Cia402Drive(DriveBackend):
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
         self.master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
-        self.fault_code = setup.fault_code
         if setup.state is self._S.State.FAULT:
-            self._emcy_fault = self._fault_of(setup.fault_code)
+            self._emcy_fault, self._last_emcy = self._fault_of(setup.fault_code), setup.fault_code
         return [f"CiA 402 drive {self.settings.node_id}: {line}" for line in setup.lines]
 
     # ------------------------------------------------------------------ state
@@ -187,6 +191,7 @@ class Cia402Drive(DriveBackend):
         self.emcy_count += 1
         if error.code:
             self._emcy_fault = self._fault_of(error.code)
+            self._last_emcy = error.code
         self.node.event("warning" if error.code else "info", "EMCY",
                         f"CiA 402 drive {self.settings.node_id}: 0x{error.code:04X} "
                         f"{self._O.EMCY_DESCRIPTIONS.get(error.code, error.get_desc())} "
@@ -243,6 +248,12 @@ class Cia402Drive(DriveBackend):
             self._target = S.State.OPERATION_ENABLED
         elif request == F.DriveRequest.DISABLE:
             self._target = S.State.SWITCH_ON_DISABLED
+
+    def fault_detail(self) -> str:
+        code = self._last_emcy
+        what = f"0x603F 0x{code:04X} {self._O.EMCY_DESCRIPTIONS.get(code, '')}".rstrip() if code else "no EMCY"
+        return (f" ({what}; a fault reset is a person's decision: beamrig control --clear-fault, "
+                "once the cause is gone)")
 
     def summary(self) -> dict:
         return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),

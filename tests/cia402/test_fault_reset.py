@@ -1,0 +1,28 @@
+"""A drive in FAULT at start: the run stops naming its code; only --clear-fault resets it."""
+
+import pytest
+
+from tests.cia402.helpers import run_loop
+from tests.rig.live import rig_cfg
+
+
+def _faulted(node, plant):
+    plant.sim.start()
+    plant.sim.fault(0x2310, "over-current (test)")
+    plant.sim.table.tick()  # FAULT REACTION ACTIVE → FAULT before the master looks
+
+
+@pytest.mark.parametrize("clear_fault", [False, True])
+def test_fault_reset_only_when_asked(clear_fault):
+    cfg = rig_cfg("rig.drive=cia402")
+    summary, node, plant, commands = run_loop(cfg, duration_s=0.5, before=_faulted, clear_fault=clear_fault)
+    if not clear_fault:
+        assert summary["fault"] == "DRIVE_FAULT"
+        assert "0x2310 over-current" in summary["fault_message"]
+        assert "--clear-fault" in summary["fault_message"]
+        assert plant.sim.state.name == "FAULT" and not commands
+    else:
+        assert summary["fault"] is None, summary["fault_message"]
+        assert len(commands) >= 24  # 0.5 s at 50 Hz under control
+        assert (0, "fault reset") in plant.sim.faults
+        assert any("fault reset" in e.message for e in node.events)

@@ -10,12 +10,13 @@ import scipy.linalg
 from beamrig import config
 from beamrig.errors import ConfigError
 from beamrig.model import modes as M
-from beamrig.model.actuator import Actuator
+from beamrig.model.actuator import Drive
 from beamrig.model.energy_scheme import EnergyScheme
 from beamrig.model.plant import NonIdealPlant
 from beamrig.model.sensors import SensorChain
 from beamrig.model.simulation import make_plant, simulate
 from beamrig.offline import simulate_configured
+from tests.reference.drive_reference import Actuator
 
 PAPER = "embedded:paper"
 EFFECTS = {
@@ -143,18 +144,29 @@ def test_modal_ratio_damps_every_clamped_mode_at_zeta_omega():
     assert rate == pytest.approx(zeta * omega, rel=0.03)
 
 
+@pytest.mark.parametrize("tau, delay, q", [(0.05, 0.0, 0.0), (None, 0.025, 0.0), (0.03, 0.037, 0.01),
+                                           (0.02, 0.03, 0.0)])
+def test_the_drive_kernel_equals_the_reference(tau, delay, q):
+    dt = 0.01
+    fast, slow = Drive(dt, tau, delay, q), Actuator(dt, tau, delay, q)
+    commands = np.random.default_rng(1).normal(size=200)
+    np.testing.assert_allclose([fast.mean_force(u) for u in commands],
+                               [slow.mean_force(u) for u in commands], rtol=1e-13, atol=1e-15)
+    assert fast.force == pytest.approx(slow.force, rel=1e-13)
+
+
 def test_the_drive_lags_delays_and_quantises_exactly():
     dt, tau = 0.01, 0.05
-    lag = Actuator(dt, tau, 0.0, 0.0)
+    lag = Drive(dt, tau, 0.0, 0.0)
     means = [lag.mean_force(1.0) for _ in range(20)]
     t = dt * np.arange(1, 21)
     np.testing.assert_allclose(lag.force, 1 - math.exp(-0.2 / tau), rtol=1e-12)
     exact_mean = 1 - tau / dt * (np.exp(-(t - dt) / tau) - np.exp(-t / tau))
     np.testing.assert_allclose(means, exact_mean, rtol=1e-12)
-    delayed = Actuator(dt, None, 2.5 * dt, 0.0)
+    delayed = Drive(dt, None, 2.5 * dt, 0.0)
     out = [delayed.mean_force(u) for u in (1.0, 2.0, 3.0, 4.0, 5.0)]
     assert out == pytest.approx([0.0, 0.0, 0.5, 1.5, 2.5])  # half of step n−3, half of n−2
-    assert Actuator(dt, None, 0.0, 0.25).mean_force(0.4) == 0.5
+    assert Drive(dt, None, 0.0, 0.25).mean_force(0.4) == 0.5
 
 
 def test_the_sensor_chain_delays_biases_and_quantises():
@@ -210,3 +222,28 @@ def test_tip_mass_in_kg_is_scaled_like_the_base_mass():
     plant = NonIdealPlant(strip)
     added = plant.matrices.mass[0, 0] - EnergyScheme(strip).matrices.mass[0, 0]
     assert added == pytest.approx(strip.model.base_mass, rel=1e-12)
+
+
+@pytest.mark.parametrize("base", ["controlled", "clamped"])
+def test_the_plant_kernel_equals_the_dense_numpy_reference(base):
+    from tests.reference.plant_effects_reference import PlantReference
+
+    sets = ["plant.rotary_inertia=0.02", "plant.tip_mass=0.01", "plant.damping.kelvin_voigt=0.003",
+            "plant.damping.modal_ratio=0.01", "plant.friction.coulomb_N=0.003",
+            "plant.friction.viscous_Ns_per_m=0.05", "plant.friction.regularisation_m_per_s=0.01",
+            f"sim.base={base}"]
+    cfg = _cfg(*sets)
+    fast = NonIdealPlant(cfg)
+    slow = PlantReference(fast.matrices, fast._rot, dt=cfg.time.dt, eta=0.003, zeta=0.01, cv=0.05,
+                          fc=0.003, vs=0.01, clamped=base == "clamped")
+    n = cfg.nodes
+    slow.w, slow.v = fast.w.copy(), fast.wt.copy()
+    slow.phi = fast.phi[:-1].copy()
+    for k in range(300):
+        u = 0.05 * math.sin(0.05 * k)
+        fast.step(u)
+        slow.step(u)
+    assert np.abs(fast.w - slow.w).max() < 1e-12
+    assert np.abs(fast.wt - slow.v).max() < 1e-11
+    assert np.abs(fast.phi[:-1] - slow.phi).max() < 1e-12
+    assert np.abs(fast._z[3 * n:-1] - slow.psi).max() < 1e-11

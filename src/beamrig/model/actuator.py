@@ -9,21 +9,75 @@ first fΔt and U_{n−k} after it; the lag is integrated exactly over each piece
 .. math::
 
     F(s) = u + (F_0 - u)\,e^{-s/\tau},\qquad
-    \frac1s\int_0^s F = u + (F_0 - u)\frac{\tau}{s}\bigl(1 - e^{-s/\tau}\bigr).
+    \int_0^s F = u s + (F_0 - u)\,\tau\bigl(1 - e^{-s/\tau}\bigr).
 
 The beam is stepped with the step's mean force F̄ (the implicit midpoint rule's
-load), so the work the drive does on the stage is exactly Δt F̄ V̄.
+load), so the work the drive does on the stage is exactly Δt F̄ V̄.  The state is one
+array (:func:`drive_state`) that the plant's step kernel advances in the same call
+(:func:`_drive_mean`); :class:`Drive` is the validating wrapper.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
+#: ``state`` layout: parameters, then the ring buffer of commands U_{n-k-1} … U_n
+(D_ACTIVE, D_RES, D_K, D_F, D_DT, D_TAU, D_HEAD, D_FORCE, D_MEAN) = range(9)
+D_HISTORY = 9
 
-class Actuator:
-    """Quantise → delay → lag, in model units; ``mean_force(command)`` once per step.
+
+def drive_state(dt: float, tau: float | None, delay: float, resolution: float) -> np.ndarray:
+    """The state array of a drive with step ``dt``, lag ``tau`` (None: none), ``delay``, ``resolution``."""
+    if not (dt > 0 and delay >= 0 and resolution >= 0 and (tau is None or tau > 0)):
+        raise ValueError(f"drive: bad parameters dt={dt}, tau={tau}, delay={delay}, resolution={resolution}")
+    steps = delay / dt
+    k = int(math.floor(steps + 1e-12))
+    f = steps - k if steps - k > 1e-12 else 0.0
+    state = np.zeros(D_HISTORY + k + 2)
+    ideal = tau is None and k == 0 and f == 0.0 and resolution == 0.0
+    state[:D_HISTORY] = (0.0 if ideal else 1.0, resolution, k, f, dt, 0.0 if tau is None else tau, 0, 0.0, 0.0)
+    return state
+
+
+@numba.njit(cache=True)
+def _piece(state, u, span):
+    """Advance F over ``span`` under the constant input ``u``; returns ∫F over it."""
+    tau = state[D_TAU]
+    if tau == 0.0:
+        state[D_FORCE] = u
+        return u * span
+    decay = math.exp(-span / tau)
+    f0 = state[D_FORCE]
+    state[D_FORCE] = u + (f0 - u) * decay
+    return u * span + (f0 - u) * tau * (1.0 - decay)
+
+
+@numba.njit(cache=True)
+def _drive_mean(state, command):
+    """The mean force over this step for ``command`` (held over it); advances ``state``."""
+    q = state[D_RES]
+    if q > 0.0:
+        command = np.round(command / q) * q
+    size = state.size - D_HISTORY
+    k, f, dt = int(state[D_K]), state[D_F], state[D_DT]
+    head = (int(state[D_HEAD]) + 1) % size
+    state[D_HEAD] = head
+    state[D_HISTORY + head] = command
+    now = state[D_HISTORY + (head - k) % size]
+    if f == 0.0:
+        mean = _piece(state, now, dt) / dt
+    else:
+        before = state[D_HISTORY + (head - k - 1) % size]
+        mean = (_piece(state, before, f * dt) + _piece(state, now, (1.0 - f) * dt)) / dt
+    state[D_MEAN] = mean
+    return mean
+
+
+class Drive:
+    """Quantise → delay → lag, in model units (see the module notes).
 
     Parameters
     ----------
@@ -38,41 +92,22 @@ class Actuator:
     """
 
     def __init__(self, dt: float, tau: float | None, delay: float, resolution: float) -> None:
-        self.dt = dt
-        self.tau = tau
-        self.resolution = resolution
-        steps = delay / dt
-        self._k = int(math.floor(steps + 1e-12))
-        self._f = max(steps - self._k, 0.0) if steps - self._k > 1e-12 else 0.0
-        self._history = np.zeros(self._k + 2)  # U_{n-k-1} … U_n (ring buffer)
-        self._head = 0
-        self.force = 0.0  #: F at the start of the next step
+        self.state = drive_state(dt, tau, delay, resolution)
 
     @property
     def ideal(self) -> bool:
-        return self.tau is None and self._k == 0 and self._f == 0.0 and self.resolution == 0.0
+        """The force follows the command exactly."""
+        return self.state[D_ACTIVE] == 0.0
 
-    def _piece(self, u: float, span: float) -> float:
-        """Advance F over ``span`` under a constant input ``u``; returns ∫F over it."""
-        if self.tau is None:
-            self.force = u
-            return u * span
-        decay = math.exp(-span / self.tau)
-        integral = u * span + (self.force - u) * self.tau * (1.0 - decay)
-        self.force = u + (self.force - u) * decay
-        return integral
+    @property
+    def force(self) -> float:
+        """F at the start of the next step."""
+        return float(self.state[D_FORCE])
 
     def mean_force(self, command: float) -> float:
-        """The mean force F̄ over this step for the command ``command`` (held over it)."""
-        q = self.resolution
-        if q > 0.0:
-            command = round(command / q) * q
-        size = self._history.size
-        self._head = (self._head + 1) % size
-        self._history[self._head] = command
-        now = self._history[(self._head - self._k) % size]
-        if self._f == 0.0:
-            return self._piece(now, self.dt) / self.dt
-        before = self._history[(self._head - self._k - 1) % size]
-        first = self._piece(before, self._f * self.dt)
-        return (first + self._piece(now, (1.0 - self._f) * self.dt)) / self.dt
+        """F̄ over this step for ``command`` (a finite number) held over it."""
+        if not math.isfinite(command):
+            raise ValueError(f"drive: command must be finite, got {command}")
+        if self.ideal:
+            return float(command)
+        return float(_drive_mean(self.state, float(command)))

@@ -39,7 +39,7 @@ Each step satisfies, to round-off (``docs/plant-model.md``),
      - \underbrace{\Delta t\,[\eta\,Q(\bar v, \bar\psi) + \bar v^T D \bar v]}_{\text{damping}}
      - \underbrace{\Delta t\,\bar V (c_v\bar V + F_c\tanh(\bar V/v_s))}_{\text{friction}},
 
-Q the potential form; :attr:`NonIdealPlant.last_terms` holds the four numbers of the
+Q the potential form; :attr:`NonIdealPlant.terms` holds the four numbers of the
 last step (work, damping, friction, E^{n+1}).
 """
 
@@ -52,7 +52,7 @@ from scipy.linalg import cho_solve_banded, cholesky_banded
 from ..config import Config
 from ..errors import NumericsError
 from ..units import Scaling
-from .actuator import Actuator
+from .actuator import D_MEAN, Drive, _drive_mean
 from .beam import initial_shape, initial_velocity
 from .energy_scheme import ILL_CONDITIONED
 from .fem import BeamMatrices, assemble
@@ -61,49 +61,45 @@ from .fem import BeamMatrices, assemble
 OPS_ROWS = 14
 BANDWIDTH = 3
 #: ``par`` entries of the kernel
-(P_H, P_CP, P_ETA, P_C0, P_C1, P_CV, P_FC, P_VS) = range(8)
+(P_H, P_CP, P_ETA, P_C0, P_C1, P_CV, P_FC, P_VS, P_ENERGY, P_TERMS) = range(10)
 NEWTON_ITERATIONS = 60
 
 
 @numba.njit(cache=True)
-def _tri(ops, d, o, x, i, n):
-    """(T x)_i for the symmetric tridiagonal T with diagonal ops[d] and off-diagonal ops[o]."""
-    acc = ops[d, i] * x[i]
-    if i > 0:
-        acc += ops[o, i - 1] * x[i - 1]
-    if i < n - 1:
-        acc += ops[o, i] * x[i + 1]
-    return acc
+def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
+    """One midpoint step of z = (w, v, φ, ψ) (4N) into ``out`` with ``command`` given to the drive.
 
-
-@numba.njit(cache=True)
-def _plant_step(ops, chol, col, ut, wy, cmod, par, z, force, rhs, tmp, out, terms):
-    """One midpoint step of z = (w, v, φ, ψ) (4N) under the mean drive force ``force``.
+    ``drive``: the drive's state (:mod:`beamrig.model.actuator`), advanced here; its mean
+    force over the step is the load (``command`` itself when the drive is ideal).
 
     ``chol``: banded Cholesky factor with reciprocal diagonal (as in energy_scheme);
-    ``col`` = S⁻¹e (2N); ``ut`` (r × N), ``wy`` = S⁻¹Ũ·cap (2N × r), ``cmod`` (r): the
-    modal damping's Woodbury pieces (r = 0: none); ``rhs`` (2N), ``tmp`` (r) scratch;
-    ``terms`` ← (work, damping loss, friction loss, E^{n+1}).
+    ``vec``: rows S⁻¹e and scratch (2 × 2N); ``modal`` (r × (3N + 2)): the modal damping's
+    Woodbury pieces, columns Ũᵀ (N), (S⁻¹Ũ·cap)ᵀ (2N), c, scratch (r = 0: none);
+    ``par``: the parameters (P_*) then the terms (work, damping loss, friction loss,
+    E^{n+1}) from :data:`P_TERMS`; E only when par[P_ENERGY].  Few arguments: each
+    costs the call ~60 ns.
+    Tridiagonal products index i−1 and min(i+1, N−1) without branches: the off-diagonal
+    rows are 0 in their last entry, which is also what index −1 reads at i = 0.
     """
     n = ops.shape[1]
     h, cp, eta, c0, c1, cv, fc, vs = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
-    w, v, phi, psi = z[:n], z[n:2 * n], z[2 * n:3 * n], z[3 * n:]
+    wo, vo, po, so = 0, n, 2 * n, 3 * n  # offsets of w, v, φ, ψ in z
+    col, rhs = vec[0], vec[1]
+    force = _drive_mean(drive, command) if drive[0] != 0.0 else command
+    drive[D_MEAN] = force
+    mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):
-        gtp = ops[G_D, i] * phi[i]
-        gw = ops[G_D, i] * w[i]
-        if i > 0:
-            gtp += ops[G_U, i - 1] * phi[i - 1]
-            gw += ops[G_L, i - 1] * w[i - 1]
-        if i < n - 1:
-            gtp += ops[G_L, i] * phi[i + 1]
-            gw += ops[G_U, i] * w[i + 1]
-        mv = _tri(ops, M_D, M_O, v, i, n)
-        kw = _tri(ops, K_D, K_O, w, i, n)
+        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+        gtp = ops[G_D, i] * z[po + i] + ops[G_U, a] * z[po + a] + ops[G_L, i] * z[po + b]
+        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
+        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
+        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
+        rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
+        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * gtp + h * ops[LOAD, i] * force)
-        rp = _tri(ops, R_D, R_O, psi, i, n) - h * _tri(ops, A_D, A_O, phi, i, n) + h * gw
-        rhs[2 * i + 1] = ops[FREE_PHI, i] * rp * cp
-    b = 2 * (n - 1)
-    rhs[b] -= ops[FREE_V, n - 1] * h * c0 * w[n - 1]
+        rhs[2 * i + 1] = ops[FREE_PHI, i] * (rpsi - h * aphi + h * gw) * cp
+    base = 2 * (n - 1)
+    rhs[base] -= ops[FREE_V, n - 1] * h * c0 * z[wo + n - 1]
     m = 2 * n
     for j in range(m):  # L y = rhs
         acc = rhs[j]
@@ -115,22 +111,22 @@ def _plant_step(ops, chol, col, ut, wy, cmod, par, z, force, rhs, tmp, out, term
         for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
             acc -= chol[k, j] * rhs[j + k]
         rhs[j] = acc * chol[0, j]
-    r = cmod.size
+    r = modal.shape[0]
     if r > 0:  # Woodbury: x = y − wy (Ũᵀ y)
         for k in range(r):
             acc = 0.0
             for i in range(n):
-                acc += ut[k, i] * rhs[2 * i]
-            tmp[k] = acc
-        for j in range(m):
-            acc = 0.0
-            for k in range(r):
-                acc += wy[j, k] * tmp[k]
-            rhs[j] -= acc
+                acc += modal[k, i] * rhs[2 * i]
+            modal[k, mt] = acc
+        for k in range(r):
+            t = modal[k, mt]
+            for j in range(m):
+                rhs[j] -= modal[k, n + j] * t
     friction = 0.0
     if fc > 0.0:  # scalar Newton on the base's midpoint velocity, bracketed
-        y, g = rhs[b], col[b]
-        lo, hi = min(y, y - h * g * fc * np.sign(y)), max(y, y - h * g * fc * np.sign(y))
+        y, g = rhs[base], col[base]
+        other = y - h * g * fc * np.sign(y)
+        lo, hi = min(y, other), max(y, other)
         vb = y
         for _ in range(NEWTON_ITERATIONS):
             t = np.tanh(vb / vs)
@@ -139,58 +135,60 @@ def _plant_step(ops, chol, col, ut, wy, cmod, par, z, force, rhs, tmp, out, term
                 hi = vb
             else:
                 lo = vb
-            step = res / (1.0 + h * g * fc * (1.0 - t * t) / vs)
-            nxt = vb - step
+            nxt = vb - res / (1.0 + h * g * fc * (1.0 - t * t) / vs)
             if not lo <= nxt <= hi:
                 nxt = 0.5 * (lo + hi)
-            if abs(nxt - vb) <= 1e-15 * (abs(vb) + vs):
-                vb = nxt
-                break
+            done = abs(nxt - vb) <= 1e-15 * (abs(vb) + vs)
             vb = nxt
+            if done:
+                break
         friction = -fc * np.tanh(vb / vs)
         for j in range(m):
             rhs[j] += h * friction * col[j]
-    vbar = rhs[b]
-    # energy terms (tridiagonal quadratic forms of the midpoint rates)
-    qkv = 0.0
-    for i in range(n):
-        vi, pi = rhs[2 * i], rhs[2 * i + 1] * cp
-        qkv += vi * _tri(ops, K_D, K_O, rhs[0::2], i, n) - 2.0 * pi * (
-            ops[G_D, i] * vi + (ops[G_U, i] * rhs[2 * i + 2] if i < n - 1 else 0.0)
-            + (ops[G_L, i - 1] * rhs[2 * i - 2] if i > 0 else 0.0))
-        qkv += pi * _tri(ops, A_D, A_O, rhs[1::2], i, n) * cp
-    modal = 0.0
+    vbar = rhs[base]
+    damping = 0.0
+    if eta > 0.0:  # η Q(v̄, ψ̄), Q the potential form, ψ̄ = cp ξ
+        for i in range(n):
+            a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+            vi, pi = rhs[2 * i], rhs[2 * i + 1] * cp
+            kv = ops[K_D, i] * vi + ops[K_O, a] * rhs[2 * a] + ops[K_O, i] * rhs[2 * b]
+            gv = ops[G_D, i] * vi + ops[G_L, a] * rhs[2 * a] + ops[G_U, i] * rhs[2 * b]
+            ap = (ops[A_D, i] * rhs[2 * i + 1] + ops[A_O, a] * rhs[2 * a + 1] + ops[A_O, i] * rhs[2 * b + 1]) * cp
+            damping += vi * kv - 2.0 * pi * gv + pi * ap
+        damping *= eta
     for k in range(r):
         acc = 0.0
         for i in range(n):
-            acc += ut[k, i] * rhs[2 * i]
-        modal += cmod[k] * acc * acc
+            acc += modal[k, i] * rhs[2 * i]
+        damping += modal[k, mc] * acc * acc
     for i in range(n):
         vm, xi = rhs[2 * i], rhs[2 * i + 1]
-        out[i] = w[i] + 2.0 * h * vm
-        out[n + i] = 2.0 * vm - v[i]
-        out[2 * n + i] = phi[i] + 2.0 * h * cp * xi
-        out[3 * n + i] = 2.0 * cp * xi - psi[i]
-    wbar = w[n - 1] + h * vbar
-    law = ops[LOAD, n - 1] * (-c0 * wbar - c1 * vbar)
-    terms[0] = 2.0 * h * (ops[LOAD, n - 1] * force + law) * vbar
-    terms[1] = 2.0 * h * (eta * qkv + modal)
-    terms[2] = 2.0 * h * ops[FREE_V, n - 1] * vbar * (cv * vbar - friction)
-    terms[3] = _energy(ops, out, n)
+        out[wo + i] = z[wo + i] + 2.0 * h * vm
+        out[vo + i] = 2.0 * vm - z[vo + i]
+        out[po + i] = z[po + i] + 2.0 * h * cp * xi
+        out[so + i] = 2.0 * cp * xi - z[so + i]
+    load = ops[LOAD, n - 1]
+    wbar = z[wo + n - 1] + h * vbar
+    par[P_TERMS] = 2.0 * h * load * (force - c0 * wbar - c1 * vbar) * vbar
+    par[P_TERMS + 1] = 2.0 * h * damping
+    par[P_TERMS + 2] = 2.0 * h * ops[FREE_V, n - 1] * vbar * (cv * vbar - friction)
+    if par[P_ENERGY] != 0.0:
+        par[P_TERMS + 3] = _energy(ops, out, n)
 
 
 @numba.njit(cache=True)
 def _energy(ops, z, n):
-    w, v, phi, psi = z[:n], z[n:2 * n], z[2 * n:3 * n], z[3 * n:]
+    """E of the state z (module docstring)."""
+    wo, vo, po, so = 0, n, 2 * n, 3 * n
     e = 0.0
     for i in range(n):
-        gw = ops[G_D, i] * w[i]
-        if i > 0:
-            gw += ops[G_L, i - 1] * w[i - 1]
-        if i < n - 1:
-            gw += ops[G_U, i] * w[i + 1]
-        e += v[i] * _tri(ops, M_D, M_O, v, i, n) + psi[i] * _tri(ops, R_D, R_O, psi, i, n)
-        e += w[i] * _tri(ops, K_D, K_O, w, i, n) - 2.0 * phi[i] * gw + phi[i] * _tri(ops, A_D, A_O, phi, i, n)
+        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
+        rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
+        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
+        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
+        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
+        e += z[vo + i] * mv + z[so + i] * rpsi + z[wo + i] * kw - 2.0 * z[po + i] * gw + z[po + i] * aphi
     return 0.5 * e
 
 
@@ -254,7 +252,7 @@ class NonIdealPlant:
 
     Same interface as :class:`beamrig.model.energy_scheme.EnergyScheme` (the plant node and
     the offline loop drive both); ``step(force)`` takes the *commanded* force, which the
-    drive (:class:`beamrig.model.actuator.Actuator`) quantises, delays and lags.
+    drive (:class:`beamrig.model.actuator.Drive`) quantises, delays and lags.
     """
 
     scheme = "energy"
@@ -274,16 +272,15 @@ class NonIdealPlant:
         self._vs = scale.velocity_from_si(p.friction.regularisation_m_per_s)
         a = p.actuator
         tau = None if a.bandwidth_hz is None else scale.time_from_si(1.0 / (2.0 * np.pi * a.bandwidth_hz))
-        self.actuator = Actuator(self.dt, tau, scale.time_from_si(a.delay_s),
-                                 scale.force_from_si(a.force_resolution))
+        self.actuator = Drive(self.dt, tau, scale.time_from_si(a.delay_s),
+                              scale.force_from_si(a.force_resolution))
+        self._idle = Drive(self.dt, None, 0.0, 0.0).state  # a clamped base and the implicit law
         self._modal = modal_damping(cfg, self.matrices)
         clamped = self.base == "clamped"
         self._c0, self._c1 = cfg.control.c0, cfg.control.c1
         self._free = self._operators(0.0, 0.0, clamped)
         # the law is implicit at the midpoint (exact dissipation) only with an ideal drive
         self._law = self._operators(self._c0, self._c1, clamped) if self.actuator.ideal else None
-        self._rhs = np.zeros(2 * n)
-        self._tmp = np.zeros(self._modal[1].size)
         z = np.zeros(4 * n)
         z[:n] = initial_shape(self.x, cfg.initial.shape_amplitude)
         z[n:2 * n] = initial_velocity(cfg, self.x)
@@ -292,8 +289,8 @@ class NonIdealPlant:
         z[2 * n:3 * n] = self.matrices.phi_of_w @ z[:n]  # the static rotation of the shape
         z[3 * n:] = self.matrices.phi_of_w @ z[n:2 * n]
         self._z, self._next = z, np.zeros(4 * n)
-        self.terms = np.zeros(4)  #: last step: work, damping loss, friction loss, E^{n+1}
-        self.terms[3] = self.storage()
+        self._terms = np.array([0.0, 0.0, 0.0, self.storage()])
+        self.track_energy = False  #: compute E^{n+1} in every step (the offline loop sets it)
         self.n = 0
         self.last_force = 0.0  #: the drive's mean force over the last step
         self.last_command = 0.0
@@ -354,8 +351,15 @@ class NonIdealPlant:
         ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
         ops[LOAD, -1] = 0.0 if clamped else 1.0
         ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
-        par = np.array([h, cp, eta, c0, c1, self._cv, self._fc, self._vs])
-        return ops, chol, col, np.ascontiguousarray(u.T * free_v), wy, cm.copy(), par
+        par = np.zeros(P_TERMS + 4)
+        par[:P_TERMS] = h, cp, eta, c0, c1, self._cv, self._fc, self._vs, 0.0
+        vec = np.zeros((2, 2 * n))
+        vec[0] = col
+        modal = np.zeros((cm.size, 3 * n + 2))
+        modal[:, :n] = u.T * free_v
+        modal[:, n:3 * n] = wy.T
+        modal[:, 3 * n] = cm
+        return ops, chol, vec, modal, par
 
     # ------------------------------------------------------------------ state
 
@@ -406,19 +410,25 @@ class NonIdealPlant:
 
     # ------------------------------------------------------------------ stepping
 
-    def _advance(self, operators, force: float) -> None:
-        ops, chol, col, ut, wy, cm, par = operators
-        _plant_step(ops, chol, col, ut, wy, cm, par, self._z, force, self._rhs, self._tmp,
-                    self._next, self.terms)
+    @property
+    def terms(self) -> np.ndarray:
+        """The last step's work, damping loss, friction loss and E^{n+1} (E: with ``track_energy``)."""
+        return self._terms
+
+    def _advance(self, operators, command: float, drive: np.ndarray) -> None:
+        ops, chol, vec, modal, par = operators
+        par[P_ENERGY] = 1.0 if self.track_energy else 0.0
+        _plant_step(ops, chol, vec, modal, par, drive, self._z, self._next, command)
+        self._terms = par[P_TERMS:]
         self._z, self._next = self._next, self._z
         self.n += 1
 
     def step(self, force: float) -> None:
         """Advance one Δt with ``force`` commanded (held) over the step."""
-        self.last_command = float(force)
-        applied = 0.0 if self.base == "clamped" else self.actuator.mean_force(self.last_command)
-        self.last_force = applied
-        self._advance(self._free, applied)
+        self.last_command = force
+        drive = self._idle if self.base == "clamped" else self.actuator.state
+        self._advance(self._free, force, drive)
+        self.last_force = float(drive[D_MEAN]) if self.base != "clamped" else 0.0
 
     def step_collocated(self, c0: float, c1: float, limit: float) -> float:
         """U = −c0 W − c1 W_t: implicit at the midpoint with an ideal drive, else sampled and held.
@@ -435,7 +445,7 @@ class NonIdealPlant:
             return u
         w_old, v_old = self.base_position, self.base_velocity
         saved = self._z.copy()
-        self._advance(self._law, 0.0)
+        self._advance(self._law, 0.0, self._idle)
         u = -c0 * 0.5 * (w_old + self.base_position) - c1 * 0.5 * (v_old + self.base_velocity)
         if abs(u) <= limit:
             self.last_force = self.last_command = u

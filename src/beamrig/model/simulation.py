@@ -177,6 +177,7 @@ def simulate(cfg: Config, *, base: str | None = None, scheme: str | None = None,
     if isinstance(plant, NonIdealPlant):  # per step: work, damping loss, friction loss, E
         terms = np.zeros((steps + 1, 4))
         terms[0, 3] = plant.terms[3]
+        plant.track_energy = True
     if isinstance(plant, PaperScheme):
         w[0] = plant.w_previous
     w[plant.n] = plant.w

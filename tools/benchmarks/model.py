@@ -20,7 +20,15 @@ TARGETS = {
     "plant_step_us_energy_n41": ("<=", 50.0),  # the simulated plant node steps once per cycle
     "plant_step_us_paper_n41": ("<=", 50.0),
     "slender_sim_ms_per_s": ("<=", 20.0),  # issue 12: 1 s of the strip at 1 kHz, 41 nodes
+    # issue 13: every non-ideality on, at most twice the ideal step measured in the same run
+    "plant_step_full_vs_ideal_ratio": ("<=", 2.0),
 }
+#: issue 13's "all non-idealities on" (the banded ones; modal damping, a rank-r Woodbury
+#: term, is measured separately as plant_step_us_energy_n41_full_modal)
+FULL_PLANT = ["plant.rotary_inertia=0.01", "plant.tip_mass=0.01", "plant.damping.kelvin_voigt=0.002",
+              "plant.actuator.bandwidth_hz=5", "plant.actuator.delay_s=0.015",
+              "plant.actuator.force_resolution=1e-4", "plant.friction.coulomb_N=0.002",
+              "plant.friction.viscous_Ns_per_m=0.05"]
 
 
 def _median_ms(fn, repeats: int = 5) -> float:
@@ -54,6 +62,10 @@ def run() -> dict[str, float]:
         for scheme in ("energy", "paper"):
             plant = make_plant(cfg, scheme=scheme)
             out[f"plant_step_us_{scheme}_n{n}"] = median_us(lambda: plant.step(0.01), inner=200)
+    for name, sets in (("full", FULL_PLANT), ("full_modal", FULL_PLANT + ["plant.damping.modal_ratio=0.01"])):
+        plant = make_plant(config.load("embedded:paper", ["sim.scheme=energy", *sets]))
+        out[f"plant_step_us_energy_n41_{name}"] = median_us(lambda: plant.step(0.01), inner=200)
+    out["plant_step_full_vs_ideal_ratio"] = out["plant_step_us_energy_n41_full"] / out["plant_step_us_energy_n41"]
     cfg = config.load("embedded:paper")
     paper_ms = _median_ms(lambda: simulate(cfg))
     out["simulate_paper_ms"] = paper_ms

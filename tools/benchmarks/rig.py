@@ -163,7 +163,8 @@ def _machine(out: dict, name: str, s: dict) -> None:
     why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {watchdog_us / 1e3:g} ms "
            "watchdog): the machine stalled" if stalled else
            "cyclictest " + ("unavailable" if ct is None else
-                            f"max {ct['max_us'] / 1e3:.1f} ms, within the watchdog: a rig problem"))
+                            f"max {ct['max_us'] / 1e3:.1f} ms, within the watchdog: not the machine's "
+                            "wake-up latency, the rig's own processes were late"))
     print(f"bench: 1 kHz {name} run faulted: {s['fault']}: {s['fault_message']}; {why}", file=sys.stderr)
 
 

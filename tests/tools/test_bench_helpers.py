@@ -1,0 +1,75 @@
+"""The bench's measuring helpers: cyclictest's histogram parser, the allocation counter,
+the machine-stall verdict of a faulted run."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "tools" / "benchmarks"
+sys.path.insert(0, str(BENCHMARKS))
+
+from _cyclictest import Cyclictest, parse_histogram  # noqa: E402
+
+
+def _histogram(counts: dict[int, int], *, max_us: int, overflows: int = 0, buckets: int = 40) -> str:
+    lines = ["# Histogram"]
+    lines += [f"{b:06d} {counts.get(b, 0):06d}" for b in range(buckets)]
+    lines += [f"# Total: {sum(counts.values()):09d}", "# Min Latencies: 00001", "# Avg Latencies: 00003",
+              f"# Max Latencies: {max_us:05d}", f"# Histogram Overflows: {overflows:05d}",
+              "# Histogram Overflow at cycle number:", "# Thread 0:"]
+    return "\n".join(lines) + "\n"
+
+
+def test_percentiles_are_the_smallest_bucket_covering_the_fraction():
+    # 1000 samples: 989 at 2 µs, 10 at 7 µs, one at 30 µs
+    result = parse_histogram(_histogram({2: 989, 7: 10, 30: 1}, max_us=30))
+    assert result["samples"] == 1000
+    assert result["p99_us"] == 7.0  # 999 ≥ 990 samples within 7 µs, 989 within 2 µs
+    assert result["p999_us"] == 7.0  # exactly 999 samples within 7 µs
+    assert result["max_us"] == 30.0
+
+
+def test_overflows_count_as_samples_above_the_range():
+    # 990 in range, 10 beyond it: the p99.9 lies among the overflows and is the max
+    result = parse_histogram(_histogram({3: 990}, max_us=75_000, overflows=10))
+    assert result["samples"] == 1000 and result["overflows"] == 10
+    assert result["p99_us"] == 3.0
+    assert result["p999_us"] == 75_000.0
+
+
+def test_an_empty_histogram_is_an_error():
+    with pytest.raises(ValueError, match="empty"):
+        parse_histogram(_histogram({}, max_us=0))
+
+
+def test_cyclictest_arguments_follow_the_loop_settings():
+    assert Cyclictest(1000).args == ["-q", "-t", "1", "-i", "1000", "-h", "50000", "--policy=other"]
+    rt = Cyclictest(2000, priority=80, cpu=1, lock_memory=True).args
+    assert rt[rt.index("-i") + 1] == "500"
+    assert "--policy=fifo" in rt and rt[rt.index("-p") + 1] == "80"
+    assert rt[rt.index("-a") + 1] == "1" and "-m" in rt
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_the_allocation_counter_sees_this_threads_allocations():
+    """In a child process: the counter wraps the allocators of the whole interpreter."""
+    code = textwrap.dedent("""
+        from _allocations import thread_allocations
+        thread_allocations()
+        before = thread_allocations()
+        kept = [object() for _ in range(1000)]  # each one an allocator call
+        made = thread_allocations() - before
+        before = thread_allocations()
+        print(made, thread_allocations() - before)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         cwd=BENCHMARKS, check=True).stdout.split()
+    made, reading = int(out[0]), int(out[1])
+    assert made >= 1000
+    assert reading <= 2  # reading it costs at most the int it returns

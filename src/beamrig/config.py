@@ -176,7 +176,7 @@ class SimConfig:
 class Cia402Config:
     """A CiA 402 (CANopen) drive in cyclic synchronous torque mode (:mod:`beamrig.cia402`)."""
 
-    node_id: int = 4  #: 4..127: 1..3 put its EMCY/heartbeat on beamrig's IDs
+    node_id: int = 16  #: 4..127 (1..3: its EMCY/heartbeat on beamrig's IDs; 4..15 reserved for beamrig nodes)
     mode: Literal["cst"] = "cst"  #: 0x6060 = 10
     rated_force_N: float | None = None  #: 0x6076 in N (None: read it from the drive, in mN)
     counts_per_m: float = 1.0e6  #: 0x6064 position counts per metre of base travel

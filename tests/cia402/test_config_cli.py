@@ -16,7 +16,7 @@ def _load(*sets):
 
 def test_defaults_with_drive_cia402():
     s = _load("rig.drive=cia402").rig.cia402
-    assert (s.node_id, s.mode, s.heartbeat_ms, s.abort_connection) == (4, "cst", 250, "quick_stop")
+    assert (s.node_id, s.mode, s.heartbeat_ms, s.abort_connection) == (16, "cst", 250, "quick_stop")
     assert _load().rig.drive == "beamrig" and _load().rig.cia402 is None
 
 

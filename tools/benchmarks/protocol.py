@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from _timing import median_us
 
+from beamrig.cia402 import pdo as cia402_pdo
 from beamrig.protocol import frames as F
 from beamrig.protocol.codec import Decoder, Encoder
 
@@ -37,4 +38,7 @@ def run() -> dict[str, float]:
         "codec_decode_command_us": median_us(lambda: decode(command_id, command_data), inner=20_000, repeats=15),
         "can_cycle_wire_time_worst_us": F.cycle_wire_time_s(1e-3) * 1e6,
         "can_cycle_wire_time_best_us": F.cycle_wire_time_s(1e-3, worst_case=False) * 1e6,
+        # the same 1 kHz cycle with a CiA 402 drive (CANopen SYNC, TPDO1/2, RPDO1: cia402/pdo.py)
+        "cia402_cycle_wire_time_us_1mbit": cia402_pdo.cycle_wire_time_s(1e-3) * 1e6,
+        "cia402_cycle_wire_time_best_us_1mbit": cia402_pdo.cycle_wire_time_s(1e-3, worst_case=False) * 1e6,
     }

@@ -44,6 +44,7 @@ TARGETS = {
     "loop_vs_cyclictest_p999_ratio": ("<=", 2.0),
     "loop_compute_p99_us": ("<=", 15.0),
     "sensor_to_command_p99_us": ("<=", 200.0),
+    "cia402_vs_native_sensor_to_command_p99_ratio": ("<=", 1.5),  # issue 14: ≤ 1.5× the native
     "missed_cycle_fraction_1khz": ("<", 0.001),
     "max_rate_hz": (">=", 2000.0),
 }
@@ -62,11 +63,15 @@ def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
     return summary
 
 
-def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False) -> dict:
-    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}"])
+def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig") -> dict:
+    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}"])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
-    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
-        plant = PlantNode(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
+    node_class, filters = PlantNode, {}
+    if drive == "cia402":  # the simulated CiA 402 drive; its CANopen IDs pass no default filter
+        from beamrig.cia402.plant import Cia402PlantNode as node_class
+        filters = {"filters": None}
+    with open_bus(bus, **filters) as plant_bus, open_bus(bus, **filters) as control_bus:
+        plant = node_class(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         try:
@@ -183,6 +188,11 @@ def run() -> dict[str, float]:
         _machine(out, name, s)
     out["loop_compute_p99_us"] = virtual["compute_p99_us"]
     out["sensor_to_command_p99_us"] = virtual["latency_p99_us"]
+    # the same loop through the simulated CiA 402 drive (SYNC + PDOs), right after it
+    cia402 = _virtual_run(1000, SECONDS, drive="cia402")
+    out["cia402_sensor_to_command_p99_us"] = cia402["latency_p99_us"]
+    out["cia402_vs_native_sensor_to_command_p99_ratio"] = cia402["latency_p99_us"] / virtual["latency_p99_us"]
+    out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
     best = 0.0
     for rate in SWEEP_HZ:

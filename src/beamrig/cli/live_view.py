@@ -8,6 +8,7 @@ Foxglove WebSocket protocol has no authentication).
 from __future__ import annotations
 
 import argparse
+import socket
 import sys
 
 from ..log.live_view import LiveAddress, LiveViewError, parse_address, resolve
@@ -35,6 +36,9 @@ def live_address(args: argparse.Namespace) -> LiveAddress | None:
     if not address.loopback:
         print(f"warning: --live {address.host}:{address.port}: the Foxglove WebSocket protocol has "
               "no authentication: anyone who can reach this port sees the run", file=sys.stderr)
-    print(f"live view: {address.url} (Foxglove: Open connection > Foxglove WebSocket; layout "
+    url = address.url
+    if address.host in ("0.0.0.0", "::"):  # every interface: name one a client can use
+        url = f"ws://127.0.0.1:{address.port} (here), ws://{socket.gethostname()}:{address.port} (elsewhere)"
+    print(f"live view: {url} (Foxglove: Open connection > Foxglove WebSocket; layout "
           "docs/foxglove/beamrig-layout.json)", file=sys.stderr)
     return address

@@ -26,12 +26,12 @@ from canopen.sdo import SdoAbortedError, SdoCommunicationError
 
 from ..errors import ConfigError, ProtocolError
 from . import objects as O
+from . import pdo as P
+from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
 
 # canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
 # line, an event), so they must not reach stderr through logging's last-resort handler
 logging.getLogger("canopen").addHandler(logging.NullHandler())
-from . import pdo as P
-from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
 
 SDO_TIMEOUT_S = 1.0  #: per SDO response (a simulated drive shares two busy cores)
 FAULT_RESET_TIMEOUT_S = 1.0

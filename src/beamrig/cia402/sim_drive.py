@@ -27,11 +27,11 @@ import struct
 import canopen
 
 from . import objects as O
+from .state import DriveStateTable, State
 
 # canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
 # line, an event), so they must not reach stderr through logging's last-resort handler
 logging.getLogger("canopen").addHandler(logging.NullHandler())
-from .state import DriveStateTable, State
 
 _U16 = struct.Struct("<H")
 _NMT_OPERATIONAL = "OPERATIONAL"

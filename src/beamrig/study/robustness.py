@@ -97,7 +97,7 @@ def boundaries(keys: list[str], rows: list[dict[str, Any]], nominal_settling: fl
         for row in rows:
             groups.setdefault(tuple(row["values"][k] for k in others), []).append(row)
         for fixed, group in groups.items():
-            group = sorted(group, key=lambda r: r["values"][key])
+            group = sorted(group, key=lambda r: _order(r["values"][key]))
             ok = [r.get("stable") is True for r in group]
             slow = [_slow(r, nominal_settling) for r in group]
             values = [r["values"][key] for r in group]
@@ -106,6 +106,14 @@ def boundaries(keys: list[str], rows: list[dict[str, Any]], nominal_settling: fl
                         "settling_2x_changes": _changes(values, slow),
                         "unstable_at": [v for v, good in zip(values, ok) if not good]})
     return out
+
+
+def _order(value: Any) -> tuple:
+    """Sort key: numbers by value (YAML 1.1 reads ``1e-4`` as a string), then the rest as text."""
+    try:
+        return (0, float(value), "")
+    except (TypeError, ValueError):
+        return (1, 0.0, str(value))
 
 
 def _slow(row: dict[str, Any], nominal: float | None) -> bool:

@@ -229,17 +229,18 @@ class ControllerNode(BusNode):
         row end the collection for this cycle (the bus-failure rule: :mod:`.node`).
 
         ``rig.lockstep`` (against a lockstep plant, whose model waits for SYNC anyway): a
-        host stall of either process must not lose frames, so once the peer has answered,
-        the deadline is the stall limit L (:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S`)
-        while nothing of this cycle has come, then ``collect_window``·T after the latest
-        reply (a lost or corrupted frame costs a window, not L).  A cycle that waits all
-        of L for nothing marks the peer silent: later cycles wait the window only, until
-        one gets all its replies (a silent plant is a sensor timeout after L + K cycles).
+        host stall of either process must not lose frames (the first cycle's neither: a
+        plant process may still be starting), so the deadline is the stall limit L
+        (:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S`) while nothing of this cycle has
+        come, then ``collect_window``·T after the latest reply (a lost or corrupted frame
+        costs a window, not L).  A cycle that waits all of L for nothing marks the peer
+        silent: later cycles wait the window only, until one gets all its replies (a
+        silent plant is a sensor timeout after L + K cycles; no peer at all costs L once).
         """
         got = 0
         last_rx = 0
         until = deadline_ns + self._collect_ns
-        stall = self._lockstep and self.counters.frames_ok > 0 and not self._peer_silent
+        stall = self._lockstep and not self._peer_silent
         end = deadline_ns + self._stall_ns if stall else until
         busy = self.cfg.rig.busy_poll
         while got != _ALL_FRAMES:

@@ -23,6 +23,8 @@ import numpy as np
 from ..errors import BeamrigError
 
 MAX_ZETA = 0.3  #: poles more damped than this are noise, not beam modes
+#: poles this slightly growing still count: an undamped mode (the simulated plant) within noise
+ZETA_FLOOR = -1e-3
 MATCH = 0.05  #: a pole belongs to a periodogram peak within this relative distance (or 2 bins)
 SAMPLES_PER_PERIOD = 6  #: decimate to at least this many samples per period of the top mode
 MAX_ROWS = 240  #: most Hankel block rows (the SVD is (rows·outputs) × columns)
@@ -111,7 +113,7 @@ def _matched(lam: np.ndarray, targets: np.ndarray, resolution: float) -> list[tu
     lam = lam[lam.imag > 0]
     hz = np.abs(lam) / (2 * np.pi)
     zeta = -lam.real / np.abs(lam)
-    ok = (zeta > 0) & (zeta < MAX_ZETA)
+    ok = (zeta > ZETA_FLOOR) & (zeta < MAX_ZETA)
     out = []
     for f in targets:
         dist = np.where(ok, np.abs(hz - f), np.inf)

@@ -91,7 +91,19 @@ class Identification:
 
 
 def identify(path: str | Path, *, modes: int = DEFAULT_MODES) -> Identification:
-    """Identify the beam in the log at ``path`` (see the module docstring)."""
+    """Identify the beam in the log at ``path`` (see the module docstring).
+
+    BLAS runs on one thread here: the matrices are small (≤ 480², ~50 eigenproblems of
+    160²), and on a busy 2-core host OpenBLAS' threads spin against each other (measured:
+    a 12 s tap test took 30 s with two threads, 1.5 s with one).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _identify(path, modes)
+
+
+def _identify(path: str | Path, modes: int) -> Identification:
     from ..log.reader import read_log
     from ..replay.what_if import logged_config
 

@@ -59,7 +59,8 @@ def _on_pool(task, points, workers: int, progress: Progress | None) -> list[dict
     results: list[dict[str, Any] | None] = [None] * len(points)
     # spawn: fresh interpreters like a cluster's workers (no forked numba or lock state)
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(points)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(points)), mp_context=ctx,
+                             initializer=one_blas_thread) as pool:
         futures = {pool.submit(task, values): i for i, values in enumerate(points)}
         for done, future in enumerate(as_completed(futures), 1):
             results[futures[future]] = _outcome(future)
@@ -89,6 +90,7 @@ def _on_dask(task, points, scheduler: str, progress: Progress | None) -> list[di
                                f"({versions[stale[0]]} on {stale[0]}, here {__version__})")
         # each worker JIT-compiles the kernels on its first point (numba cache=True keeps
         # them in its own cache for the next points and the next study)
+        client.run(one_blas_thread)
         futures = client.map(task, points, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[dict[str, Any] | None] = [None] * len(points)
@@ -97,6 +99,17 @@ def _on_dask(task, points, scheduler: str, progress: Progress | None) -> list[di
             if progress is not None:
                 progress(done, len(points))
     return results
+
+
+def one_blas_thread() -> None:
+    """A worker's BLAS on one thread: the points are the parallelism (N workers × N BLAS
+    threads would oversubscribe the cores the workers already fill).  numpy's and scipy's
+    OpenBLAS are loaded first: threadpoolctl limits the libraries loaded when it runs."""
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
 
 
 def _beamrig_version() -> str:

@@ -67,3 +67,10 @@ def test_a_missing_eds_names_the_key(tmp_path):
     bad.write_text("[1000]\nParameterName=x\n")
     with pytest.raises(ConfigError, match="rig.cia402.eds: .*not a usable EDS"):
         load_od(_load("rig.drive=cia402", f"rig.cia402.eds={bad}").rig.cia402)
+
+
+def test_a_bad_eds_is_refused_before_the_loop(tmp_path):
+    """The controller refuses it while it is built: an error line and exit 2, no run."""
+    out = _beamrig("control", "--bus", "virtual:x", "--drive", "cia402", "--duration", "0.1",
+                   "--set", f"rig.cia402.eds={tmp_path / 'none.eds'}")
+    assert out.returncode == 2 and out.stderr.startswith("error: ") and "rig.cia402.eds" in out.stderr

@@ -80,10 +80,10 @@ def load_od(settings):
 class Master:
     """canopen's network and :class:`~canopen.RemoteNode` for one drive on ``bus``."""
 
-    def __init__(self, bus: can.BusABC, settings) -> None:
+    def __init__(self, bus: can.BusABC, settings, od=None) -> None:
         self.settings = settings
         self.network = canopen.Network(bus)
-        self.node = canopen.RemoteNode(settings.node_id, load_od(settings))
+        self.node = canopen.RemoteNode(settings.node_id, od if od is not None else load_od(settings))
         self.node.sdo.RESPONSE_TIMEOUT = SDO_TIMEOUT_S
         self.network.add_node(self.node)
 

@@ -126,6 +126,10 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
+        # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
+        from ..cia402.master import interpolation_period, load_od
+        self._od = load_od(settings)
+        interpolation_period(node.period_us)
         self.master = None
         self.rated_n = math.nan
         self._max_permille = 0
@@ -145,7 +149,7 @@ class Cia402Drive(DriveBackend):
     def start(self) -> list[str]:
         from ..cia402.master import Master
 
-        self.master = Master(self.node.bus, self.settings)
+        self.master = Master(self.node.bus, self.settings, self._od)
         force_limit_n = self.node.scale.force_to_si(self.node.cfg.control.force_limit)
         setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
                                       clear_fault=self.clear_fault)

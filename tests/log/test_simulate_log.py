@@ -113,8 +113,21 @@ def test_offline_observer_log_replays_its_commands(observed):
     """Same observer, same law (the rig's slew limit does not bind here), same measurements."""
     result, path, count = observed
     replayed = replay(path)
-    assert replayed.rate_source == "steps" and replayed.rate_hz == 1 / result.config.time.dt
+    assert replayed.rate_source == "time.dt" and replayed.rate_hz == 1 / result.config.time.dt
     assert replayed.steps == count and replayed.max_abs_command_diff == 0.0
+
+
+def test_offline_log_in_physical_units_replays_exactly(tmp_path):
+    """The strip's Δt (model units) is 0.99999 ms, not a whole number of ns: replay keeps
+    the config's own step instead of re-deriving it from the rounded spacing (which gave
+    a nearby observer and |ΔU| = 2.5e-7 N, reported as a mismatch)."""
+    result = _run("aluminium-strip.yaml", "time.duration=0.2")
+    path = tmp_path / "strip.mcap"
+    count = write_simulation_log(result, path)
+    replayed = replay(path)
+    assert replayed.rate_source == "time.dt"
+    assert replayed.steps == count and replayed.max_abs_command_diff == 0.0
+    assert not replayed.mismatches
 
 
 def test_cli_simulate_log(tmp_path, capsys):

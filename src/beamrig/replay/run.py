@@ -74,7 +74,7 @@ class ReplayResult:
     stopped_because: str | None
     config: Config  #: the rig config the replay ran (``time.dt`` = one period)
     rate_hz: float
-    rate_source: str  #: ``config`` (the logged rig.rate_hz) or ``steps`` (their spacing)
+    rate_source: str  #: ``config`` (the logged rig.rate_hz), ``time.dt`` (an offline run's step) or ``steps`` (their spacing)
     changed: dict[str, tuple[Any, Any]]  #: key → (logged, replayed) values; empty: exact replay
     logged: Trace
     replayed: Trace
@@ -182,7 +182,8 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
         rate, source = loop_rate(logged_cfg, steps["t"])
     except LogFormatError as exc:
         raise LogFormatError(f"{contents.path}: {exc}") from exc
-    cfg = rig_config(cfg, rate)
+    if source != "time.dt":  # a live log: one loop period is the step
+        cfg = rig_config(cfg, rate)
     compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir, energy_every=1)
 
     t0 = time.perf_counter()

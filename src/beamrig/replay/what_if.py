@@ -14,6 +14,7 @@ import numpy as np
 
 from ..config import ChannelNoise, Config, RigConfig, from_dict, parse_sets, replaced
 from ..errors import ConfigError, LogFormatError
+from ..units import Scaling
 
 #: Config keys a replay refuses to change, and why.  Of the ``rig`` section only
 #: ``slew_limit`` reaches ControlStep; everything else there drives the live loop.
@@ -124,8 +125,9 @@ def loop_rate(cfg: Config, t: np.ndarray) -> tuple[float, str]:
     """The rate the loop ran at: the config's ``rig.rate_hz`` if the steps' spacing agrees.
 
     A live log's config is the rig config (``rig_config``: its rate is the loop's).
-    A log whose config is not (the user's config with another ``--rate``, or an
-    offline run) falls back to the median spacing of the step times, rounded to
+    An offline run's log steps its config's ``time.dt`` (source ``time.dt``: the
+    config's own step is kept, not re-derived from the rate).  A log whose config is
+    neither (the user's config with another ``--rate``) falls back to the median spacing of the step times, rounded to
     an integer rate when that reproduces the period to the nanosecond.
 
     Raises
@@ -141,6 +143,11 @@ def loop_rate(cfg: Config, t: np.ndarray) -> tuple[float, str]:
         raise LogFormatError("the /step times do not increase")
     if abs(round(1e9 / rate) - period_ns) <= 1:
         return rate, "config"
+    # an offline run steps the config's own Δt, which need not be a whole number of ns:
+    # re-deriving Δt from the rounded spacing would replay another (nearby) observer
+    dt_s = Scaling.from_config(cfg).time_to_si(cfg.time.dt)
+    if abs(round(dt_s * 1e9) - period_ns) <= 1:
+        return 1.0 / dt_s, "time.dt"
     whole = round(1e9 / period_ns)
     if whole > 0 and round(1e9 / whole) == period_ns:
         return float(whole), "steps"

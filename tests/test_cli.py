@@ -220,3 +220,13 @@ def test_long_faults_values_are_cut(capsys, spec):
     code, out, err = run_cli(capsys, "plant", "--bus", "virtual:cli-long", "--faults", spec)
     assert_one_error_line(code, out, err, 2, "--faults")
     assert len(err) < 300
+
+
+def test_log_directory_names_never_collide(tmp_path):
+    """Two runs logged into one directory within the same second get two files."""
+    from beamrig.cli.live import log_path
+
+    first = log_path(str(tmp_path))
+    first.touch()
+    second = log_path(str(tmp_path) + "/")
+    assert second != first and second.parent == tmp_path and not second.exists()

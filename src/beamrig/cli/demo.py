@@ -20,7 +20,8 @@ from pathlib import Path
 from .common import add_set_argument, positive, print_json
 from .control import print_summary, run_controller
 from .live_view import add_live_view_argument, live_address
-from .live import DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, stop_on_signals
+from .live import (DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, fresh_log_name,
+                   stop_on_signals)
 
 DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
 
@@ -118,8 +119,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     duration = args.duration
     if duration is None:
         duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    log_file = Path(args.log) if args.log else Path("runs") / f"demo-{stamp}.mcap"
+    log_file = Path(args.log) if args.log else fresh_log_name(Path("runs"), "demo")
     refuse_existing(log_file, args.force)  # before the plant starts, not after
     live = live_address(args)  # a busy port, too
     log_file.parent.mkdir(parents=True, exist_ok=True)

@@ -54,9 +54,21 @@ def log_path(spec: str | None) -> Path | None:
     path = Path(spec)
     if spec.endswith("/") or path.is_dir():
         path.mkdir(parents=True, exist_ok=True)
-        return path / time.strftime("beamrig-%Y%m%d-%H%M%S.mcap")
+        return fresh_log_name(path, "beamrig")
     path.parent.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def fresh_log_name(directory: Path, prefix: str) -> Path:
+    """``PREFIX-<time>.mcap`` in ``directory``, with ``-2``, ``-3``… when runs start within
+    one second (a directory's fresh name must never collide with an earlier log)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    candidate = directory / f"{prefix}-{stamp}.mcap"
+    n = 1
+    while candidate.exists():
+        n += 1
+        candidate = directory / f"{prefix}-{stamp}-{n}.mcap"
+    return candidate
 
 
 class StopRequest:

@@ -93,3 +93,19 @@ def test_the_dask_path_equals_the_process_pool():
                                   dashboard_address=None) as cluster:
         on_dask = run_grid(SimulatePoint(_cfg()), points, scheduler=cluster.scheduler_address)
     assert on_dask == pool
+
+
+def test_replay_points_are_what_if_replays_of_the_log(tmp_path, capsys):
+    from beamrig.replay import replay
+    from beamrig.study.points import ReplayPoint
+
+    log = tmp_path / "run.mcap"
+    assert main(["simulate", "embedded:paper-observer", "--set", SHORT[0], "--log", str(log), "--json"]) == 0
+    capsys.readouterr()
+    rows = run_grid(ReplayPoint(log), grid_points([parse_vary("control.c1=1.0,1.75")]), workers=1)
+    assert rows[1]["max_abs_command_diff"] == 0.0 and rows[1]["what_if"] is False  # the logged gains
+    alone = replay(log, override={"control": {"c1": 1.0}}).summary()
+    assert rows[0]["max_abs_command_diff"] == alone["max_abs_command_diff"] > 0
+    # a key a replay cannot change fails its point, with the reason
+    fixed = run_grid(ReplayPoint(log), [{"rig.rate_hz": 50.0}], workers=1)
+    assert fixed[0]["values"] == {"rig.rate_hz": 50.0} and "rig.rate_hz" in fixed[0]["error"]

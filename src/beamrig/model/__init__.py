@@ -4,5 +4,5 @@ Nothing is imported here (the schemes pull in numba); each module declares its
 public names in ``__all__``.
 """
 
-__all__ = ["beam", "energy_scheme", "fem", "modes", "paper_scheme", "resolution", "simulation",
-           "tuning"]
+__all__ = ["actuator", "beam", "energy_scheme", "fem", "modes", "paper_scheme", "plant", "resolution",
+           "sensors", "simulation", "tuning"]

@@ -28,8 +28,15 @@ def robustness_map(outdir: str | Path, axes, rows: list[dict[str, Any]], nominal
         ax.plot(x[stable], settle[stable], "o", color="tab:blue", label="stable")
         ax.plot(x[~stable], np.where(np.isfinite(settle[~stable]), settle[~stable], 0.0), "x",
                 color="tab:red", label="unstable (at 0: no settling)")
+        pending = stable & ~np.isfinite(settle)
+        if pending.any():
+            ax.plot(x[pending], np.zeros(pending.sum()), "o", mfc="none", color="tab:blue",
+                    label="stable, not settled within the run")
         if nominal.get("settling_time_s"):
             ax.axhline(2.0 * nominal["settling_time_s"], ls="--", color="0.4", label="2 x nominal settling")
+        positive = x[x > 0]
+        if positive.size > 2 and positive.max() >= 100 * positive.min():
+            ax.set_xscale("symlog", linthresh=positive.min())  # log-spaced grids (0 allowed)
         ax.set_xlabel(axis.key)
         ax.set_ylabel("settling time [s]")
         ax.legend(fontsize=8)

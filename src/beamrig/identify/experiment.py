@@ -3,7 +3,9 @@
 Segments (``/step`` rows in the RUNNING phase, t from the first of them):
 
 * ``excitation: hold`` (a tap test) and logs without an excitation: the free decay starts
-  at the largest |w(0) − W| (the tap, or the start of a ringing run) and runs to the end;
+  ``SETTLE_PERIODS`` after |w(0) − W| first reaches ``TAP_FRACTION`` of its largest value
+  (the tap; or the start of a ringing run, whose largest value may come at any time when it
+  is lightly damped) and runs to the end;
 * ``excitation: chirp:F0:F1:T:AMP``: the chirp is the first T seconds (the base's
   response W to the logged command U gives the carriage mass), the free decay starts
   ``SETTLE_PERIODS`` loop periods after it (the hold takes over) and runs to the end.
@@ -27,7 +29,8 @@ from .era import Mode, free_decay_modes
 from .fit import BeamFit, MassFit, fit_base_mass, fit_eps_time, frf_bands
 
 DEFAULT_MODES = 4  #: modes sought in the free decay
-SETTLE_PERIODS = 20  #: loop periods after the chirp before the free decay is taken
+SETTLE_PERIODS = 20  #: loop periods after the chirp (or the tap) before the free decay is taken
+TAP_FRACTION = 0.8  #: the tap is where |w(0) − W| first reaches this fraction of its largest
 MIN_SAMPLES = 200  #: fewest samples of a free decay
 
 
@@ -125,8 +128,9 @@ def _identify(path: str | Path, modes: int) -> Identification:
     if chirp is not None:
         n_chirp = round(chirp[2] / dt)
         start = min(n_chirp + SETTLE_PERIODS, running.size)
-    else:
-        start = int(np.argmax(np.abs(rel)))
+    else:  # the tap: the first sample at TAP_FRACTION of the largest, then the contact's end
+        mag = np.abs(rel - np.median(rel))
+        start = int(np.argmax(mag >= TAP_FRACTION * mag.max())) + SETTLE_PERIODS
     if running.size - start < MIN_SAMPLES:
         raise LogFormatError(f"{path}: the free decay has {running.size - start} samples, "
                              f"need ≥ {MIN_SAMPLES} (record longer after the "

@@ -14,7 +14,18 @@ import numpy as np
 
 from ..config import ChannelNoise, Config, RigConfig, from_dict, parse_sets, replaced
 from ..errors import ConfigError, LogFormatError
+from ..plant_config import PlantConfig
 from ..units import Scaling
+
+def _plant_leaves(tree: Mapping[str, Any] | None = None, prefix: str = "") -> list[str]:
+    """The dotted leaf keys of the ``plant:`` block."""
+    if tree is None:
+        tree = dataclasses.asdict(PlantConfig())
+    out: list[str] = []
+    for key, value in tree.items():
+        out += _plant_leaves(value, f"{prefix}{key}.") if isinstance(value, Mapping) else [f"{prefix}{key}"]
+    return out
+
 
 #: Config keys a replay refuses to change, and why.  Of the ``rig`` section only
 #: ``slew_limit`` reaches ControlStep; everything else there drives the live loop.
@@ -29,6 +40,9 @@ FIXED_KEYS: dict[str, str] = {
                  "observer.tip_velocity", "observer.noise_seed",
                  *(f"observer.{kind}.{f.name}" for kind in ("noise", "quantisation")
                    for f in dataclasses.fields(ChannelNoise)))},
+    # the plant: block is the simulated plant's (docs/plant-model.md); a replay has no plant
+    **{k: "only the simulated plant uses it; replay reads the logged measurements"
+       for k in (f"plant.{leaf}" for leaf in _plant_leaves())},
 }
 #: Sections a replay refuses to change as a whole (every key below them), and why.
 FIXED_SECTIONS: dict[str, str] = {

@@ -255,7 +255,9 @@ def test_error_frames_are_counted_and_not_fatal(lockstep_run, is_virtual):
     assert lockstep_run.error_frames_sent == ERROR_FRAMES
     # every error frame reached the loop (filters do not block them) and was counted as bad
     assert control["frames_bad"] == ERROR_FRAMES
-    assert sum("ERROR_FRAME" in e for e in control["events"]) == ERROR_FRAMES
+    # events are rate-limited per name (rig/events.py); event_counts counts every one
+    assert control["event_counts"]["ERROR_FRAME"] == ERROR_FRAMES
+    assert any("ERROR_FRAME" in e for e in control["events"])
     assert control["fault"] is None
 
 

@@ -61,6 +61,7 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
 
 _TIP, _BASE, _STATUS = 1, 2, 4  #: the frames each cycle waits for
 _ALL_FRAMES = _TIP | _BASE | _STATUS
+_FRAME_BITS = {F.FrameKind.TIP_SENSOR: _TIP, F.FrameKind.BASE_ENCODER: _BASE, F.FrameKind.DRIVE_STATUS: _STATUS}
 _REPEATED = FrameStatus.REPEATED
 _TIP_SENSOR, _BASE_ENCODER, _DRIVE_STATUS, _TIP_RATE = (
     F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS, F.FrameKind.TIP_RATE)
@@ -149,6 +150,7 @@ class ControllerNode(BusNode):
         self._stall_ns = round(LOCKSTEP_STALL_S * 1e9)
         self._peer_silent = False  #: lockstep: a whole stall limit passed without a reply
         self.lockstep_waits = 0  #: lockstep: cycles whose replies came after the collect window
+        self._bad_bits = 0
         enable_s = ENABLE_TIMEOUT_S if duration_s is None else min(ENABLE_TIMEOUT_S, duration_s)
         self._enable_timeout_cycles = max(round(enable_s * self.rate_hz), ENABLE_MIN_CYCLES)
         cycles = (duration_s or 600.0) * self.rate_hz + self._enable_timeout_cycles + STOP_CYCLES
@@ -229,13 +231,14 @@ class ControllerNode(BusNode):
         row end the collection for this cycle (the bus-failure rule: :mod:`.node`).
 
         ``rig.lockstep`` (against a lockstep plant, whose model waits for SYNC anyway): a
-        host stall of either process must not lose frames (the first cycle's neither: a
-        plant process may still be starting), so the deadline is the stall limit L
-        (:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S`) while nothing of this cycle has
-        come, then ``collect_window``·T after the latest reply (a lost or corrupted frame
-        costs a window, not L).  A cycle that waits all of L for nothing marks the peer
-        silent: later cycles wait the window only, until one gets all its replies (a
-        silent plant is a sensor timeout after L + K cycles; no peer at all costs L once).
+        host stall of either process, also one between two replies of a cycle, must not
+        lose frames (the first cycle's neither: a plant process may still be starting),
+        so the deadline is the stall limit L (:data:`~beamrig.rig.sync_clock.LOCKSTEP_STALL_S`)
+        until each of the three has come, usable or not (a corrupted frame ends the
+        wait for its kind; a dropped one costs L).  A cycle that waits all of L for
+        nothing marks the peer silent: later cycles wait the window only, until one gets
+        all its replies (a silent plant is a sensor timeout after L + K cycles; no peer at
+        all costs L once).
         """
         got = 0
         last_rx = 0
@@ -243,7 +246,8 @@ class ControllerNode(BusNode):
         stall = self._lockstep and not self._peer_silent
         end = deadline_ns + self._stall_ns if stall else until
         busy = self.cfg.rig.busy_poll
-        while got != _ALL_FRAMES:
+        self._bad_bits = 0  #: cycle frame kinds that came unusable (set by _dispatch)
+        while got != _ALL_FRAMES and not (stall and got | self._bad_bits == _ALL_FRAMES):
             remaining = end - time.monotonic_ns()
             if remaining <= 0:
                 break
@@ -257,15 +261,11 @@ class ControllerNode(BusNode):
                     continue
                 break
             new = self._dispatch(msg)
-            if new:
-                now = time.monotonic_ns()
-                if new & (_TIP | _BASE):
-                    last_rx = now
-                if stall:
-                    end = max(until, min(deadline_ns + self._stall_ns, now + self._collect_ns))
+            if new & (_TIP | _BASE):
+                last_rx = time.monotonic_ns()
             got |= new
         if stall:
-            if got == 0:
+            if got | self._bad_bits == 0:
                 self._peer_silent = True
             elif time.monotonic_ns() > until:
                 self.lockstep_waits += 1
@@ -297,6 +297,7 @@ class ControllerNode(BusNode):
             return 0
         if status not in USABLE:
             counters.frames_bad += 1
+            self._bad_bits |= _FRAME_BITS.get(kind, 0)
             if status is _REPEATED and kind in self._taken:
                 self._repeated(kind, data)
             return 0

@@ -20,17 +20,13 @@ from beamrig.rig.control_step import ControlStep
 from beamrig.rig.controller import open_controller_log
 from beamrig.rig.loop_config import rig_config
 from tests.rig.live import rig_cfg, run_pair
-from tests.rig.test_lockstep_equivalence import UNQUANTISED_BOUND_N
+from tests.rig.test_lockstep_equivalence import UNQUANTISED_BOUND_N, _quantise
 
 NON_IDEAL = ["sim.scheme=energy", "plant.rotary_inertia=0.01", "plant.tip_mass=0.01",
              "plant.damping.kelvin_voigt=0.002", "plant.actuator.bandwidth_hz=5",
              "plant.actuator.delay_s=0.01", "plant.friction.coulomb_N=0.002",
              "plant.friction.viscous_Ns_per_m=0.05", "plant.sensor.delay_s=0.02",
              "plant.sensor.bias.w0=2e-5", "plant.sensor.noise.phi0=1e-5", "plant.sensor.seed=3"]
-
-
-def _quantise(value: float, step: float) -> float:
-    return round(value / step) * step
 
 
 def offline(cfg, phases: np.ndarray, quantised: bool) -> np.ndarray:

@@ -61,6 +61,22 @@ ILL_CONDITIONED = ("model.eps: {eps:.3g} (or model.base_mass, control.c0, contro
 
 
 @numba.njit(cache=True)
+def _banded_solve(chol, rhs):
+    """rhs ← (L Lᵀ)⁻¹ rhs for the banded factor ``chol`` (reciprocal diagonal, see below)."""
+    m = rhs.size
+    for j in range(m):  # L y = rhs
+        acc = rhs[j]
+        for k in range(1, min(j, BANDWIDTH) + 1):
+            acc -= chol[k, j - k] * rhs[j - k]
+        rhs[j] = acc * chol[0, j]
+    for j in range(m - 1, -1, -1):  # Lᵀ x = y
+        acc = rhs[j]
+        for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
+            acc -= chol[k, j] * rhs[j + k]
+        rhs[j] = acc * chol[0, j]
+
+
+@numba.njit(cache=True)
 def _midpoint_step(ops, chol, z, force, h, rhs, out):
     """out = one midpoint step of z = (w, v) under ``force``; ``rhs`` (2N) is scratch.
 
@@ -83,17 +99,7 @@ def _midpoint_step(ops, chol, z, force, h, rhs, out):
             gw += ops[G_U, i] * z[i + 1]
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * ops[LOAD, i] * force)
         rhs[2 * i + 1] = ops[FREE_PHI, i] * gw
-    m = 2 * n
-    for j in range(m):  # L y = rhs
-        acc = rhs[j]
-        for k in range(1, min(j, BANDWIDTH) + 1):
-            acc -= chol[k, j - k] * rhs[j - k]
-        rhs[j] = acc * chol[0, j]
-    for j in range(m - 1, -1, -1):  # Lᵀ x = y
-        acc = rhs[j]
-        for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
-            acc -= chol[k, j] * rhs[j + k]
-        rhs[j] = acc * chol[0, j]
+    _banded_solve(chol, rhs)
     for i in range(n):
         v_mid = rhs[2 * i]
         out[i] = z[i] + 2.0 * h * v_mid

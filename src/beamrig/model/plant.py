@@ -54,7 +54,7 @@ from ..errors import NumericsError
 from ..units import Scaling
 from .actuator import D_MEAN, Drive, _drive_mean
 from .beam import initial_shape, initial_velocity
-from .energy_scheme import ILL_CONDITIONED
+from .energy_scheme import ILL_CONDITIONED, _banded_solve
 from .fem import BeamMatrices, assemble
 
 (M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
@@ -101,16 +101,7 @@ def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
     base = 2 * (n - 1)
     rhs[base] -= ops[FREE_V, n - 1] * h * c0 * z[wo + n - 1]
     m = 2 * n
-    for j in range(m):  # L y = rhs
-        acc = rhs[j]
-        for k in range(1, min(j, BANDWIDTH) + 1):
-            acc -= chol[k, j - k] * rhs[j - k]
-        rhs[j] = acc * chol[0, j]
-    for j in range(m - 1, -1, -1):  # Lᵀ x = y
-        acc = rhs[j]
-        for k in range(1, min(m - 1 - j, BANDWIDTH) + 1):
-            acc -= chol[k, j] * rhs[j + k]
-        rhs[j] = acc * chol[0, j]
+    _banded_solve(chol, rhs)
     r = modal.shape[0]
     if r > 0:  # Woodbury: x = y − wy (Ũᵀ y)
         for k in range(r):

@@ -74,3 +74,22 @@ def test_a_bad_eds_is_refused_before_the_loop(tmp_path):
     out = _beamrig("control", "--bus", "virtual:x", "--drive", "cia402", "--duration", "0.1",
                    "--set", f"rig.cia402.eds={tmp_path / 'none.eds'}")
     assert out.returncode == 2 and out.stderr.startswith("error: ") and "rig.cia402.eds" in out.stderr
+
+
+def test_no_drive_on_the_bus_ends_the_run_naming_the_object():
+    """Nobody answers the SDO: the run ends before its first cycle, exit 1, naming 0x1000."""
+    import time
+
+    from beamrig.cia402.master import Master
+    from beamrig.errors import ProtocolError
+    from beamrig.protocol.bus import open_bus
+    from tests.rig.live import unique_bus
+
+    settings = _load("rig.drive=cia402").rig.cia402
+    with open_bus(unique_bus(), filters=None) as bus:
+        master = Master(bus, settings)
+        master.node.sdo.RESPONSE_TIMEOUT = 0.05
+        t0 = time.monotonic()
+        with pytest.raises(ProtocolError, match="drive 16: SDO 0x1000 failed"):
+            master.configure(period_us=20000, force_limit_n=1.0)
+        assert time.monotonic() - t0 < 2.0

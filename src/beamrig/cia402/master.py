@@ -77,6 +77,18 @@ def load_od(settings):
         raise ConfigError(f"rig.cia402.eds: {path}: not a usable EDS ({type(exc).__name__}: {exc})") from exc
 
 
+class _Named:
+    """``node.sdo`` that remembers the object last addressed (for the error message)."""
+
+    def __init__(self, sdo) -> None:
+        self._sdo = sdo
+        self.at = "NMT"
+
+    def __getitem__(self, index: int):
+        self.at = f"0x{index:04X}"
+        return self._sdo[index]
+
+
 class Master:
     """canopen's network and :class:`~canopen.RemoteNode` for one drive on ``bus``."""
 
@@ -86,6 +98,7 @@ class Master:
         self.node = canopen.RemoteNode(settings.node_id, od if od is not None else load_od(settings))
         self.node.sdo.RESPONSE_TIMEOUT = SDO_TIMEOUT_S
         self.network.add_node(self.node)
+        self.sdo = _Named(self.node.sdo)
 
     def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
         """The start-up sequence of the module docstring; blocks, raises ProtocolError."""
@@ -94,13 +107,13 @@ class Master:
         try:
             return self._configure(period_us, force_limit_n, clear_fault)
         except (SdoCommunicationError, SdoAbortedError) as exc:
-            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: SDO failed: {exc}") from exc
+            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: SDO {self.sdo.at} failed: {exc}") from exc
         finally:
             notifier.stop(0.5)
             self.network.notifier = None
 
     def _configure(self, period_us: int, force_limit_n: float, clear_fault: bool) -> DriveSetup:
-        s, sdo, n = self.settings, self.node.sdo, self.settings.node_id
+        s, sdo, n = self.settings, self.sdo, self.settings.node_id
         lines = []
         self.node.nmt.send_command(0x80)  # PRE-OPERATIONAL: SDO only, no PDOs
         device = sdo[O.DEVICE_TYPE].raw
@@ -139,6 +152,7 @@ class Master:
         lines.append(f"0x6076 rated {rated:g} N, 0x6072 {max_permille} per mille "
                      f"({max_permille * rated / 1000:g} N), 0x6080 "
                      f"{'unchanged' if s.max_speed is None else s.max_speed}, 0x6007 {s.abort_connection}")
+        sdo.at = "PDO mapping (0x1400-0x1A03)"
         self._map_pdos()
         sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
         state, code = self._state()
@@ -172,10 +186,10 @@ class Master:
             self.network.subscribers.pop(cob_id, None)
 
     def _state(self) -> tuple[State | None, int]:
-        return decode_statusword(self.node.sdo[O.STATUSWORD].raw), self.node.sdo[O.ERROR_CODE].raw
+        return decode_statusword(self.sdo[O.STATUSWORD].raw), self.sdo[O.ERROR_CODE].raw
 
     def _fault_reset(self, code: int) -> tuple[State | None, int]:
-        sdo = self.node.sdo
+        sdo = self.sdo
         sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
         sdo[O.CONTROLWORD].raw = CW_FAULT_RESET  # the rising edge of bit 7
         t_end = time.monotonic() + FAULT_RESET_TIMEOUT_S

@@ -116,6 +116,7 @@ class Cia402Drive(DriveBackend):
         from ..cia402 import objects as O
         from ..cia402 import pdo as P
         from ..cia402 import state as S
+        from ..cia402.master import interpolation_period, load_od
 
         super().__init__(node)
         self._O, self._P, self._S = O, P, S
@@ -127,7 +128,6 @@ class Cia402Drive(DriveBackend):
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
-        from ..cia402.master import interpolation_period, load_od
         self._od = load_od(settings)
         interpolation_period(node.period_us)
         self.master = None

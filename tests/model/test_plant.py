@@ -191,9 +191,10 @@ BAD_VALUES = [
     ("plant.friction.coulomb_N=-1", "plant.friction.coulomb_N: must be >= 0"),
     ("plant.friction.viscous_Ns_per_m=-1", "plant.friction.viscous_Ns_per_m: must be >= 0"),
     ("plant.friction.regularisation_m_per_s=0", "plant.friction.regularisation_m_per_s: must be > 0"),
-    ("plant.sensor.noise.w0=-1e-6", "plant.sensor.noise.w0: must be >= 0"),
-    ("plant.sensor.quantisation.W=-1e-6", "plant.sensor.quantisation.W: must be >= 0"),
-    ("plant.sensor.bias.phi0=.nan", "plant.sensor.bias.phi0: must be a finite number"),
+    *((f"plant.sensor.{kind}.{ch}=-1e-6", f"plant.sensor.{kind}.{ch}: must be >= 0")
+      for kind in ("noise", "quantisation") for ch in ("w0", "phi0", "W")),
+    *((f"plant.sensor.bias.{ch}=.nan", f"plant.sensor.bias.{ch}: must be a finite number")
+      for ch in ("w0", "phi0", "W")),
     ("plant.sensor.delay_s=-1", "plant.sensor.delay_s: must be >= 0"),
     ("plant.sensor.seed=-1", "plant.sensor.seed: must be >= 0"),
     ("plant.sensor.gain=1", "plant.sensor.gain: unknown key"),

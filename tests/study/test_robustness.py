@@ -79,3 +79,14 @@ def test_modes_lists_the_plant_and_the_model(capsys, delay):
     states = 2 * 41 + (4 if delay else 0)  # w, w_t (base free) + the Padé states
     assert len(doc["closed_loop"]) == states
     assert np.isclose(doc["model_clamped"][0], 1.44217734, rtol=1e-6)
+
+
+def test_two_keys_draw_the_map(capsys, tmp_path):
+    args = ["robustness", "embedded:paper", "--set", "sim.scheme=energy", "--set", "observer.enabled=false",
+            "--set", "time.duration=2", "--vary", "plant.actuator.bandwidth_hz=1,10",
+            "--vary", "plant.friction.coulomb_N=0,0.001", "--plot", str(tmp_path), "--workers", "2"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "plant.friction.coulomb_N (plant.actuator.bandwidth_hz=1)" in out
+    assert (tmp_path / "robustness-map.png").stat().st_size > 0
+    assert (tmp_path / "sweep-settling_time_s.png").stat().st_size > 0

@@ -26,3 +26,15 @@ def test_fault_reset_only_when_asked(clear_fault):
         assert len(commands) >= 24  # 0.5 s at 50 Hz under control
         assert (0, "fault reset") in plant.sim.faults
         assert any("fault reset" in e.message for e in node.events)
+
+
+def test_a_drive_that_does_not_answer_ends_the_run_before_its_first_cycle():
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.controller import ControllerNode
+    from tests.rig.live import unique_bus
+
+    with open_bus(unique_bus(), filters=None) as bus:
+        node = ControllerNode(rig_cfg("rig.drive=cia402"), bus, duration_s=1.0)
+        summary = node.run()
+    assert summary["fault"] == "DRIVE_FAULT" and summary["cycles"] == 0
+    assert "start-up failed" in summary["fault_message"] and "SDO 0x1000" in summary["fault_message"]

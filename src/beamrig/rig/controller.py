@@ -39,7 +39,7 @@ import can
 
 from ..config import Config
 from ..control import PassivityLaw
-from ..errors import ConfigError
+from ..errors import ConfigError, ProtocolError
 from ..log.schema import StepRecord
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
@@ -366,7 +366,7 @@ class ControllerNode(BusNode):
         """
         try:
             self._start()
-            while self._cycle_once():
+            while self.status.phase is not _DONE and self._cycle_once():
                 pass
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
@@ -378,7 +378,12 @@ class ControllerNode(BusNode):
 
     def _start(self) -> None:
         rt = self.cfg.rig
-        lines = self.drive.start()  # before the heap freeze: SDO configuration may block
+        try:
+            lines = self.drive.start()  # before the heap freeze: SDO configuration may block
+        except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
+            self._fail(F.FaultCode.DRIVE_FAULT, f"drive start-up failed: {exc}")
+            self.status.phase = _DONE
+            return
         if lines:
             self.event("info", "DRIVE", "; ".join(lines))
         self._before_loop()

@@ -4,12 +4,13 @@
 are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
 cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.events`
 the rate-limited event log, :mod:`.drive_backend` the controller's drive seam (native or
-CiA 402), :mod:`.faults` the plant's fault injection,
+CiA 402), :mod:`.excitation` the identification runs (``control --excite``), :mod:`.faults`
+the plant's fault injection,
 :mod:`.lifeline` ties a child plant to its parent, :mod:`.sync_clock` the lockstep run's
 time (host stalls ride through), :mod:`.cycle_stats` the timing
 record and :mod:`.loop_config` the config at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
-__all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "faults", "lifeline",
+__all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults", "lifeline",
            "loop_config", "node", "phase", "plant_node", "scheduler", "sync_clock"]

@@ -35,6 +35,8 @@ from ..config import Config
 from ..errors import ConfigError
 from ..units import Scaling
 
+__all__ = ["Excitation", "ExcitationSpec", "HoldGains", "hold_gains", "sampled_radius"]
+
 HOLD_RATIO = 10.0  #: hold frequency / first clamped-base frequency
 CENTRE_RATIO = 0.25  #: centring frequency / min(Ω₁, 2πF0)
 ZETA = 0.7  #: damping ratio of the centring spring

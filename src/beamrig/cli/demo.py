@@ -131,7 +131,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
         from ..protocol.bus import open_bus
         from ..rig.plant_node import PlantNode
 
-        bus = f"virtual:demo-{stamp}-{random.randrange(1 << 30)}"
+        bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
         # the default filters pass beamrig's IDs only; the CiA 402 drive needs its CANopen ones too
         with open_bus(bus, **({"filters": None} if cfg.rig.drive == "cia402" else {})) as plant_bus:
             if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive

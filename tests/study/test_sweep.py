@@ -64,7 +64,7 @@ def test_a_failing_point_is_reported_with_its_values_and_the_rest_run():
 def test_the_cli_writes_tables_and_reports_the_failing_point(tmp_path, capsys):
     status = main(["sweep", "embedded:paper", "--set", SHORT[0], "--vary", "control.c1=-1.0,1.75",
                    "--vary", "control.c0=0.5,1.0", "--workers", "2", "--metric", "max_abs_force:max",
-                   "--out", str(tmp_path), "--json"])
+                   "--out", str(tmp_path), "--plot", str(tmp_path / "fig"), "--json"])
     assert status == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["keys"] == ["control.c1", "control.c0"] and doc["failed"] == 2
@@ -75,6 +75,8 @@ def test_the_cli_writes_tables_and_reports_the_failing_point(tmp_path, capsys):
     csv = (tmp_path / "sweep.csv").read_text().splitlines()
     assert csv[0].startswith("control.c1,control.c0,scheme") and csv[0].endswith(",error")
     assert len(csv) == 5 and "must be > 0" in csv[1]
+    assert doc["figures"] == [str(tmp_path / "fig" / "sweep-max_abs_force.png")]
+    assert (tmp_path / "fig" / "sweep-max_abs_force.png").stat().st_size > 1000
 
 
 def test_an_unknown_key_or_metric_is_a_bad_input(capsys):

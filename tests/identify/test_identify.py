@@ -95,12 +95,14 @@ def test_a_log_without_a_free_decay_is_one_error_line(tmp_path, capsys):
     assert err.startswith("error: ") and err.count("\n") == 1
 
 
-@pytest.mark.slow
-def test_control_excite_hold_against_the_simulated_plant_is_identified(tmp_path):
-    """End to end: ``control --excite hold`` over a virtual bus (lockstep) → log → identify."""
-    sets = ["rig.rate_hz=200", "rig.realtime_priority=null", "rig.cpu=null", "rig.lock_memory=false",
-            "rig.lockstep=true", "rig.collect_window=0.9"]
-    bus, log = unique_bus(), tmp_path / "hold.mcap"
+LIVE = ["rig.rate_hz=200", "rig.realtime_priority=null", "rig.cpu=null", "rig.lock_memory=false",
+        "rig.lockstep=true", "rig.collect_window=0.9"]
+
+
+def _live_run(tmp_path, excite: str, duration: str, *sets: str):
+    """``beamrig control --excite`` against the simulated plant over a virtual bus (lockstep)."""
+    sets = [*LIVE, *sets]
+    bus, log = unique_bus(), tmp_path / "run.mcap"
     with open_bus(bus) as plant_bus:
         plant = PlantNode(_bench(*sets), plant_bus)
         thread = threading.Thread(target=plant.run, daemon=True)
@@ -109,14 +111,26 @@ def test_control_excite_hold_against_the_simulated_plant_is_identified(tmp_path)
         try:
             with contextlib.redirect_stdout(out):
                 status = main(["control", "--bus", bus, "--config", "embedded:bench",
-                               *(a for s in sets for a in ("--set", s)), "--excite", "hold",
-                               "--duration", "4", "--log", str(log), "--json"])
+                               *(a for s in sets for a in ("--set", s)), "--excite", excite,
+                               "--duration", duration, "--log", str(log), "--json"])
         finally:
             plant.stop()
             thread.join(5.0)
     summary = json.loads(out.getvalue())
-    assert status == 0 and summary["fault"] is None and summary["excitation"] == "hold"
-    s = identify(log).summary()
+    assert status == 0 and summary["fault"] is None and summary["excitation"] == excite
+    return identify(log).summary()
+
+
+@pytest.mark.slow
+def test_control_excite_hold_against_the_simulated_plant_is_identified(tmp_path):
+    s = _live_run(tmp_path, "hold", "4")
     assert s["excitation"] == "hold"
     # the plant is undamped; its midpoint step at 200 Hz and the hold lower f1 by < 1.5 %
     assert abs(s["modes"][0]["hz"] / _true_hz(_bench())[0] - 1) < 0.015
+
+
+@pytest.mark.slow
+def test_control_excite_chirp_against_the_simulated_plant_gives_the_carriage_mass(tmp_path):
+    s = _live_run(tmp_path, "chirp:1:20:4:0.5", "8", "initial.shape_amplitude=0.0")
+    assert abs(s["modes"][0]["hz"] / _true_hz(_bench())[0] - 1) < 0.015
+    assert abs(s["physical"]["base_mass"] / 0.5 - 1) < 0.05  # measured 1.1 %

@@ -2,15 +2,15 @@ r"""Modal parameters of a free decay: the Eigensystem Realization Algorithm (ERA
 
 Why ERA (Juang & Pappa 1985): a free decay of a linear structure is an impulse response,
 :math:`y_k = C A^k x_0`; ERA recovers (A, C) from the block-Hankel matrix of the samples
-by one SVD, for all outputs at once (w(0) and φ(0) see every mode, with different
+by one SVD (here through its Gram matrix), for all outputs at once (w(0) and φ(0) see every mode, with different
 weights), and gives each mode's frequency and damping from the eigenvalues of A,
 :math:`\lambda = \ln z/\Delta t`, f = |λ|/2π, ζ = −Re λ/|λ|.  An FFT with half-power
 fits needs ≳ 1/(ζ f) seconds of record per mode and is biased by leakage for the light
 damping of a metal beam; Prony is the single-output, noise-sensitive ancestor of ERA.
 
 Noise shows up as extra singular values, so the model order is over-specified
-(``2(K + K)`` states for K modes) and the physical poles are the ones that match the
-periodogram's peaks (:func:`peaks`); the spread between two orders (n and n + 4) is the
+(4K states for K modes) and the physical poles are the ones that match the peaks of
+the tip displacement's periodogram (:func:`peaks`); the spread between two orders (n and n + 4) is the
 confidence reported for each mode (the stabilisation-diagram criterion).
 """
 
@@ -54,7 +54,12 @@ def peaks(y: np.ndarray, dt: float, count: int) -> tuple[np.ndarray, float]:
 
 
 def era(y: np.ndarray, dt: float, order: int, rows: int, columns: int) -> np.ndarray:
-    """Continuous-time eigenvalues λ (1/s) of an ``order``-state ERA realisation of ``y``."""
+    r"""Continuous-time eigenvalues λ (1/s) of an ``order``-state ERA realisation of ``y``.
+
+    :math:`H_0 = [y_{i+j}]`, :math:`H_1 = [y_{i+j+1}]` (``rows`` block rows of the p outputs,
+    ``columns`` columns); with :math:`H_0 \approx U_n S_n V_n^T`,
+    :math:`A = S_n^{-1/2} U_n^T H_1 V_n S_n^{-1/2}` and :math:`\lambda = \ln z(A)/\Delta t`.
+    """
     p = y.shape[0]
     h0 = np.empty((rows * p, columns))
     h1 = np.empty((rows * p, columns))

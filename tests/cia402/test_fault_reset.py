@@ -38,3 +38,18 @@ def test_a_drive_that_does_not_answer_ends_the_run_before_its_first_cycle():
         summary = node.run()
     assert summary["fault"] == "DRIVE_FAULT" and summary["cycles"] == 0
     assert "start-up failed" in summary["fault_message"] and "SDO 0x1000" in summary["fault_message"]
+
+
+@pytest.mark.parametrize("clear_fault", [False, True])
+def test_the_native_drive_too_is_reset_only_when_asked(clear_fault):
+    from beamrig.protocol import frames as F
+
+    def faulted(node, plant):
+        plant.drive.raise_fault(F.FaultCode.OVERCURRENT)
+
+    summary, node, plant, commands = run_loop(rig_cfg(), duration_s=0.5, before=faulted, clear_fault=clear_fault)
+    if clear_fault:
+        assert summary["fault"] is None, summary["fault_message"]
+        assert len(commands) >= 24 and any("CLEAR_FAULT" in e.message for e in node.events)
+    else:
+        assert summary["fault"] == "DRIVE_FAULT" and "OVERCURRENT" in summary["fault_message"]

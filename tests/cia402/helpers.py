@@ -11,7 +11,8 @@ from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import unique_bus
 
 
-def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_fault: bool = False):
+def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_fault: bool = False,
+             log=None):
     """Lockstep plant thread + controller on one virtual bus; the commands per cycle too.
 
     ``armed_from``: the drive backend reports "armed" from this SYNC cycle on, so the
@@ -24,7 +25,7 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
         plant = plant_class(cfg, plant_bus, mode="lockstep")
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
-        node = ControllerNode(cfg, controller_bus, duration_s=duration_s, clear_fault=clear_fault)
+        node = ControllerNode(cfg, controller_bus, duration_s=duration_s, clear_fault=clear_fault, log=log)
         commands: dict[int, float] = {}
         send = node.drive.command
 

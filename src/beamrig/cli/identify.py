@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
           f"time unit {summary['time_unit_s']:.6g} s (± {summary['time_unit_std_s']:.2g}), "
           f"frequency residual {summary['residual']:.2g}")
     if summary["base_mass"] is not None:
-        print(f"base mass {summary['base_mass']:.6g} model units (logged {summary['logged_base_mass']:.6g}), "
+        print(f"base mass {summary['base_mass']:.6g} (± {summary['base_mass_std']:.2g}) model units "
+              f"(logged {summary['logged_base_mass']:.6g}), "
               f"|W/U| residual {summary['frf_residual']:.2g} (log magnitude, median)")
     if "physical" in summary:
         p = summary["physical"]

@@ -55,6 +55,7 @@ class Identification:
             "eps": b.eps, "eps_std": b.eps_std,
             "time_unit_s": b.time_unit_s, "time_unit_std_s": b.time_unit_std_s,
             "base_mass": None if m is None else m.base_mass,
+            "base_mass_std": None if m is None else m.base_mass_std,
             "residual": b.residual,
             "frf_residual": None if m is None else m.residual,
             "logged_eps": self.logged.get("eps"), "logged_base_mass": self.logged.get("base_mass"),
@@ -73,6 +74,8 @@ class Identification:
         out = {"length": length, "rho_A": rho_a, "EI": ei, "kappa_G_A": ei / (self.beam.eps * length ** 2)}
         out["base_mass"] = (self.physical["base_mass"] if self.mass is None
                             else self.mass.base_mass * rho_a * length / self.beam.eps)
+        if self.mass is not None:
+            out["base_mass_std"] = self.mass.base_mass_std * rho_a * length / self.beam.eps
         return out
 
     def config_block(self) -> str:
@@ -86,7 +89,7 @@ class Identification:
         phys = self.fitted_physical()
         if phys is not None:
             lines.append("  physical:")
-            lines += [f"    {k}: {v:.9g}" for k, v in phys.items()]
+            lines += [f"    {k}: {v:.9g}" for k, v in phys.items() if k != "base_mass_std"]
         else:
             base = self.mass.base_mass if self.mass is not None else self.logged.get("base_mass")
             lines += [f"  eps: {self.beam.eps:.9g}", f"  base_mass: {base:.9g}"]

@@ -110,6 +110,7 @@ def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float) -> BeamFi
 @dataclass(frozen=True)
 class MassFit:
     base_mass: float  #: m, model units
+    base_mass_std: float  #: its 1-σ (Gauss–Newton at the solution, robust residual scale)
     compliance_unit: float  #: s = L/κGA in m/N
     residual: float  #: median absolute log-magnitude residual of |W/U| over the bands
     bands: int
@@ -168,5 +169,13 @@ def fit_base_mass(hz: np.ndarray, mag: np.ndarray, eps: float, time_unit_s: floa
     sol = least_squares(resid, p0, method="trf", loss="soft_l1", f_scale=ROBUST_SCALE)
     m = math.exp(sol.x[0])
     s = compliance_unit if fixed else math.exp(sol.x[1])
-    return MassFit(base_mass=m, compliance_unit=s, residual=float(np.median(np.abs(sol.fun))),
+    # σ of log m from JᵀJ and a robust residual scale (1.4826 × median |r|: the outlier
+    # bands the soft-L1 loss discounts do not inflate it); m·σ is the 1-σ of m
+    scale = 1.4826 * float(np.median(np.abs(sol.fun)))
+    try:
+        cov = np.linalg.inv(sol.jac.T @ sol.jac) * scale * scale
+        m_std = m * math.sqrt(max(cov[0, 0], 0.0))
+    except np.linalg.LinAlgError:
+        m_std = math.inf
+    return MassFit(base_mass=m, base_mass_std=m_std, compliance_unit=s, residual=float(np.median(np.abs(sol.fun))),
                    bands=int(hz.size))

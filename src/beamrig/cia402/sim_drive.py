@@ -216,8 +216,10 @@ class SimulatedDrive:
     # ------------------------------------------------------------------ supervision
 
     def poll(self, now: float) -> None:
-        """Heartbeat producer and consumer (0x6007 reaction); call at least once per cycle."""
+        """Automatic transitions, heartbeat producer and consumer (0x6007 reaction); call at
+        least once per cycle (the drive's own work: a quick stop ends without a SYNC)."""
         self.start()
+        self.table.tick()
         producer_ms = self.node.sdo[O.PRODUCER_HEARTBEAT].raw
         if producer_ms and now >= self._next_heartbeat_s:
             self._next_heartbeat_s = now + producer_ms / 1000.0

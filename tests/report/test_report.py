@@ -48,7 +48,8 @@ def test_the_numbers_are_the_logs(demo_run):
     contents = read_log(log)
     steps = contents.steps.data
     m = run_metrics(contents)
-    assert m["steps"] == steps.size == summary["cycles"] - summary["missed_cycles"]
+    assert m["steps"] == steps.size == summary["cycles"]  # cycles run; skipped ones are gaps
+    assert m["missing_cycles"] <= summary["missed_cycles"]
     assert m["frames_ok"] == int(steps["frames_ok"][-1]) == summary["frames_ok"]
     assert m["rate_hz"] == 50
     assert m["v_hat_initial"] == pytest.approx(float(steps["v_hat"][0]))

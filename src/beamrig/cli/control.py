@@ -65,7 +65,8 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
             warn_under_resolved(node.cfg, announce=announce)
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
-                     + (f", excitation {excite} (law off)" if excite is not None else ""))
+                     + (f", excitation {excite} (law off; hold {node.excitation.gains.hold_n_per_m:.4g} N/m, "
+                        f"{node.excitation.gains.hold_ns_per_m:.4g} N s/m)" if excite is not None else ""))
             request = stop if stop is not None else StopRequest()
             with stop_on_signals(request):
                 request.attach(node.stop)

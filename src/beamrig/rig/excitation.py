@@ -20,8 +20,9 @@ period, velocity by backward difference) is checked on the element model
 at a slow rate the hold is softer than 10 Ω₁: the start line of ``control`` prints the
 hold's gains, and the log's metadata records them.  The chirp's centring spring sits at
 a quarter of min(Ω₁, 2πF0), ζ = 0.7: it keeps the base from drifting (a sine force from
-rest has a mean velocity) without masking the band.  Every command is saturated at ``control.force_limit``; the controller's supervision (travel limit,
-timeouts, drive faults) stays active.  Units: F0, F1 in Hz, T in s, AMP in N; the
+rest has a mean velocity) without masking the band.  Every command is saturated at
+``control.force_limit``; the controller's supervision (travel limit, timeouts, drive
+faults) stays active.  Units: F0, F1 in Hz, T in s, AMP in N; the
 gains are converted through :class:`beamrig.units.Scaling`.
 """
 

@@ -11,10 +11,12 @@ point sets), on :mod:`beamrig.study`'s grid and runner.  Per point:
 ``energy_ratio``
     E(T)/E(0) of the plant's own energy (rotary inertia and tip mass included).
 ``stable``
-    The run stayed bounded and decays or sits at its noise floor: no divergence, and
-    the largest energy of the last quarter of the run is at most :data:`GROWTH_LIMIT` ×
-    that of the third quarter (or below :data:`FLOOR` × E(0)).  A noise-driven floor
-    above E(0) is stable (bounded), not a growing mode; ``energy_ratio`` shows it.
+    The run decays or sits at its noise floor: no divergence; the largest energy of the
+    last quarter of the run at most :data:`GROWTH_LIMIT` × that of the third quarter (or
+    below :data:`FLOOR` × E(0)); the force not at its limit in the last quarter (a limit
+    cycle on the saturated drive is bounded, not stable); and E(T) < E(0) unless the
+    linear loop is stable (a noise-driven floor above E(0) with a negative spectral
+    abscissa is stable; ``energy_ratio`` shows it).
 ``spectral_abscissa``
     max Re λ of the plant's linear model under the collocated law
     (:func:`beamrig.model.modes.spectral_abscissa`: drive lag, Padé delay, damping); None
@@ -63,7 +65,10 @@ def point_metrics(cfg: Config) -> dict[str, Any]:
     q = max(energy.size // 4, 1)
     last, third = float(np.max(energy[-q:])), float(np.max(energy[-2 * q:-q] if energy.size >= 2 * q else energy))
     bounded = bool(np.all(np.isfinite(energy)))
-    stable = bounded and e0 > 0 and (last <= GROWTH_LIMIT * third or last <= FLOOR * e0)
+    saturated = bool(np.max(np.abs(result.force[-q:])) >= cfg.control.force_limit)
+    linear_stable = abscissa is not None and abscissa < 0
+    stable = (bounded and e0 > 0 and not saturated and (last <= GROWTH_LIMIT * third or last <= FLOOR * e0)
+              and (ratio < 1.0 or linear_stable))
     settle = result.settling_time
     out.update(settling_time_s=Scaling.from_config(cfg).time_to_si(settle) if math.isfinite(settle) else None,
                max_abs_force=float(np.max(np.abs(result.force))), energy_ratio=ratio, stable=bool(stable))

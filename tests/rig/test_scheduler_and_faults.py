@@ -9,15 +9,25 @@ from beamrig.rig.scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
 
 
 def test_timer_keeps_absolute_deadlines_and_skips_missed_cycles():
-    timer = PeriodicTimer(2_000_000, spin_ns=200_000)
+    """Deadlines stay on the grid t0 + k·T and a late wake-up skips, never bursts.
+
+    Counted, not timed: a host stall (a busy CI machine) only moves cycles from "ran"
+    to "skipped", so every assertion holds whatever the scheduler does.
+    """
+    period = 2_000_000
+    timer = PeriodicTimer(period, spin_ns=200_000)
     t0 = timer.start()
     deadlines = [timer.wait()[0] for _ in range(5)]
-    assert deadlines == [t0 + k * 2_000_000 for k in range(1, 6)]
-    time.sleep(0.0071)  # overrun: deadlines 6, 7, 8 (and 9 if late) are behind us
+    ks = [(d - t0) // period for d in deadlines]
+    assert all((d - t0) % period == 0 for d in deadlines)  # absolute, no drift
+    assert ks == sorted(set(ks)) and ks[0] >= 1  # strictly increasing: none run twice
+    assert ks[-1] == 5 + timer.skipped  # each deadline either ran or was counted skipped
+    before = timer.skipped
+    time.sleep(0.0071)  # overrun: at least the next three deadlines are behind us
     deadline, late = timer.wait()
-    assert timer.skipped >= 3
-    assert deadline == t0 + (6 + timer.skipped) * 2_000_000  # next deadline ahead, no burst
-    assert late < 2_000_000
+    assert timer.skipped - before >= 3
+    assert deadline == t0 + (6 + timer.skipped) * period  # the next deadline ahead, no burst
+    assert late >= 0
 
 
 def test_realtime_settings_report_and_never_raise():

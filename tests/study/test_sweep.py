@@ -29,8 +29,11 @@ def test_parse_vary_gives_linspace_values_integers_and_lists():
     assert parse_vary("grid.dx=0.05:0.05:1").values == (0.05,)
     assert parse_vary("rig.cpu=0:2:3").values == (0, 1, 2)
     assert parse_vary("sim.scheme=paper,energy").values == ("paper", "energy")
+    # YAML 1.1 reads 1e-4 (no dot) as a string: as in a config, it is the number it means
+    assert parse_vary("plant.actuator.delay_s=1e-4:3e-4:3").values == pytest.approx((1e-4, 2e-4, 3e-4))
+    assert parse_vary("observer.process_noise=1e-6,1e-5").values == (1e-6, 1e-5)
     for bad in ("control.c1", "control.c1=1:2", "control.c1=a:2:3", "control.c1=1:2:0",
-                "control.c1=1:.inf:2", "=1:2:3"):
+                "control.c1=1:.inf:2", "=1:2:3", "control.c1=&a 1,*a"):
         with pytest.raises(ConfigError, match="--vary"):
             parse_vary(bad)
 

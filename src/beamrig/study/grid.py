@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..config import Config, replaced
+from ..config import Config, parse_yaml, replaced
 from ..errors import ConfigError
 
 #: Most points of one grid: a study beyond this belongs in several runs.
@@ -23,6 +23,16 @@ class Axis:
 
     key: str
     values: tuple[Any, ...]
+
+
+def _scalar(value: Any) -> Any:
+    """A YAML value, with ``1e-4`` (YAML 1.1 reads it as a string) as the number it means."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def parse_vary(text: str) -> Axis:
@@ -42,7 +52,7 @@ def parse_vary(text: str) -> Axis:
     parts = spec.split(":")
     if len(parts) == 3:
         try:
-            start, stop = (yaml.safe_load(p) for p in parts[:2])
+            start, stop = (_scalar(parse_yaml(p, f"--vary {key}")) for p in parts[:2])
             count = int(parts[2])
         except (ValueError, yaml.YAMLError):
             raise ConfigError(f"--vary {key}: {spec[:80]!r}: START and STOP must be numbers, "
@@ -57,7 +67,7 @@ def parse_vary(text: str) -> Axis:
         return Axis(key, tuple(int(v) for v in values) if integral else tuple(float(v) for v in values))
     if len(parts) == 1:
         try:
-            values = tuple(yaml.safe_load(p) for p in spec.split(","))
+            values = tuple(_scalar(parse_yaml(p, f"--vary {key}")) for p in spec.split(","))
         except yaml.YAMLError:
             raise ConfigError(f"--vary {key}: {spec[:80]!r}: a value is not YAML") from None
         return Axis(key, values)

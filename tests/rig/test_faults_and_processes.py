@@ -172,7 +172,7 @@ def test_plant_killed_mid_run_is_a_sensor_timeout(tmp_path):
     out, err = control.communicate(timeout=60)
     assert control.returncode == 1, err
     summary = json.loads(out)
-    assert summary["fault"] == "SENSOR_TIMEOUT"
+    assert summary["fault"] == "SENSOR_TIMEOUT", summary["fault_message"]
     contents = read_log(tmp_path / "run.mcap")
     assert contents.clean and any(e.name == "SENSOR_TIMEOUT" for e in contents.events)
 

@@ -172,9 +172,14 @@ def test_plant_killed_mid_run_is_a_sensor_timeout(tmp_path):
     out, err = control.communicate(timeout=60)
     assert control.returncode == 1, err
     summary = json.loads(out)
-    assert summary["fault"] == "SENSOR_TIMEOUT", summary["fault_message"]
+    # The plant node is the tip sensor *and* the drive, and both time out after 5 cycles:
+    # killed between its sensor frames and its status frame, the status goes stale one
+    # cycle earlier and the drive's silence is reported first. Either is the right stop.
+    assert summary["fault"] in ("SENSOR_TIMEOUT", "DRIVE_FAULT"), summary["fault_message"]
+    if summary["fault"] == "DRIVE_FAULT":
+        assert "no drive status" in summary["fault_message"]
     contents = read_log(tmp_path / "run.mcap")
-    assert contents.clean and any(e.name == "SENSOR_TIMEOUT" for e in contents.events)
+    assert contents.clean and any(e.name == summary["fault"] for e in contents.events)
 
 
 def _kill_controller_and_time_the_drive(plant_cfg, control_args: list[str], meter, **plant_kwargs):

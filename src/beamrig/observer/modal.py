@@ -25,10 +25,11 @@ from ..errors import ConfigError
 from .modal_design import KalmanDesign, ModalModel, kalman_gain, modal_model, sensor_sigmas
 from .modal_step import (CUR, MEAS_W0, MEAS_WT0, PREV, PRIMED, W_PREV, _modal_step, allocate,
                          initial_slice)
-from .storage import _storage_energy, factorise
+from .outputs import EstimateOutputs
+from .storage import factorise
 
 
-class ModalObserver:
+class ModalObserver(EstimateOutputs):
     """Kalman observer on K modes of the element model, stepped once per sample period.
 
     Parameters
@@ -128,34 +129,9 @@ class ModalObserver:
         return self._x
 
     @property
-    def shape(self) -> np.ndarray:
-        """ŵ(x) at the current sample (read-only view; it changes with every step)."""
-        return self._shape
-
-    @property
-    def previous_shape(self) -> np.ndarray:
-        return self._previous
-
-    @property
-    def base_position(self) -> float:
-        """ŵ(1) (≡ W, the encoder)."""
-        return float(self._shape[-1])
-
-    @property
-    def base_velocity(self) -> float:
-        """ŵ_t(1) = (W_k − W_{k−1})/Δt, the backward difference, as the backstepping observer."""
-        return float((self._shape[-1] - self._previous[-1]) / self.dt)
-
-    @property
     def tip_velocity_measured(self) -> float:
         """w_t(0) at the current sample (passed, or the backward difference); reported only."""
         return float(self._vec[MEAS_WT0])
-
-    @property
-    def energy(self) -> float:
-        """V̂ of the estimate, as :attr:`beamrig.observer.Observer.energy` (backward-difference ŵ_t)."""
-        return float(_storage_energy(self._shape, self._previous, self._factors,
-                                     self.dt, self.dx, self.eps, self._scratch))
 
     def error_floor(self, sigmas: np.ndarray | None = None) -> np.ndarray:
         r"""Steady-state σ of the estimate's error ŵ − w at the nodes, from sensor noise alone.

@@ -43,13 +43,14 @@ import numpy as np
 from ..errors import ConfigError
 from .kernel import Kernel, solve_kernel
 from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, _observer_step, allocate
-from .storage import _storage_energy, factorise
+from .outputs import EstimateOutputs
+from .storage import factorise
 
 Variant = Literal["complete", "paper"]
 VARIANTS: tuple[str, ...] = ("complete", "paper")
 
 
-class Observer:
+class Observer(EstimateOutputs):
     """Backstepping observer on the kernel's grid, stepped once per sample period.
 
     Parameters
@@ -172,32 +173,6 @@ class Observer:
         return self.kernel.x
 
     @property
-    def shape(self) -> np.ndarray:
-        """ŵ(x) at the current level (read-only view; it changes with every step)."""
-        return self._shape
-
-    @property
-    def previous_shape(self) -> np.ndarray:
-        """ŵ(x) one level earlier (read-only view)."""
-        return self._previous
-
-    @property
-    def base_position(self) -> float:
-        """ŵ(1) (≡ W, the encoder)."""
-        return float(self._shape[-1])
-
-    @property
-    def base_velocity(self) -> float:
-        """ŵ_t(1) = (ŵ_n^j − ŵ_n^{j−1})/Δt, the backward difference of the paper's base law."""
-        return float((self._shape[-1] - self._previous[-1]) / self.dt)
-
-    @property
     def tip_velocity_measured(self) -> float:
         """The tip velocity w_t(0) used at the current level (estimated or passed)."""
         return float(self._scalars[MEAS_WT0])
-
-    @property
-    def energy(self) -> float:
-        """V̂: storage function of the estimate (ŵ_t by backward difference); O(N) per read."""
-        return float(_storage_energy(self._shape, self._previous, self._factors,
-                                     self.dt, self.dx, self.eps, self._scratch))

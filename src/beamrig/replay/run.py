@@ -225,8 +225,10 @@ def _logged_norms(contents: LogContents) -> np.ndarray | None:
     n = len(contents.steps)
     if len(contents.shapes) not in (n, n - 1) or not len(contents.shapes):
         return None
-    # (46) as sqrt(ŵ·ŵ) with ``ndarray.dot``, the replay's own summation: equal ŵ, equal norms
-    return np.sqrt(np.array([row.dot(row) for row in contents.shapes.data]))
+    # (46) as sqrt(ŵ·ŵ) with ``ndarray.dot``, the replay's own summation: equal ŵ, equal norms;
+    # a corrupt shape overflows to inf, which the comparison reports (no warning line)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.sqrt(np.array([row.dot(row) for row in contents.shapes.data]))
 
 
 def _recompute(compute, steps: np.ndarray) -> Trace:

@@ -23,10 +23,9 @@ import numpy as np
 
 from ..errors import ConfigError
 from .modal_design import KalmanDesign, ModalModel, kalman_gain, modal_model, sensor_sigmas
-from .modal_step import (CUR, MEAS_W0, MEAS_WT0, PREV, PRIMED, W_PREV, _modal_step, allocate,
+from .modal_step import (MEAS_W0, MEAS_WT0, PRIMED, W_PREV, _modal_step, allocate,
                          initial_slice)
 from .outputs import EstimateOutputs
-from .storage import factorise
 
 
 class ModalObserver(EstimateOutputs):
@@ -74,12 +73,7 @@ class ModalObserver(EstimateOutputs):
         self._init, self._init_w = initial_slice(self.model.k)
         self._vec[self._init_w] = self.model.projection @ self.model.static
         self._x = np.linspace(0.0, 1.0, self.nodes)
-        self._factors = factorise(self.nodes, self.dx, self.eps)
-        self._scratch = np.empty(self.nodes - 1)
-        self._shape = self._grid[CUR].view()
-        self._shape.flags.writeable = False
-        self._previous = self._grid[PREV].view()
-        self._previous.flags.writeable = False
+        self._bind_rows(self._grid)
         self.reset(initial_shape)
 
     @classmethod

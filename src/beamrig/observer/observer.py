@@ -44,7 +44,6 @@ from ..errors import ConfigError
 from .kernel import Kernel, solve_kernel
 from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, _observer_step, allocate
 from .outputs import EstimateOutputs
-from .storage import factorise
 
 Variant = Literal["complete", "paper"]
 VARIANTS: tuple[str, ...] = ("complete", "paper")
@@ -105,16 +104,10 @@ class Observer(EstimateOutputs):
         self.kernel = kernel
         self.variant = variant
         self.eps, self.dt, self.dx, self.c0_tilde = float(eps), float(dt), float(dx), float(c0_tilde)
-        nodes = kernel.nodes
         self._grid, self._scalars = allocate(
             kernel.x, kernel.p_x0, kernel.py_x0, kernel.p00, eps=self.eps, dt=self.dt,
             dx=self.dx, c0_tilde=self.c0_tilde, complete=variant == "complete")
-        self._factors = factorise(nodes, self.dx, self.eps)
-        self._scratch = np.empty(nodes - 1)
-        self._shape = self._grid[CUR].view()
-        self._shape.flags.writeable = False
-        self._previous = self._grid[PREV].view()
-        self._previous.flags.writeable = False
+        self._bind_rows(self._grid)
         self.reset(initial_shape)
 
     @classmethod

@@ -9,14 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .storage import _storage_energy
+from .step import CUR, PREV
+from .storage import _storage_energy, factorise
 
 
 class EstimateOutputs:
     """ŵ(x), ŵ(1), ŵ_t(1) and V̂ of an observer's two shape rows.
 
-    Subclasses set ``_shape``, ``_previous`` (views of the current and previous rows),
-    ``dt``, ``dx``, ``eps`` and the storage function's ``_factors``/``_scratch``.
+    Subclasses set ``dt``, ``dx``, ``eps`` and call :meth:`_bind_rows` with their grid
+    (rows CUR and PREV hold ŵ now and one sample earlier).
     """
 
     _shape: np.ndarray
@@ -24,6 +25,16 @@ class EstimateOutputs:
     dt: float
     dx: float
     eps: float
+
+    def _bind_rows(self, grid: np.ndarray) -> None:
+        """Read-only views of ``grid``'s CUR/PREV rows and the storage function's factors."""
+        nodes = grid.shape[1]
+        self._factors = factorise(nodes, self.dx, self.eps)
+        self._scratch = np.empty(nodes - 1)
+        self._shape = grid[CUR].view()
+        self._shape.flags.writeable = False
+        self._previous = grid[PREV].view()
+        self._previous.flags.writeable = False
 
     @property
     def shape(self) -> np.ndarray:

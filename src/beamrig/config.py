@@ -224,6 +224,10 @@ class RigConfig:
     realtime_priority: int | None = None  #: SCHED_FIFO priority of the loop thread (needs root)
     cpu: int | None = None  #: pin the loop thread to this CPU
     lock_memory: bool = False  #: mlockall before the loop starts
+    #: hold the kernel's PM QoS request (/dev/cpu_dma_latency, needs root) at this bound in µs
+    #: while a node runs: no deep idle states, so a core wakes into the cycle with warm caches
+    #: (rig/scheduler.py's CpuLatencyHold; docs/timing.md); null leaves the idle states alone
+    cpu_dma_latency_us: int | None = 0
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
@@ -316,10 +320,10 @@ _NON_NEGATIVE = (
     "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
-    "observer.noise_seed", "rig.cpu", "observer.process_noise",
+    "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us",
 )
 # Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
-_AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99}
+_AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99, "rig.cpu_dma_latency_us": 1_000_000}
 
 
 def _lookup(cfg: Any, dotted: str) -> Any:

@@ -5,7 +5,7 @@ import pytest
 
 from beamrig.errors import ConfigError
 from beamrig.rig.faults import FaultInjector, FaultPlan
-from beamrig.rig.scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+from beamrig.rig.scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
 
 
 def test_timer_keeps_absolute_deadlines_and_skips_missed_cycles():
@@ -34,6 +34,35 @@ def test_realtime_settings_report_and_never_raise():
     report = apply_realtime(RealtimeRequest(priority=None, cpu=0, timer_slack_ns=1))
     assert any(line.startswith("timer slack") for line in report)
     assert any(line.startswith("CPU affinity 0") for line in report)
+
+
+def _pm_qos_now() -> int:
+    """The effective CPU latency bound (reading the device gives the aggregate, in µs)."""
+    with open(CpuLatencyHold.PATH, "rb") as f:
+        return int.from_bytes(f.read(4), "little", signed=True)
+
+
+def test_cpu_latency_hold_sets_and_withdraws_the_pm_qos_request():
+    try:
+        before = _pm_qos_now()
+    except OSError as exc:
+        pytest.skip(f"{CpuLatencyHold.PATH} not readable here: {exc.strerror}")
+    hold = CpuLatencyHold(7 if before > 7 else max(before - 1, 0))
+    line = hold.open()
+    if "refused" in line:
+        pytest.skip(line)
+    assert line.endswith(": set") and hold.held
+    assert _pm_qos_now() == hold.latency_us
+    hold.close()
+    hold.close()  # idempotent
+    assert not hold.held and _pm_qos_now() == before
+
+
+def test_cpu_latency_hold_reports_a_refusal_and_never_raises(monkeypatch):
+    monkeypatch.setattr(CpuLatencyHold, "PATH", "/nonexistent/cpu_dma_latency")
+    with CpuLatencyHold(0) as hold:
+        assert not hold.held
+    assert "refused (No such file or directory)" in CpuLatencyHold(0).open()
 
 
 def test_fault_plan_parse_and_errors():

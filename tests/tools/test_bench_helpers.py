@@ -49,7 +49,9 @@ def test_an_empty_histogram_is_an_error():
 
 
 def test_cyclictest_arguments_follow_the_loop_settings():
-    assert Cyclictest(1000).args == ["-q", "-t", "1", "-i", "1000", "-h", "50000", "--policy=other"]
+    assert Cyclictest(1000).args == ["-q", "-t", "1", "-i", "1000", "-h", "50000", "--policy=other",
+                                     "--latency=0"]
+    assert Cyclictest(1000, dma_latency_us=None).args[-1] == "--laptop"  # the loop holds no PM QoS
     rt = Cyclictest(2000, priority=80, cpu=1, lock_memory=True).args
     assert rt[rt.index("-i") + 1] == "500"
     assert "--policy=fifo" in rt and rt[rt.index("-p") + 1] == "80"

@@ -67,18 +67,21 @@ def parse_histogram(text: str) -> dict[str, float]:
 
 
 class Cyclictest:
-    """``with Cyclictest(rate_hz, priority, cpu, lock_memory) as ct: <run the loop>``;
-    then ``ct.result`` (:func:`parse_histogram`), or None when cyclictest is unavailable
-    (``ct.problem`` says why)."""
+    """``with Cyclictest(rate_hz, priority, cpu, lock_memory, dma_latency_us) as ct: <run the
+    loop>``; then ``ct.result`` (:func:`parse_histogram`), or None when cyclictest is
+    unavailable (``ct.problem`` says why).  ``dma_latency_us`` is the loop's
+    ``rig.cpu_dma_latency_us``: cyclictest holds the same PM QoS request (``--latency``),
+    or none (``--laptop``) when the loop holds none."""
 
     def __init__(self, rate_hz: float, priority: int | None = None, cpu: int | None = None,
-                 lock_memory: bool = False) -> None:
+                 lock_memory: bool = False, dma_latency_us: int | None = 0) -> None:
         self.args = ["-q", "-t", "1", "-i", str(round(1e6 / rate_hz)), "-h", str(HISTOGRAM_US)]
         self.args += ["--policy=fifo", "-p", str(priority)] if priority else ["--policy=other"]
         if cpu is not None:
             self.args += ["-a", str(cpu)]
         if lock_memory:
             self.args.append("-m")
+        self.args.append("--laptop" if dma_latency_us is None else f"--latency={dma_latency_us}")
         self.result: dict[str, float] | None = None
         self.problem: str | None = None
         self._proc: subprocess.Popen | None = None

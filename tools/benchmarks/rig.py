@@ -55,7 +55,8 @@ def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
     if not cyclictest:
         return node.run()
     rt = node.cfg.rig
-    with Cyclictest(node.rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory) as ct:
+    with Cyclictest(node.rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory,
+                    rt.cpu_dma_latency_us) as ct:
         summary = node.run()
     summary["cyclictest"] = ct.result
     if ct.problem:

@@ -53,7 +53,7 @@ from .loop_config import rig_config
 from .drive_backend import make_drive
 from .node import BusNode
 from .phase import Phase
-from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
 from .sync_clock import LOCKSTEP_STALL_S
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
@@ -160,6 +160,8 @@ class ControllerNode(BusNode):
         self.fault: Event | None = None
         self._stop = threading.Event()
         self.realtime_report: list[str] = []
+        latency = self.cfg.rig.cpu_dma_latency_us
+        self._latency_hold = None if latency is None else CpuLatencyHold(latency)
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
         period_s = 1.0 / self.rate_hz
         self._sensor_timeout = F.timeout_cycles(self.cfg.rig.sensor_timeout_cycles, period_s)
@@ -370,6 +372,8 @@ class ControllerNode(BusNode):
                 pass
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
+        if self._latency_hold is not None:
+            self._latency_hold.close()
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -389,6 +393,8 @@ class ControllerNode(BusNode):
         self._before_loop()
         self.realtime_report = apply_realtime(RealtimeRequest(
             priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
+        if self._latency_hold is not None:
+            self.realtime_report.append(self._latency_hold.open())
         self._t0_ns = self.timer.start()
         for line in self.realtime_report:
             self.event("info", "REALTIME", line)

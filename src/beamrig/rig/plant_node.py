@@ -61,7 +61,7 @@ from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
 from .loop_config import rig_config
 from .node import BusNode
-from .scheduler import PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
 from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
@@ -370,8 +370,10 @@ class PlantNode(BusNode):
         """
         self._before_loop()
         rt = self.cfg.rig  # the same optional real-time settings as the loop (its model thread inherits them)
-        for line in apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
-                                                   lock_memory=rt.lock_memory)):
+        hold = None if rt.cpu_dma_latency_us is None else CpuLatencyHold(rt.cpu_dma_latency_us)
+        lines = apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                               lock_memory=rt.lock_memory))
+        for line in lines + ([hold.open()] if hold is not None else []):
             self.event("info", "REALTIME", line)
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
@@ -404,6 +406,8 @@ class PlantNode(BusNode):
                 stepper.join(timeout=1.0)
             if self._stepper_error is not None and self.fault is None:
                 self._internal_error(self._stepper_error)
+            if hold is not None:
+                hold.close()
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
         return self.stats

@@ -29,12 +29,15 @@ def remote():
     bus_name = unique_bus()
     with open_bus(bus_name, filters=None) as plant_bus, open_bus(bus_name, filters=None) as bus:
         plant = Cia402PlantNode(cfg, plant_bus, mode="realtime")
-        thread = threading.Thread(target=plant.run, daemon=True)
-        thread.start()
+        # the master listens before the drive starts: its boot-up message comes first thing
         network = canopen.Network(bus)
         network.notifier = notifier = can.Notifier(bus, network.listeners, 0.02)
         node = network.add_node(NODE, str(O.shipped_eds()))
         node.sdo.RESPONSE_TIMEOUT = 2.0
+        node.booted = threading.Event()
+        node.nmt.add_heartbeat_callback(lambda state: state == 0 and node.booted.set())
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
         try:
             yield node, network, plant
         finally:
@@ -45,7 +48,7 @@ def remote():
 
 def test_sdo_pdo_and_nmt_with_canopen_master_objects(remote):
     node, network, plant = remote
-    node.nmt.wait_for_bootup(5.0)  # the boot-up message, then PRE-OPERATIONAL
+    assert node.booted.wait(5.0)  # the boot-up message, then PRE-OPERATIONAL
     assert node.sdo[0x1000].raw == 0x00020192
     assert node.sdo[0x6502].raw & 1 << 9
     with pytest.raises(SdoAbortedError):

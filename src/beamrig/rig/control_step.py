@@ -3,7 +3,8 @@
 The live loop (:mod:`beamrig.rig.controller`) and offline replay
 (:mod:`beamrig.replay`) both call :class:`ControlStep`, so a replay with the
 logged config recomputes the logged commands bit for bit.  Units are converted
-here through :class:`beamrig.units.Scaling` (the config's ``model.physical``).
+inside the kernel with :class:`beamrig.units.Scaling`'s constants and operations (the
+config's ``model.physical``).
 
 The observer step and the law run as one numba call (:func:`_control_step`, or
 :func:`_modal_control_step` for the modal observer; ``observer.kind``, see
@@ -30,26 +31,37 @@ from ..observer.step import CUR, DT, PREV, _observer_step
 from ..protocol import frames as F
 from ..units import Scaling
 
-POSITION, VELOCITY, FORCE = range(3)  #: entries of the output array
+#: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
+POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMIT_N = range(9)
 
 
 @numba.njit(cache=True)
-def _control_step(grid, scalars, law, out, w0, phi0, base, wt0, active):
-    """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``), into ``out``."""
+def _control_step(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
+    """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``): returns U in N."""
+    w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     _observer_step(grid, scalars, w0, phi0, base, wt0)
-    _law_output(grid, scalars[DT], law, out, active)
+    return _law_output(grid, scalars[DT], law, io, active)
 
 
 @numba.njit(cache=True)
-def _modal_control_step(grid, dyn, shape_map, vec, law, out, w0, phi0, base, wt0, active):
+def _modal_control_step(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, wt0_mps, active):
     """As :func:`_control_step` with the modal observer's step."""
+    w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
-    _law_output(grid, vec[MODAL_DT], law, out, active)
+    return _law_output(grid, vec[MODAL_DT], law, io, active)
 
 
 @numba.njit(cache=True)
-def _law_output(grid, dt, law, out, active):
-    """U from ŵ(1) and its backward difference (0 when not ``active``), into ``out``."""
+def _from_si(io, w0_m, base_m, wt0_mps):
+    """w(0), W and w_t(0) in model units (:class:`beamrig.units.Scaling`'s operations)."""
+    length = io[LENGTH_M]
+    wt0 = wt0_mps * io[TIME_S] / length if wt0_mps == wt0_mps else math.nan
+    return w0_m / length, base_m / length, wt0
+
+
+@numba.njit(cache=True)
+def _law_output(grid, dt, law, io, active):
+    """U from ŵ(1) and its backward difference (0 when not ``active``) into ``io``; U in N."""
     n = grid.shape[1] - 1
     position = grid[CUR, n]
     velocity = (grid[CUR, n] - grid[PREV, n]) / dt
@@ -59,22 +71,35 @@ def _law_output(grid, dt, law, out, active):
         u = 0.0
         law[LAST] = 0.0
         law[FLAGS] = 0.0
-    out[POSITION] = position
-    out[VELOCITY] = velocity
-    out[FORCE] = u
+    u_n = u * io[NEWTONS]
+    limit = io[WIRE_LIMIT_N]
+    if not -limit <= u_n <= limit:  # the wire range; config limits are tighter
+        u_n = math.copysign(limit, u_n)
+    io[POSITION] = position
+    io[VELOCITY] = velocity
+    io[FORCE] = u
+    io[FORCE_N] = u_n
+    io[FINITE] = 1.0 if math.isfinite(position) and math.isfinite(velocity) else 0.0
+    return u_n
 
 
 class ControlStep:
     """Observer and law for a rig config (``time.dt`` = one loop period, see ``rig_config``).
 
-    After each call the attributes ``u`` (model units), ``u_n`` (N), ``position``
-    (ŵ(1)), ``velocity`` (ŵ_t(1)) and ``flags`` (law limits) hold this cycle's
-    values; ``v_hat`` (V̂, which the law does not use) is refreshed every
-    ``energy_every`` calls.  ``kind`` says which observer runs (``backstepping``
-    or ``modal``).
+    After each call ``u_n`` (N), ``u`` (model units), ``position`` (ŵ(1)), ``velocity``
+    (ŵ_t(1)) and ``flags`` (law limits) are this cycle's values.  ``v_hat`` (V̂, which the
+    law does not use) is refreshed by :meth:`update_energy` every ``energy_every``
+    calls: by each call itself, or, with ``deferred_energy``, when the owner calls it
+    (the live loop does, after the command is on the bus).  ``kind`` says which observer
+    runs (``backstepping`` or ``modal``).
+
+    One numba call per cycle (``__call__``): after the loop has slept, every further
+    Python-level step costs far more than on warm caches, so the SI conversion, the
+    wire-range clamp and the finiteness test run inside the kernel.
     """
 
-    def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1) -> None:
+    def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1,
+                 deferred_energy: bool = False) -> None:
         self.cfg = cfg
         self.scale = Scaling.from_config(cfg)
         x = np.linspace(0.0, 1.0, cfg.nodes)
@@ -84,26 +109,35 @@ class ControlStep:
         self._modal = self.kind == "modal"
         c = cfg.control
         self.law = PassivityLaw(c.c0, c.c1, c.force_limit, cfg.rig.slew_limit, cfg.time.dt)
-        self.u = self.u_n = self.position = self.velocity = self.v_hat = 0.0
-        self.flags = 0
+        self.v_hat = 0.0
         self.energy_every = energy_every  #: V̂ is recomputed every this many calls
+        self._deferred = deferred_energy
         self._calls = 0
         self._arrays = self.observer.arrays
         self._grid, self._scalars = self._arrays[0], self._arrays[-1]
-        self._out = np.zeros(3)
+        s = self.scale
+        io = np.zeros(9)
+        io[LENGTH_M], io[TIME_S], io[NEWTONS] = s.length_m, s.time_s, s.force_n
+        io[WIRE_LIMIT_N] = F.FORCE_LIMIT_N
+        io[FINITE] = 1.0
+        self._io = io
+        self._law_state = self.law.state
         self._warm_up()
 
     def _warm_up(self) -> None:
         """JIT-compile (or load) the kernels now, not in the first cycle."""
         for active in (False, True, True):
             self(0.0, 0.0, 0.0, math.nan, active)
+            self(0.0, 0.0, 0.0, 0.0, active)
         _ = self.observer.energy
         self.reset()
 
     def reset(self) -> None:
         self.observer.reset(self.initial)
         self.law.reset()
-        self.u = self.u_n = self.position = self.velocity = self.v_hat = 0.0
+        self._io[:FINITE] = 0.0
+        self._io[FINITE] = 1.0
+        self.v_hat = 0.0
         self._calls = self.energy_every - 1  # the first call after a reset refreshes V̂
 
     def __call__(self, w0_m: float, phi0_rad: float, base_m: float, wt0_mps: float,
@@ -113,28 +147,54 @@ class ControlStep:
         ``wt0_mps`` is NaN unless the tip velocity is measured; ``active`` False
         (drive not enabled, or stopping) commands exactly 0 and resets the slew limit.
         """
-        s = self.scale
-        wt0 = s.velocity_from_si(wt0_mps) if wt0_mps == wt0_mps else math.nan
-        out = self._out
         if self._modal:
             grid, dyn, shape_map, vec = self._arrays
-            _modal_control_step(grid, dyn, shape_map, vec, self.law.state, out,
-                                s.length_from_si(w0_m), phi0_rad, s.length_from_si(base_m), wt0,
-                                active)
+            u_n = _modal_control_step(grid, dyn, shape_map, vec, self._law_state, self._io,
+                                      w0_m, phi0_rad, base_m, wt0_mps, active)
         else:
-            _control_step(self._grid, self._scalars, self.law.state, out, s.length_from_si(w0_m),
-                          phi0_rad, s.length_from_si(base_m), wt0, active)
-        self.position, self.velocity, self.u = out[POSITION], out[VELOCITY], out[FORCE]
+            u_n = _control_step(self._grid, self._scalars, self._law_state, self._io,
+                                w0_m, phi0_rad, base_m, wt0_mps, active)
+        if not self._deferred:
+            self.update_energy()
+        return u_n
+
+    def update_energy(self) -> None:
+        """Count a call; every ``energy_every``-th refreshes :attr:`v_hat` (one O(N) kernel)."""
         self._calls += 1
         if self._calls >= self.energy_every:
             self._calls = 0
             self.v_hat = self.observer.energy
-        self.flags = self.law.flags
-        u_n = s.force_to_si(self.u)
-        if not -F.FORCE_LIMIT_N <= u_n <= F.FORCE_LIMIT_N:  # the wire range; config limits are tighter
-            u_n = math.copysign(F.FORCE_LIMIT_N, u_n)
-        self.u_n = u_n
-        return u_n
+
+    def override(self, u_n: float) -> None:
+        """Replace this cycle's command (N; an excitation, or 0 on a fault), kept in range."""
+        io = self._io
+        io[FORCE_N] = u_n
+        io[FORCE] = self.scale.force_from_si(u_n)
+
+    @property
+    def u_n(self) -> float:
+        """This cycle's command in newtons."""
+        return self._io.item(FORCE_N)
+
+    @property
+    def u(self) -> float:
+        """This cycle's command in model units."""
+        return self._io.item(FORCE)
+
+    @property
+    def position(self) -> float:
+        """ŵ(1)."""
+        return self._io.item(POSITION)
+
+    @property
+    def velocity(self) -> float:
+        """ŵ_t(1), the backward difference."""
+        return self._io.item(VELOCITY)
+
+    @property
+    def flags(self) -> int:
+        """The law's limit flags of this cycle (:class:`~beamrig.control.PassivityLaw`)."""
+        return self.law.flags
 
     @property
     def observer_label(self) -> str:
@@ -145,4 +205,5 @@ class ControlStep:
 
     @property
     def finite(self) -> bool:
-        return math.isfinite(self.position) and math.isfinite(self.velocity) and math.isfinite(self.v_hat)
+        """ŵ(1), ŵ_t(1) and the last V̂ are finite."""
+        return self._io[FINITE] == 1.0 and math.isfinite(self.v_hat)

@@ -42,6 +42,7 @@ from ..control import PassivityLaw
 from ..errors import ConfigError, ProtocolError
 from ..log.schema import StepRecord
 from ..protocol import frames as F
+from ..protocol import cycle_decode as CD
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
@@ -63,6 +64,14 @@ _TIP, _BASE, _STATUS = 1, 2, 4  #: the frames each cycle waits for
 _ALL_FRAMES = _TIP | _BASE | _STATUS
 _FRAME_BITS = {F.FrameKind.TIP_SENSOR: _TIP, F.FrameKind.BASE_ENCODER: _BASE, F.FrameKind.DRIVE_STATUS: _STATUS}
 _REPEATED = FrameStatus.REPEATED
+_USABLE_CODE = tuple(FrameStatus(c) in USABLE if c < len(FrameStatus) else False for c in range(8))
+_REPEATED_CODE = int(FrameStatus.REPEATED)
+_STREAM_KIND = CD.STREAMS
+_CYCLE_BITS = tuple(_FRAME_BITS.get(kind, 0) for kind in CD.STREAMS)
+_DRIVE_STATES = {int(m): m for m in F.DriveState}
+_FAULTS = {int(m): m for m in F.FaultCode}
+_V_W0, _V_PHI0, _V_WT0, _V_BASE = CD.W0, CD.PHI0, CD.WT0, CD.BASE_W
+_V_STATE, _V_FAULT, _V_ARMED, _V_FLAG_A, _V_FLAG_B = CD.STATE, CD.FAULT, CD.ARMED, CD.FLAG_A, CD.FLAG_B
 _TIP_SENSOR, _BASE_ENCODER, _DRIVE_STATUS, _TIP_RATE = (
     F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS, F.FrameKind.TIP_RATE)
 _ESTOP, _EMCY = F.FrameKind.ESTOP, F.FrameKind.EMCY
@@ -133,16 +142,17 @@ class ControllerNode(BusNode):
         super().__init__(bus, 1.0 / self.rate_hz)
         # V̂ is for people (status line, log), not for the law: ~100 Hz is plenty
         self.compute = ControlStep(self.cfg, kernel_cache_dir=kernel_cache_dir,
-                                   energy_every=max(1, round(self.rate_hz / 100)))
+                                   energy_every=max(1, round(self.rate_hz / 100)),
+                                   deferred_energy=True)  # refreshed after the command is sent
         self.encoder = Encoder(F.Node.CONTROLLER)
-        self.decoder = Decoder()
+        self.decoder = Decoder()  # the frames that do not come every cycle
+        self.cycle_decoder = CD.CycleDecoder()  # compiled: TIP_SENSOR, TIP_RATE, BASE_ENCODER, DRIVE_STATUS
+        self._stream_of = self.cycle_decoder.stream_of
+        self._values = self.cycle_decoder.values
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER))
         self.drive = make_drive(self, clear_fault)  # native frames or CiA 402 (rig/drive_backend.py)
         self._drive_ids = self.drive.ids
         self._consumed = self._consumed | self._drive_ids
-        self._tip_checker = self.decoder.checkers[_TIP_SENSOR]
-        self._base_checker = self.decoder.checkers[_BASE_ENCODER]
-        self._status_checker = self.decoder.checkers[_DRIVE_STATUS]
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
@@ -293,42 +303,57 @@ class ControllerNode(BusNode):
         data = msg.data
         if can_id in self._drive_ids:  # the backend's own frames (CiA 402: PDOs, EMCY, heartbeat)
             return self._drive_frame(can_id, data, msg.timestamp)
+        stream = self._stream_of.get(can_id)
+        if stream is not None:
+            return self._cycle_frame(stream, data)
         kind, values, status = self.decoder.decode(can_id, data)
         if kind is _ESTOP:  # acted on by ID alone, whatever the payload (PROTOCOL.md §4)
             self._fail(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
             return 0
         if status not in USABLE:
             counters.frames_bad += 1
-            self._bad_bits |= _FRAME_BITS.get(kind, 0)
-            if status is _REPEATED and kind in self._taken:
-                self._repeated(kind, data)
             return 0
         counters.frames_ok += 1
-        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4, SYNC): a late
-        # reply to an earlier SYNC updates the values but does not complete this cycle.
-        if kind is _TIP_SENSOR:
-            self._taken[kind] = data
-            self._w0, self._phi0 = values[0], values[1]
-            if values[2] or values[3]:
-                self._saturated(kind, values)
-            return _TIP if self._tip_checker.last == self._cycle & 0xF else 0
-        if kind is _BASE_ENCODER:
-            self._taken[kind] = data
-            self._base = values[0]
-            if values[2] or values[3]:
-                self._saturated(kind, values)
-            return _BASE if self._base_checker.last == self._cycle & 0xF else 0
-        if kind is _DRIVE_STATUS:
-            self._taken[kind] = data
-            self._drive_state, self._drive_fault = values[0], values[1]
-            self._drive_armed = values[4]
-            return _STATUS if self._status_checker.last == self._cycle & 0xF else 0
-        if kind is _TIP_RATE:
-            self._wt0 = values[0]
-        elif kind is _EMCY:
+        if kind is _EMCY:
             self.event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {values[0].name} "
                        f"({values[1].name.lower()}, detail {values[2]})")
         return 0
+
+    def _cycle_frame(self, stream: int, data) -> int:
+        """A TIP_SENSOR, TIP_RATE, BASE_ENCODER or DRIVE_STATUS frame (compiled decode);
+        return which cycle frame it completes."""
+        code = self.cycle_decoder.decode(stream, data)
+        counters = self.counters
+        kind = _STREAM_KIND[stream]
+        if not _USABLE_CODE[code & 0x7]:
+            counters.frames_bad += 1
+            self._bad_bits |= _CYCLE_BITS[stream]
+            if code & 0x7 == _REPEATED_CODE and kind in self._taken:
+                self._repeated(kind, data)
+            return 0
+        counters.frames_ok += 1
+        values = self._values
+        if kind is _TIP_RATE:
+            self._wt0 = values.item(_V_WT0)
+            return 0
+        # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4, SYNC): a late
+        # reply to an earlier SYNC updates the values but does not complete this cycle.
+        current = (code >> 3) & 0xF == self._cycle & 0xF
+        self._taken[kind] = data
+        if kind is _TIP_SENSOR:
+            self._w0, self._phi0 = values.item(_V_W0), values.item(_V_PHI0)
+            if code & 0x80:
+                self._saturated(kind)
+            return _TIP if current else 0
+        if kind is _BASE_ENCODER:
+            self._base = values.item(_V_BASE)
+            if code & 0x80:
+                self._saturated(kind)
+            return _BASE if current else 0
+        self._drive_state = _DRIVE_STATES[int(values.item(_V_STATE))]
+        self._drive_fault = _FAULTS[int(values.item(_V_FAULT))]
+        self._drive_armed = values.item(_V_ARMED) != 0.0
+        return _STATUS if current else 0
 
     def _drive_frame(self, can_id: int, data, timestamp: float) -> int:
         drive = self.drive
@@ -339,11 +364,11 @@ class ControllerNode(BusNode):
             self._base = drive.base_m
         return got
 
-    def _saturated(self, kind: F.FrameKind, values: tuple) -> None:
+    def _saturated(self, kind: F.FrameKind) -> None:
         """A sensor at its range (a ``_saturated`` flag): a travel-limit event (PROTOCOL.md §8)."""
-        flags = [sig.name for sig, value in zip(F.BY_ID[F.TIP_SENSOR.can_id if kind is _TIP_SENSOR
-                                                        else F.BASE_ENCODER.can_id].signals, values)
-                 if sig.rule == "flag" and value]
+        frame = F.TIP_SENSOR if kind is _TIP_SENSOR else F.BASE_ENCODER
+        names = [sig.name for sig in frame.signals if sig.rule == "flag"]
+        flags = [name for name, slot in zip(names, (_V_FLAG_A, _V_FLAG_B)) if self._values[slot]]
         self._fail(F.FaultCode.TRAVEL_LIMIT, f"{kind.name}: {', '.join(flags)} (sensor at its range)")
 
     def _repeated(self, kind: F.FrameKind, data: bytes) -> None:
@@ -418,16 +443,16 @@ class ControllerNode(BusNode):
         excite = self.excitation
         compute(self._w0, self._phi0, self._base, self._wt0, was_running and excite is None)
         if excite is not None and was_running:  # an identification run: the law is off
-            compute.u_n = excite(cycle - self._run_start_cycle - 1, self._base)
-            compute.u = self.scale.force_from_si(compute.u_n)
+            compute.override(excite(cycle - self._run_start_cycle - 1, self._base))
         self._supervise(got)
         phase = self.status.phase
         if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
             compute.law.reset()
-            compute.u = compute.u_n = 0.0
+            compute.override(0.0)
         t_computed = time.monotonic_ns()
         self.drive.command(compute.u_n, cycle)
         t_sent = time.monotonic_ns()
+        compute.update_energy()  # V̂ is for people, not for the law: after the command
         if t_sent - deadline > self._command_deadline_ns:
             self.late_commands += 1
         self._transition(phase, cycle)
@@ -571,7 +596,7 @@ class ControllerNode(BusNode):
         self.status.phase = _DONE
 
     def summary(self) -> dict:
-        decoder = self.decoder
+        checkers = [*self.decoder.checkers.values(), *self.cycle_decoder.checkers.values()]
         out = {
             "rate_hz": self.rate_hz,
             "observer_kind": self.compute.kind,
@@ -589,8 +614,8 @@ class ControllerNode(BusNode):
             "lockstep_waits": self.lockstep_waits,
             "send_errors": self.send_errors,
             "receive_errors": self.receive_errors,
-            "e2e_lost": sum(c.lost for c in decoder.checkers.values()),
-            "e2e_repeated": sum(c.repeated for c in decoder.checkers.values()),
+            "e2e_lost": sum(c.lost for c in checkers),
+            "e2e_repeated": sum(c.repeated for c in checkers),
             "fault": None if self.fault is None else self.fault.name,
             "fault_message": None if self.fault is None else self.fault.message,
             "final_v_hat": self.status.v_hat,

@@ -43,6 +43,13 @@ def test_overflows_count_as_samples_above_the_range():
     assert result["p999_us"] == 75_000.0
 
 
+def test_missed_fraction_counts_wake_ups_a_whole_period_late():
+    text = _histogram({2: 990, 10: 6, 39: 2}, max_us=80, overflows=2)
+    assert parse_histogram(text, period_us=10)["missed_fraction"] == 10 / 1000
+    assert parse_histogram(text, period_us=11)["missed_fraction"] == 4 / 1000
+    assert "missed_fraction" not in parse_histogram(text)
+
+
 def test_an_empty_histogram_is_an_error():
     with pytest.raises(ValueError, match="empty"):
         parse_histogram(_histogram({}, max_us=0))

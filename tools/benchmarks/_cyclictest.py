@@ -33,12 +33,14 @@ def ensure_cyclictest() -> str | None:
     return shutil.which("cyclictest")
 
 
-def parse_histogram(text: str) -> dict[str, float]:
+def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]:
     """``cyclictest -h`` output → ``{"p99_us", "p999_us", "max_us", "samples", "overflows"}``.
 
     Percentiles are the smallest bucket b with count(latency ≤ b) ≥ q·n over all n
     samples (overflows included, as latencies above the range: a percentile that falls
-    among them is reported as the max).
+    among them is reported as the max).  With ``period_us``, also ``missed_fraction``:
+    the share of wake-ups a whole period or more late, the cycles a loop at that rate
+    would have had to skip however little it computed.
     """
     counts: list[tuple[int, int]] = []
     max_us = overflows = 0
@@ -62,8 +64,12 @@ def parse_histogram(text: str) -> dict[str, float]:
                 return float(bucket)
         return float(max_us)
 
-    return {"p99_us": percentile(0.99), "p999_us": percentile(0.999), "max_us": float(max_us),
-            "samples": float(n), "overflows": float(overflows)}
+    out = {"p99_us": percentile(0.99), "p999_us": percentile(0.999), "max_us": float(max_us),
+           "samples": float(n), "overflows": float(overflows)}
+    if period_us is not None:
+        late = sum(c for bucket, c in counts if bucket >= period_us) + overflows
+        out["missed_fraction"] = late / n
+    return out
 
 
 class Cyclictest:
@@ -75,7 +81,8 @@ class Cyclictest:
 
     def __init__(self, rate_hz: float, priority: int | None = None, cpu: int | None = None,
                  lock_memory: bool = False, dma_latency_us: int | None = 0) -> None:
-        self.args = ["-q", "-t", "1", "-i", str(round(1e6 / rate_hz)), "-h", str(HISTOGRAM_US)]
+        self.interval_us = round(1e6 / rate_hz)
+        self.args = ["-q", "-t", "1", "-i", str(self.interval_us), "-h", str(HISTOGRAM_US)]
         self.args += ["--policy=fifo", "-p", str(priority)] if priority else ["--policy=other"]
         if cpu is not None:
             self.args += ["-a", str(cpu)]
@@ -110,7 +117,7 @@ class Cyclictest:
                 proc.kill()
                 _, err = proc.communicate()
             try:
-                self.result = parse_histogram(self._hist.read_text())
+                self.result = parse_histogram(self._hist.read_text(), self.interval_us)
             except (OSError, ValueError) as exc:
                 self.problem = f"cyclictest failed ({proc.returncode}): {exc}; {err.strip()[-200:]}"
         finally:

@@ -6,7 +6,10 @@ and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
 (SCHED_FIFO 80 and a CPU of its own, the plant process SCHED_FIFO 70 on the other CPU;
 applied only where permitted — no busy poll: a FIFO thread that polls trips the
 kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
-highest one with < 0.1 % missed cycles and no fault.  Beside them: the CAN wire
+highest one with < 0.1 % missed cycles and no fault, each rate beside cyclictest
+(``missed_cycle_fraction_<rate>hz_cyclictest``: its wake-ups a whole period late;
+``max_rate_limited_by_machine`` 1 when at the first rate the loop failed cyclictest
+missed ≥ 0.1 % too).  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
 
@@ -160,6 +163,7 @@ def _machine(out: dict, name: str, s: dict) -> None:
     if ct is not None:
         for key in ("p99_us", "p999_us", "max_us"):
             out[f"cyclictest_{key}{suffix}"] = ct[key]
+        out[f"missed_cycle_fraction_1khz_{name}_cyclictest"] = ct["missed_fraction"]
         out[f"loop_vs_cyclictest_p999_ratio{suffix}"] = s["lateness_p999_us"] / max(ct["p999_us"], 1.0)
     if s["fault"] is None:
         return
@@ -196,12 +200,17 @@ def run() -> dict[str, float]:
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
     best = 0.0
-    for rate in SWEEP_HZ:
-        s = _virtual_run(rate, min(5.0, SECONDS))
+    for rate in SWEEP_HZ:  # each rate beside cyclictest: did the machine itself miss as many?
+        s = _virtual_run(rate, min(5.0, SECONDS), cyclictest=True)
         out[f"missed_cycle_fraction_{rate}hz_virtual"] = s["missed_cycle_fraction"]
+        ct = s.get("cyclictest")
+        if ct is not None:
+            out[f"missed_cycle_fraction_{rate}hz_cyclictest"] = ct["missed_fraction"]
         if s["fault"] is None and s["missed_cycle_fraction"] < 0.001:
             best = float(rate)
         else:
+            if ct is not None:  # 1: cyclictest woke a whole period late as often, the machine's limit
+                out["max_rate_limited_by_machine"] = float(ct["missed_fraction"] >= 0.001)
             break
     out["max_rate_hz"] = best
     out.update(_allocations())

@@ -180,7 +180,8 @@ class ControllerNode(BusNode):
         self.late_commands = 0  #: FORCE_COMMANDs queued after COMMAND_DEADLINE·T
         self._enable_requests = self._disable_requests = 0  #: DRIVE_CONTROL requests sent
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
-        self._travel_limit = self.cfg.rig.travel_limit
+        self._travel_limit = self.cfg.rig.travel_limit  # model length
+        self._length_m = self.scale.length_m
         # latest decoded measurements (SI) and drive state
         self._w0 = self._phi0 = self._base = 0.0
         self._wt0 = math.nan
@@ -472,11 +473,12 @@ class ControllerNode(BusNode):
         if got != _ALL_FRAMES:
             counters.frames_lost += (not got & _TIP) + (not got & _BASE) + (not got & _STATUS)
         self._status_age = 0 if got & _STATUS else self._status_age + 1
-        self._duplicates()
+        if self._repeats or self._duplicate_cycles:
+            self._duplicates()
         phase = self.status.phase
         if phase > _RUNNING:
             return
-        if self.rx_failing and (failure := self.bus_failure(
+        if self._rx_failures and (failure := self.bus_failure(
                 self._sampling and self._missing >= self._sensor_timeout)):
             self._fail(F.FaultCode.INTERNAL, failure)  # the cause of a sensor timeout, if both
         elif self._sampling and self._missing >= self._sensor_timeout:
@@ -484,7 +486,7 @@ class ControllerNode(BusNode):
                        f"no valid tip-sensor and encoder frames for {self._missing} cycles")
         elif not self.compute.finite:
             self._fail(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
-        elif abs(self.scale.length_from_si(self._base)) > self._travel_limit:
+        elif abs(self._base / self._length_m) > self._travel_limit:  # Scaling.length_from_si
             self._fail(F.FaultCode.TRAVEL_LIMIT,
                        f"base at {self._base:+.6f} m beyond the travel limit "
                        f"{self.scale.length_to_si(self.cfg.rig.travel_limit):.6f} m")

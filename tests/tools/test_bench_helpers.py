@@ -43,10 +43,15 @@ def test_overflows_count_as_samples_above_the_range():
     assert result["p999_us"] == 75_000.0
 
 
-def test_missed_fraction_counts_wake_ups_a_whole_period_late():
+def test_missed_fraction_counts_skipped_deadlines_as_the_loop_timer_does():
     text = _histogram({2: 990, 10: 6, 39: 2}, max_us=80, overflows=2)
-    assert parse_histogram(text, period_us=10)["missed_fraction"] == 10 / 1000
-    assert parse_histogram(text, period_us=11)["missed_fraction"] == 4 / 1000
+    # P = 10: 6 wake-ups 10 µs late skip 2 deadlines each (the late one and the one that
+    # passed meanwhile, unsampled), 2 at 39 µs skip 4, 2 overflows (≥ 50 000 µs) 5001
+    skipped = 6 * 2 + 2 * 4 + 2 * 5001
+    unsampled = 6 * 1 + 2 * 3 + 2 * 5000
+    assert parse_histogram(text, period_us=10)["missed_fraction"] == skipped / (1000 + unsampled)
+    short = _histogram({2: 998, 39: 2}, max_us=39)  # P = 40: nothing a period late
+    assert parse_histogram(short, period_us=40)["missed_fraction"] == 0.0
     assert "missed_fraction" not in parse_histogram(text)
 
 

@@ -38,9 +38,12 @@ def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]
 
     Percentiles are the smallest bucket b with count(latency ≤ b) ≥ q·n over all n
     samples (overflows included, as latencies above the range: a percentile that falls
-    among them is reported as the max).  With ``period_us``, also ``missed_fraction``:
-    the share of wake-ups a whole period or more late, the cycles a loop at that rate
-    would have had to skip however little it computed.
+    among them is reported as the max).  With ``period_us`` P, also ``missed_fraction``:
+    the deadlines a loop at that rate would have had to skip however little it computed,
+    counted as the loop's timer counts them (``rig/scheduler.py``: a wake-up L ≥ P late
+    skips ⌊L/P⌋ + 1 deadlines) over all deadlines.  cyclictest skips the ⌊L/P⌋ deadlines
+    already past after such a wake-up (they have no sample), so those are added to its n;
+    overflows count as HISTOGRAM_US late, a lower bound.
     """
     counts: list[tuple[int, int]] = []
     max_us = overflows = 0
@@ -67,8 +70,10 @@ def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]
     out = {"p99_us": percentile(0.99), "p999_us": percentile(0.999), "max_us": float(max_us),
            "samples": float(n), "overflows": float(overflows)}
     if period_us is not None:
-        late = sum(c for bucket, c in counts if bucket >= period_us) + overflows
-        out["missed_fraction"] = late / n
+        late = [(bucket, c) for bucket, c in counts if bucket >= period_us]
+        late.append((HISTOGRAM_US, overflows))
+        unsampled = sum(c * (bucket // period_us) for bucket, c in late)
+        out["missed_fraction"] = (unsampled + sum(c for _, c in late)) / (n + unsampled)
     return out
 
 

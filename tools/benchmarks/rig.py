@@ -6,10 +6,11 @@ and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
 (SCHED_FIFO 80 and a CPU of its own, the plant process SCHED_FIFO 70 on the other CPU;
 applied only where permitted — no busy poll: a FIFO thread that polls trips the
 kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
-highest one with < 0.1 % missed cycles and no fault, each rate beside cyclictest
-(``missed_cycle_fraction_<rate>hz_cyclictest``: its wake-ups a whole period late;
-``max_rate_limited_by_machine`` 1 when at the first rate the loop failed cyclictest
-missed ≥ 0.1 % too).  Beside them: the CAN wire
+highest one with < 0.1 % missed cycles and no fault (the sweep ends after two failed
+rates in a row: one host stall fails a 5 s run at any rate), each rate beside cyclictest
+(``missed_cycle_fraction_<rate>hz_cyclictest``: the deadlines it had to skip, counted as
+the loop's timer counts them; ``max_rate_limited_by_machine`` 1 when at the first rate
+above the best cyclictest missed ≥ 0.1 % too).  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
 
@@ -199,20 +200,26 @@ def run() -> dict[str, float]:
     out["cia402_vs_native_sensor_to_command_p99_ratio"] = cia402["latency_p99_us"] / virtual["latency_p99_us"]
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
-    best = 0.0
+    best, failed_in_a_row, machine = 0.0, 0, {}
     for rate in SWEEP_HZ:  # each rate beside cyclictest: did the machine itself miss as many?
         s = _virtual_run(rate, min(5.0, SECONDS), cyclictest=True)
         out[f"missed_cycle_fraction_{rate}hz_virtual"] = s["missed_cycle_fraction"]
         ct = s.get("cyclictest")
         if ct is not None:
             out[f"missed_cycle_fraction_{rate}hz_cyclictest"] = ct["missed_fraction"]
+            machine[rate] = float(ct["missed_fraction"] >= 0.001)
         if s["fault"] is None and s["missed_cycle_fraction"] < 0.001:
-            best = float(rate)
+            best, failed_in_a_row = float(rate), 0
         else:
-            if ct is not None:  # 1: cyclictest woke a whole period late as often, the machine's limit
-                out["max_rate_limited_by_machine"] = float(ct["missed_fraction"] >= 0.001)
-            break
+            # one host stall of a few periods fails a 5 s run at any rate (at 250 Hz a
+            # single 4 ms stall is 0.08 %): only two failed rates in a row end the sweep
+            failed_in_a_row += 1
+            if failed_in_a_row == 2:
+                break
     out["max_rate_hz"] = best
+    above = [rate for rate in machine if rate > best]
+    if above:  # 1: at the first rate above the best, cyclictest missed >= 0.1 % too
+        out["max_rate_limited_by_machine"] = machine[above[0]]
     out.update(_allocations())
     wire = F.cycle_wire_time_s(1e-3)
     out["can_cycle_wire_time_us_1mbit"] = wire * 1e6

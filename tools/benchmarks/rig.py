@@ -7,10 +7,11 @@ and (2) a plant process on udp_multicast, each for ``BEAMRIG_BENCH_SECONDS``
 applied only where permitted — no busy poll: a FIFO thread that polls trips the
 kernel's RT throttling); then sweeps the rate on the virtual bus (5 s each) for the
 highest one with < 0.1 % missed cycles and no fault (the sweep ends after two failed
-rates in a row: one host stall fails a 5 s run at any rate), each rate beside cyclictest
-(``missed_cycle_fraction_<rate>hz_cyclictest``: the deadlines it had to skip, counted as
-the loop's timer counts them; ``max_rate_limited_by_machine`` 1 when at the first rate
-above the best cyclictest missed ≥ 0.1 % too).  Beside them: the CAN wire
+rates in a row: one host stall fails a 5 s run at any rate), each rate after cyclictest
+alone at the same settings for as long (``missed_cycle_fraction_<rate>hz_cyclictest``:
+the deadlines it had to skip, counted as the loop's timer counts them;
+``max_rate_limited_by_machine`` 1 when at the first rate above the best cyclictest
+missed ≥ 0.1 % too).  Beside them: the CAN wire
 time of one cycle at 1 Mbit/s (the bench rig's own limit, which no software
 speed-up can beat).
 
@@ -30,6 +31,7 @@ import random
 import subprocess
 import sys
 import threading
+import time
 
 from _allocations import thread_allocations
 from _cyclictest import Cyclictest
@@ -66,6 +68,20 @@ def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
     if ct.problem:
         print(f"bench: {ct.problem}", file=sys.stderr)
     return summary
+
+
+def _cyclictest_alone(rate_hz: float, seconds: float) -> dict | None:
+    """cyclictest by itself at the sweep's loop settings: the machine without the rig.
+
+    Not beside the loop: at 1.5 kHz and more the loop's spin and the plant thread keep
+    both cores busy, and a SCHED_OTHER cyclictest beside them measures that contention.
+    """
+    rt = config.load(CONFIG).rig
+    with Cyclictest(rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory, rt.cpu_dma_latency_us) as ct:
+        time.sleep(seconds)
+    if ct.problem:
+        print(f"bench: {ct.problem}", file=sys.stderr)
+    return ct.result
 
 
 def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig") -> dict:
@@ -201,10 +217,10 @@ def run() -> dict[str, float]:
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
     best, failed_in_a_row, machine = 0.0, 0, {}
-    for rate in SWEEP_HZ:  # each rate beside cyclictest: did the machine itself miss as many?
-        s = _virtual_run(rate, min(5.0, SECONDS), cyclictest=True)
+    for rate in SWEEP_HZ:  # each rate after cyclictest alone: would the machine itself miss as many?
+        ct = _cyclictest_alone(rate, min(5.0, SECONDS))
+        s = _virtual_run(rate, min(5.0, SECONDS))
         out[f"missed_cycle_fraction_{rate}hz_virtual"] = s["missed_cycle_fraction"]
-        ct = s.get("cyclictest")
         if ct is not None:
             out[f"missed_cycle_fraction_{rate}hz_cyclictest"] = ct["missed_fraction"]
             machine[rate] = float(ct["missed_fraction"] >= 0.001)

@@ -14,6 +14,21 @@ from dataclasses import dataclass
 from .config import Config, PhysicalConfig, PhysicalGains
 
 
+# The conversions the control kernel needs, as plain functions of the scale constants:
+# Scaling's methods call them, and rig/control_step.py compiles these very functions with
+# numba (so the loop converts inside its one kernel call, by the same arithmetic).
+def length_from_si(metres: float, length_m: float) -> float:
+    return metres / length_m
+
+
+def velocity_from_si(metres_per_s: float, length_m: float, time_s: float) -> float:
+    return metres_per_s * time_s / length_m
+
+
+def force_to_si(value: float, force_n: float) -> float:
+    return value * force_n
+
+
 @dataclass(frozen=True)
 class Scaling:
     length_m: float = 1.0  #: one model length unit in metres
@@ -37,16 +52,16 @@ class Scaling:
         return value * self.length_m
 
     def length_from_si(self, metres: float) -> float:
-        return metres / self.length_m
+        return length_from_si(metres, self.length_m)
 
     def velocity_to_si(self, value: float) -> float:
         return value * self.length_m / self.time_s
 
     def velocity_from_si(self, metres_per_s: float) -> float:
-        return metres_per_s * self.time_s / self.length_m
+        return velocity_from_si(metres_per_s, self.length_m, self.time_s)
 
     def force_to_si(self, value: float) -> float:
-        return value * self.force_n
+        return force_to_si(value, self.force_n)
 
     def force_from_si(self, newtons: float) -> float:
         return newtons / self.force_n

@@ -3,8 +3,8 @@
 The live loop (:mod:`beamrig.rig.controller`) and offline replay
 (:mod:`beamrig.replay`) both call :class:`ControlStep`, so a replay with the
 logged config recomputes the logged commands bit for bit.  Units are converted
-inside the kernel with :class:`beamrig.units.Scaling`'s constants and operations (the
-config's ``model.physical``).
+inside the kernel by :mod:`beamrig.units`' own conversion functions, compiled, with
+:class:`~beamrig.units.Scaling`'s constants (the config's ``model.physical``).
 
 The observer step and the law run as one numba call (:func:`_control_step`, or
 :func:`_modal_control_step` for the modal observer; ``observer.kind``, see
@@ -29,6 +29,7 @@ from ..observer.modal_step import DT as MODAL_DT
 from ..observer.modal_step import _modal_step
 from ..observer.step import CUR, DT, PREV, _observer_step
 from ..protocol import frames as F
+from .. import units
 from ..units import Scaling
 
 #: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
@@ -51,12 +52,17 @@ def _modal_control_step(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, 
     return _law_output(grid, vec[MODAL_DT], law, io, active)
 
 
+_length_from_si = numba.njit(cache=True)(units.length_from_si)
+_velocity_from_si = numba.njit(cache=True)(units.velocity_from_si)
+_force_to_si = numba.njit(cache=True)(units.force_to_si)
+
+
 @numba.njit(cache=True)
 def _from_si(io, w0_m, base_m, wt0_mps):
-    """w(0), W and w_t(0) in model units (:class:`beamrig.units.Scaling`'s operations)."""
+    """w(0), W and w_t(0) in model units (a NaN w_t(0), not measured, stays NaN)."""
     length = io[LENGTH_M]
-    wt0 = wt0_mps * io[TIME_S] / length if wt0_mps == wt0_mps else math.nan
-    return w0_m / length, base_m / length, wt0
+    wt0 = _velocity_from_si(wt0_mps, length, io[TIME_S]) if wt0_mps == wt0_mps else math.nan
+    return _length_from_si(w0_m, length), _length_from_si(base_m, length), wt0
 
 
 @numba.njit(cache=True)
@@ -71,7 +77,7 @@ def _law_output(grid, dt, law, io, active):
         u = 0.0
         law[LAST] = 0.0
         law[FLAGS] = 0.0
-    u_n = u * io[NEWTONS]
+    u_n = _force_to_si(u, io[NEWTONS])
     limit = io[WIRE_LIMIT_N]
     if not -limit <= u_n <= limit:  # the wire range; config limits are tighter
         u_n = math.copysign(limit, u_n)

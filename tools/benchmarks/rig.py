@@ -215,6 +215,9 @@ def run() -> dict[str, float]:
     out["cia402_sensor_to_command_p99_us"] = cia402["latency_p99_us"]
     out["cia402_vs_native_sensor_to_command_p99_ratio"] = cia402["latency_p99_us"] / virtual["latency_p99_us"]
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
+    if cia402["fault"] is not None:  # no cyclictest beside this one: the cause only
+        print(f"bench: 1 kHz cia402 run faulted after {cia402['cycles']} cycles: {cia402['fault']}: "
+              f"{cia402['fault_message']}", file=sys.stderr)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
     best, failed_in_a_row, machine = 0.0, 0, {}
     for rate in SWEEP_HZ:  # each rate after cyclictest alone: would the machine itself miss as many?

@@ -65,6 +65,24 @@ def test_cpu_latency_hold_reports_a_refusal_and_never_raises(monkeypatch):
     assert "refused (No such file or directory)" in CpuLatencyHold(0).open()
 
 
+def test_every_realtime_setting_is_reported_in_one_event():
+    """The event log keeps one event of a name per second: the report must be one event."""
+    from beamrig import config
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.controller import ControllerNode
+    from tests.rig.live import RIG_CONFIG, unique_bus
+
+    # (no rig.cpu or lock_memory here: they would stay on the test process's thread)
+    cfg = config.load(RIG_CONFIG, ["rig.rate_hz=1000", "rig.cpu_dma_latency_us=0"])
+    with open_bus(unique_bus()) as bus:  # no peer: the run ends after its enable timeout
+        node = ControllerNode(cfg, bus, duration_s=0.05)
+        summary = node.run()
+    realtime = [e.message for e in node.events if e.name == "REALTIME"]
+    assert len(realtime) == 1 and realtime[0] == "; ".join(summary["realtime"])
+    for setting in ("timer slack", "cpu_dma_latency 0 µs"):
+        assert setting in realtime[0]
+
+
 def test_fault_plan_parse_and_errors():
     plan = FaultPlan.parse("drop=0.5,seed=3,silent_after_s=2")
     assert (plan.drop, plan.seed, plan.silent_after_s) == (0.5, 3, 2.0)

@@ -422,8 +422,8 @@ class ControllerNode(BusNode):
         if self._latency_hold is not None:
             self.realtime_report.append(self._latency_hold.open())
         self._t0_ns = self.timer.start()
-        for line in self.realtime_report:
-            self.event("info", "REALTIME", line)
+        # one event: the event log keeps only the first of a name within a second
+        self.event("info", "REALTIME", "; ".join(self.realtime_report))
 
     def _cycle_once(self) -> bool:
         """One cycle; False once the run is DONE."""

@@ -373,8 +373,8 @@ class PlantNode(BusNode):
         hold = None if rt.cpu_dma_latency_us is None else CpuLatencyHold(rt.cpu_dma_latency_us)
         lines = apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
                                                lock_memory=rt.lock_memory))
-        for line in lines + ([hold.open()] if hold is not None else []):
-            self.event("info", "REALTIME", line)
+        lines += [hold.open()] if hold is not None else []
+        self.event("info", "REALTIME", "; ".join(lines))  # one event: the log keeps one a second
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)

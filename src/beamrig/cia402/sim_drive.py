@@ -84,6 +84,10 @@ class SimulatedDrive:
         self._heartbeat_lost = False
         self._next_heartbeat_s = 0.0
         self._started = False
+        #: dictionary values read every cycle, (index, subindex) → value; an SDO write of one
+        #: drops it (canopen's ``.raw`` costs ≈ 10 µs a read: at 1 kHz the reads alone were
+        #: ~40 µs of each cycle, and the drive answered SYNC late)
+        self._params: dict[tuple[int, int], int] = {}
 
     # ------------------------------------------------------------------ dictionary hooks
 
@@ -104,7 +108,17 @@ class SimulatedDrive:
             return self._torque_permille()
         return None
 
+    def _param(self, index: int, subindex: int = 0) -> int:
+        """A dictionary value, cached until the master writes it."""
+        key = (index, subindex)
+        value = self._params.get(key)
+        if value is None:
+            var = self.node.sdo[index] if subindex == 0 else self.node.sdo[index][subindex]
+            value = self._params[key] = var.raw
+        return value
+
     def _on_write(self, index: int, subindex: int, od, data: bytes) -> None:
+        self._params.pop((index, subindex), None)  # called before the value is stored
         if index == O.CONTROLWORD:
             self._controlword(_U16.unpack(data)[0])  # an SDO write acts at once
         elif index == O.QUICK_STOP_OPTION:
@@ -115,7 +129,7 @@ class SimulatedDrive:
     # ------------------------------------------------------------------ values
 
     def _rated_n(self) -> float:
-        return self.node.sdo[O.RATED_TORQUE].raw / 1000.0
+        return self._param(O.RATED_TORQUE) / 1000.0
 
     def _counts(self) -> int:
         return max(-2**31, min(2**31 - 1, round(self.position_m * self.settings.counts_per_m)))
@@ -140,7 +154,7 @@ class SimulatedDrive:
     @property
     def period_us(self) -> int:
         """0x1006 as the master wrote it (0: not yet)."""
-        return self.node.sdo[O.CYCLE_PERIOD].raw
+        return self._param(O.CYCLE_PERIOD)
 
     def controller_heartbeat(self, now: float) -> None:
         """The controller's heartbeat (node 1): supervision starts with the first one."""
@@ -208,7 +222,7 @@ class SimulatedDrive:
         if not self.table.enabled:
             self.force_n, self.limited = 0.0, False
             return
-        limit = self.node.sdo[O.MAX_TORQUE].raw
+        limit = self._param(O.MAX_TORQUE)
         target = self._target_permille
         self.limited = not -limit <= target <= limit
         self.force_n = max(-limit, min(limit, target)) * self._rated_n() / 1000.0
@@ -220,12 +234,12 @@ class SimulatedDrive:
         least once per cycle (the drive's own work: a quick stop ends without a SYNC)."""
         self.start()
         self.table.tick()
-        producer_ms = self.node.sdo[O.PRODUCER_HEARTBEAT].raw
+        producer_ms = self._param(O.PRODUCER_HEARTBEAT)
         if producer_ms and now >= self._next_heartbeat_s:
             self._next_heartbeat_s = now + producer_ms / 1000.0
             state = _NMT_CODES.get(self.node.nmt.state, 0x7F)
             self.network.send_message(O.HEARTBEAT_BASE + self.node_id, bytes((state,)))
-        consumer = self.node.sdo[O.CONSUMER_HEARTBEAT][1].raw
+        consumer = self._param(O.CONSUMER_HEARTBEAT, 1)
         node, time_ms = consumer >> 16 & 0xFF, consumer & 0xFFFF
         seen = self._heartbeat_seen_s
         if (time_ms and node == O.CONTROLLER_NODE and seen is not None and not self._heartbeat_lost

@@ -52,5 +52,6 @@ rig:
   realtime_priority: 80 # SCHED_FIFO for the loop thread (needs root or CAP_SYS_NICE)
   cpu: 1                # pin the loop to a core of its own (isolcpus=1 on the kernel line helps)
   lock_memory: true     # mlockall: no page faults in the loop
+  cpu_dma_latency_us: 0 # PM QoS: no deep idle states while it runs (the default; null on a laptop)
   busy_poll: false      # true polls the bus while collecting; with SCHED_FIFO it can hit the
                         # kernel's RT throttling (sched_rt_runtime_us) unless that is lifted

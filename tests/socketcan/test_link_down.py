@@ -63,11 +63,14 @@ def test_interface_down_stops_the_loop_with_a_fault(link_down_run):
 def test_interface_down_leaves_a_readable_log(link_down_run):
     from beamrig.log.reader import read_log
 
-    _, log, _ = link_down_run
+    finished, log, _ = link_down_run
     contents = read_log(log)
     assert contents.clean
-    assert len(contents.steps) > RUNNING_BEFORE_DOWN_S * RATE_HZ
     assert "ENABLED" in [e.name for e in contents.events]
+    # every cycle the loop ran is in the log, counted in cycles: a host that stalls the
+    # guest runs fewer of them in RUNNING_BEFORE_DOWN_S (seen: 50 cycles, 259 skipped)
+    assert finished.summary is not None, finished.describe()
+    assert len(contents.steps) == finished.summary["cycles"] > 0
 
 
 def test_the_drive_goes_safe_on_its_own(link_down_run):

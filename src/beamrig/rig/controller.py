@@ -4,8 +4,9 @@ Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md`` §5):
 
 1. wake at the absolute deadline (sleep-then-spin), send SYNC;
 2. collect this cycle's TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS until
-   ``rig.collect_window``·T, each E2E-checked by the decoder (``rig.lockstep``: until
-   they are in, within the stall limit — :meth:`ControllerNode._collect`);
+   ``rig.collect_window``·T, each E2E-checked by the decoder, and then what is already
+   queued (``rig.lockstep``: until they are in, within the stall limit —
+   :meth:`ControllerNode._collect`);
 3. step the observer with w(0), φ(0), W (model units; a missing sample holds the
    last one so the observer stays on the clock);
 4. supervise (:meth:`ControllerNode._supervise`): any fault moves the loop to
@@ -89,6 +90,7 @@ STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
 DUPLICATE_WARN_CYCLES = 3
 DUPLICATE_NODE_CYCLES = 10
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
+_QUEUED_MAX = 8  #: frames taken from the queue after the collect window (a cycle has ≤ 6)
 
 
 @dataclass
@@ -263,6 +265,8 @@ class ControllerNode(BusNode):
         while got != _ALL_FRAMES and not (stall and got | self._bad_bits == _ALL_FRAMES):
             remaining = end - time.monotonic_ns()
             if remaining <= 0:
+                if not stall:  # stop waiting, but take what is already queued
+                    got, last_rx = self._take_queued(got, last_rx)
                 break
             msg = self._receive(0.0 if busy else remaining / 1e9)
             if msg is None:
@@ -284,6 +288,26 @@ class ControllerNode(BusNode):
                 self.lockstep_waits += 1
         elif got == _ALL_FRAMES:
             self._peer_silent = False
+        return got, last_rx
+
+    def _take_queued(self, got: int, last_rx: int) -> tuple[int, int]:
+        """The frames already in the receive queue when the collect window ends.
+
+        A loop thread that comes back late (a host stall; on a virtual bus the GIL held
+        by the plant thread in the same process) finds this cycle's replies queued; they
+        are used rather than counted missing, or one late cycle makes the next ones late
+        and twenty in a row are a sensor timeout.  Bounded: at most a cycle's worth.
+        """
+        for _ in range(_QUEUED_MAX):
+            if got == _ALL_FRAMES:
+                break
+            msg = self._receive(0.0)
+            if msg is None:
+                break
+            new = self._dispatch(msg)
+            if new & (_TIP | _BASE):
+                last_rx = time.monotonic_ns()
+            got |= new
         return got, last_rx
 
     def _dispatch(self, msg: can.Message) -> int:

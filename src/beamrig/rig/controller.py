@@ -243,7 +243,9 @@ class ControllerNode(BusNode):
 
         Returns which of them arrived (``_TIP | _BASE | _STATUS`` bits) and when the last
         measurement did (monotonic ns).  A failed receive drops that one frame; two in a
-        row end the collection for this cycle (the bus-failure rule: :mod:`.node`).
+        row end the collection for this cycle (the bus-failure rule: :mod:`.node`).  When
+        the window is over, the frames already queued are still taken
+        (:meth:`_take_queued`).
 
         ``rig.lockstep`` (against a lockstep plant, whose model waits for SYNC anyway): a
         host stall of either process, also one between two replies of a cycle, must not

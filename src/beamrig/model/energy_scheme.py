@@ -158,7 +158,46 @@ def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float 
     return ops, np.ascontiguousarray(chol)
 
 
-class EnergyScheme:
+class StateViews:
+    """w, w_t and their end values of a state vector z = [w (n), w_t (n), …] after ``n`` steps
+    of ``dt``; shared by :class:`EnergyScheme` and :class:`~beamrig.model.plant.NonIdealPlant`
+    (which add φ(0) their own way)."""
+
+    _z: np.ndarray
+    _n: int
+    n: int
+    dt: float
+
+    @property
+    def t(self) -> float:
+        return self.n * self.dt
+
+    @property
+    def w(self) -> np.ndarray:
+        return self._z[: self._n]
+
+    @property
+    def wt(self) -> np.ndarray:
+        return self._z[self._n: 2 * self._n]
+
+    @property
+    def base_position(self) -> float:
+        return float(self._z[self._n - 1])
+
+    @property
+    def base_velocity(self) -> float:
+        return float(self._z[2 * self._n - 1])
+
+    @property
+    def tip_displacement(self) -> float:
+        return float(self._z[0])
+
+    @property
+    def tip_velocity(self) -> float:
+        return float(self._z[self._n])
+
+
+class EnergyScheme(StateViews):
     """Energy-conserving plant stepped one Δt at a time.
 
     Parameters
@@ -196,37 +235,9 @@ class EnergyScheme:
         self.last_force = 0.0
 
     @property
-    def t(self) -> float:
-        return self.n * self.dt
-
-    @property
-    def w(self) -> np.ndarray:
-        return self._z[: self._n]
-
-    @property
-    def wt(self) -> np.ndarray:
-        return self._z[self._n:]
-
-    @property
-    def base_position(self) -> float:
-        return float(self._z[self._n - 1])
-
-    @property
-    def base_velocity(self) -> float:
-        return float(self._z[-1])
-
-    @property
-    def tip_displacement(self) -> float:
-        return float(self._z[0])
-
-    @property
     def tip_rotation(self) -> float:
         """φ(0) from the element solution of εφ_xx − φ + w_x = 0."""
         return float(self._phi0_row @ self._z[: self._n])
-
-    @property
-    def tip_velocity(self) -> float:
-        return float(self._z[self._n])
 
     def storage(self) -> float:
         """Discrete storage function V_h of the current state."""

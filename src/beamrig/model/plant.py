@@ -54,7 +54,7 @@ from ..errors import NumericsError
 from ..units import Scaling
 from .actuator import D_MEAN, Drive, _drive_mean
 from .beam import initial_shape, initial_velocity
-from .energy_scheme import ILL_CONDITIONED, _banded_solve
+from .energy_scheme import ILL_CONDITIONED, StateViews, _banded_solve
 from .fem import BeamMatrices, assemble
 
 (M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
@@ -238,7 +238,7 @@ def modal_damping(cfg: Config, mats: BeamMatrices, eta: float = 0.0) -> tuple[np
     return u, 2.0 * zeta * np.sqrt(np.clip(omega2, 0.0, None))
 
 
-class NonIdealPlant:
+class NonIdealPlant(StateViews):
     """The energy scheme with ``cfg.plant``'s beam and drive effects, stepped one Δt at a time.
 
     Same interface as :class:`beamrig.model.energy_scheme.EnergyScheme` (the plant node and
@@ -355,40 +355,12 @@ class NonIdealPlant:
     # ------------------------------------------------------------------ state
 
     @property
-    def t(self) -> float:
-        return self.n * self.dt
-
-    @property
-    def w(self) -> np.ndarray:
-        return self._z[: self._n]
-
-    @property
-    def wt(self) -> np.ndarray:
-        return self._z[self._n: 2 * self._n]
-
-    @property
     def phi(self) -> np.ndarray:
         return self._z[2 * self._n: 3 * self._n]
 
     @property
-    def base_position(self) -> float:
-        return float(self._z[self._n - 1])
-
-    @property
-    def base_velocity(self) -> float:
-        return float(self._z[2 * self._n - 1])
-
-    @property
-    def tip_displacement(self) -> float:
-        return float(self._z[0])
-
-    @property
     def tip_rotation(self) -> float:
         return float(self._z[2 * self._n])
-
-    @property
-    def tip_velocity(self) -> float:
-        return float(self._z[self._n])
 
     @property
     def drive_force(self) -> float:

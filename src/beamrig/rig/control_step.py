@@ -212,4 +212,4 @@ class ControlStep:
     @property
     def finite(self) -> bool:
         """ŵ(1), ŵ_t(1) and the last V̂ are finite."""
-        return self._io[FINITE] == 1.0 and math.isfinite(self.v_hat)
+        return self._io.item(FINITE) == 1.0 and math.isfinite(self.v_hat)  # .item: no NumPy scalar per cycle

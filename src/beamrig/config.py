@@ -27,7 +27,9 @@ from typing import Any, Literal, Mapping, Union, get_args, get_origin
 
 import yaml
 
+from .drives import DRIVE_NAMES
 from .errors import ConfigError
+from .stability import cfl_bound, within_cfl
 from .plant_config import PlantConfig, validate as _validate_plant
 
 
@@ -231,8 +233,9 @@ class RigConfig:
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
-    #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``)
-    drive: Literal["beamrig", "cia402"] = "beamrig"
+    #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``);
+    #: the choices are drives.py's table
+    drive: Literal[DRIVE_NAMES] = "beamrig"  # type: ignore[valid-type]
     cia402: Cia402Config | None = None  #: with ``drive: cia402`` (default settings if absent)
 
     def __post_init__(self) -> None:
@@ -363,11 +366,10 @@ def _validate(cfg: Config) -> None:
         raise ConfigError(f"grid.dx: 1/dx must be an integer >= 4, got 1/{cfg.grid.dx} = {cells:g}")
     # Only the explicit paper scheme has a stability bound; the implicit energy scheme
     # takes any Δt (model.resolution reports the modes a large one under-resolves).
-    bound = cfg.grid.dx * math.sqrt(cfg.model.eps)
-    if cfg.sim.scheme == "paper" and cfg.time.dt > bound * (1 + 1e-12):
+    if cfg.sim.scheme == "paper" and not within_cfl(cfg.time.dt, cfg.grid.dx, cfg.model.eps):
         raise ConfigError(
             f"time.dt: {cfg.time.dt} exceeds the paper scheme's stability bound "
-            f"dx*sqrt(eps) = {bound:.6g} (sim.scheme: energy takes any time.dt)"
+            f"dx*sqrt(eps) = {cfl_bound(cfg.grid.dx, cfg.model.eps):.6g} (sim.scheme: energy takes any time.dt)"
         )
     if cfg.observer.modes is not None and cfg.observer.modes > cfg.nodes - 1:
         raise ConfigError(f"observer.modes: {cfg.observer.modes} exceeds the {cfg.nodes - 1} "
@@ -458,8 +460,8 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
     try:
         return cls(**kwargs)
     except ConfigError as exc:
-        if key and not str(exc).startswith(key):
-            raise ConfigError(f"{key}.{exc}") from None
+        if key and not exc.key.startswith(key):
+            raise exc.within(key) from None
         raise
 
 
@@ -620,7 +622,7 @@ def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Confi
     try:
         return from_dict(data)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise ConfigError(exc.key, exc.message, where=str(path)) from None
 
 
 def embedded_names() -> list[str]:

@@ -9,7 +9,7 @@ signals as the collocated one.  Saturation at ±``force_limit`` and a slew-rate
 limit of ``slew_limit`` per unit time (both model units) protect the stage; the
 returned flags say which limit acted in this cycle.
 
-The arithmetic is one numba kernel, :func:`_passivity_law`, on a small state
+The arithmetic is one numba kernel, :func:`passivity_law_kernel`, on a small state
 array, so the live loop can call it from inside its fused control kernel
 (:mod:`beamrig.rig.control_step`) and offline code through :class:`PassivityLaw`.
 """
@@ -29,7 +29,7 @@ SLEW_LIMITED = 2
 
 
 @numba.njit(cache=True)
-def _passivity_law(state, position, velocity):
+def passivity_law_kernel(state, position, velocity):
     """U for (ŵ(1), ŵ_t(1)); updates state[LAST] and state[FLAGS]."""
     u = -state[C0] * position - state[C1] * velocity
     flags = 0
@@ -92,4 +92,4 @@ class PassivityLaw:
 
     def __call__(self, position: float, velocity: float) -> float:
         """Command for base position and velocity estimates; updates :attr:`flags`."""
-        return float(_passivity_law(self.state, position, velocity))
+        return float(passivity_law_kernel(self.state, position, velocity))

@@ -8,7 +8,28 @@ class BeamrigError(Exception):
 
 
 class ConfigError(BeamrigError, ValueError):
-    """A configuration key is unknown, missing, mistyped or out of its bounds."""
+    """A configuration key is unknown, missing, mistyped or out of its bounds.
+
+    ``ConfigError(key, message)``: :attr:`key` names what is wrong (a config key such as
+    ``time.dt``, or a flag such as ``--faults drop``), :attr:`message` says why; the text
+    is ``"key: message"`` (``"where: key: message"`` with ``where``, the file).  The one-text
+    form ``ConfigError("key: message")`` is read the same way (its key is the text before
+    the first ``": "``), so code that catches one asks ``exc.key``, never the text.
+    """
+
+    def __init__(self, key: str, message: str | None = None, *, where: str | None = None) -> None:
+        if message is None:
+            head, sep, tail = key.partition(": ")
+            key, message = (head, tail) if sep else ("", key)
+        self.key = key
+        self.message = message
+        self.where = where
+        text = f"{key}: {message}" if key else message
+        super().__init__(f"{where}: {text}" if where else text)
+
+    def within(self, prefix: str) -> "ConfigError":
+        """The same error with its key under ``prefix`` (a block's key: ``rig`` + ``cpu``)."""
+        return ConfigError(f"{prefix}.{self.key}" if self.key else prefix, self.message, where=self.where)
 
 
 class NumericsError(BeamrigError):

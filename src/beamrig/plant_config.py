@@ -118,6 +118,14 @@ def _get(plant: PlantConfig, dotted: str):
     return value
 
 
+def refuse_paper_scheme(plant) -> None:
+    """The paper scheme takes ``plant.sensor`` only: a beam or drive effect is an error
+    (the config's ``sim.scheme``, or a plant node's ``--scheme paper``)."""
+    if plant is not None and plant.beam_keys:
+        raise ConfigError(f"{plant.beam_keys[0]}: the paper scheme cannot represent it "
+                          "(use sim.scheme: energy; the paper scheme takes plant.sensor only)")
+
+
 def validate(cfg) -> None:
     """Check ``cfg.plant`` against the rest of ``cfg`` (called by :func:`beamrig.config.from_dict`).
 
@@ -140,9 +148,8 @@ def validate(cfg) -> None:
                           f"(a damping ratio), got {plant.damping.modal_ratio}")
     if plant.tip_mass_kg is not None and cfg.model.physical is None:
         raise ConfigError("plant.tip_mass_kg: needs model.physical (or give plant.tip_mass in model units)")
-    if cfg.sim.scheme == "paper" and plant.beam_keys:
-        raise ConfigError(f"{plant.beam_keys[0]}: the paper scheme cannot represent it "
-                          "(use sim.scheme: energy; the paper scheme takes plant.sensor only)")
+    if cfg.sim.scheme == "paper":
+        refuse_paper_scheme(plant)
     from .units import Scaling  # units imports config, which imports this module
 
     step_s = min(1.0 / cfg.rig.rate_hz, Scaling.from_config(cfg).time_to_si(cfg.time.dt))

@@ -47,7 +47,7 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
         if before is not None:
             before(node, plant)
         try:
-            summary = node.run()
+            summary = node.run().to_json()
         finally:
             plant.stop()
             thread.join(5.0)

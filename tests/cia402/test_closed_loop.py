@@ -26,7 +26,7 @@ ENABLE_LAG = 3  #: cycles from the first ENABLE request to OPERATION ENABLED in 
 def native():
     summary, node, plant, commands = run_loop(rig_cfg(), duration_s=4.0)
     assert summary["fault"] is None, summary["fault_message"]
-    return commands, plant, node._run_start_cycle
+    return commands, plant, node.run_start_cycle
 
 
 @pytest.mark.parametrize("rated_n", [2.0, 20.0])
@@ -37,7 +37,7 @@ def test_cia402_run_equals_native_within_the_quantisation(native, rated_n):
     # after "armed": start controlling at the native run's cycle, on the same beam state
     summary, node, plant, commands = run_loop(cfg, duration_s=4.0, armed_from=native_start - ENABLE_LAG)
     assert summary["fault"] is None, summary["fault_message"]
-    assert node._run_start_cycle == native_start
+    assert node.run_start_cycle == native_start
     assert summary["frames_lost"] == 0 and summary["cia402_limited_commands"] == 0
     q = rated_n / 1000.0
     assert summary["cia402_quantisation_step_N"] == pytest.approx(q)
@@ -70,7 +70,7 @@ def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
         plant = Cia402PlantNode(cfg, plant_bus, mode="realtime")
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
-        summary = ControllerNode(cfg, control_bus, duration_s=1.0).run()
+        summary = ControllerNode(cfg, control_bus, duration_s=1.0).run().to_json()
         plant.stop()
         thread.join(5.0)
     assert summary["fault"] is None, summary["fault_message"]

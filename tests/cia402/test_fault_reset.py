@@ -35,7 +35,7 @@ def test_a_drive_that_does_not_answer_ends_the_run_before_its_first_cycle():
 
     with open_bus(unique_bus(), filters=None) as bus:
         node = ControllerNode(rig_cfg("rig.drive=cia402"), bus, duration_s=1.0)
-        summary = node.run()
+        summary = node.run().to_json()
     assert summary["fault"] == "DRIVE_FAULT" and summary["cycles"] == 0
     assert "start-up failed" in summary["fault_message"] and "SDO 0x1000" in summary["fault_message"]
 

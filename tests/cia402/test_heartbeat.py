@@ -35,7 +35,7 @@ def test_heartbeat_loss_triggers_the_configured_reaction_in_time(option, heartbe
                                        plant.sim.on_sync, plant.sim.poll)
 
         def silent_send(can_id, data):
-            running_for = node._cycle - node._run_start_cycle
+            running_for = node._cycle - node.run_start_cycle
             if can_id == 0x701 and node.status.phase.name == "RUNNING" and running_for >= SILENT_AFTER:
                 return True  # the controller's heartbeat stops; everything else goes on
             return send(can_id, data)

@@ -56,7 +56,7 @@ def _live_run(path, *, stop_after_s: float | None = None) -> dict:
         if stop_after_s is not None:
             threading.Timer(stop_after_s, node.stop).start()
         try:
-            summary = node.run()
+            summary = node.run().to_json()
         finally:
             plant.stop()
             plant_thread.join(5.0)

@@ -50,7 +50,7 @@ def run_pair(cfg, *, duration_s: float, plant_kwargs: dict | None = None, log=No
         if during is not None:
             threading.Thread(target=during, args=(node, plant), daemon=True).start()
         try:
-            summary = node.run()
+            summary = node.run().to_json()
         finally:
             plant.stop()
             thread.join(5.0)

@@ -26,21 +26,21 @@ def test_replies_queued_before_a_late_loop_looks_complete_the_cycle():
     with open_bus(name) as plant, open_bus(name) as bus:
         node = ControllerNode(cfg, bus, duration_s=1.0)
         sensor, drive = Encoder(F.Node.TIP_SENSOR), Encoder(F.Node.DRIVE)
-        node._cycle = 7
+        node.intake.cycle = 7
         for msg in _replies(sensor, drive, 7):
             plant.send(msg)
         time.sleep(0.01)  # delivered, still unread
         # the loop thread comes back a whole period after its deadline: the window is over
-        got, _ = node._collect(time.monotonic_ns() - node.period_ns)
+        got, _ = node.intake.collect(time.monotonic_ns() - node.period_ns)
         assert got == _ALL
-        assert node._w0 == 0.001 and node._base == 0.0005
+        assert node.state.w0_m == 0.001 and node.state.base_m == 0.0005
         # nothing queued and the window over: no wait, nothing taken
-        node._cycle = 8
+        node.intake.cycle = 8
         t0 = time.monotonic_ns()
-        got, _ = node._collect(time.monotonic_ns() - node.period_ns)
+        got, _ = node.intake.collect(time.monotonic_ns() - node.period_ns)
         assert got == 0 and time.monotonic_ns() - t0 < 0.5 * node.period_ns
         # a queued repeat of an earlier cycle's reply completes nothing
         plant.send(_replies(sensor, drive, 7)[0])  # cycle 7's tip again, now stale
         time.sleep(0.01)
-        got, _ = node._collect(time.monotonic_ns() - node.period_ns)
+        got, _ = node.intake.collect(time.monotonic_ns() - node.period_ns)
         assert got == 0

@@ -145,7 +145,7 @@ def test_drive_fault_stops_the_controller():
         with open_bus(bus) as control_bus:
             from beamrig.rig.controller import ControllerNode
             node = ControllerNode(controller_cfg, control_bus, duration_s=5.0)
-            summary = node.run()
+            summary = node.run().to_json()
     finally:
         plant.stop()
         thread.join(5)

@@ -14,6 +14,7 @@ import functools
 import time
 
 import can
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -22,6 +23,8 @@ from beamrig.protocol.e2e import E2EProtector
 from beamrig.rig.events import MAX_EVENTS
 from beamrig.rig.phase import Phase
 from tests.rig.live import rig_cfg, run_pair, unique_bus
+
+pytestmark = pytest.mark.long  # fuzzing: out of the default run, in .ci/run's -m long
 
 _PROTOCOL_IDS = sorted(F.BY_ID)
 _IDS = st.one_of(st.sampled_from(_PROTOCOL_IDS), st.integers(0, 0x7FF))
@@ -74,9 +77,10 @@ def _nodes():
 def test_no_frame_makes_a_node_raise(batch):
     controller, plant = _nodes()
     for msg in batch:
-        assert 0 <= controller._dispatch(msg) <= 7
+        assert 0 <= controller.intake.dispatch(msg) <= 7
         plant._handle(msg, time.monotonic())
-    controller._supervise(0)
+    controller.intake.close_cycle(0)
+    controller._supervise()
     plant._supervise(time.monotonic())
     assert len(controller.events) <= MAX_EVENTS and len(plant.events) <= MAX_EVENTS
 

@@ -16,6 +16,7 @@ from beamrig.protocol import frames as F
 from beamrig.protocol.bus import frame_message, open_bus
 from beamrig.protocol.codec import Encoder
 from beamrig.rig.controller import DUPLICATE_NODE_CYCLES, ControllerNode
+from beamrig.rig.recorder import CycleRecorder
 from beamrig.rig.events import MAX_EVENTS
 from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import rig_cfg, run_pair, unique_bus
@@ -54,7 +55,7 @@ def test_emcy_with_an_unknown_severity_is_a_bad_frame_not_a_dead_loop():
 def test_an_exception_in_the_loop_is_an_internal_fault_with_zero_force_and_disable(monkeypatch):
     cfg = rig_cfg()
     calls = {"n": 0}
-    original = ControllerNode._record
+    original = CycleRecorder.record
 
     def record(self, *args):
         calls["n"] += 1
@@ -62,7 +63,7 @@ def test_an_exception_in_the_loop_is_an_internal_fault_with_zero_force_and_disab
             raise ZeroDivisionError("injected")
         original(self, *args)
 
-    monkeypatch.setattr(ControllerNode, "_record", record)
+    monkeypatch.setattr(CycleRecorder, "record", record)
     summary, node, plant = run_pair(cfg, duration_s=5.0)
     assert summary["fault"] == "INTERNAL"
     assert "ZeroDivisionError: injected" in summary["fault_message"]
@@ -237,7 +238,7 @@ def test_a_sync_period_change_after_the_first_step_is_refused():
 def test_without_a_peer_the_run_ends_within_its_duration():
     with open_bus(unique_bus()) as bus:
         node = ControllerNode(rig_cfg(), bus, duration_s=0.8)
-        summary = node.run()
+        summary = node.run().to_json()
     assert summary["fault"] == "ENABLE_REJECTED"
     assert "within 0.8 s" in summary["fault_message"]
     assert summary["cycles"] <= 0.8 * 50 + 25
@@ -250,14 +251,16 @@ def test_control_exits_1_on_an_internal_error_with_the_cause_in_a_closed_log(tmp
     from beamrig.log.reader import read_log
     from tests.rig.live import RIG_CONFIG
 
-    original = ControllerNode._record
+    original = CycleRecorder.record
+    running = {"cycles": 0}
 
     def record(self, *args):
-        if self.status.phase == 1 and self._cycle - self._run_start_cycle > 20:
+        running["cycles"] += self.status.phase == 1
+        if running["cycles"] > 20:
             raise KeyError("injected")
         original(self, *args)
 
-    monkeypatch.setattr(ControllerNode, "_record", record)
+    monkeypatch.setattr(CycleRecorder, "record", record)
     bus, log = unique_bus(), tmp_path / "run.mcap"
     with open_bus(bus) as plant_bus:
         plant = PlantNode(rig_cfg(), plant_bus)
@@ -282,7 +285,6 @@ def test_control_exits_1_on_an_internal_error_with_the_cause_in_a_closed_log(tmp
 
 def _children_of(pid: int) -> list[int]:
     """Live (non-zombie) processes started with BEAMRIG_PARENT_PID=pid (the demo's plant)."""
-    import os
     from pathlib import Path
 
     from beamrig.rig.lifeline import PARENT_PID_ENV
@@ -340,7 +342,8 @@ def test_a_saturated_sensor_is_a_travel_limit_event():
     with open_bus(unique_bus()) as bus:
         node = ControllerNode(rig_cfg(), bus)
         sensor = Encoder(F.Node.TIP_SENSOR)
-        node._dispatch(frame_message(F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(9.0, 0.0, 0)))
+        node.intake.dispatch(frame_message(F.TIP_SENSOR.can_id, sensor.encode_tip_sensor(9.0, 0.0, 0)))
+        node._supervise()  # the intake latches the flag; the supervisor stops the run
     assert node.fault.name == "TRAVEL_LIMIT"
     assert "tip_displacement_saturated" in node.fault.message
     assert node.status.phase is not None and node.status.phase == 2

@@ -52,10 +52,10 @@ class StallingPlant(PlantNode):
 class StallingController(ControllerNode):
     """Stops for STALL_S after it sends command STALL_CYCLE (a descheduled controller)."""
 
-    def _transition(self, phase, cycle):
+    def _advance(self, phase, cycle):
         if cycle == STALL_CYCLE:
             time.sleep(STALL_S)
-        super()._transition(phase, cycle)
+        super()._advance(phase, cycle)
 
 
 def _run(cfg, *, plant=PlantNode, controller=ControllerNode, **plant_kwargs):
@@ -70,7 +70,7 @@ def _run(cfg, *, plant=PlantNode, controller=ControllerNode, **plant_kwargs):
         thread = threading.Thread(target=node.run, daemon=True)
         thread.start()
         try:
-            summary = controller(cfg, control_bus, duration_s=1.5).run()
+            summary = controller(cfg, control_bus, duration_s=1.5).run().to_json()
         finally:
             node.stop()
             thread.join(5.0)

@@ -13,5 +13,6 @@ def test_all_lists_the_modules_and_their_public_names_exist(package):
     assert sorted(pkg.__all__) == modules
     for name in modules:
         module = importlib.import_module(f"{package}.{name}")
-        for public in getattr(module, "__all__", ()):
+        assert isinstance(getattr(module, "__all__", None), list), f"{package}.{name} declares no __all__"
+        for public in module.__all__:
             assert hasattr(module, public), f"{package}.{name}.__all__ names {public!r}"

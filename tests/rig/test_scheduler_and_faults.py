@@ -76,7 +76,7 @@ def test_every_realtime_setting_is_reported_in_one_event():
     cfg = config.load(RIG_CONFIG, ["rig.rate_hz=1000", "rig.cpu_dma_latency_us=0"])
     with open_bus(unique_bus()) as bus:  # no peer: the run ends after its enable timeout
         node = ControllerNode(cfg, bus, duration_s=0.05)
-        summary = node.run()
+        summary = node.run().to_json()
     realtime = [e.message for e in node.events if e.name == "REALTIME"]
     assert len(realtime) == 1 and realtime[0] == "; ".join(summary["realtime"])
     for setting in ("timer slack", "cpu_dma_latency 0 µs"):

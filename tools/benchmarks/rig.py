@@ -59,11 +59,11 @@ TARGETS = {
 def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
     """``node.run()``, with cyclictest at the loop's settings for exactly as long."""
     if not cyclictest:
-        return node.run()
+        return node.run().to_json()
     rt = node.cfg.rig
     with Cyclictest(node.rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory,
                     rt.cpu_dma_latency_us) as ct:
-        summary = node.run()
+        summary = node.run().to_json()
     summary["cyclictest"] = ct.result
     if ct.problem:
         print(f"bench: {ct.problem}", file=sys.stderr)
@@ -152,7 +152,7 @@ def _allocations() -> dict[str, float]:
         thread.start()
         try:
             node = _CountingController(cfg, control_bus, duration_s=4.0)
-            summary = node.run()
+            summary = node.run().to_json()
         finally:
             plant.stop()
             thread.join(5)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..units import Scaling
 from ..errors import BeamrigError
-from .common import print_json, warn_under_resolved
+from ..rig.session import StopRequest
+from .common import print_json
 from .live_view import add_live_view_argument, live_address
-from .live import (StopRequest, add_drive_argument, add_live_arguments, bus_options, drive_sets,
-                   log_path, run_in_thread, stop_on_signals, wait_with_status)
+from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, log_path,
+                   stop_on_signals, watch_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -36,65 +36,6 @@ def add_subparser(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=print, bus_options=None,
-                   overwrite: bool = False, stop: StopRequest | None = None, excite=None,
-                   live=None, clear_fault: bool = False):
-    """Open the bus and the log, run the loop with signal handling; return the summary.
-
-    ``stop``: the command's :class:`~beamrig.cli.live.StopRequest`, installed before
-    anything slow ran (a signal that came before the loop stops it in its first cycle).
-
-    An existing ``log_file`` is refused (:class:`~beamrig.errors.OutputExistsError`)
-    unless ``overwrite``.  ``live``: a :class:`~beamrig.log.live_view.LiveAddress`
-    the log's writer process also serves the run at (needs ``log_file``).
-    """
-    from ..protocol.bus import open_bus, receive_filters
-    from ..protocol.frames import Node
-    from ..rig.controller import ControllerNode, open_controller_log
-    from ..rig.drive_backend import drive_filters
-
-    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
-    with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
-        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
-                              clear_fault=clear_fault)
-        log = None
-        if log_file is not None:
-            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite, live=live,
-                                                 excitation=node.excitation)
-        try:
-            warn_under_resolved(node.cfg, announce=announce)
-            announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
-                     f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
-                     + (f", excitation {excite} (law off; hold {node.excitation.gains.hold_n_per_m:.4g} N/m, "
-                        f"{node.excitation.gains.hold_ns_per_m:.4g} N s/m)" if excite is not None else ""))
-            request = stop if stop is not None else StopRequest()
-            with stop_on_signals(request):
-                request.attach(node.stop)
-                thread, box = run_in_thread(node.run, "control-loop")
-                wait_with_status(thread, lambda: _status_line(node))
-        finally:
-            if log is not None:
-                log.close()
-    if "error" in box:
-        raise box["error"]
-    summary = box["result"]
-    summary["events"] = [e.line() for e in node.events]
-    summary.update(Scaling.gains_summary(node.cfg))
-    if excite is not None:
-        summary["excitation"] = str(excite)
-    if log is not None:
-        summary["log"] = str(log_file)
-        summary["log_dropped"] = log.dropped
-    return summary
-
-
-def _status_line(node) -> str:
-    st = node.status
-    return (f"{st.phase.name.lower():<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
-            f"late p99 {node.stats.recent_percentile('lateness_us', 99):7.1f} us  "
-            f"U {st.u_n:+9.4f} N  V^ {st.v_hat:.3e}  lost {st.frames_lost}")
-
-
 def run(args: argparse.Namespace) -> int:
     from .. import config
 
@@ -112,10 +53,11 @@ def run(args: argparse.Namespace) -> int:
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
         live = live_address(args)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
+        from ..rig.session import run_controller
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
-                                 log_file=log_file, announce=announce,
+                                 log_file=log_file, announce=announce, watch=watch_with_status,
                                  bus_options=bus_options(args), overwrite=args.force, stop=request, live=live,
-                                 excite=excite, clear_fault=args.clear_fault)
+                                 excite=excite, clear_fault=args.clear_fault).to_json()
     if args.json:
         print_json(summary)
     else:

@@ -9,19 +9,18 @@ log and prints a summary.
 from __future__ import annotations
 
 import argparse
-import json
+import functools
 import random
-import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
+from ..rig.session import StopRequest
 from .common import add_set_argument, positive, print_json
-from .control import print_summary, run_controller
+from .control import print_summary
 from .live_view import add_live_view_argument, live_address
-from .live import (DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, fresh_log_name,
-                   stop_on_signals)
+from .live import (DEFAULT_RIG_CONFIG, add_drive_argument, drive_sets, fresh_log_name, stop_on_signals,
+                   watch_with_status)
 
 DEMO_RATE_HZ = 100.0  # the paper's own step Δt = 0.01, in real time
 
@@ -63,41 +62,6 @@ def _plant_command(args, bus: str, duration: float) -> list[str]:
     return cmd
 
 
-def _start_plant(cmd: list[str]) -> subprocess.Popen:
-    """The plant process, in a session of its own (a terminal's Ctrl-C reaches only the
-    demo, which disables the drive before it stops the plant) and tied to this process's
-    life (it dies with the demo, even a SIGKILLed one: :mod:`beamrig.rig.lifeline`)."""
-    from ..rig.lifeline import child_environment, die_with_parent
-
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=die_with_parent,
-                            env=child_environment())
-
-
-def _wait_ready(proc: subprocess.Popen, stop, timeout_s: float = 120.0) -> bool:
-    """Wait for the plant's ready line; False if a stop was requested meanwhile."""
-    from ..errors import BeamrigError
-
-    lines: list[str] = []
-    ready = threading.Event()
-
-    def reader():
-        for line in proc.stderr:
-            lines.append(line.rstrip())
-            if line.startswith("plant: ready"):
-                ready.set()
-
-    threading.Thread(target=reader, daemon=True).start()
-    t_end = time.monotonic() + timeout_s
-    while not ready.wait(0.1):
-        if stop.requested:
-            return False
-        if proc.poll() is not None or time.monotonic() > t_end:
-            proc.kill()
-            raise BeamrigError("simulated plant did not start: " + (" | ".join(lines[-5:]) or "no output"))
-    return True
-
-
 def run(args: argparse.Namespace) -> int:
     request = StopRequest()
     with stop_on_signals(request):  # from the very start: no window for an orphaned plant
@@ -110,6 +74,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from ..log.reader import read_log
     from ..plots import plot_run
     from ..report import write_report
+    from ..rig.session import PlantProcess, PlantThread, run_controller
     from .report import report_path
     from ..units import Scaling
 
@@ -126,49 +91,22 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
 
-    plant_summary = None
+    run = functools.partial(run_controller, cfg, rate=args.rate, duration=duration, log_file=log_file,
+                            announce=announce, overwrite=args.force, stop=request, live=live,
+                            watch=watch_with_status)
     if args.in_process:
-        from ..protocol.bus import open_bus
-        from ..rig.plant_node import PlantNode
-
         bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
-        # the default filters pass beamrig's IDs only; the CiA 402 drive needs its CANopen ones too
-        with open_bus(bus, **({"filters": None} if cfg.rig.drive == "cia402" else {})) as plant_bus:
-            if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive
-                from ..cia402.plant import Cia402PlantNode as PlantNode
-            plant = PlantNode(cfg, plant_bus, rate_hz=args.rate, mode=args.mode)
-            thread = threading.Thread(target=plant.run, name="plant", daemon=True)
-            thread.start()
-            try:
-                summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
-                                         log_file=log_file, announce=announce,
-                                         overwrite=args.force, stop=request, live=live)
-            finally:
-                plant.stop()
-                thread.join(2.0)
-            plant_summary = plant.summary()
+        with PlantThread(cfg, bus, rate_hz=args.rate, mode=args.mode) as plant:
+            summary = run(bus).to_json()
     else:
         bus = f"udp_multicast:{random.randrange(20000, 60000)}"
-        proc = _start_plant(_plant_command(args, bus, duration + 60.0))
-        try:
-            if not _wait_ready(proc, request):
+        with PlantProcess(_plant_command(args, bus, duration + 60.0)) as plant:
+            if not plant.wait_ready(request):
                 announce("demo: stopped before the plant was ready; nothing was run")
                 return 0
-            announce(f"demo: simulated plant running as process {proc.pid} on {bus}")
-            summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
-                                     log_file=log_file, announce=announce,
-                                     overwrite=args.force, stop=request, live=live)
-        finally:
-            proc.terminate()  # the plant stops on SIGTERM and prints its summary
-            try:
-                out, _ = proc.communicate(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                out, _ = proc.communicate()
-        try:
-            plant_summary = json.loads(out) if out.strip() else None
-        except json.JSONDecodeError:
-            plant_summary = None
+            announce(f"demo: simulated plant running as process {plant.pid} on {bus}")
+            summary = run(bus).to_json()
+    plant_summary = plant.summary
     contents = read_log(log_file)
     summary["figures"] = str(figures)
     summary["figure_files"] = [str(p) for p in plot_run(contents, figures)]

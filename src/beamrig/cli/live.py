@@ -32,9 +32,11 @@ def add_live_arguments(parser) -> None:
 
 
 def add_drive_argument(parser) -> None:
-    parser.add_argument("--drive", choices=("beamrig", "cia402"), default=None,
-                        help="stage drive: beamrig (native frames) or cia402 (CANopen CST; "
-                             "= --set rig.drive=…; default: rig.drive of the config)")
+    from ..drives import DRIVE_KINDS
+
+    kinds = "; ".join(f"{kind.name}: {kind.help}" for kind in DRIVE_KINDS.values())
+    parser.add_argument("--drive", choices=tuple(DRIVE_KINDS), default=None,
+                        help=f"stage drive ({kinds}; = --set rig.drive=…; default: rig.drive of the config)")
 
 
 def drive_sets(args) -> list[str]:
@@ -71,32 +73,6 @@ def fresh_log_name(directory: Path, prefix: str) -> Path:
     return candidate
 
 
-class StopRequest:
-    """A stop asked for by a signal, possibly before the node that must stop exists.
-
-    Install it with :func:`stop_on_signals` first thing in a live command; :meth:`attach`
-    each node's ``stop`` once it is built (a request that came earlier stops it at once).
-    """
-
-    def __init__(self) -> None:
-        self._event = threading.Event()
-        self._targets: list = []
-
-    def __call__(self) -> None:
-        self._event.set()
-        for stop in list(self._targets):
-            stop()
-
-    def attach(self, stop) -> None:
-        self._targets.append(stop)
-        if self._event.is_set():
-            stop()
-
-    @property
-    def requested(self) -> bool:
-        return self._event.is_set()
-
-
 @contextlib.contextmanager
 def stop_on_signals(stop):
     """SIGINT/SIGTERM call ``stop()`` (a safe stop) instead of raising; restored after."""
@@ -114,21 +90,6 @@ def stop_on_signals(stop):
             signal.signal(sig, old)
 
 
-def run_in_thread(target, name: str) -> tuple[threading.Thread, dict]:
-    """Run ``target()`` in a thread; the dict receives ``result`` or ``error``."""
-    box: dict = {}
-
-    def body():
-        try:
-            box["result"] = target()
-        except BaseException as exc:  # re-raised in the main thread
-            box["error"] = exc
-
-    thread = threading.Thread(target=body, name=name, daemon=True)
-    thread.start()
-    return thread, box
-
-
 def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3) -> None:
     """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second."""
     tty = sys.stderr.isatty()
@@ -139,3 +100,15 @@ def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0
             sys.stderr.flush()
     if tty:
         sys.stderr.write("\r\x1b[K")
+
+
+def watch_with_status(thread: threading.Thread, node) -> None:
+    """Wait for a controller's loop thread with its status line (``run_controller``'s ``watch``)."""
+    wait_with_status(thread, lambda: _status_line(node))
+
+
+def _status_line(node) -> str:
+    st = node.status
+    return (f"{st.phase.name.lower():<8} cycle {st.cycle:>7}  {node.rate_hz:g} Hz  "
+            f"late p99 {node.stats.recent_percentile('lateness_us', 99):7.1f} us  "
+            f"U {st.u_n:+9.4f} N  V^ {st.v_hat:.3e}  lost {st.frames_lost}")

@@ -6,9 +6,9 @@ import argparse
 import math
 import sys
 
+from ..rig.session import StopRequest, run_in_thread
 from .common import print_json, warn_under_resolved
-from .live import (StopRequest, add_drive_argument, add_live_arguments, bus_options, drive_sets,
-                   run_in_thread, stop_on_signals)
+from .live import add_drive_argument, add_live_arguments, bus_options, drive_sets, stop_on_signals
 
 
 def add_subparser(subparsers) -> None:
@@ -70,16 +70,16 @@ def _run(args: argparse.Namespace, request: StopRequest):
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.faults import FaultPlan
-    from ..rig.plant_node import PlantNode
+    from ..drives import drive_kind, load
 
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
     cfg = config.load(args.config, [*args.set, *drive_sets(args)])
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
-    node_class = PlantNode
-    if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive instead of the native one
-        from ..cia402.plant import Cia402PlantNode, plant_filters
-        node_class, filters = Cia402PlantNode, filters + plant_filters(cfg)
+    kind = drive_kind(cfg.rig.drive)  # the simulated drive of rig.drive (beamrig/drives.py)
+    node_class = load(kind.plant_node)
+    if kind.plant_filters is not None:
+        filters = filters + load(kind.plant_filters)(cfg)
     with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
         node = node_class(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)

@@ -14,7 +14,7 @@ first fΔt and U_{n−k} after it; the lag is integrated exactly over each piece
 The beam is stepped with the step's mean force F̄ (the implicit midpoint rule's
 load), so the work the drive does on the stage is exactly Δt F̄ V̄.  The state is one
 array (:func:`drive_state`) that the plant's step kernel advances in the same call
-(:func:`_drive_mean`); :class:`Drive` is the validating wrapper.
+(:func:`drive_mean_kernel`); :class:`Drive` is the validating wrapper.
 """
 
 from __future__ import annotations
@@ -23,6 +23,9 @@ import math
 
 import numba
 import numpy as np
+
+__all__ = ["D_ACTIVE", "D_RES", "D_K", "D_F", "D_DT", "D_TAU", "D_HEAD", "D_FORCE", "D_MEAN",
+           "D_HISTORY", "drive_state", "drive_mean_kernel", "Drive"]
 
 #: ``state`` layout: parameters, then the ring buffer of commands U_{n-k-1} … U_n
 (D_ACTIVE, D_RES, D_K, D_F, D_DT, D_TAU, D_HEAD, D_FORCE, D_MEAN) = range(9)
@@ -56,7 +59,7 @@ def _piece(state, u, span):
 
 
 @numba.njit(cache=True)
-def _drive_mean(state, command):
+def drive_mean_kernel(state, command):
     """The mean force over this step for ``command`` (held over it); advances ``state``."""
     q = state[D_RES]
     if q > 0.0:
@@ -110,4 +113,4 @@ class Drive:
             raise ValueError(f"drive: command must be finite, got {command}")
         if self.ideal:
             return float(command)
-        return float(_drive_mean(self.state, float(command)))
+        return float(drive_mean_kernel(self.state, float(command)))

@@ -10,6 +10,9 @@ import numpy as np
 
 from ..config import Config
 
+__all__ = ["initial_shape", "initial_velocity", "initial_rows", "grid_norm", "scaled_norm",
+           "settling_time"]
+
 
 def initial_shape(x: np.ndarray, amplitude: float) -> np.ndarray:
     r"""Paper (44): :math:`w(x,0) = A(1-x)^2\sin(1.6\pi(1-x))`."""

@@ -48,6 +48,10 @@ from ..errors import NumericsError
 from .beam import initial_shape, initial_velocity
 from .fem import BeamMatrices, assemble
 
+__all__ = ["MASS_D", "MASS_O", "STIFF_D", "STIFF_O", "G_D", "G_U", "G_L", "LOAD", "FREE_V",
+           "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "ILL_CONDITIONED", "banded_solve_kernel",
+           "step_operators", "StateViews", "EnergyScheme"]
+
 # rows of the ``ops`` array: tridiagonal bands (``_O``/``_U``: entry (i, i+1); ``_L``: (i+1, i)),
 # the load vector e, and 1/0 masks of the unknowns that are free (φ(1) = 0; clamped W ≡ 0)
 MASS_D, MASS_O, STIFF_D, STIFF_O, G_D, G_U, G_L, LOAD, FREE_V, FREE_PHI = range(10)
@@ -61,7 +65,7 @@ ILL_CONDITIONED = ("model.eps: {eps:.3g} (or model.base_mass, control.c0, contro
 
 
 @numba.njit(cache=True)
-def _banded_solve(chol, rhs):
+def banded_solve_kernel(chol, rhs):
     """rhs ← (L Lᵀ)⁻¹ rhs for the banded factor ``chol`` (reciprocal diagonal, see below)."""
     m = rhs.size
     for j in range(m):  # L y = rhs
@@ -99,7 +103,7 @@ def _midpoint_step(ops, chol, z, force, h, rhs, out):
             gw += ops[G_U, i] * z[i + 1]
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * ops[LOAD, i] * force)
         rhs[2 * i + 1] = ops[FREE_PHI, i] * gw
-    _banded_solve(chol, rhs)
+    banded_solve_kernel(chol, rhs)
     for i in range(n):
         v_mid = rhs[2 * i]
         out[i] = z[i] + 2.0 * h * v_mid

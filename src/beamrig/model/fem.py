@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = ["BeamMatrices", "assemble", "storage"]
+
 
 @dataclass(frozen=True)
 class BeamMatrices:

@@ -18,6 +18,11 @@ import numpy as np
 
 from .fem import assemble
 
+__all__ = ["clamped_frequencies", "closed_loop_eigenvalues", "DECAY_FRACTION",
+           "CONVERGENCE_TOLERANCE", "mode_list", "decay_rates", "damping_ratios", "decay_times",
+           "refined_nodes", "converged", "describe", "PADE_ORDER", "pade", "plant_system",
+           "plant_eigenvalues", "plant_clamped_frequencies", "spectral_abscissa"]
+
 
 def clamped_frequencies(eps: float, base_mass: float, nodes: int) -> np.ndarray:
     """Angular natural frequencies ω_k (model units), ascending, with the base clamped."""

@@ -27,7 +27,10 @@ import numpy as np
 
 from ..config import Config
 from ..errors import NumericsError
+from ..stability import cfl_bound, within_cfl
 from .beam import initial_rows
+
+__all__ = ["MAX_B", "tip_weights", "PaperScheme"]
 
 #: Beyond this b the integro-differential form (23) loses more than ~1e-5 of its
 #: digits to cancellation (e^25 · 1e-16 ≈ 7e-6); the energy scheme has no such terms.
@@ -108,11 +111,11 @@ class PaperScheme:
                 f"sim.scheme: paper: eps = {self.eps:g} gives b = 1/sqrt(eps) = {b:.3g} > {MAX_B:g}; "
                 f"(23) subtracts terms of size cosh(b) ~ {math.exp(min(b, 700)) / 2:.2g}, which "
                 "cancel to noise; use sim.scheme: energy")
-        bound = self.dx * math.sqrt(self.eps)
-        if self.dt > bound * (1 + 1e-12):  # config checks sim.scheme; a plant node may pick paper
+        if not within_cfl(self.dt, self.dx, self.eps):  # config checks sim.scheme; a plant node may pick paper
             raise NumericsError(
                 f"time.dt: {self.dt:.6g} exceeds the paper scheme's stability bound dx*sqrt(eps) = "
-                f"{bound:.6g}; use the energy scheme (sim.scheme: energy, plant --scheme energy)")
+                f"{cfl_bound(self.dx, self.eps):.6g}; use the energy scheme "
+                "(sim.scheme: energy, plant --scheme energy)")
         self._sinh_bx = np.sinh(b * self.x)
         self._cosh_bx = np.cosh(b * self.x)
         self._tip_weights = tip_weights(self.x, b)

@@ -52,10 +52,15 @@ from scipy.linalg import cho_solve_banded, cholesky_banded
 from ..config import Config
 from ..errors import NumericsError
 from ..units import Scaling
-from .actuator import D_MEAN, Drive, _drive_mean
+from .actuator import D_MEAN, Drive, drive_mean_kernel
 from .beam import initial_shape, initial_velocity
-from .energy_scheme import ILL_CONDITIONED, StateViews, _banded_solve
+from .energy_scheme import ILL_CONDITIONED, StateViews, banded_solve_kernel
 from .fem import BeamMatrices, assemble
+
+__all__ = ["M_D", "M_O", "K_D", "K_O", "G_D", "G_U", "G_L", "A_D", "A_O", "R_D", "R_O", "LOAD",
+           "FREE_V", "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "P_H", "P_CP", "P_ETA", "P_C0", "P_C1",
+           "P_CV", "P_FC", "P_VS", "P_ENERGY", "P_TERMS", "NEWTON_ITERATIONS", "plant_matrices",
+           "tip_mass", "modal_damping", "NonIdealPlant"]
 
 (M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
 OPS_ROWS = 14
@@ -85,7 +90,7 @@ def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
     h, cp, eta, c0, c1, cv, fc, vs = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
     wo, vo, po, so = 0, n, 2 * n, 3 * n  # offsets of w, v, φ, ψ in z
     col, rhs = vec[0], vec[1]
-    force = _drive_mean(drive, command) if drive[0] != 0.0 else command
+    force = drive_mean_kernel(drive, command) if drive[0] != 0.0 else command
     drive[D_MEAN] = force
     mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):
@@ -101,7 +106,7 @@ def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
     base = 2 * (n - 1)
     rhs[base] -= ops[FREE_V, n - 1] * h * c0 * z[wo + n - 1]
     m = 2 * n
-    _banded_solve(chol, rhs)
+    banded_solve_kernel(chol, rhs)
     r = modal.shape[0]
     if r > 0:  # Woodbury: x = y − wy (Ũᵀ y)
         for k in range(r):

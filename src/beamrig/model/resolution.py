@@ -23,7 +23,6 @@ refused at start-up, and gets no warning here.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.linalg import eigh
@@ -33,6 +32,9 @@ from ..config import Config
 from ..errors import NumericsError
 from ..units import Scaling
 from .fem import assemble
+
+__all__ = ["PHASE_TOLERANCE", "frequency_ratio", "omega_dt_bound", "undamped_frequencies",
+           "under_resolved"]
 
 PHASE_TOLERANCE = 0.01  #: largest relative frequency error of a mode counted as resolved
 

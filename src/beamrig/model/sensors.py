@@ -18,6 +18,8 @@ import numpy as np
 from ..config import Config
 from ..units import Scaling
 
+__all__ = ["SensorChain", "sensor_chain"]
+
 
 class SensorChain:
     """``read(w0, phi0, W)`` → the measured values (model units); call once per plant step."""

@@ -14,12 +14,15 @@ from typing import Union
 import numpy as np
 
 from ..config import Config
-from ..errors import ConfigError, DivergenceError
+from ..errors import DivergenceError
+from ..plant_config import refuse_paper_scheme
 from .beam import grid_norm, scaled_norm, settling_time
 from .energy_scheme import EnergyScheme
 from .fem import assemble, storage
 from .paper_scheme import PaperScheme
 from .plant import NonIdealPlant
+
+__all__ = ["make_plant", "SimulationResult", "DIVERGED", "check_finite", "simulate"]
 
 Plant = Union[PaperScheme, EnergyScheme, NonIdealPlant]
 
@@ -32,10 +35,9 @@ def make_plant(cfg: Config, base: str | None = None, scheme: str | None = None) 
     without one, or with sensor effects only, the plant is the model's own scheme.
     """
     kind = scheme or cfg.sim.scheme
-    if cfg.plant is not None and cfg.plant.beam_keys:
-        if kind == "paper":
-            raise ConfigError(f"{cfg.plant.beam_keys[0]}: the paper scheme cannot represent it "
-                              "(use the energy scheme)")
+    if kind == "paper":
+        refuse_paper_scheme(cfg.plant)
+    elif cfg.plant is not None and cfg.plant.beam_keys:
         return NonIdealPlant(cfg, base=base)
     return (PaperScheme if kind == "paper" else EnergyScheme)(cfg, base=base)
 

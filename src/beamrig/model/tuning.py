@@ -50,6 +50,9 @@ from ..errors import ConfigError, NumericsError
 from .energy_scheme import EnergyScheme
 from .modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
 
+__all__ = ["SEARCH_DECADES", "GRID_POINTS", "CHECK_EVERY", "SEARCH_NODES", "tuned_modes",
+           "slowest_decay", "reference_gains", "ForceCheck", "force_check", "TuneResult", "tune"]
+
 SEARCH_DECADES = 3.0  #: grid ± this many decades around the reference gains
 GRID_POINTS = 9  #: per axis
 CHECK_EVERY = 25  #: steps between evaluations of the energy bound in the force run

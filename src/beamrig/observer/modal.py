@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .modal_design import KalmanDesign, ModalModel, kalman_gain, modal_model, sensor_sigmas
-from .modal_step import (MEAS_W0, MEAS_WT0, PRIMED, W_PREV, _modal_step, allocate,
+from .modal_step import (MEAS_W0, MEAS_WT0, PRIMED, W_PREV, modal_step_kernel, allocate,
                          initial_slice)
 from .outputs import EstimateOutputs
 
@@ -107,11 +107,11 @@ class ModalObserver(EstimateOutputs):
 
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next sample and advance (see the module notes)."""
-        _modal_step(self._grid, self._dyn, self._map, self._vec, w0, phi0, W, wt0)
+        modal_step_kernel(self._grid, self._dyn, self._map, self._vec, w0, phi0, W, wt0)
 
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(grid, dyn, shape_map, vec) of :func:`.modal_step._modal_step`, for fused kernels."""
+        """(grid, dyn, shape_map, vec) of :func:`.modal_step.modal_step_kernel`, for fused kernels."""
         return self._grid, self._dyn, self._map, self._vec
 
     @property

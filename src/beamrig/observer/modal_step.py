@@ -36,11 +36,12 @@ SCALARS = 5
 
 
 @numba.njit(cache=True)
-def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
+def modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
     """Advance x by one sample; write ŵ into grid[CUR] (old row into grid[PREV]).
 
     The first call after a reset starts x at rest at the initial shape (for this
-    W; both rows, so ŵ_t = 0 as with the backstepping observer) and does not advance; ``wt0`` NaN means "estimate by backward difference"
+    W; both rows, so ŵ_t = 0 as with the backstepping observer) and does not advance;
+    ``wt0`` NaN means "estimate by backward difference"
     (it is reported, not used: the filter has no tip-velocity channel).
     """
     n = dyn.shape[0]
@@ -84,7 +85,7 @@ def _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
 
 def allocate(design: "KalmanDesign", model: "ModalModel",
              dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``grid`` (2×N), ``dyn`` (2K × 2K+4), ``shape_map`` (N−1 × K+1), ``vec`` for :func:`_modal_step`."""
+    """``grid`` (2×N), ``dyn`` (2K × 2K+4), ``shape_map`` (N−1 × K+1), ``vec`` for :func:`modal_step_kernel`."""
     k = model.k
     n = 2 * k
     lc = np.eye(n) - design.gain @ design.c

@@ -41,8 +41,9 @@ from typing import Literal
 import numpy as np
 
 from ..errors import ConfigError
+from ..stability import cfl_bound, within_cfl
 from .kernel import Kernel, solve_kernel
-from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, _observer_step, allocate
+from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, observer_step_kernel, allocate
 from .outputs import EstimateOutputs
 
 Variant = Literal["complete", "paper"]
@@ -96,9 +97,8 @@ class Observer(EstimateOutputs):
             raise ConfigError(f"grid.dx: {dx} does not match the kernel's dx = {kernel.dx}")
         if not c0_tilde > 0:
             raise ConfigError(f"observer.c0_tilde: must be > 0, got {c0_tilde}")
-        bound = dx * math.sqrt(eps)
-        if not 0 < dt <= bound * (1 + 1e-12):
-            raise ConfigError(f"time.dt: {dt} must be in (0, dx*sqrt(eps) = {bound:.6g}] for the "
+        if not within_cfl(dt, dx, eps):
+            raise ConfigError(f"time.dt: {dt} must be in (0, dx*sqrt(eps) = {cfl_bound(dx, eps):.6g}] for the "
                               "backstepping observer's explicit step (in a live run one loop "
                               "period: raise rig.rate_hz); observer.kind: modal or auto takes any step")
         self.kernel = kernel
@@ -148,11 +148,11 @@ class Observer(EstimateOutputs):
             Measured tip velocity w_t(0); NaN (default) estimates it as
             (w0 − previous w0)/Δt.
         """
-        _observer_step(self._grid, self._scalars, w0, phi0, W, wt0)
+        observer_step_kernel(self._grid, self._scalars, w0, phi0, W, wt0)
 
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(grid, scalars) of :func:`beamrig.observer.step._observer_step`, for callers that
+        """(grid, scalars) of :func:`beamrig.observer.step.observer_step_kernel`, for callers that
         fuse the step into a numba kernel of their own (the live loop's control step)."""
         return self._grid, self._scalars
 

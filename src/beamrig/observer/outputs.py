@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .step import CUR, PREV
-from .storage import _storage_energy, factorise
+from .storage import storage_energy_kernel, factorise
 
 
 class EstimateOutputs:
@@ -59,5 +59,5 @@ class EstimateOutputs:
     @property
     def energy(self) -> float:
         """V̂: storage function of the estimate (ŵ_t by backward difference); O(N) per read."""
-        return float(_storage_energy(self._shape, self._previous, self._factors,
+        return float(storage_energy_kernel(self._shape, self._previous, self._factors,
                                      self.dt, self.dx, self.eps, self._scratch))

@@ -10,18 +10,14 @@ exactly as before.  ``backstepping`` given explicitly keeps the refusals as erro
 
 from __future__ import annotations
 
-import math
 
 from ..errors import NumericsError
+from ..stability import within_cfl
 from .kernel import Kernel, solve_kernel
 from .modal import ModalObserver
 from .observer import Observer
 
 KINDS: tuple[str, ...] = ("backstepping", "modal")
-
-
-def _cfl_ok(cfg) -> bool:
-    return cfg.time.dt <= cfg.grid.dx * math.sqrt(cfg.model.eps) * (1 + 1e-12)
 
 
 def resolve(cfg, *, cache_dir=None) -> tuple[str, Kernel | None]:
@@ -37,7 +33,7 @@ def resolve(cfg, *, cache_dir=None) -> tuple[str, Kernel | None]:
     if o.kind == "modal":
         return "modal", None
     if o.kind == "auto":
-        if not _cfl_ok(cfg):
+        if not within_cfl(cfg.time.dt, cfg.grid.dx, cfg.model.eps):
             return "modal", None
         try:
             kernel = solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method,

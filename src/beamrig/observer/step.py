@@ -42,7 +42,7 @@ SCALARS = 14
 
 
 @numba.njit(cache=True)
-def _observer_step(grid, scalars, w0, phi0, base, wt0):
+def observer_step_kernel(grid, scalars, w0, phi0, base, wt0):
     """Advance grid[CUR] = ŵ^j, grid[PREV] = ŵ^{j−1} by one level (grid[NEXT] is scratch).
 
     The first call after a reset only records the measurements of level j and
@@ -97,7 +97,7 @@ def _observer_step(grid, scalars, w0, phi0, base, wt0):
 def allocate(x: np.ndarray, p_x0: np.ndarray, py_x0: np.ndarray, p00: float, *,
              eps: float, dt: float, dx: float, c0_tilde: float,
              complete: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``grid`` (7×N, levels zeroed) and ``scalars`` (14, unprimed) for :func:`_observer_step`."""
+    """``grid`` (7×N, levels zeroed) and ``scalars`` (14, unprimed) for :func:`observer_step_kernel`."""
     b = 1.0 / math.sqrt(eps)
     s = dt * dt / eps
     q = s / (dx * dx)

@@ -38,7 +38,7 @@ def factorise(nodes: int, dx: float, eps: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _storage_energy(cur, prev, factors, dt, dx, eps, scratch):
+def storage_energy_kernel(cur, prev, factors, dt, dx, eps, scratch):
     """V of the field ``cur`` with w_t = (cur − prev)/Δt; ``scratch`` has N−1 entries."""
     n = cur.shape[0] - 1
     kinetic = 0.0

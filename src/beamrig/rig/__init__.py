@@ -1,6 +1,9 @@
 """The live rig: the nodes on the bus and what they share.
 
-:mod:`.controller` (the fixed-rate loop) and :mod:`.plant_node` (the simulated plant)
+:mod:`.controller` (the fixed-rate loop: :mod:`.intake` takes the frames,
+:mod:`.supervisor` holds the safety rules, :mod:`.sequencer` the phases,
+:mod:`.recorder` the per-cycle record, :mod:`.summary` its typed result;
+:mod:`.session` runs it from code: ``run_controller``) and :mod:`.plant_node` (the simulated plant)
 are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
 cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.events`
 the rate-limited event log, :mod:`.drive_backend` the controller's drive seam (native or
@@ -12,5 +15,6 @@ record and :mod:`.loop_config` the config at the loop's rate.  Each module decla
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
-__all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults", "lifeline",
-           "loop_config", "node", "phase", "plant_node", "scheduler", "sync_clock"]
+__all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
+           "intake", "lifeline", "loop_config", "node", "phase", "plant_node", "recorder", "scheduler",
+           "sequencer", "session", "summary", "supervisor", "sync_clock"]

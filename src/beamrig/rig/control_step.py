@@ -22,15 +22,18 @@ import numba
 import numpy as np
 
 from ..config import Config
-from ..control import FLAGS, LAST, PassivityLaw, _passivity_law
+from ..control import FLAGS, LAST, PassivityLaw, passivity_law_kernel
 from ..model.beam import initial_shape
 from ..observer import make_observer
 from ..observer.modal_step import DT as MODAL_DT
-from ..observer.modal_step import _modal_step
-from ..observer.step import CUR, DT, PREV, _observer_step
+from ..observer.modal_step import modal_step_kernel
+from ..observer.step import CUR, DT, PREV, observer_step_kernel
 from ..protocol import frames as F
 from .. import units
 from ..units import Scaling
+
+__all__ = ["POSITION", "VELOCITY", "FORCE", "FORCE_N", "FINITE", "LENGTH_M", "TIME_S", "NEWTONS",
+           "WIRE_LIMIT_N", "ControlStep"]
 
 #: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
 POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMIT_N = range(9)
@@ -40,7 +43,7 @@ POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMI
 def _control_step(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
     """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``): returns U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
-    _observer_step(grid, scalars, w0, phi0, base, wt0)
+    observer_step_kernel(grid, scalars, w0, phi0, base, wt0)
     return _law_output(grid, scalars[DT], law, io, active)
 
 
@@ -48,7 +51,7 @@ def _control_step(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
 def _modal_control_step(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, wt0_mps, active):
     """As :func:`_control_step` with the modal observer's step."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
-    _modal_step(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
+    modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
     return _law_output(grid, vec[MODAL_DT], law, io, active)
 
 
@@ -72,7 +75,7 @@ def _law_output(grid, dt, law, io, active):
     position = grid[CUR, n]
     velocity = (grid[CUR, n] - grid[PREV, n]) / dt
     if active:
-        u = _passivity_law(law, position, velocity)
+        u = passivity_law_kernel(law, position, velocity)
     else:
         u = 0.0
         law[LAST] = 0.0
@@ -105,9 +108,9 @@ class ControlStep:
     """
 
     def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1,
-                 deferred_energy: bool = False) -> None:
+                 deferred_energy: bool = False, scale: Scaling | None = None) -> None:
         self.cfg = cfg
-        self.scale = Scaling.from_config(cfg)
+        self.scale = Scaling.from_config(cfg) if scale is None else scale  #: the run's, when it has one
         x = np.linspace(0.0, 1.0, cfg.nodes)
         self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)

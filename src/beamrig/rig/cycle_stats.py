@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .summary import TimingSummary
+
 __all__ = ["CycleStats", "PERCENTILES"]
 
 PERCENTILES = (50.0, 99.0, 99.9)
@@ -48,8 +50,8 @@ class CycleStats:
         data = data[np.isfinite(data)]
         return float(np.percentile(data, q)) if data.size else float("nan")
 
-    def summary(self) -> dict[str, float]:
-        """``{lateness_p50_us, …, latency_p99_us, compute_p99_us, …_max_us}`` over the ring."""
+    def summary(self) -> TimingSummary:
+        """``lateness_p50_us``, …, ``latency_p99_us``, ``compute_p99_us``, ``…_max_us`` over the ring."""
         out: dict[str, float] = {}
         for name in ("lateness", "latency", "compute"):
             data = self._valid(getattr(self, f"{name}_us"))
@@ -57,4 +59,4 @@ class CycleStats:
                 key = f"{name}_p{q:g}_us".replace(".", "")
                 out[key] = float(np.percentile(data, q)) if data.size else float("nan")
             out[f"{name}_max_us"] = float(data.max()) if data.size else float("nan")
-        return out
+        return TimingSummary(**out)

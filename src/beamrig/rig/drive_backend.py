@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import math
 
+from ..drives import drive_kind, load
 from ..protocol import frames as F
 from ..protocol.bus import filters_for
+from .intake import BASE, STATUS
+from .summary import Cia402DriveSummary, DriveSummary
 
 __all__ = ["BeamrigDrive", "Cia402Drive", "DriveBackend", "drive_filters", "make_drive", "STATUS", "BASE"]
 
-BASE, STATUS = 2, 4  #: the controller's cycle-frame bits (``_BASE``, ``_STATUS``)
 _ENABLED, _DISABLED, _FAULT = F.DriveState.ENABLED, F.DriveState.DISABLED, F.DriveState.FAULT
 
 
@@ -34,7 +36,7 @@ class DriveBackend:
     """The interface (and the native defaults) of a drive backend."""
 
     ids: frozenset[int] = frozenset()  #: frames :meth:`dispatch` takes (beyond the native table)
-    state: F.DriveState | int = -1  #: -1: nothing heard yet
+    state: F.DriveState | None = None  #: None: nothing heard yet
     fault: F.FaultCode = F.FaultCode.NONE
     armed: bool = False
     base_m: float = 0.0
@@ -47,7 +49,7 @@ class DriveBackend:
         """Configure the drive before the loop; return report lines."""
         return []
 
-    def dispatch(self, can_id: int, data: bytes, timestamp: float) -> int:
+    def dispatch(self, can_id: int, data: bytes | bytearray, timestamp: float) -> int:
         return 0
 
     def sync(self, cycle: int) -> None:
@@ -71,8 +73,8 @@ class DriveBackend:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""
 
-    def summary(self) -> dict:
-        return {}
+    def summary(self) -> DriveSummary:
+        return DriveSummary()
 
     def close(self) -> None:
         pass
@@ -203,7 +205,7 @@ class Cia402Drive(DriveBackend):
 
     # ------------------------------------------------------------------ per cycle
 
-    def dispatch(self, can_id: int, data: bytes, timestamp: float) -> int:
+    def dispatch(self, can_id: int, data: bytes | bytearray, timestamp: float) -> int:
         if can_id == self._tpdo1:
             if len(data) != 8:
                 self.node.counters.frames_bad += 1
@@ -259,12 +261,12 @@ class Cia402Drive(DriveBackend):
         return (f" ({what}; a fault reset is a person's decision: beamrig control --clear-fault, "
                 "once the cause is gone)")
 
-    def summary(self) -> dict:
-        return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),
-                "cia402_rated_force_N": self.rated_n,
-                "cia402_quantisation_step_N": self.rated_n / 1000.0,
-                "cia402_quantisation_max_N": float(self.quantisation_max_n),
-                "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}
+    def summary(self) -> Cia402DriveSummary:
+        return Cia402DriveSummary(
+            drive="cia402", cia402_state=None if self.state402 is None else self.state402.name,
+            cia402_rated_force_N=self.rated_n, cia402_quantisation_step_N=self.rated_n / 1000.0,
+            cia402_quantisation_max_N=float(self.quantisation_max_n),
+            cia402_limited_commands=self.limited_commands, cia402_emcy=self.emcy_count)
 
     def close(self) -> None:
         if self.master is not None:
@@ -272,16 +274,19 @@ class Cia402Drive(DriveBackend):
 
 
 def make_drive(node, clear_fault: bool = False) -> DriveBackend:
-    """The backend ``rig.drive`` names, for controller ``node``."""
-    if node.cfg.rig.drive == "cia402":
-        return Cia402Drive(node, clear_fault)
-    return BeamrigDrive(node, clear_fault)
+    """The backend ``rig.drive`` names (``beamrig/drives.py``'s table), for controller ``node``."""
+    backend: DriveBackend = load(drive_kind(node.cfg.rig.drive).backend)(node, clear_fault)
+    return backend
 
 
 def drive_filters(cfg) -> list:
     """Bus receive filters for the drive backend's own frames (none for the native drive)."""
-    if cfg.rig.drive != "cia402":
-        return []
+    reference = drive_kind(cfg.rig.drive).controller_filters
+    return [] if reference is None else list(load(reference)(cfg))
+
+
+def cia402_filters(cfg) -> list:
+    """The controller's receive filters for a CiA 402 drive's TPDOs, EMCY, heartbeat and SDO replies."""
     from ..cia402 import objects as O
 
     ids = O.drive_ids(cfg.rig.cia402.node_id)

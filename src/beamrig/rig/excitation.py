@@ -94,7 +94,7 @@ class HoldGains:
     centre_ns_per_m: float
 
 
-def hold_gains(cfg: Config, spec: ExcitationSpec) -> HoldGains:
+def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) -> HoldGains:
     """The hold and centring gains for a rig config (``time.dt`` = one loop period).
 
     The stiffness starts at (ε + m)(10 Ω₁)² and is halved until, with one of the
@@ -103,7 +103,7 @@ def hold_gains(cfg: Config, spec: ExcitationSpec) -> HoldGains:
     """
     from ..model.modes import clamped_frequencies
 
-    scale = Scaling.from_config(cfg)
+    scale = Scaling.from_config(cfg) if scale is None else scale
     eps, m, dt = cfg.model.eps, cfg.model.base_mass, cfg.time.dt
     mass = eps + m  # the moving mass in model units (beam ε·∫1, base m)
     omega1 = float(clamped_frequencies(eps, m, cfg.nodes)[0])
@@ -165,11 +165,12 @@ class Excitation:
     before the loop (the mode solve is here), plain float arithmetic on the loop.
     """
 
-    def __init__(self, cfg: Config, spec: ExcitationSpec) -> None:
+    def __init__(self, cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) -> None:
+        scale = Scaling.from_config(cfg) if scale is None else scale
         self.spec = spec
-        self.gains = hold_gains(cfg, spec)
+        self.gains = hold_gains(cfg, spec, scale)
         self.period_s = 1.0 / cfg.rig.rate_hz
-        self.limit_n = Scaling.from_config(cfg).force_to_si(cfg.control.force_limit)
+        self.limit_n = scale.force_to_si(cfg.control.force_limit)
         self.chirp_cycles = round(spec.duration_s / self.period_s) if spec.kind == "chirp" else 0
         self._ref = self._last = math.nan
 

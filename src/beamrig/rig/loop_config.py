@@ -12,19 +12,27 @@ from ..config import Config, replaced
 from ..errors import ConfigError
 from ..units import Scaling
 
+__all__ = ["rig_config"]
 
-def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
-    """The config with ``time.dt`` set to one loop period in model units (and validated)."""
+
+#: keys the loop's rate sets, and what to do about an error in them
+_FROM_THE_RATE = {"time.dt": "; raise the rate or coarsen grid.dx", "time.duration": ""}
+
+
+def rig_config(cfg: Config, rate_hz: float | None = None, scale: Scaling | None = None) -> Config:
+    """The config with ``time.dt`` set to one loop period in model units (and validated).
+
+    ``scale``: the run's :class:`~beamrig.units.Scaling` when the caller has it (the rate
+    and Δt do not change it: it depends on ``model.physical`` only).
+    """
     rate = rate_hz or cfg.rig.rate_hz
-    dt = Scaling.from_config(cfg).time_from_si(1.0 / rate)
+    dt = (Scaling.from_config(cfg) if scale is None else scale).time_from_si(1.0 / rate)
     try:
         return replaced(cfg, {"time.dt": dt, "time.duration": max(cfg.time.duration, dt),
                               "rig.rate_hz": rate})
     except ConfigError as exc:
-        if str(exc).startswith("time.dt"):  # the loop period is the rig's time step
-            raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
-                              f"{exc}; raise the rate or coarsen grid.dx") from None
-        if str(exc).startswith("time.duration"):  # so many periods the history bound is hit
-            raise ConfigError(f"rig.rate_hz: {rate:g} Hz gives a step of {dt:.6g} model time units; "
-                              f"{exc}") from None
-        raise
+        if exc.key not in _FROM_THE_RATE:
+            raise
+        # the loop period is the rig's time step (time.dt; so many periods: time.duration's bound)
+        raise ConfigError("rig.rate_hz", f"{rate:g} Hz gives a step of {dt:.6g} model time units; "
+                                         f"{exc}{_FROM_THE_RATE[exc.key]}") from None

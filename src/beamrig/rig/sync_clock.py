@@ -13,7 +13,7 @@ lockstep it is only a pause of the simulation.  So in lockstep:
   beyond that the clock runs with the wall clock, so a dead controller still faults the
   drive, after ``LOCKSTEP_STALL_S`` + the timeout (0.06 s at 50 Hz);
 * the controller (``rig.lockstep``) waits for a cycle's replies up to the same limit
-  (:meth:`beamrig.rig.controller.ControllerNode._collect`).
+  (:meth:`beamrig.rig.intake.Intake.collect`).
 
 Realtime mode (the bench rig, ``tools/bench``) keeps the wall clock: there a stall *is*
 a fault.

@@ -1,0 +1,113 @@
+"""The live run's phases: the drive's enable and disable handshakes, and the end of the run.
+
+:class:`PhaseSequencer` moves a run ARMING → RUNNING → STOPPING → DONE
+(:class:`~beamrig.rig.phase.Phase`), once per cycle after the command is sent:
+
+* ARMING: zero commands until the samples are fresh and the drive reports armed, then
+  ENABLE (at most ``CONTROL_RETRY_CYCLES`` requests) until it reports ENABLED; not
+  enabled within the enable timeout (or refused) is an ``ENABLE_REJECTED`` fault;
+* RUNNING: until the run's duration (counted in cycles from the enable);
+* STOPPING: zero force and DISABLE until the drive confirms (reported once when it
+  never does: the drive's watchdog ends it), at most :data:`STOP_CYCLES` cycles.
+
+It decides from the cycle's :class:`~beamrig.rig.supervisor.CycleState` and returns the
+next phase and a fault (or None); it sends only the drive requests.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+from ..protocol import frames as F
+from .phase import Phase
+from .supervisor import CycleState, Fault
+
+__all__ = ["ENABLE_MIN_CYCLES", "ENABLE_TIMEOUT_S", "PhaseSequencer", "STOP_CYCLES"]
+
+#: Arming + enabling (first samples, armed, ENABLED) must finish within this time, or within
+#: the run's duration when that is shorter, but never less than ENABLE_MIN_CYCLES cycles.
+ENABLE_TIMEOUT_S = 2.0
+ENABLE_MIN_CYCLES = 3 * F.ARM_CYCLES  #: the drive needs ARM_CYCLES zero commands, then ENABLE
+STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
+_ENABLED = F.DriveState.ENABLED
+_ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
+
+
+class _Requests(Protocol):
+    def request(self, request: F.DriveRequest) -> None: ...
+
+
+class PhaseSequencer:
+    """The phase transitions of one run (see the module docstring).
+
+    Parameters
+    ----------
+    drive : the drive backend (its :meth:`request`)
+    event : ``event(level, name, message)`` (the node's rate-limited event log)
+    rate_hz : the loop's rate
+    duration_s : RUNNING this long (None: until stopped)
+    """
+
+    def __init__(self, drive: _Requests, event: Callable[[str, str, str], object], *,
+                 rate_hz: float, duration_s: float | None) -> None:
+        self.drive = drive
+        self.event = event
+        self.rate_hz = rate_hz
+        self.duration_s = duration_s
+        enable_s = ENABLE_TIMEOUT_S if duration_s is None else min(ENABLE_TIMEOUT_S, duration_s)
+        self.enable_timeout_cycles = max(round(enable_s * rate_hz), ENABLE_MIN_CYCLES)
+        self._run_cycles = None if duration_s is None else duration_s * rate_hz
+        self.run_start_cycle = 0  #: the cycle the drive reported ENABLED
+        self.enable_requests = self.disable_requests = 0  #: DRIVE_CONTROL requests sent
+        self.stop_left = STOP_CYCLES
+
+    def advance(self, phase: Phase, cycle: int, state: CycleState) -> tuple[Phase, Fault | None]:
+        """The phase after ``cycle`` (in ``phase``), and the fault that ends the run, if any."""
+        if phase is _ARMING:
+            return self._arming(cycle, state)
+        if phase is _RUNNING:
+            if self._run_cycles is not None and cycle - self.run_start_cycle >= self._run_cycles:
+                self.event("info", "DONE", f"duration {self.duration_s:g} s reached")
+                return _STOPPING, None
+            return _RUNNING, None
+        if phase is _STOPPING:
+            return self._stopping(state), None
+        return phase, None
+
+    def _arming(self, cycle: int, state: CycleState) -> tuple[Phase, Fault | None]:
+        drive_state = state.drive_state
+        if drive_state is _ENABLED:
+            self.run_start_cycle = cycle
+            self.event("info", "ENABLED", f"drive enabled at cycle {cycle}")
+            return _RUNNING, None
+        if self.enable_requests >= F.CONTROL_RETRY_CYCLES:
+            return _ARMING, Fault(F.FaultCode.ENABLE_REJECTED,
+                                  f"drive did not confirm ENABLE after {self.enable_requests} requests "
+                                  f"(state {_name(drive_state)})")
+        if state.sampling and state.missing == 0 and state.drive_armed:
+            self.drive.request(F.DriveRequest.ENABLE)
+            self.enable_requests += 1
+        if cycle > self.enable_timeout_cycles:
+            return _ARMING, Fault(F.FaultCode.ENABLE_REJECTED,
+                                  f"drive not enabled within {self.enable_timeout_cycles / self.rate_hz:g} s "
+                                  f"(state {_name(drive_state)}, "
+                                  f"samples {'yes' if state.sampling else 'none'})")
+        return _ARMING, None
+
+    def _stopping(self, state: CycleState) -> Phase:
+        enabled = state.drive_state is _ENABLED
+        if enabled and self.disable_requests < F.CONTROL_RETRY_CYCLES:
+            self.drive.request(F.DriveRequest.DISABLE)
+            self.disable_requests += 1
+        elif enabled and self.disable_requests == F.CONTROL_RETRY_CYCLES:
+            self.disable_requests += 1  # reported once; zero force goes on, the drive's watchdog ends it
+            self.event("error", "DISABLE_UNCONFIRMED",
+                       f"drive still ENABLED after {F.CONTROL_RETRY_CYCLES} DISABLE requests")
+        self.stop_left -= 1
+        if self.stop_left <= 0 or (not enabled and self.stop_left < STOP_CYCLES - 2):
+            return _DONE
+        return _STOPPING
+
+
+def _name(state: F.DriveState | None) -> str:
+    return "unknown: no DRIVE_STATUS" if state is None else state.name

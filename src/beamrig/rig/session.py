@@ -1,0 +1,282 @@
+"""A live session from code: the controller on a bus, with its log, and a simulated plant.
+
+:func:`run_controller` is what ``beamrig control`` runs and what ``beamrig demo`` runs
+against its plant; it is importable from a notebook or a script::
+
+    from beamrig import config
+    from beamrig.rig.session import PlantThread, run_controller
+
+    cfg = config.load("embedded:paper-observer", ["rig.rate_hz=100", "rig.lockstep=true"])
+    with PlantThread(cfg, "virtual:nb", mode="lockstep"):
+        result = run_controller(cfg, "virtual:nb", duration=1.0)
+    print(result.run.fault, result.run.timing.compute_p99_us)
+
+The loop runs on a thread of its own; the caller's thread waits (``watch``: the CLI's
+status line), and a :class:`StopRequest` (a signal handler's, or a notebook's
+KeyboardInterrupt) stops it safely: zero force, DISABLE.  :class:`PlantThread` and
+:class:`PlantProcess` are the demo's simulated plant, as a thread on a virtual bus or
+as a ``beamrig plant`` child process.  Nothing here prints: ``announce`` receives the
+lines a person should see.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from .summary import ControllerSummary
+
+__all__ = ["PlantProcess", "PlantThread", "SessionSummary", "StopRequest", "run_controller",
+           "run_in_thread"]
+
+Announce = Callable[[str], None]
+
+
+def _silent(text: str) -> None:
+    """The default ``announce``: a session from code says nothing."""
+
+
+class StopRequest:
+    """A stop asked for by a signal, possibly before the node that must stop exists.
+
+    :meth:`attach` each node's ``stop`` once it is built (a request that came earlier
+    stops it at once); calling the request stops every attached node.
+    """
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self._targets: list[Callable[[], None]] = []
+
+    def __call__(self) -> None:
+        self._event.set()
+        for stop in list(self._targets):
+            stop()
+
+    def attach(self, stop: Callable[[], None]) -> None:
+        self._targets.append(stop)
+        if self._event.is_set():
+            stop()
+
+    @property
+    def requested(self) -> bool:
+        return self._event.is_set()
+
+
+def run_in_thread(target: Callable[[], Any], name: str) -> tuple[threading.Thread, dict[str, Any]]:
+    """Run ``target()`` in a thread; the dict receives ``result`` or ``error``."""
+    box: dict[str, Any] = {}
+
+    def body() -> None:
+        try:
+            box["result"] = target()
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=body, name=name, daemon=True)
+    thread.start()
+    return thread, box
+
+
+def _join(thread: threading.Thread, node: Any) -> None:
+    """Wait for the loop; a KeyboardInterrupt (a notebook's stop button) stops it safely."""
+    while thread.is_alive():
+        try:
+            thread.join(0.2)
+        except KeyboardInterrupt:
+            node.stop()
+
+
+@dataclass(frozen=True)
+class SessionSummary:
+    """A session's result: the loop's summary and what the session adds around it."""
+
+    run: ControllerSummary
+    events: list[str]  #: the recorded events as printout lines
+    gains: dict[str, float]  #: c0, c1 and their SI stiffness and damping (:meth:`Scaling.gains_summary`)
+    excitation: str | None = None  #: ``--excite``'s spec
+    log: str | None = None  #: the MCAP file
+    log_dropped: int | None = None  #: records the writer could not keep up with
+
+    def to_json(self) -> dict[str, Any]:
+        """``beamrig control --json``'s object (its keys are contracts)."""
+        out = self.run.to_json()
+        out["events"] = self.events
+        out.update(self.gains)
+        if self.excitation is not None:
+            out["excitation"] = self.excitation
+        if self.log is not None:
+            out["log"] = self.log
+            out["log_dropped"] = self.log_dropped
+        return out
+
+
+def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, duration: float | None = None,
+                   log_file: Path | str | None = None, announce: Announce = _silent,
+                   bus_options: dict[str, Any] | None = None, overwrite: bool = False,
+                   stop: StopRequest | None = None, excite: Any = None, live: Any = None,
+                   clear_fault: bool = False,
+                   watch: Callable[[threading.Thread, Any], None] = _join) -> SessionSummary:
+    """Open the bus and the log, run the loop until it ends; return its summary.
+
+    ``stop``: a :class:`StopRequest` made before anything slow ran (one that came before
+    the loop stops it in its first cycle).  An existing ``log_file`` is refused
+    (:class:`~beamrig.errors.OutputExistsError`) unless ``overwrite``.  ``live``: a
+    :class:`~beamrig.log.live_view.LiveAddress` the log's writer process also serves the
+    run at (needs ``log_file``).  ``watch(thread, node)`` waits for the loop's thread
+    (the CLI: with a status line).
+    """
+    from ..model.resolution import under_resolved
+    from ..protocol.bus import open_bus, receive_filters
+    from ..protocol.frames import Node
+    from ..units import Scaling
+    from .controller import ControllerNode, open_controller_log
+    from .drive_backend import drive_filters
+
+    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
+    with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
+        node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
+                              clear_fault=clear_fault)
+        log = None
+        if log_file is not None:
+            log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
+                                                 live=live, excitation=node.excitation)
+        try:
+            for line in under_resolved(node.cfg):
+                announce(f"warning: {line}")
+            gains = None if node.excitation is None else node.excitation.gains
+            announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
+                     f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
+                     + (f", excitation {excite} (law off; hold {gains.hold_n_per_m:.4g} N/m, "
+                        f"{gains.hold_ns_per_m:.4g} N s/m)" if gains is not None else ""))
+            request = stop if stop is not None else StopRequest()
+            request.attach(node.stop)
+            thread, box = run_in_thread(node.run, "control-loop")
+            watch(thread, node)
+        finally:
+            if log is not None:
+                log.close()
+    if "error" in box:
+        raise box["error"]
+    return SessionSummary(run=box["result"], events=[e.line() for e in node.events],
+                          gains=Scaling.gains_summary(node.cfg),
+                          excitation=None if excite is None else str(excite),
+                          log=None if log is None else str(log_file),
+                          log_dropped=None if log is None else log.dropped)
+
+
+class PlantThread:
+    """The simulated plant as a thread on a virtual bus (``with``: started, then stopped).
+
+    The plant node is the one of ``rig.drive`` (``beamrig/drives.py``: the simulated CiA 402
+    drive for ``cia402``).  :attr:`summary` after the block.
+    """
+
+    def __init__(self, cfg: Any, bus_spec: str, *, rate_hz: float | None = None, mode: str = "lockstep") -> None:
+        self.cfg, self.bus_spec, self.rate_hz, self.mode = cfg, bus_spec, rate_hz, mode
+        self.node: Any = None
+        self.summary: dict[str, Any] | None = None
+
+    def __enter__(self) -> "PlantThread":
+        from ..protocol.bus import open_bus
+
+        from ..drives import drive_kind, load
+
+        kind = drive_kind(self.cfg.rig.drive)
+        node_class = load(kind.plant_node)
+        # the default filters pass beamrig's IDs only: a drive with frames of its own needs every ID
+        self._bus = open_bus(self.bus_spec, filters=None) if kind.needs_every_id else open_bus(self.bus_spec)
+        try:
+            self.node = node_class(self.cfg, self._bus, rate_hz=self.rate_hz, mode=self.mode)
+        except BaseException:
+            self._bus.shutdown()
+            raise
+        self._thread = threading.Thread(target=self.node.run, name="plant", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        if self.node is None:
+            return
+        node, self.node = self.node, None
+        try:
+            node.stop()
+            self._thread.join(2.0)
+            self.summary = node.summary()
+        finally:
+            self._bus.shutdown()
+
+
+class PlantProcess:
+    """``beamrig plant …`` as a child process (``with``: started, then terminated).
+
+    The child runs in a session of its own (a terminal's Ctrl-C reaches only this
+    process, which disables the drive before it stops the plant) and is tied to this
+    process's life (it dies with it, even a SIGKILLed one: :mod:`beamrig.rig.lifeline`).
+    :meth:`wait_ready` waits for its ready line; :attr:`summary` (its ``--json``
+    printout) after the block.
+    """
+
+    def __init__(self, command: list[str], *, stop_timeout_s: float = 10.0) -> None:
+        self.command = command
+        self.stop_timeout_s = stop_timeout_s
+        self.proc: subprocess.Popen[str] | None = None
+        self.summary: dict[str, Any] | None = None
+
+    @property
+    def pid(self) -> int | None:
+        return None if self.proc is None else self.proc.pid
+
+    def __enter__(self) -> "PlantProcess":
+        from .lifeline import child_environment, die_with_parent
+
+        self.proc = subprocess.Popen(self.command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     start_new_session=True, preexec_fn=die_with_parent,
+                                     env=child_environment())
+        return self
+
+    def wait_ready(self, stop: StopRequest, timeout_s: float = 120.0) -> bool:
+        """Wait for the plant's ready line; False if a stop was requested meanwhile."""
+        from ..errors import BeamrigError
+
+        proc = self.proc
+        if proc is None or proc.stderr is None:
+            raise BeamrigError("the simulated plant was not started (use PlantProcess in a with block)")
+        stderr = proc.stderr
+        lines: list[str] = []
+        ready = threading.Event()
+
+        def reader() -> None:
+            for line in stderr:
+                lines.append(line.rstrip())
+                if line.startswith("plant: ready"):
+                    ready.set()
+
+        threading.Thread(target=reader, daemon=True).start()
+        t_end = time.monotonic() + timeout_s
+        while not ready.wait(0.1):
+            if stop.requested:
+                return False
+            if proc.poll() is not None or time.monotonic() > t_end:
+                proc.kill()
+                raise BeamrigError("simulated plant did not start: " + (" | ".join(lines[-5:]) or "no output"))
+        return True
+
+    def __exit__(self, *exc_info: object) -> None:
+        proc = self.proc
+        if proc is None or proc.returncode is not None:
+            return  # never started, or already collected
+        proc.terminate()  # the plant stops on SIGTERM and prints its summary
+        try:
+            out, _ = proc.communicate(timeout=self.stop_timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        try:
+            self.summary = json.loads(out) if out.strip() else None
+        except json.JSONDecodeError:
+            self.summary = None

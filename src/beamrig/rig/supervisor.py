@@ -1,0 +1,201 @@
+"""The controller's safety rules: a pure function of the cycle's state → a fault or None.
+
+:class:`CycleState` is what one cycle knows when the loop supervises it: the latest
+measurements and drive state (written by :mod:`.intake` as frames come in), the frame
+bookkeeping of the cycle (samples missing in a row, cycles without drive status,
+cycles with repeated frames) and what the loop adds just before it asks (the phase,
+whether the observer state is not finite, the bus-failure verdict of
+:meth:`~beamrig.rig.node.BusNode.bus_failure`).  :class:`Limits` are the run's
+thresholds, fixed before the loop.
+
+Each rule is one function ``rule(state) -> Fault | None`` in :data:`RULES`, checked in
+that order (the first fault is the cause of the stop; a cycle in which the bus fails
+and the samples time out reports the bus).  A rule runs in the phases it names: most
+guard ARMING and RUNNING; the latched ones (e-stop, a sensor at its range) also
+STOPPING, so a run that ends by its duration and then sees an e-stop still reports
+it.  A new rule is a function and one :class:`Rule` line in the table; nothing in the
+controller changes.  The supervisor never touches the bus, a clock or a log: each
+rule is unit-tested on a hand-made state (``tests/rig/test_supervisor.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
+
+from ..protocol import frames as F
+from .phase import Phase
+
+__all__ = ["CycleState", "Fault", "Limits", "Rule", "RULES", "Supervisor", "supervise"]
+
+_FAULT = F.DriveState.FAULT
+
+
+class Fault(NamedTuple):
+    """Why the loop stops: the fault code (the event's name) and a message for people."""
+
+    code: F.FaultCode
+    message: str
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The run's thresholds (from the config and the protocol, fixed before the loop)."""
+
+    sensor_timeout: int  #: cycles without fresh tip + encoder samples (PROTOCOL.md §7)
+    status_timeout: int  #: cycles without DRIVE_STATUS while RUNNING
+    travel_limit_m: float  #: |W| beyond this is TRAVEL_LIMIT (``rig.travel_limit`` in m)
+    duplicate_node_cycles: int  #: cycles in a row with repeated frames: a second node
+
+
+@dataclass(slots=True)
+class CycleState:
+    """What the supervisor sees of one cycle (mutated in place: no allocation per cycle)."""
+
+    limits: Limits
+    phase: Phase = Phase.ARMING
+    # latest measurements (SI), as the intake took them
+    w0_m: float = 0.0
+    phi0_rad: float = 0.0
+    wt0_mps: float = float("nan")  #: NaN: no TIP_RATE heard
+    base_m: float = 0.0
+    # the drive, as its last status (or backend) reported it; None: nothing heard yet
+    drive_state: F.DriveState | None = None
+    drive_fault: F.FaultCode = F.FaultCode.NONE
+    drive_armed: bool = False
+    drive_fault_detail: str = ""  #: the backend's more-on-the-fault text (set on FAULT)
+    # frame bookkeeping of the cycles so far
+    sampling: bool = False  #: a fresh sample has come (the sensor timeout counts after it)
+    missing: int = 0  #: cycles in a row without fresh tip + encoder samples
+    status_age: int = 0  #: cycles since the last DRIVE_STATUS
+    duplicate_cycles: int = 0  #: cycles in a row with a repeated cycle frame
+    conflicts: int = 0  #: repeated frames whose payload differed from the one taken
+    # latched by the intake: acted on whatever else happens
+    estop: bool = False  #: an ESTOP frame came (acted on by ID alone, PROTOCOL.md §4)
+    saturation: str = ""  #: "<FRAME>: <flags>" of the first sensor at its range
+    # set by the loop just before it asks
+    non_finite: bool = False  #: the observer state (or the command) is not finite
+    bus_failure: str | None = None  #: :meth:`BusNode.bus_failure`'s verdict
+
+    @property
+    def timed_out(self) -> bool:
+        """The samples have been missing for the sensor timeout (after the first one)."""
+        return self.sampling and self.missing >= self.limits.sensor_timeout
+
+
+Check = Callable[[CycleState], "Fault | None"]
+
+
+class Rule(NamedTuple):
+    """One safety rule: its name (for docs and tests), the check, the last phase it guards
+    (from ARMING on), and the state field it ``watches``: when that field is at rest
+    (falsy: 0, False, "", None) the rule cannot fire and the supervisor does not call it.
+    A healthy cycle then costs a C-level ``getattr`` per watched rule instead of a Python
+    call (on the loop thread, after a sleep, each call costs microseconds); a rule that
+    watches nothing (None) is called every cycle.  ``tests/rig/test_supervisor.py``
+    checks that no rule fires with its watched field at rest."""
+
+    name: str
+    check: Check
+    until: Phase = Phase.RUNNING
+    watches: str | None = None
+
+
+# ------------------------------------------------------------------ the rules
+
+def emergency_stop(s: CycleState) -> Fault | None:
+    if s.estop:
+        return Fault(F.FaultCode.EMERGENCY_STOP, "e-stop frame received")
+    return None
+
+
+def sensor_at_range(s: CycleState) -> Fault | None:
+    if s.saturation:  # PROTOCOL.md §8: a sensor's saturated flag is a travel-limit event
+        return Fault(F.FaultCode.TRAVEL_LIMIT, f"{s.saturation} (sensor at its range)")
+    return None
+
+
+def bus_failed(s: CycleState) -> Fault | None:
+    if s.bus_failure:  # the cause of a sensor timeout, when both
+        return Fault(F.FaultCode.INTERNAL, s.bus_failure)
+    return None
+
+
+def sensor_timeout(s: CycleState) -> Fault | None:
+    if s.sampling and s.missing >= s.limits.sensor_timeout:  # CycleState.timed_out, without a call
+        return Fault(F.FaultCode.SENSOR_TIMEOUT,
+                     f"no valid tip-sensor and encoder frames for {s.missing} cycles")
+    return None
+
+
+def non_finite_state(s: CycleState) -> Fault | None:
+    if s.non_finite:
+        return Fault(F.FaultCode.NON_FINITE_STATE, "observer state is not finite")
+    return None
+
+
+def travel_limit(s: CycleState) -> Fault | None:
+    if abs(s.base_m) > s.limits.travel_limit_m:
+        return Fault(F.FaultCode.TRAVEL_LIMIT, f"base at {s.base_m:+.6f} m beyond the travel limit "
+                                               f"{s.limits.travel_limit_m:.6f} m")
+    return None
+
+
+def drive_fault(s: CycleState) -> Fault | None:
+    if s.drive_state is _FAULT:
+        return Fault(F.FaultCode.DRIVE_FAULT,
+                     f"drive reports FAULT {s.drive_fault.name}{s.drive_fault_detail}")
+    return None
+
+
+def drive_status_timeout(s: CycleState) -> Fault | None:
+    if s.phase is Phase.RUNNING and s.status_age >= s.limits.status_timeout:
+        return Fault(F.FaultCode.DRIVE_FAULT, f"no drive status for {s.status_age} cycles")
+    return None
+
+
+def duplicate_node(s: CycleState) -> Fault | None:
+    if s.duplicate_cycles >= s.limits.duplicate_node_cycles:
+        return Fault(F.FaultCode.DUPLICATE_NODE,
+                     f"repeated or conflicting sensor/drive frames in {s.duplicate_cycles} cycles "
+                     f"in a row ({s.conflicts} conflicting): a second node answers SYNC")
+    return None
+
+
+#: Every rule, in the order the first fault wins.
+RULES: tuple[Rule, ...] = (
+    Rule("emergency_stop", emergency_stop, Phase.STOPPING, "estop"),
+    Rule("sensor_at_range", sensor_at_range, Phase.STOPPING, "saturation"),
+    Rule("bus_failed", bus_failed, watches="bus_failure"),
+    Rule("sensor_timeout", sensor_timeout, watches="missing"),
+    Rule("non_finite_state", non_finite_state, watches="non_finite"),
+    Rule("travel_limit", travel_limit),
+    Rule("drive_fault", drive_fault),
+    Rule("drive_status_timeout", drive_status_timeout, watches="status_age"),
+    Rule("duplicate_node", duplicate_node, watches="duplicate_cycles"),
+)
+
+
+class Supervisor:
+    """``rules`` as the loop runs them: per phase (picked by index), the rules that guard
+    it as (watched field, check) pairs; a rule is called only when its field is not at rest."""
+
+    def __init__(self, rules: tuple[Rule, ...] = RULES) -> None:
+        self.rules = rules
+        self._by_phase = [tuple((rule.watches, rule.check) for rule in rules if phase <= rule.until)
+                          for phase in Phase]
+
+    def __call__(self, state: CycleState) -> Fault | None:
+        """The first fault of the rules that holds for ``state`` in its phase, else None."""
+        for watches, check in self._by_phase[state.phase]:
+            if (watches is None or getattr(state, watches)) and (fault := check(state)) is not None:
+                return fault
+        return None
+
+
+_DEFAULT = Supervisor()
+
+
+def supervise(state: CycleState, rules: tuple[Rule, ...] | None = None) -> Fault | None:
+    """The first fault of ``rules`` (default :data:`RULES`) that holds for ``state``, else None."""
+    return (_DEFAULT if rules is None else Supervisor(rules))(state)

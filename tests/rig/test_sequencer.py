@@ -1,0 +1,129 @@
+"""The phase sequencer and the intake's cycle tally on hand-made states: no bus."""
+
+from beamrig.protocol import frames as F
+from beamrig.rig.intake import ALL_FRAMES, BASE, DUPLICATE_WARN_CYCLES, STATUS, TIP, Intake
+from beamrig.rig.phase import Phase
+from beamrig.rig.sequencer import STOP_CYCLES, PhaseSequencer
+from beamrig.rig.supervisor import CycleState, Limits
+
+LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, duplicate_node_cycles=10)
+
+
+class _Drive:
+    ids = frozenset()
+    state = None
+    fault = F.FaultCode.NONE
+    armed = False
+    base_m = 0.0
+
+    def __init__(self):
+        self.requests = []
+
+    def request(self, request):
+        self.requests.append(request)
+
+
+def _sequencer(duration_s=1.0, rate_hz=100.0):
+    drive, events = _Drive(), []
+    seq = PhaseSequencer(drive, lambda *e: events.append(e), rate_hz=rate_hz, duration_s=duration_s)
+    return seq, drive, events
+
+
+def test_arming_waits_for_fresh_samples_and_armed_then_requests_enable():
+    seq, drive, _ = _sequencer()
+    state = CycleState(LIMITS, drive_state=F.DriveState.DISABLED)
+    assert seq.advance(Phase.ARMING, 1, state) == (Phase.ARMING, None) and drive.requests == []
+    state.sampling, state.drive_armed = True, True
+    assert seq.advance(Phase.ARMING, 2, state) == (Phase.ARMING, None)
+    assert drive.requests == [F.DriveRequest.ENABLE]
+    state.missing = 1  # a stale sample: no request this cycle
+    seq.advance(Phase.ARMING, 3, state)
+    assert drive.requests == [F.DriveRequest.ENABLE]
+
+
+def test_enabled_starts_running_and_the_duration_counts_from_there():
+    seq, _, events = _sequencer(duration_s=0.5, rate_hz=100.0)
+    state = CycleState(LIMITS, drive_state=F.DriveState.ENABLED)
+    assert seq.advance(Phase.ARMING, 7, state) == (Phase.RUNNING, None)
+    assert seq.run_start_cycle == 7 and events[-1][1] == "ENABLED"
+    assert seq.advance(Phase.RUNNING, 7 + 49, state) == (Phase.RUNNING, None)
+    assert seq.advance(Phase.RUNNING, 7 + 50, state) == (Phase.STOPPING, None)
+    assert events[-1][1] == "DONE"
+
+
+def test_no_duration_runs_until_stopped():
+    seq, _, _ = _sequencer(duration_s=None)
+    state = CycleState(LIMITS, drive_state=F.DriveState.ENABLED)
+    assert seq.advance(Phase.RUNNING, 10**7, state) == (Phase.RUNNING, None)
+
+
+def test_enable_refused_after_the_retries_or_the_timeout():
+    seq, drive, _ = _sequencer()
+    state = CycleState(LIMITS, drive_state=F.DriveState.DISABLED, sampling=True, drive_armed=True)
+    for cycle in range(1, F.CONTROL_RETRY_CYCLES + 1):
+        assert seq.advance(Phase.ARMING, cycle, state)[1] is None
+    phase, fault = seq.advance(Phase.ARMING, F.CONTROL_RETRY_CYCLES + 1, state)
+    assert fault.code is F.FaultCode.ENABLE_REJECTED and "(state DISABLED)" in fault.message
+    seq, _, _ = _sequencer()
+    silent = CycleState(LIMITS)  # no DRIVE_STATUS ever: the message says so
+    _, fault = seq.advance(Phase.ARMING, seq.enable_timeout_cycles + 1, silent)
+    assert fault.code is F.FaultCode.ENABLE_REJECTED
+    assert "unknown: no DRIVE_STATUS" in fault.message and "samples none" in fault.message
+    assert seq.advance(Phase.ARMING, seq.enable_timeout_cycles, CycleState(LIMITS))[1] is None
+
+
+def test_stopping_disables_until_confirmed_and_ends():
+    seq, drive, events = _sequencer()
+    state = CycleState(LIMITS, drive_state=F.DriveState.ENABLED)
+    assert seq.advance(Phase.STOPPING, 1, state) == (Phase.STOPPING, None)
+    assert drive.requests == [F.DriveRequest.DISABLE]
+    state.drive_state = F.DriveState.DISABLED
+    phases = [seq.advance(Phase.STOPPING, c, state)[0] for c in range(2, 5)]
+    assert phases == [Phase.STOPPING, Phase.DONE, Phase.DONE]  # two more zero-force cycles
+
+
+def test_a_disable_never_confirmed_is_reported_once_and_the_stop_ends():
+    seq, drive, events = _sequencer()
+    state = CycleState(LIMITS, drive_state=F.DriveState.ENABLED)
+    phases = [seq.advance(Phase.STOPPING, c, state)[0] for c in range(1, STOP_CYCLES + 1)]
+    assert phases[-1] is Phase.DONE and Phase.DONE not in phases[:-1]
+    assert drive.requests == [F.DriveRequest.DISABLE] * F.CONTROL_RETRY_CYCLES
+    assert [e[1] for e in events] == ["DISABLE_UNCONFIRMED"]
+
+
+def _intake():
+    class Node:
+        rx_failing = 0
+
+        def __init__(self):
+            self.events = []
+
+        def event(self, *e):
+            self.events.append(e)
+
+    node, state = Node(), CycleState(LIMITS)
+    return Intake(node, lambda timeout: None, state, _Drive(), collect_ns=0, lockstep=False,
+                  busy_poll=False), node, state
+
+
+def test_the_cycle_tally_counts_missing_samples_lost_frames_and_status_age():
+    intake, _, state = _intake()
+    intake.close_cycle(ALL_FRAMES)
+    assert state.sampling and state.missing == 0 and state.status_age == 0
+    intake.close_cycle(TIP | STATUS)
+    intake.close_cycle(BASE)
+    assert state.missing == 2 and state.status_age == 1
+    assert intake.counters.sensor_misses == 2 and intake.counters.frames_lost == 3
+    intake.close_cycle(TIP | BASE)
+    assert state.missing == 0 and state.status_age == 2
+
+
+def test_repeated_frames_in_a_row_are_counted_and_warned_once():
+    intake, node, state = _intake()
+    for _ in range(DUPLICATE_WARN_CYCLES + 2):
+        intake._repeats = 1  # as _repeated leaves it for a cycle with a repeated frame
+        intake.close_cycle(ALL_FRAMES)
+    assert state.duplicate_cycles == DUPLICATE_WARN_CYCLES + 2
+    assert [e[1] for e in node.events] == ["DUPLICATE_FRAMES"]
+    intake.close_cycle(ALL_FRAMES)  # a clean cycle ends the run of repeats
+    assert state.duplicate_cycles == 0

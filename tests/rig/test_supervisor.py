@@ -1,0 +1,128 @@
+"""Each safety rule of the controller on a hand-made cycle state: no bus, no loop."""
+
+import math
+
+import pytest
+
+from beamrig.protocol import frames as F
+from beamrig.rig import supervisor as S
+from beamrig.rig.phase import Phase
+from beamrig.rig.supervisor import CycleState, Fault, Limits, RULES, supervise
+
+LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, duplicate_node_cycles=10)
+
+
+def _state(**fields) -> CycleState:
+    """A healthy RUNNING cycle (fresh samples, drive ENABLED), with ``fields`` changed."""
+    state = CycleState(LIMITS, phase=Phase.RUNNING, drive_state=F.DriveState.ENABLED,
+                       drive_armed=True, sampling=True)
+    for name, value in fields.items():
+        setattr(state, name, value)
+    return state
+
+
+#: (rule, the state that breaks it, the fault code, words of the message)
+BROKEN = [
+    ("emergency_stop", dict(estop=True), F.FaultCode.EMERGENCY_STOP, "e-stop"),
+    ("sensor_at_range", dict(saturation="TIP_SENSOR: tip_displacement_saturated"),
+     F.FaultCode.TRAVEL_LIMIT, "tip_displacement_saturated (sensor at its range)"),
+    ("bus_failed", dict(bus_failure="bus receive failed 3 times"), F.FaultCode.INTERNAL, "receive failed"),
+    ("sensor_timeout", dict(missing=20), F.FaultCode.SENSOR_TIMEOUT, "for 20 cycles"),
+    ("non_finite_state", dict(non_finite=True), F.FaultCode.NON_FINITE_STATE, "not finite"),
+    ("travel_limit", dict(base_m=-0.0101), F.FaultCode.TRAVEL_LIMIT, "-0.010100 m beyond the travel limit 0.010000"),
+    ("drive_fault", dict(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.COMMAND_TIMEOUT,
+                         drive_fault_detail=" (more)"), F.FaultCode.DRIVE_FAULT, "FAULT COMMAND_TIMEOUT (more)"),
+    ("drive_status_timeout", dict(status_age=20), F.FaultCode.DRIVE_FAULT, "no drive status for 20"),
+    ("duplicate_node", dict(duplicate_cycles=10, conflicts=4), F.FaultCode.DUPLICATE_NODE, "(4 conflicting)"),
+]
+
+
+def test_a_healthy_cycle_has_no_fault_in_any_phase():
+    for phase in Phase:
+        assert supervise(_state(phase=phase)) is None
+
+
+def test_every_rule_of_the_table_is_tested_here():
+    assert [rule.name for rule in RULES] == [name for name, *_ in BROKEN]
+
+
+@pytest.mark.parametrize("name, fields, code, words", BROKEN, ids=[b[0] for b in BROKEN])
+def test_each_rule_fires_on_its_condition_alone(name, fields, code, words):
+    rule = next(r for r in RULES if r.name == name)
+    assert rule.check(_state()) is None
+    fault = rule.check(_state(**fields))
+    assert isinstance(fault, Fault) and fault.code is code and words in fault.message
+    assert supervise(_state(**fields)) == fault  # no other rule fires on this state
+
+
+@pytest.mark.parametrize("name, fields, code, words", BROKEN, ids=[b[0] for b in BROKEN])
+def test_each_rule_guards_only_its_phases(name, fields, code, words):
+    rule = next(r for r in RULES if r.name == name)
+    for phase in Phase:
+        fault = supervise(_state(phase=phase, **fields))
+        if phase <= rule.until and not (name == "drive_status_timeout" and phase is Phase.ARMING):
+            assert fault is not None and fault.code is code, phase
+        else:
+            assert fault is None, phase
+
+
+def test_the_latched_rules_also_guard_stopping_and_the_others_not():
+    latched = {rule.name for rule in RULES if rule.until is Phase.STOPPING}
+    assert latched == {"emergency_stop", "sensor_at_range"}
+    assert all(rule.until in (Phase.RUNNING, Phase.STOPPING) for rule in RULES)
+
+
+WATCHED = [b for b in BROKEN if next(r for r in RULES if r.name == b[0]).watches is not None]
+
+
+@pytest.mark.parametrize("name, fields, code, words", WATCHED, ids=[b[0] for b in WATCHED])
+def test_no_rule_fires_with_its_watched_field_at_rest(name, fields, code, words):
+    """The supervisor skips a rule whose watched field is falsy: that must be safe."""
+    rule = next(r for r in RULES if r.name == name)
+    at_rest = {**fields, rule.watches: type(getattr(_state(**fields), rule.watches))()}
+    for phase in Phase:
+        assert rule.check(_state(phase=phase, **at_rest)) is None
+
+
+def test_a_watched_rule_is_skipped_and_an_unwatched_one_called():
+    calls = []
+
+    def spy(s):
+        calls.append(s.missing)
+
+    rules = (S.Rule("watched", spy, watches="missing"), S.Rule("always", spy))
+    S.Supervisor(rules)(_state(missing=0))
+    S.Supervisor(rules)(_state(missing=3))
+    assert calls == [0, 3, 3]
+
+
+def test_the_first_rule_in_the_table_is_the_cause():
+    both = _state(missing=25, bus_failure="bus receive failed 3 times in a row")
+    assert supervise(both).code is F.FaultCode.INTERNAL  # the bus is why the samples stopped
+    assert supervise(_state(estop=True, non_finite=True)).code is F.FaultCode.EMERGENCY_STOP
+
+
+def test_the_sensor_timeout_counts_only_after_the_first_sample():
+    assert supervise(_state(sampling=False, missing=1000)) is None
+    assert supervise(_state(missing=19)) is None
+    assert supervise(_state(missing=20)).code is F.FaultCode.SENSOR_TIMEOUT
+
+
+def test_the_travel_limit_is_symmetric_and_exclusive():
+    assert supervise(_state(base_m=0.01)) is None
+    assert supervise(_state(base_m=-0.01)) is None
+    assert supervise(_state(base_m=math.nextafter(0.01, 1.0))).code is F.FaultCode.TRAVEL_LIMIT
+
+
+def test_nothing_heard_from_the_drive_is_no_drive_fault():
+    assert supervise(_state(drive_state=None)) is None
+    assert supervise(_state(drive_state=F.DriveState.DISABLED)) is None
+
+
+def test_a_new_rule_is_one_table_entry():
+    def too_hot(s):
+        return Fault(F.FaultCode.INTERNAL, "too hot") if s.w0_m > 1.0 else None
+
+    rules = (*RULES, S.Rule("too_hot", too_hot))
+    assert supervise(_state(w0_m=2.0), rules).message == "too hot"
+    assert supervise(_state(w0_m=2.0)) is None

@@ -1,0 +1,61 @@
+"""The drive table (beamrig/drives.py) is where rig.drive's choices and each drive's parts come from."""
+
+import argparse
+import typing
+
+import pytest
+
+from beamrig import config, drives
+from beamrig.drives import DRIVE_KINDS, DRIVE_NAMES
+
+
+@pytest.mark.parametrize("name", DRIVE_NAMES)
+def test_every_reference_of_every_drive_loads(name):
+    kind = DRIVE_KINDS[name]
+    assert kind.name == name
+    for reference in (kind.backend, kind.plant_node, kind.controller_filters, kind.plant_filters):
+        if reference is not None:
+            assert callable(drives.load(reference)), reference
+
+
+def test_the_config_and_the_cli_take_exactly_the_table():
+    hints = typing.get_type_hints(config.RigConfig)
+    assert typing.get_args(hints["drive"]) == DRIVE_NAMES
+    from beamrig.cli.live import add_drive_argument
+
+    parser = argparse.ArgumentParser()
+    add_drive_argument(parser)
+    action = next(a for a in parser._actions if a.dest == "drive")
+    assert tuple(action.choices) == DRIVE_NAMES
+
+
+def test_the_controller_backend_and_filters_come_from_the_table(monkeypatch):
+    from beamrig.rig import drive_backend
+
+    made = []
+
+    class Fake:
+        def __init__(self, node, clear_fault):
+            made.append((node, clear_fault))
+
+    monkeypatch.setitem(DRIVE_KINDS, "beamrig", drives.DriveKind(
+        "beamrig", "a test double", backend=f"{__name__}:_FAKE", plant_node="beamrig.rig.plant_node:PlantNode",
+        controller_filters=f"{__name__}:_fake_filters"))
+    monkeypatch.setitem(globals(), "_FAKE", Fake)
+    cfg = config.load("embedded:paper-observer")
+    node = type("Node", (), {"cfg": cfg})()
+    assert isinstance(drive_backend.make_drive(node, True), Fake) and made == [(node, True)]
+    assert drive_backend.drive_filters(cfg) == [{"can_id": 1, "can_mask": 0x7FF}]
+
+
+def _fake_filters(cfg):
+    return [{"can_id": 1, "can_mask": 0x7FF}]
+
+
+def test_the_native_drive_needs_no_filters_and_cia402_its_own():
+    native, cia402 = config.load("embedded:paper-observer"), config.load("embedded:paper-observer",
+                                                                       ["rig.drive=cia402"])
+    from beamrig.rig.drive_backend import drive_filters
+
+    assert drive_filters(native) == [] and len(drive_filters(cia402)) >= 1
+    assert not DRIVE_KINDS["beamrig"].needs_every_id and DRIVE_KINDS["cia402"].needs_every_id

@@ -23,3 +23,12 @@ def bus_spec(request):
 @pytest.fixture(scope="session")
 def paper_config_path() -> Path:
     return CONFIGS / "paper.yaml"
+
+
+@pytest.hookimpl(tryfirst=True)  # before -m deselects
+def pytest_collection_modifyitems(config, items):
+    """A ``slow`` test (more than a few seconds) is a ``long`` one: the default run leaves it
+    out (pyproject.toml's addopts) and ``.ci/run`` runs it after (``-m long``)."""
+    for item in items:
+        if item.get_closest_marker("slow") is not None and item.get_closest_marker("long") is None:
+            item.add_marker(pytest.mark.long)

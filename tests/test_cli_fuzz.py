@@ -27,6 +27,8 @@ from beamrig.cli.main import main
 from beamrig.errors import ConfigError
 from tests.conftest import CONFIGS
 
+pytestmark = pytest.mark.long  # fuzzing: out of the default run, in .ci/run's -m long
+
 BASES = {p.stem: config.read_raw(p) for p in sorted(CONFIGS.glob("*.yaml"))}
 
 

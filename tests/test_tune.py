@@ -8,7 +8,6 @@ from scipy.linalg import eig
 
 from beamrig import config
 from beamrig.cli.main import main
-from beamrig.errors import ConfigError
 from beamrig.model.fem import assemble
 from beamrig.model.modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
 from beamrig.model.simulation import simulate

@@ -223,9 +223,11 @@ def plot_observer(result, companions, outdir: str | Path) -> list[Path]:
     ax.set_title(f"Fig. 7: initial conditions (initial.velocity = {cfg.initial.velocity})")
     save(fig, out, "fig07_initial_conditions.png", written)
 
-    for name, title, data in (("fig08_surface_uncontrolled.png", "Fig. 8: beam without controller (clamped base)", free),
+    for name, title, data in (("fig08_surface_uncontrolled.png", "Fig. 8: beam without controller (clamped base)",
+                               free),
                               ("fig10_surface_controlled.png", "Fig. 10: beam with the controller", collocated),
-                              ("fig12_surface_observer.png", "Fig. 12: beam with the observer-based controller", result)):
+                              ("fig12_surface_observer.png", "Fig. 12: beam with the observer-based controller",
+                               result)):
         fig = plt.figure(figsize=(7, 5))
         surface(fig.add_subplot(projection="3d"), x, t, data.w, title, every)
         save(fig, out, name, written)

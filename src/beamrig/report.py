@@ -129,7 +129,8 @@ def render(contents: LogContents) -> str:
         f'<p>Result: <span class="{"fault" if faults else "ok"}">'
         f'{f"{faults} fault(s)" if faults else "no faults"}</span>; '
         + ("log closed cleanly" if contents.clean else
-           f'<span class="warn">log not closed cleanly: {html.escape(str(contents.stopped_because or contents.close_reason))}</span>')
+           '<span class="warn">log not closed cleanly: '
+           f'{html.escape(str(contents.stopped_because or contents.close_reason))}</span>')
         + ".</p>",
         "<h2>Run</h2>", _table(_run_rows(contents, info, metrics)),
         "<h2>Figures</h2>", '<div class="figures">',

@@ -7,7 +7,6 @@ writes (0x1000, 0x6502, 0x6040/0x6041, 0x6060/0x6061), PDO configuration with
 """
 
 import threading
-import time
 
 import can
 import canopen

@@ -27,6 +27,8 @@ from tests.conftest import CONFIGS
 from .conftest import random_frame, random_step
 from .tamper import rewritten
 
+pytestmark = pytest.mark.long  # fuzzing: out of the default run, in .ci/run's -m long
+
 RATE_HZ = 200
 CYCLES = 12
 EXAMPLES = 25  #: per entry point and damage kind: a few seconds in all

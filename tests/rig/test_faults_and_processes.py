@@ -114,7 +114,7 @@ def test_corrupted_repeated_and_foreign_frames_are_rejected_and_the_run_complete
 
     def foreign_traffic(node, plant):
         with can.Bus(interface="virtual", channel=bus) as intruder:
-            for k in range(200):
+            for _ in range(200):
                 # an unknown ID, a protocol ID with a wrong DLC, and a masquerading TIP_SENSOR
                 intruder.send(can.Message(arbitration_id=0x555, data=b"\x01\x02", is_extended_id=False))
                 intruder.send(can.Message(arbitration_id=F.TIP_SENSOR.can_id, data=b"\x00" * 5,

@@ -13,6 +13,8 @@ from beamrig.cli.main import main
 from beamrig.model.modes import spectral_abscissa
 from beamrig.study.robustness import boundaries, point_metrics
 
+pytestmark = pytest.mark.long  # a study: out of the default run, in .ci/run's -m long
+
 #: The paper beam under the collocated law with a little Kelvin–Voigt damping (so that the
 #: high modes are clearly damped and the drive lag's boundary is the base mode's), long
 #: enough that a slowly growing mode shows: 6000 steps a point.
@@ -42,7 +44,8 @@ def test_the_bandwidth_boundary_of_the_runs_is_where_the_eigenvalues_cross_zero(
     # the sampled runs (Δt = 0.025) agree with the continuous eigenvalues within one grid cell
     assert change[0] - step <= crossing <= change[1] + step, (change, crossing)
     for p in doc["points"]:  # the reported abscissa's sign says the same as the runs
-        assert (p["spectral_abscissa"] < 0) == p["stable"] or abs(p["values"]["plant.actuator.bandwidth_hz"] - crossing) < step
+        near = abs(p["values"]["plant.actuator.bandwidth_hz"] - crossing) < step
+        assert (p["spectral_abscissa"] < 0) == p["stable"] or near
 
 
 def test_a_diverging_point_is_unstable_not_an_error():

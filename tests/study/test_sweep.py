@@ -13,6 +13,8 @@ from beamrig.study.points import SimulatePoint
 from beamrig.study.table import best_point, flat_rows
 from beamrig.errors import ConfigError
 
+pytestmark = pytest.mark.long  # a study: out of the default run, in .ci/run's -m long
+
 SHORT = ["time.duration=1.0"]  # 100 steps of the paper run: a second or so per point
 
 

@@ -61,10 +61,10 @@ def run() -> dict[str, float]:
         cfg = config.load("embedded:paper", [f"grid.dx={dx}", f"time.dt={dx * 0.4}"])
         for scheme in ("energy", "paper"):
             plant = make_plant(cfg, scheme=scheme)
-            out[f"plant_step_us_{scheme}_n{n}"] = median_us(lambda: plant.step(0.01), inner=200)
+            out[f"plant_step_us_{scheme}_n{n}"] = median_us(lambda plant=plant: plant.step(0.01), inner=200)
     for name, sets in (("full", FULL_PLANT), ("full_modal", FULL_PLANT + ["plant.damping.modal_ratio=0.01"])):
         plant = make_plant(config.load("embedded:paper", ["sim.scheme=energy", *sets]))
-        out[f"plant_step_us_energy_n41_{name}"] = median_us(lambda: plant.step(0.01), inner=200)
+        out[f"plant_step_us_energy_n41_{name}"] = median_us(lambda plant=plant: plant.step(0.01), inner=200)
     out["plant_step_full_vs_ideal_ratio"] = out["plant_step_us_energy_n41_full"] / out["plant_step_us_energy_n41"]
     cfg = config.load("embedded:paper")
     paper_ms = _median_ms(lambda: simulate(cfg))

@@ -57,9 +57,9 @@ def run() -> dict[str, float]:
     for nodes in (41, 161, 641):
         obs, ref = _observer_pair(nodes)
         step = obs.step
-        out[f"observer_step_us_n{nodes}"] = median_us(lambda: step(1e-3, 0.0, 0.0), inner=5000)
+        out[f"observer_step_us_n{nodes}"] = median_us(lambda step=step: step(1e-3, 0.0, 0.0), inner=5000)
         if nodes == 41:
-            ref_us = median_us(lambda: ref.step(1e-3, 0.0, 0.0), inner=200)
+            ref_us = median_us(lambda ref=ref: ref.step(1e-3, 0.0, 0.0), inner=200)
             out["observer_step_us_numpy_n41"] = ref_us
             out["observer_speedup_vs_numpy_n41"] = ref_us / out["observer_step_us_n41"]
     out["kernel_solve_ms_n41"] = _solve_ms(41, 21)

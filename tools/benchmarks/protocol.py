@@ -43,11 +43,11 @@ def _cycle_decodes():
 
     def compiled():
         fast_decode(streams[0], tip)
-        w0, phi0 = values.item(CD.W0), values.item(CD.PHI0)
+        w0, phi0 = values.item(CD.W0), values.item(CD.PHI0)  # noqa: F841 - read as the loop reads them
         fast_decode(streams[1], base)
-        base_w = values.item(CD.BASE_W)
+        base_w = values.item(CD.BASE_W)  # noqa: F841
         fast_decode(streams[2], status)
-        state, armed = states[int(values.item(CD.STATE))], values.item(CD.ARMED) != 0.0
+        state, armed = states[int(values.item(CD.STATE))], values.item(CD.ARMED) != 0.0  # noqa: F841
 
     return with_reference, compiled
 

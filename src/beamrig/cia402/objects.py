@@ -70,7 +70,8 @@ EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
 EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbeat error",
                      EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
-                     EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current", 0x3210: "DC link over-voltage",
+                     EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current",
+                     0x3210: "DC link over-voltage",
                      0x4310: "drive over-temperature", 0x5441: "safe torque off", 0xFF00: "device specific"}
 
 

@@ -16,7 +16,6 @@ with the base held they are the clamped beam's free response.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +46,7 @@ class Identification:
     logged: dict[str, float] = field(default_factory=dict)  #: the log's own ε, m
 
     def summary(self) -> dict[str, Any]:
-        b, m, p = self.beam, self.mass, self.physical
+        b, m = self.beam, self.mass
         out: dict[str, Any] = {
             "file": str(self.path), "excitation": self.excitation,
             "modes": [{"hz": md.hz, "zeta": md.zeta, "hz_std": md.hz_std, "zeta_std": md.zeta_std,

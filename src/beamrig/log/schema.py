@@ -56,8 +56,10 @@ STEP_FIELDS: tuple[Field, ...] = (
     Field("phi0", "float64", "model", "tip rotation φ(0), model units"),
     Field("base_w", "float64", "model", "base position W, model units"),
     Field("tip_velocity", "float64", "model", "tip velocity w_t(0) the observer used"),
-    Field("tip_status", "uint8", "", "0: this cycle's tip-sensor frame arrived usable; 1: none in time (the newest known value is held)"),
-    Field("encoder_status", "uint8", "", "0: this cycle's encoder frame arrived usable; 1: none in time (the newest known value is held)"),
+    Field("tip_status", "uint8", "", "0: this cycle's tip-sensor frame arrived usable; "
+                                     "1: none in time (the newest known value is held)"),
+    Field("encoder_status", "uint8", "", "0: this cycle's encoder frame arrived usable; "
+                                         "1: none in time (the newest known value is held)"),
     Field("drive_status", "uint8", "", "last drive state code reported by the drive"),
     Field("phase", "uint8", "", "controller phase: 0 arming, 1 running (law active), 2 stopping"),
     Field("u", "float64", "model", "force command U sent, model units"),

@@ -74,7 +74,8 @@ class ReplayResult:
     stopped_because: str | None
     config: Config  #: the rig config the replay ran (``time.dt`` = one period)
     rate_hz: float
-    rate_source: str  #: ``config`` (the logged rig.rate_hz), ``time.dt`` (an offline run's step) or ``steps`` (their spacing)
+    #: ``config`` (the logged rig.rate_hz), ``time.dt`` (an offline run's step) or ``steps`` (their spacing)
+    rate_source: str
     changed: dict[str, tuple[Any, Any]]  #: key → (logged, replayed) values; empty: exact replay
     logged: Trace
     replayed: Trace

@@ -69,7 +69,8 @@ def robustness_map(outdir: str | Path, axes, rows: list[dict[str, Any]], nominal
 
 
 def _num(value) -> float:
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) else np.nan
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return float(value) if number and math.isfinite(value) else np.nan
 
 
 def _extent(values) -> list[float]:

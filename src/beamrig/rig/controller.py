@@ -55,7 +55,7 @@ from .loop_config import rig_config
 from .drive_backend import make_drive
 from .node import BusNode
 from .phase import Phase
-from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import LOCKSTEP_STALL_S
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
@@ -172,8 +172,11 @@ class ControllerNode(BusNode):
         self.fault: Event | None = None
         self._stop = threading.Event()
         self.realtime_report: list[str] = []
-        latency = self.cfg.rig.cpu_dma_latency_us
-        self._latency_hold = None if latency is None else CpuLatencyHold(latency)
+        rt = self.cfg.rig
+        # entered when the loop starts, left when run() returns, however it ends
+        self._realtime = RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                                       lock_memory=rt.lock_memory),
+                                       latency_us=rt.cpu_dma_latency_us)
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
         period_s = 1.0 / self.rate_hz
         self._sensor_timeout = F.timeout_cycles(self.cfg.rig.sensor_timeout_cycles, period_s)
@@ -424,8 +427,8 @@ class ControllerNode(BusNode):
                 pass
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
-        if self._latency_hold is not None:
-            self._latency_hold.close()
+        finally:
+            self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -442,11 +445,7 @@ class ControllerNode(BusNode):
             return
         if lines:
             self.event("info", "DRIVE", "; ".join(lines))
-        self._before_loop()
-        self.realtime_report = apply_realtime(RealtimeRequest(
-            priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
-        if self._latency_hold is not None:
-            self.realtime_report.append(self._latency_hold.open())
+        self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
         self._t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", "REALTIME", "; ".join(self.realtime_report))

@@ -27,7 +27,6 @@ from ..protocol import codec
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
 from .events import Event, EventLog
-from .scheduler import freeze_heap
 
 __all__ = ["BusNode", "RX_FAILURE_CALLS"]
 
@@ -123,9 +122,3 @@ class BusNode:
             return None
         return (f"bus receive failed {self._rx_failures} times in a row for "
                 f"{failing_ns / 1e6:.0f} ms: {self._rx_last_error}")
-
-    # ------------------------------------------------------------------ loop start
-
-    @staticmethod
-    def _before_loop() -> None:
-        freeze_heap()  # no multi-ms garbage-collector pauses while serving the bus

@@ -61,7 +61,7 @@ from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
 from .loop_config import rig_config
 from .node import BusNode
-from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
@@ -368,21 +368,20 @@ class PlantNode(BusNode):
         Never raises for what happens while serving: an exception makes the drive safe
         (FAULT ``INTERNAL``: disabled, zero force), is reported and ends the run.
         """
-        self._before_loop()
         rt = self.cfg.rig  # the same optional real-time settings as the loop (its model thread inherits them)
-        hold = None if rt.cpu_dma_latency_us is None else CpuLatencyHold(rt.cpu_dma_latency_us)
-        lines = apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
-                                               lock_memory=rt.lock_memory))
-        lines += [hold.open()] if hold is not None else []
+        realtime = RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                                 lock_memory=rt.lock_memory),
+                                 latency_us=rt.cpu_dma_latency_us)
+        lines = realtime.enter()  # left in the finally below: nothing leaks into the caller
         self.event("info", "REALTIME", "; ".join(lines))  # one event: the log keeps one a second
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
         stepper = None
-        if self.mode == "realtime":
-            stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
-            stepper.start()
         try:
+            if self.mode == "realtime":
+                stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
+                stepper.start()
             while not self._stop.is_set():
                 now = time.monotonic()
                 if t_end is not None and now >= t_end:
@@ -406,8 +405,7 @@ class PlantNode(BusNode):
                 stepper.join(timeout=1.0)
             if self._stepper_error is not None and self.fault is None:
                 self._internal_error(self._stepper_error)
-            if hold is not None:
-                hold.close()
+            realtime.exit()
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
         return self.stats

@@ -18,9 +18,10 @@ import sys
 import time
 from dataclasses import dataclass
 
-__all__ = ["CpuLatencyHold", "PeriodicTimer", "RealtimeRequest", "apply_realtime", "freeze_heap"]
+__all__ = ["CpuLatencyHold", "PeriodicTimer", "RealtimeRequest", "RealtimeScope", "SettingOutcome",
+           "apply_realtime", "freeze_heap"]
 
-_PR_SET_TIMERSLACK = 29
+_PR_SET_TIMERSLACK, _PR_GET_TIMERSLACK = 29, 30
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 
 
@@ -89,35 +90,170 @@ class RealtimeRequest:
     timer_slack_ns: int | None = 1  #: prctl(PR_SET_TIMERSLACK); default slack is 50 µs
 
 
+@dataclass(frozen=True)
+class SettingOutcome:
+    """One requested real-time setting: applied, or refused and why."""
+
+    name: str  #: e.g. ``SCHED_FIFO 80``
+    applied: bool
+    reason: str = ""  #: the OS's refusal (strerror), empty when applied
+
+    @property
+    def line(self) -> str:
+        return f"{self.name}: " + ("set" if self.applied else f"refused ({self.reason})")
+
+
+def _libc() -> ctypes.CDLL:
+    return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+
+
+def _apply(request: RealtimeRequest, libc: ctypes.CDLL) -> list[SettingOutcome]:
+    outcomes = []
+    if request.timer_slack_ns is not None:
+        ok = libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(request.timer_slack_ns), 0, 0, 0) == 0
+        outcomes.append(SettingOutcome(f"timer slack {request.timer_slack_ns} ns", ok,
+                                       "" if ok else os.strerror(ctypes.get_errno())))
+    if request.cpu is not None:
+        try:
+            os.sched_setaffinity(0, {request.cpu})
+            outcomes.append(SettingOutcome(f"CPU affinity {request.cpu}", True))
+        except OSError as exc:
+            outcomes.append(SettingOutcome(f"CPU affinity {request.cpu}", False, exc.strerror or str(exc)))
+    if request.priority is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(request.priority))
+            outcomes.append(SettingOutcome(f"SCHED_FIFO {request.priority}", True))
+        except OSError as exc:
+            outcomes.append(SettingOutcome(f"SCHED_FIFO {request.priority}", False, exc.strerror or str(exc)))
+    if request.lock_memory:
+        ok = libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0
+        outcomes.append(SettingOutcome("mlockall", ok, "" if ok else os.strerror(ctypes.get_errno())))
+    return outcomes
+
+
 def apply_realtime(request: RealtimeRequest) -> list[str]:
     """Apply what ``request`` asks for to the calling thread; return one line per setting.
 
     Nothing here raises: an unavailable or refused setting is reported
     (e.g. ``SCHED_FIFO 80: refused (Operation not permitted)``) and the loop
-    runs without it.
+    runs without it.  Nothing is undone either: a run uses :class:`RealtimeScope`.
     """
-    report = []
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-    if request.timer_slack_ns is not None:
-        ok = libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(request.timer_slack_ns), 0, 0, 0) == 0
-        report.append(f"timer slack {request.timer_slack_ns} ns: "
-                      + ("set" if ok else f"refused ({os.strerror(ctypes.get_errno())})"))
-    if request.cpu is not None:
+    return [outcome.line for outcome in _apply(request, _libc())]
+
+
+def _locked_kib() -> int:
+    """This process's locked memory (``VmLck``), 0 when unknown."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmLck:"):
+                    return int(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
+
+
+@dataclass(frozen=True)
+class _ThreadState:
+    """What a run may change in its process, taken before it does."""
+
+    policy: int
+    priority: int
+    affinity: frozenset[int]
+    timer_slack_ns: int  #: -1: could not be read
+    memory_locked: bool
+    heap_frozen: bool
+
+    @classmethod
+    def now(cls, libc: ctypes.CDLL) -> "_ThreadState":
+        return cls(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority,
+                   frozenset(os.sched_getaffinity(0)), libc.prctl(_PR_GET_TIMERSLACK, 0, 0, 0, 0),
+                   _locked_kib() > 0, gc.get_freeze_count() > 0)
+
+
+class RealtimeScope:
+    """A run's real-time settings, applied on entry and undone on exit (idempotent).
+
+    Entering freezes the heap (:func:`freeze_heap`, optional), applies ``request`` to the
+    calling thread and opens the PM QoS request (:class:`CpuLatencyHold`); leaving
+    withdraws the request, and puts the thread's scheduling policy and priority, its CPU
+    affinity and timer slack, the process's memory lock and the garbage collector's frozen
+    generation back as they were.  Without it a controller run from Python (a notebook, a
+    test, the bench) left its caller at SCHED_FIFO pinned to one CPU: a later
+    ``numpy.linalg.solve`` waited 25 minutes on an OpenBLAS worker that inherited the
+    priority on the same CPU.
+
+    Parameters
+    ----------
+    request : RealtimeRequest
+        The settings to apply.
+    latency_us : int or None
+        PM QoS bound to hold while entered (None: leave the idle states alone).
+    freeze : bool
+        Freeze the heap on entry (undone on exit when nothing was frozen before).
+    """
+
+    def __init__(self, request: RealtimeRequest, latency_us: int | None = None, freeze: bool = True) -> None:
+        self.request = request
+        self.freeze = freeze
+        self._hold = None if latency_us is None else CpuLatencyHold(latency_us)
+        self._before: _ThreadState | None = None
+        self.outcomes: tuple[SettingOutcome, ...] = ()
+
+    @property
+    def report(self) -> list[str]:
+        """One line per setting, as :func:`apply_realtime` reports them."""
+        return [outcome.line for outcome in self.outcomes]
+
+    @property
+    def refused(self) -> tuple[SettingOutcome, ...]:
+        return tuple(outcome for outcome in self.outcomes if not outcome.applied)
+
+    def enter(self) -> list[str]:
+        """Apply the settings (once; a second call reports the first); return the report."""
+        if self._before is not None:
+            return self.report
+        libc = _libc()
+        self._before = _ThreadState.now(libc)
+        if self.freeze:
+            freeze_heap()
+        outcomes = _apply(self.request, libc)
+        if self._hold is not None:
+            self._hold.open()
+            outcomes.append(SettingOutcome(self._hold.name, self._hold.held, self._hold.refusal))
+        self.outcomes = tuple(outcomes)
+        return self.report
+
+    def exit(self) -> None:
+        """Undo what :meth:`enter` changed (idempotent; nothing raises)."""
+        before, self._before = self._before, None
+        if before is None:
+            return
+        if self._hold is not None:
+            self._hold.close()
+        libc = _libc()
+        # scheduling first: a FIFO thread pinned to a busy CPU is what starved the caller
         try:
-            os.sched_setaffinity(0, {request.cpu})
-            report.append(f"CPU affinity {request.cpu}: set")
-        except OSError as exc:
-            report.append(f"CPU affinity {request.cpu}: refused ({exc.strerror})")
-    if request.priority is not None:
+            os.sched_setscheduler(0, before.policy, os.sched_param(before.priority))
+        except OSError:
+            pass
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(request.priority))
-            report.append(f"SCHED_FIFO {request.priority}: set")
-        except OSError as exc:
-            report.append(f"SCHED_FIFO {request.priority}: refused ({exc.strerror})")
-    if request.lock_memory:
-        ok = libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0
-        report.append("mlockall: " + ("set" if ok else f"refused ({os.strerror(ctypes.get_errno())})"))
-    return report
+            os.sched_setaffinity(0, before.affinity)
+        except OSError:
+            pass
+        if before.timer_slack_ns >= 0:
+            libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(before.timer_slack_ns), 0, 0, 0)
+        if self.request.lock_memory and not before.memory_locked:
+            libc.munlockall()
+        if self.freeze and not before.heap_frozen:
+            gc.unfreeze()
+
+    def __enter__(self) -> "RealtimeScope":
+        self.enter()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.exit()
 
 
 class CpuLatencyHold:
@@ -142,22 +278,29 @@ class CpuLatencyHold:
     def __init__(self, latency_us: int) -> None:
         self.latency_us = int(latency_us)
         self._fd: int | None = None
+        self.refusal = ""  #: why the last :meth:`open` was refused (strerror), else empty
+
+    @property
+    def name(self) -> str:
+        return f"cpu_dma_latency {self.latency_us} µs"
 
     def open(self) -> str:
         """Make the request; return one report line (refused: why; nothing raises)."""
-        if self._fd is not None:
-            return f"cpu_dma_latency {self.latency_us} µs: set"
-        try:
-            fd = os.open(self.PATH, os.O_WRONLY | os.O_CLOEXEC)
-        except OSError as exc:
-            return f"cpu_dma_latency {self.latency_us} µs: refused ({exc.strerror})"
-        try:
-            os.write(fd, self.latency_us.to_bytes(4, sys.byteorder, signed=True))
-        except OSError as exc:
-            os.close(fd)
-            return f"cpu_dma_latency {self.latency_us} µs: refused ({exc.strerror})"
-        self._fd = fd
-        return f"cpu_dma_latency {self.latency_us} µs: set"
+        if self._fd is None:
+            self.refusal = ""
+            try:
+                fd = os.open(self.PATH, os.O_WRONLY | os.O_CLOEXEC)
+            except OSError as exc:
+                self.refusal = exc.strerror or str(exc)
+                return f"{self.name}: refused ({self.refusal})"
+            try:
+                os.write(fd, self.latency_us.to_bytes(4, sys.byteorder, signed=True))
+            except OSError as exc:
+                os.close(fd)
+                self.refusal = exc.strerror or str(exc)
+                return f"{self.name}: refused ({self.refusal})"
+            self._fd = fd
+        return f"{self.name}: set"
 
     def close(self) -> None:
         """Withdraw the request (idempotent)."""

@@ -23,7 +23,10 @@ SHIPPED = [str(p) for p in sorted(CONFIGS.glob("*.yaml"))] + [
     f"embedded:{name}" for name in config.embedded_names()]
 RATE = "50"  # slow enough for a loaded 2-core machine; the rate itself is not under test
 # Timeouts of 10 cycles (200 ms) ride through scheduling stalls.
-SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10"]
+# bench.yaml requires its real-time settings; granted or not is tests/rig/test_realtime_scope.py's
+# subject, so the configs also run where SCHED_FIFO or the PM QoS device is not permitted.
+SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10",
+        "--set", "rig.require_realtime=false"]
 
 
 def test_every_config_is_shipped_embedded_too():

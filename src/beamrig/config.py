@@ -228,6 +228,9 @@ class RigConfig:
     #: while a node runs: no deep idle states, so a core wakes into the cycle with warm caches
     #: (rig/scheduler.py's CpuLatencyHold; docs/timing.md); null leaves the idle states alone
     cpu_dma_latency_us: int | None = 0
+    #: refuse to start (exit 2, each refusal named) unless every requested setting above
+    #: (priority, CPU, mlockall, PM QoS) is granted; off: a refused setting is only reported
+    require_realtime: bool = False
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False

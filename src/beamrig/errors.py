@@ -31,3 +31,13 @@ class LogFormatError(BeamrigError):
 
 class OutputExistsError(BeamrigError, FileExistsError):
     """An output file exists already and overwriting it was not asked for (``--force``)."""
+
+
+class RealtimeRefusedError(BeamrigError):
+    """``rig.require_realtime``: a requested real-time setting was refused, so the node does
+    not start (exit status 2: the machine or the user's rights do not fit the config)."""
+
+    def __init__(self, refused: list[tuple[str, str]]) -> None:
+        self.refused = refused  #: (setting, the OS's reason) for each refusal
+        super().__init__("rig.require_realtime: refused to start, not every real-time setting was granted: "
+                         + "; ".join(f"{name} refused ({reason})" for name, reason in refused))

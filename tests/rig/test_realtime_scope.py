@@ -137,3 +137,28 @@ print(json.dumps({{"before": before, "after": after, "plant": plant_state, "solv
     assert seen["plant"]["after"]["policy"] == seen["plant"]["before"]["policy"]
     assert seen["plant"]["after"]["cpus"] == seen["plant"]["before"]["cpus"]
     assert seen["solve_s"] < 30
+
+
+def test_required_realtime_names_each_refused_setting_and_changes_nothing():
+    from beamrig.errors import RealtimeRefusedError
+
+    scope = RealtimeScope(RealtimeRequest(cpu=10_000, timer_slack_ns=None), latency_us=None)
+    affinity = os.sched_getaffinity(0)
+    with pytest.raises(RealtimeRefusedError) as refused:
+        scope.check_granted()
+    assert refused.value.refused == [("CPU affinity 10000", "Invalid argument")]
+    assert "rig.require_realtime" in str(refused.value) and "CPU affinity 10000 refused" in str(refused.value)
+    assert os.sched_getaffinity(0) == affinity
+    RealtimeScope(RealtimeRequest(cpu=min(affinity), timer_slack_ns=None)).check_granted()  # granted: quiet
+
+
+@pytest.mark.parametrize("command", ["control", "plant"])
+def test_required_realtime_refuses_to_start_with_exit_2(command, tmp_path):
+    args = [sys.executable, "-m", "beamrig", command, "--bus", f"virtual:rt-{os.getpid()}", "--duration", "1",
+            "--set", "rig.require_realtime=true", "--set", "rig.cpu=1000"]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: rig.require_realtime: refused to start") and "CPU affinity 1000 refused" in last
+    assert "plant: ready" not in proc.stderr

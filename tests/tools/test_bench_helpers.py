@@ -87,3 +87,37 @@ def test_the_allocation_counter_sees_this_threads_allocations():
     made, reading = int(out[0]), int(out[1])
     assert made >= 1000
     assert reading <= 2  # reading it costs at most the int it returns
+
+
+def _run(fault=None, ct_max_us=None):
+    ct = None if ct_max_us is None else {"max_us": float(ct_max_us)}
+    return {"fault": fault, "cyclictest": ct}
+
+
+def test_a_faulted_1khz_run_is_the_machines_only_when_cyclictest_woke_past_the_watchdog():
+    import rig as bench_rig  # tools/benchmarks/rig.py
+
+    assert bench_rig.fault_cause(_run()) is None
+    assert bench_rig.fault_cause(_run("SENSOR_TIMEOUT", 25_000)) == "machine"  # > 20 ms watchdog
+    assert bench_rig.fault_cause(_run("SENSOR_TIMEOUT", 3_100)) == "rig"  # the case
+    assert bench_rig.fault_cause(_run("SYNC_TIMEOUT")) == "rig"  # nothing excuses it
+
+
+def test_faults_are_summed_over_repeats_and_kinds():
+    import rig as bench_rig
+
+    repeats = [{"virtual": _run("SYNC_TIMEOUT", 3_100), "udp": _run(), "cia402": _run("X", 40_000)},
+               {"virtual": _run(), "udp": _run("SENSOR_TIMEOUT", 1_300), "cia402": _run()}]
+    out = bench_rig.attribute_faults(repeats)
+    assert out["rig_faults_1khz"] == 2 and out["machine_faults_1khz"] == 1
+    assert out["rig_faults_1khz_virtual"] == 1 and out["rig_faults_1khz_udp"] == 1
+    assert out["machine_faults_1khz_cia402"] == 1 and out["machine_faults_1khz_virtual"] == 0
+
+
+def test_repeated_metrics_are_medians_and_fault_flags_counts():
+    import rig as bench_rig
+
+    out = bench_rig._median_over([{"compute_p99_us": 9.0, "faulted_1khz_udp": 1.0},
+                                  {"compute_p99_us": 30.0, "faulted_1khz_udp": 0.0},
+                                  {"compute_p99_us": 12.0, "faulted_1khz_udp": 1.0}])
+    assert out == {"compute_p99_us": 12.0, "faulted_1khz_udp": 2.0}

@@ -21,7 +21,10 @@ periodic thread, ``loop_vs_cyclictest_p999_ratio*`` how much the loop adds to it
 plant's drive keeps its 20 ms wall-clock watchdog here (``watchdog="wall"``: realtime
 semantics); a run it faults is reported with the cause and, when cyclictest in the
 same run woke later than that watchdog, as a machine stall
-(``faulted_1khz_*_machine_stall``).
+(``faulted_1khz_*_machine_stall``).  ``tools/bench --repeat N`` runs the 1 kHz set
+(virtual, udp, udp_rt, cia402) N times: its metrics are medians over the repeats
+(``faulted_*`` counts), and every faulted run is attributed (:func:`fault_cause`):
+``rig_faults_1khz`` and ``machine_faults_1khz``, summed over runs and kinds, and per kind.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ TARGETS = {
     "cia402_vs_native_sensor_to_command_p99_ratio": ("<=", 1.5),  # issue 14: ≤ 1.5× the native
     "missed_cycle_fraction_1khz": ("<", 0.001),
     "max_rate_hz": (">=", 2000.0),
+    "rig_faults_1khz": ("<=", 0.0),  # issue 23: no 1 kHz fault the machine did not cause
 }
 
 
@@ -173,6 +177,20 @@ def _allocations() -> dict[str, float]:
             "allocations_per_cycle_beyond_messages": per_cycle - sends * per_send}
 
 
+def fault_cause(s: dict) -> str | None:
+    """Who caused a faulted run: ``machine`` when cyclictest in the same run woke later than
+    the drive's watchdog max(3 T, 20 ms) (any periodic thread would have missed it),
+    ``rig`` when it did not (the rig's own processes were late), None for a clean run.
+    A faulted run without cyclictest beside it counts as ``rig``: nothing excuses it."""
+    if s["fault"] is None:
+        return None
+    ct = s.get("cyclictest")
+    return "machine" if ct is not None and ct["max_us"] > _WATCHDOG_US else "rig"
+
+
+_WATCHDOG_US = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) * 1e6
+
+
 def _machine(out: dict, name: str, s: dict) -> None:
     """cyclictest's figures of the run ``name`` beside the loop's; a fault explained or not."""
     suffix = "" if name == "virtual" else f"_{name}"
@@ -182,43 +200,85 @@ def _machine(out: dict, name: str, s: dict) -> None:
             out[f"cyclictest_{key}{suffix}"] = ct[key]
         out[f"missed_cycle_fraction_1khz_{name}_cyclictest"] = ct["missed_fraction"]
         out[f"loop_vs_cyclictest_p999_ratio{suffix}"] = s["lateness_p999_us"] / max(ct["p999_us"], 1.0)
-    if s["fault"] is None:
+    cause = fault_cause(s)
+    if cause is None:
         return
-    watchdog_us = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) * 1e6
-    stalled = ct is not None and ct["max_us"] > watchdog_us
-    out[f"faulted_1khz_{name}_machine_stall"] = float(stalled)
-    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {watchdog_us / 1e3:g} ms "
-           "watchdog): the machine stalled" if stalled else
+    out[f"faulted_1khz_{name}_machine_stall"] = float(cause == "machine")
+    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {_WATCHDOG_US / 1e3:g} ms "
+           "watchdog): the machine stalled" if cause == "machine" else
            "cyclictest " + ("unavailable" if ct is None else
                             f"max {ct['max_us'] / 1e3:.1f} ms, within the watchdog: not the machine's "
                             "wake-up latency, the rig's own processes were late"))
     print(f"bench: 1 kHz {name} run faulted: {s['fault']}: {s['fault_message']}; {why}", file=sys.stderr)
 
 
-def run() -> dict[str, float]:
+def _one_khz_set() -> dict[str, dict]:
+    """The 1 kHz runs of one repeat, each with cyclictest beside it, by kind."""
+    runs = {"virtual": _virtual_run(1000, SECONDS, cyclictest=True), "udp": _udp_run(SECONDS)}
+    runs["udp_rt"] = _udp_run(SECONDS, RT_SETS, PLANT_RT_SETS)  # SCHED_FIFO + own CPU, where permitted
+    # the same loop through the simulated CiA 402 drive (SYNC + PDOs), right after it
+    runs["cia402"] = _virtual_run(1000, SECONDS, cyclictest=True, drive="cia402")
+    return runs
+
+
+def _one_khz_metrics(runs: dict[str, dict]) -> dict[str, float]:
     out: dict[str, float] = {}
-    virtual = _virtual_run(1000, SECONDS, cyclictest=True)
-    udp = _udp_run(SECONDS)
-    udp_rt = _udp_run(SECONDS, RT_SETS, PLANT_RT_SETS)  # SCHED_FIFO + own CPU, where permitted
+    udp_rt = runs["udp_rt"]
     out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
-    for name, s in (("virtual", virtual), ("udp", udp), ("udp_rt", udp_rt)):
+    for name in ("virtual", "udp", "udp_rt"):
+        s = runs[name]
         for key in ("lateness_p50_us", "lateness_p99_us", "lateness_p999_us", "lateness_max_us",
                     "latency_p50_us", "latency_p99_us", "compute_p50_us", "compute_p99_us"):
             out[f"{key}_1khz_{name}"] = s[key]
         out[f"missed_cycle_fraction_1khz_{name}"] = s["missed_cycle_fraction"]
         out[f"faulted_1khz_{name}"] = float(s["fault"] is not None)
         _machine(out, name, s)
+    virtual, cia402 = runs["virtual"], runs["cia402"]
     out["loop_compute_p99_us"] = virtual["compute_p99_us"]
     out["sensor_to_command_p99_us"] = virtual["latency_p99_us"]
-    # the same loop through the simulated CiA 402 drive (SYNC + PDOs), right after it
-    cia402 = _virtual_run(1000, SECONDS, drive="cia402")
     out["cia402_sensor_to_command_p99_us"] = cia402["latency_p99_us"]
     out["cia402_vs_native_sensor_to_command_p99_ratio"] = cia402["latency_p99_us"] / virtual["latency_p99_us"]
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
-    if cia402["fault"] is not None:  # no cyclictest beside this one: the cause only
-        print(f"bench: 1 kHz cia402 run faulted after {cia402['cycles']} cycles: {cia402['fault']}: "
-              f"{cia402['fault_message']}", file=sys.stderr)
+    _machine(out, "cia402", cia402)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
+    return out
+
+
+def attribute_faults(repeats: list[dict[str, dict]]) -> dict[str, float]:
+    """Faulted 1 kHz runs over all repeats, by cause (:func:`fault_cause`) and run kind:
+    ``rig_faults_1khz`` (the target: 0), ``machine_faults_1khz``, and per kind
+    ``rig_faults_1khz_<kind>``, ``machine_faults_1khz_<kind>``."""
+    out: dict[str, float] = {"rig_faults_1khz": 0.0, "machine_faults_1khz": 0.0}
+    for runs in repeats:
+        for kind, s in runs.items():
+            for cause in ("rig", "machine"):
+                out.setdefault(f"{cause}_faults_1khz_{kind}", 0.0)
+            cause = fault_cause(s)
+            if cause is not None:
+                out[f"{cause}_faults_1khz"] += 1
+                out[f"{cause}_faults_1khz_{kind}"] += 1
+    return out
+
+
+def _median_over(repeats: list[dict[str, float]]) -> dict[str, float]:
+    """Each metric's median over the repeats that have it; ``faulted_*`` summed (a count)."""
+    import statistics
+
+    keys = dict.fromkeys(k for r in repeats for k in r)
+    return {k: (sum if k.startswith("faulted_") else statistics.median)([r[k] for r in repeats if k in r])
+            for k in keys}
+
+
+def run(repeat: int = 1) -> dict[str, float]:
+    """The 1 kHz set ``repeat`` times (medians of its metrics, faults counted and attributed),
+    then the rate sweep, the allocation counts and the wire time once."""
+    repeats = []
+    for index in range(repeat):
+        if repeat > 1:
+            print(f"bench: rig: 1 kHz set {index + 1} of {repeat}", file=sys.stderr, flush=True)
+        repeats.append(_one_khz_set())
+    out = _median_over([_one_khz_metrics(runs) for runs in repeats])
+    out.update(attribute_faults(repeats))
     best, failed_in_a_row, machine = 0.0, 0, {}
     for rate in SWEEP_HZ:  # each rate after cyclictest alone: would the machine itself miss as many?
         ct = _cyclictest_alone(rate, min(5.0, SECONDS))

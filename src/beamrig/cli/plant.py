@@ -84,6 +84,7 @@ def _run(args: argparse.Namespace, request: StopRequest):
         node = node_class(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
+        node.check_realtime()  # rig.require_realtime: refused settings end it before "ready"
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         request.attach(node.stop)

@@ -40,7 +40,7 @@ import can
 
 from ..config import Config
 from ..control import PassivityLaw
-from ..errors import ConfigError, ProtocolError
+from ..errors import ConfigError, ProtocolError, RealtimeRefusedError
 from ..log.schema import StepRecord
 from ..protocol import frames as F
 from ..protocol import cycle_decode as CD
@@ -425,6 +425,8 @@ class ControllerNode(BusNode):
             self._start()
             while self.status.phase is not _DONE and self._cycle_once():
                 pass
+        except RealtimeRefusedError:
+            raise  # rig.require_realtime: no cycle ran, nothing to make safe; the CLI says why
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
         finally:
@@ -437,6 +439,8 @@ class ControllerNode(BusNode):
 
     def _start(self) -> None:
         rt = self.cfg.rig
+        if rt.require_realtime:
+            self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
         except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs

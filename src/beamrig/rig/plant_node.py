@@ -362,16 +362,26 @@ class PlantNode(BusNode):
     def stop(self) -> None:
         self._stop.set()
 
+    def _realtime_scope(self) -> RealtimeScope:
+        """The loop's optional real-time settings (the model thread inherits them)."""
+        rt = self.cfg.rig
+        return RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory),
+                             latency_us=rt.cpu_dma_latency_us)
+
+    def check_realtime(self) -> None:
+        """With ``rig.require_realtime``: raise RealtimeRefusedError naming each setting the
+        OS refuses (tried and undone), so the plant does not start; else nothing."""
+        if self.cfg.rig.require_realtime:
+            self._realtime_scope().check_granted()
+
     def run(self, duration_s: float | None = None) -> PlantStats:
         """Serve the bus until stopped, ``duration_s`` elapsed or an internal error.
 
         Never raises for what happens while serving: an exception makes the drive safe
         (FAULT ``INTERNAL``: disabled, zero force), is reported and ends the run.
         """
-        rt = self.cfg.rig  # the same optional real-time settings as the loop (its model thread inherits them)
-        realtime = RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
-                                                 lock_memory=rt.lock_memory),
-                                 latency_us=rt.cpu_dma_latency_us)
+        realtime = self._realtime_scope()
+        self.check_realtime()
         lines = realtime.enter()  # left in the finally below: nothing leaks into the caller
         self.event("info", "REALTIME", "; ".join(lines))  # one event: the log keeps one a second
         t_end = None if duration_s is None else time.monotonic() + duration_s

@@ -18,6 +18,8 @@ import sys
 import time
 from dataclasses import dataclass
 
+from ..errors import RealtimeRefusedError
+
 __all__ = ["CpuLatencyHold", "PeriodicTimer", "RealtimeRequest", "RealtimeScope", "SettingOutcome",
            "apply_realtime", "freeze_heap"]
 
@@ -208,6 +210,15 @@ class RealtimeScope:
     @property
     def refused(self) -> tuple[SettingOutcome, ...]:
         return tuple(outcome for outcome in self.outcomes if not outcome.applied)
+
+    def check_granted(self) -> None:
+        """Raise :class:`~beamrig.errors.RealtimeRefusedError` naming each setting the OS
+        refuses: every setting is tried on a probe and undone (the heap is not frozen)."""
+        probe = RealtimeScope(self.request, None if self._hold is None else self._hold.latency_us, freeze=False)
+        with probe:
+            refused = [(outcome.name, outcome.reason) for outcome in probe.refused]
+        if refused:
+            raise RealtimeRefusedError(refused)
 
     def enter(self) -> list[str]:
         """Apply the settings (once; a second call reports the first); return the report."""

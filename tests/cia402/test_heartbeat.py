@@ -1,7 +1,7 @@
 """Heartbeat loss: the simulated drive's 0x6007 reaction, within the consumer time, counted
 in lockstep cycles (the drive's clock is SYNC × 0x1006, not the host's).
 
-The controller's heartbeat (beamrig's 0x701, every 100 ms = 5 cycles at 50 Hz) stops
+The controller's heartbeat (CiA 301's on 0x701, every 100 ms = 5 cycles at 50 Hz) stops
 mid-run; the drive's consumer (0x1016: node 1, heartbeat_ms) must react in the first
 cycle whose clock exceeds heartbeat_ms since the last heartbeat — ⌈heartbeat_ms/T⌉ cycles
 (+1: a time exactly on the limit is not yet beyond it) — and not before; the controller

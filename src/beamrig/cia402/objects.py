@@ -11,7 +11,7 @@ Units (a linear stage in cyclic synchronous torque mode: "torque" objects are fo
 
 Identifier plan (PROTOCOL.md §11): CANopen SYNC 0x080 and the node's 0x080+n EMCY,
 0x180+n / 0x280+n TPDO1/2, 0x200+n RPDO1, 0x580+n / 0x600+n SDO, 0x700+n heartbeat,
-beside beamrig's 0x001–0x140 and 0x701–0x703.  Node IDs 1–3 would put the drive's EMCY
+beside beamrig's 0x001–0x140 and 0x702–0x703 (the controller's 0x701 is CiA 301's).  Node IDs 1–3 would put the drive's EMCY
 and heartbeat on beamrig's (0x081–0x083, 0x701–0x703): :func:`check_node_id` refuses them.
 """
 
@@ -56,9 +56,10 @@ SYNC_ID = 0x080
 NMT_ID = 0x000
 EMCY_BASE, TPDO1_BASE, TPDO2_BASE, RPDO1_BASE = 0x080, 0x180, 0x280, 0x200
 SDO_TX_BASE, SDO_RX_BASE, HEARTBEAT_BASE = 0x580, 0x600, 0x700
-#: The controller's heartbeat is beamrig's own (0x701): its first byte is the CANopen
-#: NMT state, so a drive's heartbeat consumer for node 1 watches it.
+#: The controller is CANopen node 1 too: with a CiA 402 drive it sends the CiA 301
+#: heartbeat (DLC 1, its NMT state) on 0x701, which the drive's consumer (0x1016) watches.
 CONTROLLER_NODE = int(F.Node.CONTROLLER)
+CONTROLLER_HEARTBEAT = HEARTBEAT_BASE + CONTROLLER_NODE
 #: Heartbeat producer period of both sides (the beamrig HEARTBEAT period).
 HEARTBEAT_PERIOD_MS = round(F.HEARTBEAT_PERIOD_S * 1000)
 

@@ -51,13 +51,13 @@ def cycle_wire_time_s(period_s: float = 1e-3, *, worst_case: bool = True) -> flo
     """Bus time of one CST cycle on a mixed bus at 1 Mbit/s, heartbeats amortised.
 
     Per cycle: CANopen SYNC (0 bytes), beamrig SYNC, TIP_SENSOR, TPDO1 (8), TPDO2 (4),
-    RPDO1 (4); every 100 ms the heartbeats of the controller (beamrig's, 3 bytes), the
-    tip sensor (3) and the drive (CANopen's, 1 byte).
+    RPDO1 (4); every 100 ms the heartbeats of the controller and the drive (CiA 301's,
+    1 byte each) and the tip sensor (beamrig's, 3).
     """
     from ..protocol import frames as F
 
     dlcs = (0, F.SYNC.dlc, F.TIP_SENSOR.dlc, TPDO1_STRUCT.size, TPDO2_STRUCT.size, RPDO1_STRUCT.size)
     bits = sum(F.wire_bits(dlc, worst_case=worst_case) for dlc in dlcs)
-    heartbeat_dlcs = (F.HEARTBEAT[F.Node.CONTROLLER].dlc, F.HEARTBEAT[F.Node.TIP_SENSOR].dlc, 1)
+    heartbeat_dlcs = (1, F.HEARTBEAT[F.Node.TIP_SENSOR].dlc, 1)
     heartbeat_bits = sum(F.wire_bits(dlc, worst_case=worst_case) for dlc in heartbeat_dlcs)
     return (bits + heartbeat_bits * period_s / F.HEARTBEAT_PERIOD_S) / F.BITRATE

@@ -35,7 +35,8 @@ class _DriveSeam:
     """What :class:`PlantNode` asks of its drive, answered by the CiA 402 drive.
 
     beamrig's own drive frames (FORCE_COMMAND, DRIVE_CONTROL) are not this drive's
-    protocol and are ignored; the controller's beamrig heartbeat is its CANopen one.
+    protocol and are ignored; the controller's heartbeat (CiA 301, 1 byte) goes straight
+    to the drive's consumer.
     """
 
     def __init__(self, sim: SimulatedDrive) -> None:
@@ -68,7 +69,7 @@ class _DriveSeam:
         self.raise_fault(F.FaultCode.EMERGENCY_STOP)
 
     def on_controller_heartbeat(self, now: float, status, version: int) -> None:
-        self.sim.controller_heartbeat(now)
+        """Not called: 0x701 goes to the drive's CiA 301 consumer (:meth:`SimulatedDrive.handle`)."""
 
     def on_sync(self, now: float, cycle: int, period_us: int) -> None:
         self.cycle = cycle
@@ -88,8 +89,10 @@ class Cia402PlantNode(PlantNode):
         self.sim = SimulatedDrive(self.cfg.rig.cia402, self._send)
         self.drive = _DriveSeam(self.sim)
         ids = O.drive_ids(self.sim.node_id)
+        # the controller's heartbeat is CiA 301's here (PROTOCOL.md §12): the drive's consumer
+        # judges it, not beamrig's decoder (to which a 1-byte 0x701 is WRONG_DLC)
         self._canopen = frozenset((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"],
-                                   O.RPDO1_BASE + 0x100 + self.sim.node_id))
+                                   O.RPDO1_BASE + 0x100 + self.sim.node_id, O.CONTROLLER_HEARTBEAT))
         self._consumed = self._consumed | self._canopen
         self._reported = 0
 

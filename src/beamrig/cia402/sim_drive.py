@@ -9,8 +9,10 @@ What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-driv
   honoured: RPDOs are latched and applied at the next SYNC (synchronous transmission
   types 0–240), TPDOs of type n go out on every n-th SYNC with the mapped objects;
 * the 402 state machine (:class:`~beamrig.cia402.state.DriveStateTable`) with 0x605A;
-* heartbeat producer (0x1017) and consumer (0x1016) with the 0x6007 reaction on loss,
-  and EMCY (0x080+n) with 0x603F/0x1001 on every fault and at a fault reset;
+* heartbeat producer (0x1017) and consumer (0x1016) with the 0x6007 reaction on loss —
+  the consumer as CiA 301's: a frame on 0x701 is a heartbeat only with DLC 1, and the
+  supervision starts with the first one — and EMCY (0x080+n) with 0x603F/0x1001 on every
+  fault and at a fault reset;
 * torque: 0x6071 per mille of 0x6076 (mN), limited to ±0x6072, applied only in
   OPERATION ENABLED — so the force is quantised to 0.1 % of the rated force.
 
@@ -80,7 +82,8 @@ class SimulatedDrive:
         self._pdo_operational = False
         self._rpdos: list = []
         self._tpdos: list = []
-        self._heartbeat_seen_s: float | None = None
+        self._heartbeat_seen_s: float | None = None  #: the last valid controller heartbeat (None: unsupervised)
+        self.ignored_heartbeats = 0  #: frames on 0x701 that were no CiA 301 heartbeat (DLC ≠ 1)
         self._heartbeat_lost = False
         self._next_heartbeat_s = 0.0
         self._started = False
@@ -157,14 +160,26 @@ class SimulatedDrive:
         return self._param(O.CYCLE_PERIOD)
 
     def controller_heartbeat(self, now: float) -> None:
-        """The controller's heartbeat (node 1): supervision starts with the first one."""
+        """A valid heartbeat of the controller (node 1): supervision (re)starts with it."""
         self._heartbeat_seen_s = now
         self._heartbeat_lost = False
 
+    def _heartbeat_frame(self, data: bytes, now: float) -> None:
+        """0x701 as CiA 301's consumer takes it (CANopenNode ``CO_HBcons_receive``): only a
+        1-byte frame is a heartbeat, anything else is ignored; a boot-up (state 0) ends the
+        supervision until the next heartbeat (the node restarted: CiA 301 "remote reset")."""
+        if len(data) != 1:
+            self.ignored_heartbeats += 1
+            return
+        if data[0] == 0x00:
+            self._heartbeat_seen_s = None
+            return
+        self.controller_heartbeat(now)
+
     def handle(self, can_id: int, data: bytes, now: float) -> None:
-        """A received frame (SDO, NMT, RPDO); SYNC: :meth:`on_sync`."""
+        """A received frame (SDO, NMT, RPDO, the controller's heartbeat); SYNC: :meth:`on_sync`."""
         if can_id == O.HEARTBEAT_BASE + O.CONTROLLER_NODE:
-            self.controller_heartbeat(now)
+            self._heartbeat_frame(data, now)
             return
         self.network.notify(can_id, data, now)
         operational = self.node.nmt.state == _NMT_OPERATIONAL

@@ -462,7 +462,7 @@ class ControllerNode(BusNode):
             self._drive_state, self._drive_fault = _FAULT, self.drive.fault  # heartbeat lost
         self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
         if cycle % self._heartbeat_every == 1:
-            self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+            self.drive.heartbeat()  # native: beamrig's 3 bytes; CiA 402: CiA 301's 1 byte
         got, last_rx = self._collect(deadline)
         t_compute = time.monotonic_ns()
         compute = self.compute

@@ -53,6 +53,12 @@ class DriveBackend:
     def sync(self, cycle: int) -> None:
         """Start of a cycle, before beamrig's SYNC."""
 
+    def heartbeat(self) -> None:
+        """The controller's heartbeat (every HEARTBEAT_PERIOD_S): beamrig's own, 3 bytes
+        (NMT state, protocol version, counter: PROTOCOL.md §4), which the native drive consumes."""
+        encoder = self.node.encoder
+        self.node._send(encoder.heartbeat_id, encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+
     def command(self, force_n: float, cycle: int) -> None:
         raise NotImplementedError
 
@@ -127,6 +133,8 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
+        self._controller_heartbeat = O.HEARTBEAT_BASE + O.CONTROLLER_NODE
+        self._heartbeat_data = bytes((F.NmtState.OPERATIONAL,))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
@@ -231,6 +239,15 @@ class Cia402Drive(DriveBackend):
             self.state, self.fault = _FAULT, F.FaultCode.HEARTBEAT_LOST
             self.node.event("error", "HEARTBEAT_LOST", f"CiA 402 drive {self.settings.node_id}: no heartbeat "
                             f"for {cycle - seen} cycles (heartbeat_ms {self.settings.heartbeat_ms})")
+
+    def heartbeat(self) -> None:
+        """The CiA 301 heartbeat on 0x701: DLC 1, the NMT state (PROTOCOL.md §12).
+
+        The drive's consumer (0x1016) takes exactly this: CANopenNode's ignores any other
+        length, so beamrig's 3-byte heartbeat would leave it unsupervised.  No node on this
+        bus consumes the version and counter: they are for the native drive, which the CiA
+        402 drive replaces (the tip sensor supervises no heartbeat: §8)."""
+        self.node._send(self._controller_heartbeat, self._heartbeat_data)
 
     def command(self, force_n: float, cycle: int) -> None:
         S = self._S

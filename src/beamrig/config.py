@@ -182,6 +182,9 @@ class Cia402Config:
     counts_per_m: float = 1.0e6  #: 0x6064 position counts per metre of base travel
     velocity_units_per_mps: float = 1.0e6  #: 0x606C units per m/s
     heartbeat_ms: int = 250  #: heartbeat consumer time, both ways (producers every 100 ms)
+    #: the drive's RPDO deadline (0x1400 sub 5, ms): no command for this long → the 0x6007
+    #: reaction (None: max(5 T, 5 ms), T the loop period; rounded up to whole ms)
+    command_timeout_ms: int | None = None
     #: 0x6007: what the drive does when the controller's heartbeat is lost
     abort_connection: Literal["quick_stop", "fault", "disable_voltage"] = "quick_stop"
     max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
@@ -199,6 +202,8 @@ class Cia402Config:
         if not 2 * HEARTBEAT_PERIOD_MS <= self.heartbeat_ms <= 0xFFFF:
             raise ConfigError(f"heartbeat_ms: must be in {2 * HEARTBEAT_PERIOD_MS}..65535 (two "
                               f"{HEARTBEAT_PERIOD_MS} ms heartbeat periods at least), got {self.heartbeat_ms}")
+        if self.command_timeout_ms is not None and not 1 <= self.command_timeout_ms <= 0xFFFF:
+            raise ConfigError(f"command_timeout_ms: 0x1400 sub 5 is 1..65535 ms, got {self.command_timeout_ms}")
         if self.max_speed is not None and self.max_speed > 0xFFFFFFFF:
             raise ConfigError(f"max_speed: 0x6080 is 32 bits, got {self.max_speed}")
         if (self.rated_force_N is not None and self.max_force_N is not None
@@ -238,6 +243,12 @@ class RigConfig:
     def __post_init__(self) -> None:
         if self.drive == "cia402" and self.cia402 is None:
             object.__setattr__(self, "cia402", Cia402Config())
+        if self.drive == "cia402" and self.cia402.command_timeout_ms is not None:
+            period_ms = 1000.0 / self.rate_hz
+            if self.cia402.command_timeout_ms < 2 * period_ms:  # one late command must not stop the drive
+                raise ConfigError(f"cia402.command_timeout_ms: {self.cia402.command_timeout_ms} ms is "
+                                  f"shorter than two loop periods ({2 * period_ms:g} ms at rate_hz "
+                                  f"{self.rate_hz:g})")
         elif self.drive == "beamrig" and self.cia402 is not None:
             raise ConfigError("cia402: settings for a CiA 402 drive, but rig.drive is beamrig "
                               "(set rig.drive: cia402, or remove rig.cia402)")

@@ -65,7 +65,7 @@ def test_cia402_lockstep_run_over_socketcan(cia402_run):
     assert 0.0 < summary["cia402_quantisation_max_N"] <= summary["cia402_quantisation_step_N"] / 2 + 1e-12
     assert plant.returncode == 0 and plant.summary is not None, plant.describe()
     assert plant.summary["cia402_state"] in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE")
-    assert plant.summary["cia402_nmt"] == "OPERATIONAL"
+    assert plant.summary["cia402_nmt"] == "PRE-OPERATIONAL"  # the controller's tidy end: no PDOs expected
     contents = read_log(log)
     assert contents.clean and contents.dropped == 0
     np.testing.assert_array_equal(contents.steps.data["cycle"], np.arange(1, summary["cycles"] + 1))

@@ -3,10 +3,13 @@
 :func:`configure` runs before the loop (it may block): the drive to PRE-OPERATIONAL,
 checks of 0x1000 (a 402 device) and 0x6502 (CST supported), the cycle (0x1006, 0x60C2),
 0x6060 = 10 read back in 0x6061, the rated force (0x6076 unless configured), the safety
-objects (0x6072 max torque, 0x6080 max speed, 0x6007 abort connection), heartbeats both
-ways (0x1017 producer; 0x1016 consumer of the controller's heartbeat), the PDO mapping of
-:mod:`.pdo` (transmission type 1, every other PDO disabled), an optional fault reset
-(a person asked: ``--clear-fault``), then NMT OPERATIONAL.
+objects (0x6072 max torque, 0x6080 max speed; the reaction to a lost controller: 0x6007
+abort connection, read back, and where the drive has them 0x605A quick stop and 0x605E
+fault reaction), heartbeats both ways (0x1017 producer; 0x1016 consumer of the
+controller's CiA 301 heartbeat), the PDO mapping of :mod:`.pdo` (transmission type 1,
+every other PDO disabled) with RPDO1's deadline (0x1400 sub 5 = ``command_timeout_ms``,
+read back), an optional fault reset (a person asked: ``--clear-fault``), then NMT
+OPERATIONAL.
 
 The loop owns the bus afterwards: canopen's :class:`~canopen.Network` stays attached
 without a notifier, and the loop feeds it the EMCY and heartbeat frames it receives
@@ -16,6 +19,8 @@ without a notifier, and the loop feeds it the EMCY and heartbeat frames it recei
 from __future__ import annotations
 
 import logging
+import math
+import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +39,7 @@ from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
 logging.getLogger("canopen").addHandler(logging.NullHandler())
 
 SDO_TIMEOUT_S = 1.0  #: per SDO response (a simulated drive shares two busy cores)
+DEADLINE_CYCLES, DEADLINE_FLOOR_MS = 5, 5  #: default RPDO deadline: max(5 T, 5 ms)
 FAULT_RESET_TIMEOUT_S = 1.0
 
 
@@ -57,6 +63,14 @@ def interpolation_period(period_us: int) -> tuple[int, int]:
         if period_us % step == 0 and period_us // step <= 255:
             return period_us // step, index
     raise ConfigError(f"rig.rate_hz: a {period_us} us period does not fit 0x60C2 (value 1..255 × 10^index s)")
+
+
+def command_timeout_ms(settings, period_us: int) -> int:
+    """The RPDO deadline written to 0x1400 sub 5: ``command_timeout_ms``, else max(5 T, 5 ms)
+    in whole ms (rounded up: the event timer counts ms)."""
+    if settings.command_timeout_ms is not None:
+        return settings.command_timeout_ms
+    return max(DEADLINE_FLOOR_MS, math.ceil(DEADLINE_CYCLES * period_us / 1000 - 1e-9))
 
 
 def eds_path(settings) -> Path:
@@ -146,14 +160,15 @@ class Master:
         sdo[O.MAX_TORQUE].raw = max_permille
         if s.max_speed is not None:
             sdo[O.MAX_MOTOR_SPEED].raw = s.max_speed
-        sdo[O.ABORT_CONNECTION].raw = O.ABORT_CODES[s.abort_connection]
-        sdo[O.PRODUCER_HEARTBEAT].raw = O.HEARTBEAT_PERIOD_MS
-        sdo[O.CONSUMER_HEARTBEAT][1].raw = O.CONTROLLER_NODE << 16 | s.heartbeat_ms
         lines.append(f"0x6076 rated {rated:g} N, 0x6072 {max_permille} per mille "
                      f"({max_permille * rated / 1000:g} N), 0x6080 "
-                     f"{'unchanged' if s.max_speed is None else s.max_speed}, 0x6007 {s.abort_connection}")
+                     f"{'unchanged' if s.max_speed is None else s.max_speed}")
+        lines.append(self._reaction())
+        sdo[O.PRODUCER_HEARTBEAT].raw = O.HEARTBEAT_PERIOD_MS
+        sdo[O.CONSUMER_HEARTBEAT][1].raw = O.CONTROLLER_NODE << 16 | s.heartbeat_ms
         sdo.at = "PDO mapping (0x1400-0x1A03)"
         self._map_pdos()
+        lines.append(self._deadline(period_us))
         sdo[O.CONTROLWORD].raw = CW_DISABLE_VOLTAGE
         state, code = self._state()
         if state is State.FAULT and clear_fault:
@@ -163,6 +178,54 @@ class Master:
         lines.append(f"node {n} OPERATIONAL, CST, {period_us} us cycle, state "
                      f"{state.label if state is not None else 'unknown'}")
         return DriveSetup(rated, max_permille, device, modes, state, code, tuple(lines))
+
+    def _reaction(self) -> str:
+        """What the drive does when the controller is gone (0x6007, written and read back:
+        required), how a quick stop ends (0x605A) and how a fault reacts (0x605E) — optional:
+        a drive without them keeps its own, and the start report says so."""
+        n, abort = self.settings.node_id, O.ABORT_CODES[self.settings.abort_connection]
+        sdo = self.sdo
+        sdo[O.ABORT_CONNECTION].raw = abort
+        if (shown := sdo[O.ABORT_CONNECTION].raw) != abort:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6007 reads {shown} after writing {abort} "
+                                f"({self.settings.abort_connection})")
+        parts = [f"0x6007 {abort} ({self.settings.abort_connection})"]
+        for index, value, what in ((O.QUICK_STOP_OPTION, O.QUICK_STOP_THEN_DISABLED, "quick stop, then disabled"),
+                                   (O.FAULT_REACTION_OPTION, O.FAULT_REACTION_TORQUE_OFF, "torque off")):
+            parts.append(f"0x{index:04X} {self._optional(index, 0, '<h', value, what)}")
+        return "on a lost controller: " + ", ".join(parts)
+
+    def _deadline(self, period_us: int) -> str:
+        """RPDO1's deadline (0x1400 sub 5), written after the mapping and read back."""
+        ms = command_timeout_ms(self.settings, period_us)
+        text = self._optional(O.RPDO_COMM_BASE, O.RPDO_EVENT_TIMER, "<H", ms, "ms")
+        if not text.startswith(str(ms)):
+            return (f"RPDO deadline: 0x1400 sub 5 {text}: NO command deadline, a dead controller "
+                    f"is caught by the heartbeat only ({self.settings.heartbeat_ms} ms)")
+        return f"RPDO deadline 0x1400 sub 5 = {ms} ms, read back (then the 0x6007 reaction, EMCY 0x8250)"
+
+    def _optional(self, index: int, subindex: int, fmt: str, value: int, what: str) -> str:
+        """Write an optional object and read it back: ``value (what)``; ``absent`` when the
+        drive lacks it (CiA 301 abort 0x06020000 / 0x06090011) or refuses the value (its own
+        stays); a read-back that differs from an accepted write is a ProtocolError."""
+        codec = struct.Struct(fmt)
+        self.sdo.at = f"0x{index:04X} sub {subindex}"
+        sdo = self.node.sdo
+        try:
+            sdo.download(index, subindex, codec.pack(value))
+        except SdoAbortedError as exc:
+            if exc.code in O.ABSENT_ABORT_CODES:
+                return "absent (the drive's own)"
+            try:
+                own = codec.unpack(sdo.upload(index, subindex)[:codec.size])[0]
+            except SdoAbortedError:
+                own = "unreadable"
+            return f"refused {value} (abort 0x{exc.code:08X}): the drive's own {own} stays"
+        shown = codec.unpack(sdo.upload(index, subindex)[:codec.size])[0]
+        if shown != value:
+            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: 0x{index:04X} sub {subindex} "
+                                f"reads {shown} after writing {value}")
+        return f"{value} ({what})"
 
     def _map_pdos(self) -> None:
         n = self.settings.node_id

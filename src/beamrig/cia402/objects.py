@@ -28,12 +28,15 @@ ERROR_REGISTER = 0x1001
 COB_ID_SYNC = 0x1005
 CYCLE_PERIOD = 0x1006  #: communication cycle period, µs
 CONSUMER_HEARTBEAT = 0x1016  #: sub 1: (node << 16) | time in ms
+RPDO_COMM_BASE = 0x1400  #: + n − 1: RPDO n communication parameter
+RPDO_EVENT_TIMER = 5  #: its sub 5: the RPDO deadline (event timer), ms; 0 = not monitored
 PRODUCER_HEARTBEAT = 0x1017  #: ms
 ABORT_CONNECTION = 0x6007
 ERROR_CODE = 0x603F
 CONTROLWORD = 0x6040
 STATUSWORD = 0x6041
 QUICK_STOP_OPTION = 0x605A
+FAULT_REACTION_OPTION = 0x605E
 MODES_OF_OPERATION = 0x6060
 MODES_DISPLAY = 0x6061
 POSITION_ACTUAL = 0x6064
@@ -49,8 +52,17 @@ SUPPORTED_MODES = 0x6502
 PROFILE_402 = 402  #: 0x1000 low 16 bits of a drive
 MODE_CST = 10  #: 0x6060 cyclic synchronous torque
 CST_SUPPORTED_BIT = 1 << 9  #: 0x6502 bit 9
-#: 0x6007 option codes (CiA 402): what the drive does on a lost heartbeat
+#: 0x6007 option codes (CiA 402): what the drive does on a lost connection (the controller's
+#: heartbeat, the RPDO deadline)
 ABORT_CODES = {"fault": 1, "disable_voltage": 2, "quick_stop": 3}
+#: 0x605A: quick stop ramp, then SWITCH ON DISABLED (0–4 end disabled; 5–8 would hold the
+#: drive in QUICK STOP ACTIVE, powered)
+QUICK_STOP_THEN_DISABLED = 2
+#: 0x605E: fault reaction "disable drive function": torque off at once, as beamrig's native
+#: drive does in FAULT (PROTOCOL.md §7)
+FAULT_REACTION_TORQUE_OFF = 0
+#: SDO abort codes of an object or sub-index the drive does not have (CiA 301)
+ABSENT_ABORT_CODES = (0x06020000, 0x06090011)
 
 SYNC_ID = 0x080
 NMT_ID = 0x000
@@ -68,8 +80,10 @@ EMCY_HEARTBEAT = 0x8130  #: life guard / heartbeat error
 EMCY_TRAVEL = 0x7300  #: sensor (here: the stage's soft travel limit)
 EMCY_INTERNAL = 0x6100  #: internal software
 EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
+EMCY_RPDO_TIMEOUT = 0x8250  #: RPDO timeout: the deadline (0x1400 sub 5) passed (CANopenNode's code)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
 EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbeat error",
+                     EMCY_RPDO_TIMEOUT: "RPDO timeout",
                      EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
                      EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current", 0x3210: "DC link over-voltage",
                      0x4310: "drive over-temperature", 0x5441: "safe torque off", 0xFF00: "device specific"}

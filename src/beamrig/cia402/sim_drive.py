@@ -9,6 +9,8 @@ What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-driv
   honoured: RPDOs are latched and applied at the next SYNC (synchronous transmission
   types 0–240), TPDOs of type n go out on every n-th SYNC with the mapped objects;
 * the 402 state machine (:class:`~beamrig.cia402.state.DriveStateTable`) with 0x605A;
+* RPDO deadline monitoring (0x1400+n sub 5, CiA 301's event timer of an RPDO): EMCY
+  0x8250 and the 0x6007 reaction when the commands stop;
 * heartbeat producer (0x1017) and consumer (0x1016) with the 0x6007 reaction on loss —
   the consumer as CiA 301's: a frame on 0x701 is a heartbeat only with DLC 1, and the
   supervision starts with the first one — and EMCY (0x080+n) with 0x603F/0x1001 on every
@@ -18,7 +20,9 @@ What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-driv
 
 Its clock is the caller's ``now`` (seconds): wall time in realtime mode; in lockstep
 mode the plant's :class:`~beamrig.rig.sync_clock.SyncClock` advanced by 0x1006 at each
-SYNC, so heartbeat supervision counts cycles, not host time.
+SYNC, so heartbeat and RPDO deadline supervision count cycles, not host time.  The 0x6007
+reaction (fault, disable voltage, quick stop) applies in OPERATION ENABLED, the state that
+applies torque; in any state a lost connection sends its EMCY.
 """
 
 from __future__ import annotations
@@ -36,6 +40,9 @@ from .state import DriveStateTable, State
 logging.getLogger("canopen").addHandler(logging.NullHandler())
 
 _U16 = struct.Struct("<H")
+#: Timeouts fire when strictly beyond their limit (CANopenNode: ``timer > time``); the
+#: lockstep clock sums float periods, so "beyond" has a margin of rounding error
+_BEYOND_S = 1e-9
 _NMT_OPERATIONAL = "OPERATIONAL"
 _NMT_CODES = {"STOPPED": 0x04, "OPERATIONAL": 0x05, "PRE-OPERATIONAL": 0x7F}  #: heartbeat byte
 
@@ -86,6 +93,9 @@ class SimulatedDrive:
         self.ignored_heartbeats = 0  #: frames on 0x701 that were no CiA 301 heartbeat (DLC ≠ 1)
         self._heartbeat_lost = False
         self._next_heartbeat_s = 0.0
+        self._deadlines: dict[int, float] = {}  #: RPDO COB-ID → its deadline (0x1400 sub 5), s
+        self._rpdo_seen_s: dict[int, float] = {}  #: RPDO COB-ID → when it last came
+        self._rpdo_late: set[int] = set()  #: RPDOs past their deadline (reacted to once)
         self._started = False
         #: dictionary values read every cycle, (index, subindex) → value; an SDO write of one
         #: drops it (canopen's ``.raw`` costs ≈ 10 µs a read: at 1 kHz the reads alone were
@@ -128,6 +138,10 @@ class SimulatedDrive:
             self.table.quick_stop_option = struct.unpack("<h", data)[0]
         elif index == O.MODES_OF_OPERATION and struct.unpack("<b", data)[0] != O.MODE_CST:
             raise canopen.sdo.SdoAbortedError(0x06090030)  # value range: CST only
+        elif index == O.FAULT_REACTION_OPTION and struct.unpack("<h", data)[0] != O.FAULT_REACTION_TORQUE_OFF:
+            raise canopen.sdo.SdoAbortedError(0x06090030)  # its one fault reaction: torque off
+        elif index == O.ABORT_CONNECTION and struct.unpack("<h", data)[0] not in (0, *O.ABORT_CODES.values()):
+            raise canopen.sdo.SdoAbortedError(0x06090030)  # the reactions it has: 0–3
 
     # ------------------------------------------------------------------ values
 
@@ -182,9 +196,14 @@ class SimulatedDrive:
             self._heartbeat_frame(data, now)
             return
         self.network.notify(can_id, data, now)
+        if can_id in self._deadlines:
+            self._rpdo_seen_s[can_id] = now  # (re)starts its deadline, as CANopenNode's RPDO timer
+            self._rpdo_late.discard(can_id)
         operational = self.node.nmt.state == _NMT_OPERATIONAL
         if operational != self._pdo_operational:
             self._pdo_operational = operational
+            self._rpdo_seen_s.clear()  # monitoring restarts with the first RPDO in OPERATIONAL
+            self._rpdo_late.clear()
             if operational:
                 self._read_mapping()
 
@@ -194,6 +213,9 @@ class SimulatedDrive:
         self.node.tpdo.read()
         self._rpdos = [m for m in self.node.rpdo.map.values() if m.enabled and m.trans_type <= 240]
         self._tpdos = [m for m in self.node.tpdo.map.values() if m.enabled and 1 <= m.trans_type <= 240]
+        # sub 5 by hand: canopen's PdoMap.read takes the event timer only for types 254/255
+        self._deadlines = {m.cob_id: self._param(m.com_record.od.index, O.RPDO_EVENT_TIMER) / 1000.0
+                           for m in self._rpdos if self._param(m.com_record.od.index, O.RPDO_EVENT_TIMER)}
 
     def on_sync(self, now: float, stage=None) -> None:
         """A CANopen SYNC: latch the RPDOs, apply them, send the TPDOs due.
@@ -202,6 +224,7 @@ class SimulatedDrive:
         the force just latched) and returns its (position m, velocity m/s) for the TPDOs.
         """
         self.syncs += 1
+        self._check_deadlines(now)  # before the latch: a missed deadline zeroes this very step
         table = self.table
         table.tick()
         if self._pdo_operational:
@@ -258,21 +281,37 @@ class SimulatedDrive:
         node, time_ms = consumer >> 16 & 0xFF, consumer & 0xFFFF
         seen = self._heartbeat_seen_s
         if (time_ms and node == O.CONTROLLER_NODE and seen is not None and not self._heartbeat_lost
-                and now - seen > time_ms / 1000.0):
+                and now - seen > time_ms / 1000.0 + _BEYOND_S):
             self._heartbeat_lost = True
-            self._abort_connection(now - seen)
+            self._abort_connection(O.EMCY_HEARTBEAT, f"controller heartbeat lost ({(now - seen) * 1000:.0f} ms)")
+        self._check_deadlines(now)
 
-    def _abort_connection(self, silent_s: float) -> None:
-        option = self.node.sdo[O.ABORT_CONNECTION].raw
-        text = f"controller heartbeat lost ({silent_s * 1000:.0f} ms), 0x6007 = {option}"
-        if option == 1:
-            self.fault(O.EMCY_HEARTBEAT, text)
+    def _check_deadlines(self, now: float) -> None:
+        """The RPDO deadline (0x1400 sub 5, CiA 301 "RPDO timeout"): monitored from the first
+        RPDO in OPERATIONAL; once more than the event timer passes without it, EMCY 0x8250 and
+        the 0x6007 reaction — in lockstep the clock is SYNC × 0x1006, so this counts cycles."""
+        if not self._pdo_operational:
             return
-        self.faults.append((O.EMCY_HEARTBEAT, text))  # reported, though not a 402 fault here
-        self.node.emcy.send(O.EMCY_HEARTBEAT, 0)
-        if option == 2:
+        for cob_id, deadline_s in self._deadlines.items():
+            seen = self._rpdo_seen_s.get(cob_id)
+            if seen is not None and cob_id not in self._rpdo_late and now - seen > deadline_s + _BEYOND_S:
+                self._rpdo_late.add(cob_id)
+                self._abort_connection(O.EMCY_RPDO_TIMEOUT, f"no RPDO 0x{cob_id:03X} for "
+                                       f"{(now - seen) * 1000:.0f} ms (deadline {deadline_s * 1000:g} ms)")
+
+    def _abort_connection(self, code: int, why: str) -> None:
+        """A lost connection to the controller: EMCY ``code``; in OPERATION ENABLED (the one
+        state that applies torque) the 0x6007 reaction too."""
+        option = self._param(O.ABORT_CONNECTION)
+        text = f"{why}, 0x6007 = {option}"
+        if option == 1 and self.table.enabled:
+            self.fault(code, text)
+            return
+        self.faults.append((code, text))  # reported, though not a 402 fault here
+        self.node.emcy.send(code, 0)
+        if self.table.enabled and option == 2:
             self.table.disable_voltage()
-        elif option == 3:
+        elif self.table.enabled and option == 3:
             self.table.quick_stop()
         self._apply_torque()
 

@@ -424,6 +424,7 @@ class ControllerNode(BusNode):
                 pass
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
+        self.drive.finish()
         if self._latency_hold is not None:
             self._latency_hold.close()
         try:

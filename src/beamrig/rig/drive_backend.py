@@ -77,6 +77,9 @@ class DriveBackend:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""
 
+    def finish(self) -> None:
+        """After the last cycle (the drive is stopped): leave the drive tidy; never raises."""
+
     def summary(self) -> dict:
         return {}
 
@@ -194,7 +197,8 @@ class Cia402Drive(DriveBackend):
 
     def _fault_of(self, code: int) -> F.FaultCode:
         O = self._O
-        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
+        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_RPDO_TIMEOUT: F.FaultCode.COMMAND_TIMEOUT,
+                O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
                 O.EMCY_ESTOP: F.FaultCode.EMERGENCY_STOP, O.EMCY_INTERNAL: F.FaultCode.INTERNAL,
                 O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH}.get(code, F.FaultCode.DRIVE_FAULT)
 
@@ -282,6 +286,16 @@ class Cia402Drive(DriveBackend):
                 "cia402_quantisation_step_N": self.rated_n / 1000.0,
                 "cia402_quantisation_max_N": float(self.quantisation_max_n),
                 "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}
+
+    def finish(self) -> None:
+        """NMT PRE-OPERATIONAL: no PDOs expected any more, so the drive's RPDO deadline does
+        not fire after a run that ended in order (its heartbeat consumer still watches)."""
+        if self.master is None:
+            return
+        try:
+            self.master.node.nmt.send_command(0x80)
+        except Exception:  # noqa: BLE001 - a failed bus: the drive's deadline makes it safe anyway
+            pass
 
     def close(self) -> None:
         if self.master is not None:

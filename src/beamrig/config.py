@@ -185,6 +185,10 @@ class Cia402Config:
     #: the drive's RPDO deadline (0x1400 sub 5, ms): no command for this long → the 0x6007
     #: reaction (None: max(5 T, 5 ms), T the loop period; rounded up to whole ms)
     command_timeout_ms: int | None = None
+    #: start-up limit: the controller waits this long for the drive (its boot-up or heartbeat,
+    #: else an SDO answer) and retries unanswered SDO requests within it; generous for a drive
+    #: that is still booting, or a simulated one in an emulated guest
+    boot_timeout_s: float = 120.0
     #: 0x6007: what the drive does when the controller's heartbeat is lost
     abort_connection: Literal["quick_stop", "fault", "disable_voltage"] = "quick_stop"
     max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
@@ -202,6 +206,8 @@ class Cia402Config:
         if not 2 * HEARTBEAT_PERIOD_MS <= self.heartbeat_ms <= 0xFFFF:
             raise ConfigError(f"heartbeat_ms: must be in {2 * HEARTBEAT_PERIOD_MS}..65535 (two "
                               f"{HEARTBEAT_PERIOD_MS} ms heartbeat periods at least), got {self.heartbeat_ms}")
+        if not 0 < self.boot_timeout_s <= 3600:
+            raise ConfigError(f"boot_timeout_s: must be in (0, 3600] s, got {self.boot_timeout_s}")
         if self.command_timeout_ms is not None and not 1 <= self.command_timeout_ms <= 0xFFFF:
             raise ConfigError(f"command_timeout_ms: 0x1400 sub 5 is 1..65535 ms, got {self.command_timeout_ms}")
         if self.max_speed is not None and self.max_speed > 0xFFFFFFFF:

@@ -12,19 +12,21 @@ from tests.rig.live import unique_bus
 
 
 def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_fault: bool = False,
-             log=None):
+             log=None, plant_delay_s: float = 0.0):
     """Lockstep plant thread + controller on one virtual bus; the commands per cycle too.
 
     ``armed_from``: the drive backend reports "armed" from this SYNC cycle on, so the
     enable (and the controlled part of the run) starts at a chosen cycle.  ``before(node,
-    plant)`` runs just before the loop (to wrap what a test watches).
+    plant)`` runs just before the loop (to wrap what a test watches).  ``plant_delay_s``:
+    the plant (and its drive's boot-up) starts this long after the controller.
     """
     bus = unique_bus()
     plant_class = Cia402PlantNode if cfg.rig.drive == "cia402" else PlantNode
     with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as controller_bus:
         plant = plant_class(cfg, plant_bus, mode="lockstep")
         thread = threading.Thread(target=plant.run, daemon=True)
-        thread.start()
+        starter = threading.Timer(plant_delay_s, thread.start)
+        starter.start()
         node = ControllerNode(cfg, controller_bus, duration_s=duration_s, clear_fault=clear_fault, log=log)
         commands: dict[int, float] = {}
         send = node.drive.command
@@ -50,5 +52,6 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
             summary = node.run()
         finally:
             plant.stop()
+            starter.join()
             thread.join(5.0)
     return summary, node, plant, commands

@@ -77,7 +77,7 @@ def test_a_bad_eds_is_refused_before_the_loop(tmp_path):
 
 
 def test_no_drive_on_the_bus_ends_the_run_naming_the_object():
-    """Nobody answers the SDO: the run ends before its first cycle, exit 1, naming 0x1000."""
+    """Nobody answers: the start-up ends at boot_timeout_s, naming what it waited for (0x1000)."""
     import time
 
     from beamrig.cia402.master import Master
@@ -85,11 +85,12 @@ def test_no_drive_on_the_bus_ends_the_run_naming_the_object():
     from beamrig.protocol.bus import open_bus
     from tests.rig.live import unique_bus
 
-    settings = _load("rig.drive=cia402").rig.cia402
+    settings = _load("rig.drive=cia402", "rig.cia402.boot_timeout_s=0.3").rig.cia402
     with open_bus(unique_bus(), filters=None) as bus:
         master = Master(bus, settings)
         master.node.sdo.RESPONSE_TIMEOUT = 0.05
         t0 = time.monotonic()
-        with pytest.raises(ProtocolError, match="drive 16: SDO 0x1000 failed"):
+        with pytest.raises(ProtocolError, match="drive 16: no boot-up or heartbeat on 0x710 and no answer "
+                                                "to an SDO read of 0x1000"):
             master.configure(period_us=20000, force_limit_n=1.0)
         assert time.monotonic() - t0 < 2.0

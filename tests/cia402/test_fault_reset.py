@@ -34,10 +34,10 @@ def test_a_drive_that_does_not_answer_ends_the_run_before_its_first_cycle():
     from tests.rig.live import unique_bus
 
     with open_bus(unique_bus(), filters=None) as bus:
-        node = ControllerNode(rig_cfg("rig.drive=cia402"), bus, duration_s=1.0)
+        node = ControllerNode(rig_cfg("rig.drive=cia402", "rig.cia402.boot_timeout_s=0.5"), bus, duration_s=1.0)
         summary = node.run()
     assert summary["fault"] == "DRIVE_FAULT" and summary["cycles"] == 0
-    assert "start-up failed" in summary["fault_message"] and "SDO 0x1000" in summary["fault_message"]
+    assert "start-up failed" in summary["fault_message"] and "SDO read of 0x1000" in summary["fault_message"]
 
 
 @pytest.mark.parametrize("clear_fault", [False, True])

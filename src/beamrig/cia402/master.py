@@ -1,6 +1,8 @@
 """Start-up configuration of a CiA 402 drive over SDO, with canopen's master objects.
 
-:func:`configure` runs before the loop (it may block): the drive to PRE-OPERATIONAL,
+:func:`configure` runs before the loop (it may block, within ``boot_timeout_s``): it waits
+for the drive (a boot-up or heartbeat, else an SDO answer; an unanswered SDO request is
+repeated until the limit), then the drive to PRE-OPERATIONAL,
 checks of 0x1000 (a 402 device) and 0x6502 (CST supported), the cycle (0x1006, 0x60C2),
 0x6060 = 10 read back in 0x6061, the rated force (0x6076 unless configured), the safety
 objects (0x6072 max torque, 0x6080 max speed; the reaction to a lost controller: 0x6007
@@ -22,12 +24,14 @@ import logging
 import math
 import struct
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+
+import threading
 
 import can
 import canopen
-from canopen.sdo import SdoAbortedError, SdoCommunicationError
+from canopen.sdo import SdoAbortedError, SdoClient, SdoCommunicationError
 
 from ..errors import ConfigError, ProtocolError
 from . import objects as O
@@ -39,6 +43,7 @@ from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
 logging.getLogger("canopen").addHandler(logging.NullHandler())
 
 SDO_TIMEOUT_S = 1.0  #: per SDO response (a simulated drive shares two busy cores)
+PRESENCE_WAIT_S = 0.5  #: listen this long for a boot-up or heartbeat before asking by SDO
 DEADLINE_CYCLES, DEADLINE_FLOOR_MS = 5, 5  #: default RPDO deadline: max(5 T, 5 ms)
 FAULT_RESET_TIMEOUT_S = 1.0
 
@@ -103,28 +108,111 @@ class _Named:
         return self._sdo[index]
 
 
+class _PatientSdoClient(SdoClient):
+    """canopen's SDO client that repeats an unanswered request until :attr:`deadline`.
+
+    A drive still booting (or a simulated one in an emulated guest, whose answers take
+    seconds) is not a failed start-up; one that never answers within the start-up limit is.
+    Each attempt waits RESPONSE_TIMEOUT and ends with canopen's abort (a clean restart for
+    the server); every request of the start-up is an idempotent read or write.
+    """
+
+    deadline: float | None = None  #: monotonic s; None: one attempt
+    retries = 0  #: requests repeated (for the start report)
+    stale = 0  #: answers to earlier requests skipped
+
+    def request_response(self, sdo_request):
+        while True:
+            try:
+                response = super().request_response(sdo_request)
+                # A drive that was stopped (or slow) answers the repeats of earlier requests
+                # late: an initiate answer for another object is not this request's
+                while _initiate(sdo_request) and bytes(response[1:4]) != bytes(sdo_request[1:4]):
+                    self.stale += 1
+                    response = self.read_response()
+                return response
+            except SdoCommunicationError:
+                if self.deadline is None or time.monotonic() + self.RESPONSE_TIMEOUT > self.deadline:
+                    raise
+                self.retries += 1
+
+
+def _initiate(request) -> bool:
+    """An initiate upload or download request (it names the object in bytes 1–3, and so does its answer)."""
+    return request[0] >> 5 in (1, 2)
+
+
+class _Drive(canopen.RemoteNode):
+    """canopen's remote node with a :class:`_PatientSdoClient`."""
+
+    def add_sdo(self, rx_cobid, tx_cobid):
+        client = _PatientSdoClient(rx_cobid, tx_cobid, self.object_dictionary)
+        client.MAX_RETRIES = 1  # the repeats are ours, bounded by time, not by count
+        self.sdo_channels.append(client)
+        if self.has_network():
+            self.network.subscribe(client.tx_cobid, client.on_response)
+        return client
+
+
 class Master:
     """canopen's network and :class:`~canopen.RemoteNode` for one drive on ``bus``."""
 
     def __init__(self, bus: can.BusABC, settings, od=None) -> None:
         self.settings = settings
         self.network = canopen.Network(bus)
-        self.node = canopen.RemoteNode(settings.node_id, od if od is not None else load_od(settings))
+        self.node = _Drive(settings.node_id, od if od is not None else load_od(settings))
         self.node.sdo.RESPONSE_TIMEOUT = SDO_TIMEOUT_S
         self.network.add_node(self.node)
         self.sdo = _Named(self.node.sdo)
+        self._heard = threading.Event()  #: a boot-up or heartbeat of the drive came
+        self.node.nmt.add_heartbeat_callback(lambda state: self._heard.set())
 
     def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
         """The start-up sequence of the module docstring; blocks, raises ProtocolError."""
         notifier = can.Notifier(self.network.bus, self.network.listeners, timeout=0.02)
         self.network.notifier = notifier
+        limit_s = self.settings.boot_timeout_s
+        deadline = time.monotonic() + limit_s
         try:
-            return self._configure(period_us, force_limit_n, clear_fault)
+            found = self._wait_for_drive(deadline)
+            self.node.sdo.deadline = deadline
+            setup = self._configure(period_us, force_limit_n, clear_fault)
         except (SdoCommunicationError, SdoAbortedError) as exc:
-            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: SDO {self.sdo.at} failed: {exc}") from exc
+            retried = (f" (repeated within rig.cia402.boot_timeout_s = {limit_s:g} s)"
+                       if isinstance(exc, SdoCommunicationError) else "")
+            raise ProtocolError(f"CiA 402 drive {self.settings.node_id}: SDO {self.sdo.at} failed: "
+                                f"{exc}{retried}") from exc
         finally:
+            self.node.sdo.deadline = None
             notifier.stop(0.5)
             self.network.notifier = None
+        retries = self.node.sdo.retries
+        found += f"; {retries} unanswered SDO request{'s' * (retries != 1)} repeated" if retries else ""
+        return replace(setup, lines=(found, *setup.lines))
+
+    def _wait_for_drive(self, deadline: float) -> str:
+        """Until the drive is there: its boot-up or heartbeat (0x700 + n), or — a drive that
+        booted before the controller listened and produces no heartbeat yet announces
+        nothing — an SDO answer to a read of 0x1000; a ProtocolError naming both once the
+        start-up limit has passed."""
+        n, t0 = self.settings.node_id, time.monotonic()
+        self.sdo.at = "0x1000"
+        while True:
+            if self._heard.wait(max(0.0, min(PRESENCE_WAIT_S, deadline - time.monotonic()))):
+                return f"drive found after {time.monotonic() - t0:.1f} s (boot-up or heartbeat on 0x{0x700 + n:03X})"
+            try:
+                self.node.sdo.upload(O.DEVICE_TYPE, 0)
+            except SdoAbortedError:
+                pass  # an abort is an answer too: the drive is there (0x1000 is read again below)
+            except SdoCommunicationError:
+                if time.monotonic() >= deadline:
+                    raise ProtocolError(
+                        f"CiA 402 drive {n}: no boot-up or heartbeat on 0x{0x700 + n:03X} and no answer "
+                        f"to an SDO read of 0x1000 (0x{0x600 + n:03X} → 0x{0x580 + n:03X}) within "
+                        f"rig.cia402.boot_timeout_s = {self.settings.boot_timeout_s:g} s: is the drive "
+                        f"powered, node {n}, at the bus's bit rate?") from None
+                continue
+            return f"drive found after {time.monotonic() - t0:.1f} s (SDO answer on 0x{0x580 + n:03X})"
 
     def _configure(self, period_us: int, force_limit_n: float, clear_fault: bool) -> DriveSetup:
         s, sdo, n = self.settings, self.sdo, self.settings.node_id

@@ -189,6 +189,12 @@ class Cia402Config:
     #: else an SDO answer) and retries unanswered SDO requests within it; generous for a drive
     #: that is still booting, or a simulated one in an emulated guest
     boot_timeout_s: float = 120.0
+    #: the motor: ``auto`` (0x6402 decides: a rotating-machine code is rotary; none, 0 or a
+    #: manufacturer code: rotary if ``feed_m_per_rev`` is set, else linear), ``linear``
+    #: (torque objects are forces, 0x6076 in mN) or ``rotary`` (torques, 0x6076 in mN·m)
+    motor: Literal["auto", "linear", "rotary"] = "auto"
+    feed_m_per_rev: float | None = None  #: rotary: travel per revolution of the screw/pulley (0x6092), m
+    gear_ratio: float = 1.0  #: rotary: motor revolutions per screw revolution (0x6091)
     #: 0x6007: what the drive does when the controller's heartbeat is lost
     abort_connection: Literal["quick_stop", "fault", "disable_voltage"] = "quick_stop"
     max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
@@ -199,13 +205,20 @@ class Cia402Config:
         from .cia402.objects import HEARTBEAT_PERIOD_MS, check_node_id
 
         check_node_id(self.node_id)
-        for key in ("rated_force_N", "counts_per_m", "velocity_units_per_mps", "max_force_N", "max_speed"):
+        for key in ("rated_force_N", "counts_per_m", "velocity_units_per_mps", "max_force_N", "max_speed",
+                    "feed_m_per_rev", "gear_ratio"):
             value = getattr(self, key)
             if value is not None and not value > 0:
                 raise ConfigError(f"{key}: must be > 0, got {value}")
         if not 2 * HEARTBEAT_PERIOD_MS <= self.heartbeat_ms <= 0xFFFF:
             raise ConfigError(f"heartbeat_ms: must be in {2 * HEARTBEAT_PERIOD_MS}..65535 (two "
                               f"{HEARTBEAT_PERIOD_MS} ms heartbeat periods at least), got {self.heartbeat_ms}")
+        if self.motor == "rotary" and self.feed_m_per_rev is None:
+            raise ConfigError("feed_m_per_rev: a rotary motor needs it (travel per screw revolution, m; "
+                              "and gear_ratio, motor revolutions per screw revolution)")
+        if self.motor == "linear" and self.feed_m_per_rev is not None:
+            raise ConfigError("feed_m_per_rev: set for a motor declared linear (motor: linear): "
+                              "remove one of the two")
         if not 0 < self.boot_timeout_s <= 3600:
             raise ConfigError(f"boot_timeout_s: must be in (0, 3600] s, got {self.boot_timeout_s}")
         if self.command_timeout_ms is not None and not 1 <= self.command_timeout_ms <= 0xFFFF:

@@ -1,7 +1,8 @@
 """SI ⇄ model units: the only place that converts.
 
 The numerics run in the paper's nondimensional units (length L, time
-T = L²√(ρA/EI), force κGA).  The CAN protocol carries SI.  Without a
+T = L²√(ρA/EI), force κGA).  The CAN protocol carries SI (and a rotary CiA 402
+drive motor torque: :func:`torque_to_force`).  Without a
 ``model.physical`` block the scale is the identity (1 m, 1 s, 1 N per unit), so a
 purely numerical config still runs on the rig.
 """
@@ -27,6 +28,23 @@ def velocity_from_si(metres_per_s: float, length_m: float, time_s: float) -> flo
 
 def force_to_si(value: float, force_n: float) -> float:
     return value * force_n
+
+
+# A rotary motor on a screw or belt (a CiA 402 drive's 0x6402): its "torque" objects are motor
+# torques.  Lossless transmission, F·v = τ·ω with v = feed·ω / (2π·gear): ``gear_ratio`` motor
+# revolutions per revolution of the driving shaft (0x6091), ``feed_m_per_rev`` travel per
+# shaft revolution (0x6092, the screw's lead).
+def force_per_torque(feed_m_per_rev: float, gear_ratio: float = 1.0) -> float:
+    """Stage force in N per N·m of motor torque: 2π·gear/feed."""
+    return 2.0 * math.pi * gear_ratio / feed_m_per_rev
+
+
+def torque_to_force(torque_nm: float, feed_m_per_rev: float, gear_ratio: float = 1.0) -> float:
+    return torque_nm * force_per_torque(feed_m_per_rev, gear_ratio)
+
+
+def force_to_torque(force_n: float, feed_m_per_rev: float, gear_ratio: float = 1.0) -> float:
+    return force_n / force_per_torque(feed_m_per_rev, gear_ratio)
 
 
 @dataclass(frozen=True)

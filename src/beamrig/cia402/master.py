@@ -4,7 +4,9 @@
 for the drive (a boot-up or heartbeat, else an SDO answer; an unanswered SDO request is
 repeated until the limit), then the drive to PRE-OPERATIONAL,
 checks of 0x1000 (a 402 device) and 0x6502 (CST supported), the cycle (0x1006, 0x60C2),
-0x6060 = 10 read back in 0x6061, the rated force (0x6076 unless configured), the safety
+0x6060 = 10 read back in 0x6061, the motor (0x6402: linear, or rotary with
+``feed_m_per_rev``/``gear_ratio``, 0x6091/0x6092 shown), the rated force (0x6076 unless
+configured; a rotary motor's rated torque through the screw), the safety
 objects (0x6072 max torque, 0x6080 max speed; the reaction to a lost controller: 0x6007
 abort connection, read back, and where the drive has them 0x605A quick stop and 0x605E
 fault reaction), heartbeats both ways (0x1017 producer; 0x1016 consumer of the
@@ -34,6 +36,7 @@ import canopen
 from canopen.sdo import SdoAbortedError, SdoClient, SdoCommunicationError
 
 from ..errors import ConfigError, ProtocolError
+from ..units import torque_to_force
 from . import objects as O
 from . import pdo as P
 from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
@@ -52,13 +55,14 @@ FAULT_RESET_TIMEOUT_S = 1.0
 class DriveSetup:
     """What the start-up found and set."""
 
-    rated_force_n: float  #: 0x6076 / 1000 (or the configured rated_force_N)
+    rated_force_n: float  #: 0x6076 in N (mN / 1000; rotary: mN·m through the screw)
     max_force_permille: int  #: 0x6072 written
     device_type: int
     supported_modes: int
     state: State | None  #: 402 state after the start-up
     fault_code: int  #: 0x603F after the start-up (0: none)
     lines: tuple[str, ...]  #: what was checked and set, for the start report
+    motor: str = "linear"  #: ``linear`` or ``rotary`` (0x6402, rig.cia402.motor)
 
 
 def interpolation_period(period_us: int) -> tuple[int, int]:
@@ -234,13 +238,15 @@ class Master:
         shown = sdo[O.MODES_DISPLAY].raw
         if shown != O.MODE_CST:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 10 (CST)")
+        motor, n_per_unit, line = self._motor()
+        lines.append(line)
         if s.rated_force_N is not None:  # 0x6071 is per mille of 0x6076: the two must agree
             try:
-                sdo[O.RATED_TORQUE].raw = round(s.rated_force_N * 1000.0)
+                sdo[O.RATED_TORQUE].raw = round(s.rated_force_N / n_per_unit)
             except SdoAbortedError as exc:
                 raise ConfigError(f"rig.cia402.rated_force_N: drive {n} refuses 0x6076 ({exc}); leave "
                                   "it unset to use the drive's own rated force") from exc
-        rated = sdo[O.RATED_TORQUE].raw / 1000.0
+        rated = sdo[O.RATED_TORQUE].raw * n_per_unit
         if not rated > 0:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6076 rated torque is 0: set rig.cia402.rated_force_N")
         max_force = s.max_force_N if s.max_force_N is not None else force_limit_n
@@ -265,7 +271,46 @@ class Master:
         self.node.nmt.send_command(0x01)  # OPERATIONAL: PDOs on every SYNC
         lines.append(f"node {n} OPERATIONAL, CST, {period_us} us cycle, state "
                      f"{state.label if state is not None else 'unknown'}")
-        return DriveSetup(rated, max_permille, device, modes, state, code, tuple(lines))
+        return DriveSetup(rated, max_permille, device, modes, state, code, tuple(lines), motor)
+
+    def _motor(self) -> tuple[str, float, str]:
+        """The motor (0x6402 and ``rig.cia402.motor``): its kind, the newtons of stage force
+        per unit of 0x6076 (mN, or mN·m through the screw: units.torque_to_force), a line.
+
+        A rotary motor without ``feed_m_per_rev`` is refused: its torques taken as forces
+        would be wrong by 2π·gear/feed.  0x6091/0x6092, where the drive has them, are read
+        and shown (they are the drive's position factor group, not written; the keys rule)."""
+        s, n = self.settings, self.settings.node_id
+        raw = self._read_optional(O.MOTOR_TYPE, 0, "<H")
+        code = raw if isinstance(raw, int) else None
+        said = (f"0x6402 0x{code:04X} ({O.motor_name(code)})" if code is not None else f"0x6402 {raw}")
+        kind = s.motor if s.motor != "auto" else (
+            O.motor_kind(code) or ("rotary" if s.feed_m_per_rev is not None else "linear"))
+        if kind == "linear":
+            return kind, 1e-3, f"{said}: linear motor, 0x6076 in mN (forces)"
+        if s.feed_m_per_rev is None:
+            raise ProtocolError(f"CiA 402 drive {n}: {said} is a rotary motor: set rig.cia402.feed_m_per_rev "
+                                "(travel per screw revolution, m) and rig.cia402.gear_ratio (motor "
+                                "revolutions per screw revolution, default 1), or rig.cia402.motor: linear "
+                                "for a linear motor")
+        per_nm = torque_to_force(1.0, s.feed_m_per_rev, s.gear_ratio)
+        factors = []
+        for index, name in ((O.GEAR_RATIO, "gear"), (O.FEED_CONSTANT, "feed")):
+            parts = [self._read_optional(index, sub, "<I") for sub in (1, 2)]
+            factors.append(f"0x{index:04X} {name} {parts[0]}/{parts[1]}" if all(isinstance(p, int) for p in parts)
+                           else f"0x{index:04X} {parts[0]}")
+        return kind, 1e-3 * per_nm, (f"{said}: rotary motor, feed {s.feed_m_per_rev:g} m/rev, gear "
+                                     f"{s.gear_ratio:g}: 0x6076 in mN·m, 1 N·m = {per_nm:.6g} N "
+                                     f"(drive's {', '.join(factors)})")
+
+    def _read_optional(self, index: int, subindex: int, fmt: str) -> int | str:
+        """An optional object's value, or ``absent`` / ``unreadable (abort …)``."""
+        codec = struct.Struct(fmt)
+        self.sdo.at = f"0x{index:04X} sub {subindex}"
+        try:
+            return codec.unpack(self.node.sdo.upload(index, subindex)[:codec.size].ljust(codec.size, b"\0"))[0]
+        except SdoAbortedError as exc:
+            return "absent" if exc.code in O.ABSENT_ABORT_CODES else f"unreadable (abort 0x{exc.code:08X})"
 
     def _reaction(self) -> str:
         """What the drive does when the controller is gone (0x6007, written and read back:

@@ -1,8 +1,10 @@
 """CiA 301 / 402 objects beamrig uses, their units, and the identifiers on a mixed bus.
 
-Units (a linear stage in cyclic synchronous torque mode: "torque" objects are forces):
+Units (a stage in cyclic synchronous torque mode; with a linear motor the "torque" objects
+are forces, with a rotary one on a screw motor torques: 0x6402, ``rig.cia402.motor``):
 
-* 0x6076 motor rated torque: mN (a linear motor's rated force);
+* 0x6076 motor rated torque: mN (a linear motor's rated force) or mN·m (a rotary motor's,
+  converted with ``feed_m_per_rev`` and ``gear_ratio``: :func:`beamrig.units.torque_to_force`);
 * 0x6071 target torque, 0x6072 max torque, 0x6077 torque actual: per mille of 0x6076,
   so a command is quantised to 0.1 % of the rated force (:func:`permille`);
 * 0x6064 position actual: counts (``rig.cia402.counts_per_m``);
@@ -48,6 +50,9 @@ TORQUE_ACTUAL = 0x6077
 MAX_MOTOR_SPEED = 0x6080
 INTERPOLATION_PERIOD = 0x60C2  #: sub 1 value, sub 2 index (10^index s)
 SUPPORTED_MODES = 0x6502
+MOTOR_TYPE = 0x6402
+GEAR_RATIO = 0x6091  #: sub 1 motor revolutions, sub 2 shaft revolutions
+FEED_CONSTANT = 0x6092  #: sub 1 feed (position units), sub 2 shaft revolutions
 
 PROFILE_402 = 402  #: 0x1000 low 16 bits of a drive
 MODE_CST = 10  #: 0x6060 cyclic synchronous torque
@@ -87,6 +92,29 @@ EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbe
                      EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
                      EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current", 0x3210: "DC link over-voltage",
                      0x4310: "drive over-temperature", 0x5441: "safe torque off", 0xFF00: "device specific"}
+
+
+#: 0x6402 motor types (CiA 402): codes 0x0001–0x7FFF name rotating-machine technologies;
+#: none is "linear" (a linear motor of the same technology may report one: rig.cia402.motor),
+#: 0x0000 is "non-standard", 0x8000–0xFFFF manufacturer-specific.
+MOTOR_TYPE_NAMES = {0x0000: "non-standard motor", 0x0001: "phase modulated DC motor",
+                    0x0002: "frequency controlled DC motor", 0x0003: "PM synchronous motor",
+                    0x0004: "FC synchronous motor", 0x0005: "switched reluctance motor",
+                    0x0006: "wound rotor induction motor", 0x0007: "squirrel cage induction motor",
+                    0x0008: "stepper motor", 0x0009: "micro-step stepper motor",
+                    0x000A: "sinusoidal PM brushless motor", 0x000B: "trapezoidal PM brushless motor"}
+
+
+def motor_kind(code: int | None) -> str | None:
+    """What 0x6402 says: ``rotary`` for a standard motor code, None when it does not say
+    (absent, 0x0000 non-standard, a manufacturer-specific code)."""
+    return "rotary" if code is not None and 0x0001 <= code <= 0x7FFF else None
+
+
+def motor_name(code: int) -> str:
+    if code >= 0x8000:
+        return "manufacturer-specific"
+    return MOTOR_TYPE_NAMES.get(code, "motor type")
 
 
 def drive_ids(node_id: int) -> dict[str, int]:

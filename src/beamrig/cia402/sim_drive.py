@@ -16,7 +16,9 @@ What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-driv
   supervision starts with the first one — and EMCY (0x080+n) with 0x603F/0x1001 on every
   fault and at a fault reset;
 * torque: 0x6071 per mille of 0x6076 (mN), limited to ±0x6072, applied only in
-  OPERATION ENABLED — so the force is quantised to 0.1 % of the rated force.
+  OPERATION ENABLED — so the force is quantised to 0.1 % of the rated force; 0x6402 = 0
+  (shipped: non-standard, the simulated linear stage) or a rotary motor code, then 0x6076
+  in mN·m through the screw of 0x6091/0x6092.
 
 Its clock is the caller's ``now`` (seconds): wall time in realtime mode; in lockstep
 mode the plant's :class:`~beamrig.rig.sync_clock.SyncClock` advanced by 0x1006 at each
@@ -32,6 +34,7 @@ import struct
 
 import canopen
 
+from ..units import torque_to_force
 from . import objects as O
 from .state import DriveStateTable, State
 
@@ -146,7 +149,14 @@ class SimulatedDrive:
     # ------------------------------------------------------------------ values
 
     def _rated_n(self) -> float:
-        return self._param(O.RATED_TORQUE) / 1000.0
+        """0x6076 as a stage force: mN, or — 0x6402 a rotary motor — mN·m through the screw its
+        0x6091 gear ratio and 0x6092 feed constant (position units per shaft revolution) describe."""
+        rated = self._param(O.RATED_TORQUE) / 1000.0
+        if O.motor_kind(self._param(O.MOTOR_TYPE)) != "rotary":
+            return rated
+        gear = self._param(O.GEAR_RATIO, 1) / max(1, self._param(O.GEAR_RATIO, 2))
+        feed_m = self._param(O.FEED_CONSTANT, 1) / max(1, self._param(O.FEED_CONSTANT, 2)) / self.settings.counts_per_m
+        return torque_to_force(rated, feed_m, gear) if feed_m > 0 and gear > 0 else 0.0
 
     def _counts(self) -> int:
         return max(-2**31, min(2**31 - 1, round(self.position_m * self.settings.counts_per_m)))

@@ -143,6 +143,7 @@ class Cia402Drive(DriveBackend):
         interpolation_period(node.period_us)
         self.master = None
         self.rated_n = math.nan
+        self.motor: str | None = None  #: linear or rotary, once the start-up read 0x6402
         self._max_permille = 0
         self._target = S.State.READY_TO_SWITCH_ON  # arming: shutdown until enabled
         self.state402: S.State | None = None
@@ -165,6 +166,7 @@ class Cia402Drive(DriveBackend):
         setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
                                       clear_fault=self.clear_fault)
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
+        self.motor = setup.motor
         self.master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
         if setup.state is self._S.State.FAULT:
@@ -282,7 +284,7 @@ class Cia402Drive(DriveBackend):
 
     def summary(self) -> dict:
         return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),
-                "cia402_rated_force_N": self.rated_n,
+                "cia402_motor": self.motor, "cia402_rated_force_N": self.rated_n,
                 "cia402_quantisation_step_N": self.rated_n / 1000.0,
                 "cia402_quantisation_max_N": float(self.quantisation_max_n),
                 "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}

@@ -431,6 +431,7 @@ class ControllerNode(BusNode):
             self._internal_error(exc)
         finally:
             self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
+        self.drive.finish()
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -465,7 +466,7 @@ class ControllerNode(BusNode):
             self._drive_state, self._drive_fault = _FAULT, self.drive.fault  # heartbeat lost
         self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
         if cycle % self._heartbeat_every == 1:
-            self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+            self.drive.heartbeat()  # native: beamrig's 3 bytes; CiA 402: CiA 301's 1 byte
         got, last_rx = self._collect(deadline)
         t_compute = time.monotonic_ns()
         compute = self.compute

@@ -285,3 +285,15 @@ def test_rig_config_at_a_high_rate_names_the_rate(paper_config_path):
                                            "time.duration=1"])
     with pytest.raises(ConfigError, match=r"^rig\.rate_hz: 100000 Hz .*values per history"):
         rig_config(fine, 100_000.0)
+
+
+def test_a_duplicate_yaml_key_is_an_error_naming_both_lines(tmp_path):
+    """YAML's default keeps the last of two equal keys, silently (issue 28, item 7)."""
+    from beamrig import config
+    from beamrig.errors import ConfigError
+
+    path = tmp_path / "dup.yaml"
+    text = (CONFIGS / "paper.yaml").read_text() + "\ntime:\n  duration: 1.0\n"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=r"duplicate key 'time' \(first at line \d+\)"):
+        config.load(path)

@@ -231,6 +231,9 @@ class RigConfig:
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
+    #: a run whose missed-cycle or overrun fraction reaches this is ``degraded``, not ``ok``
+    #: (rig/verdict.py)
+    max_missed_fraction: float = 0.01
     #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``)
     drive: Literal["beamrig", "cia402"] = "beamrig"
     cia402: Cia402Config | None = None  #: with ``drive: cia402`` (default settings if absent)
@@ -372,6 +375,9 @@ def _validate(cfg: Config) -> None:
     if cfg.observer.modes is not None and cfg.observer.modes > cfg.nodes - 1:
         raise ConfigError(f"observer.modes: {cfg.observer.modes} exceeds the {cfg.nodes - 1} "
                           "clamped-base modes of the grid (grid.dx)")
+    if not 0.0 < cfg.rig.max_missed_fraction <= 1.0:
+        raise ConfigError("rig.max_missed_fraction: must be in (0, 1] (a fraction of the cycles), "
+                          f"got {cfg.rig.max_missed_fraction}")
     if cfg.rig.collect_window >= 1.0:
         raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
     if cfg.time.duration < cfg.time.dt:
@@ -484,6 +490,20 @@ class _TreeLoader(yaml.SafeLoader):
                 None, None, "YAML anchors and aliases (&name, *name) are not allowed in a config",
                 event.start_mark)
         return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        """A key given twice is an error (YAML's default keeps the last one, silently)."""
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, (str, int, float, bool)) and key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        "while reading a mapping", node.start_mark,
+                        f"duplicate key {key!r} (first at line {seen[key].line + 1})",
+                        key_node.start_mark)
+                seen[key] = key_node.start_mark
+        return super().construct_mapping(node, deep)
 
 
 def parse_yaml(text: str, where: str) -> Any:

@@ -31,3 +31,7 @@ class LogFormatError(BeamrigError):
 
 class OutputExistsError(BeamrigError, FileExistsError):
     """An output file exists already and overwriting it was not asked for (``--force``)."""
+
+
+class OutputError(BeamrigError):
+    """An output (log, figure or report directory) cannot be written."""

@@ -73,8 +73,8 @@ def test_dead_writer_never_raises_on_the_loop_thread(tmp_path):
     _log_steps(log, 50, 500, t0)  # every hand-off fails: counted, not raised
     assert not log.writer_alive
     assert log.dropped > 0 and log.logged + log.dropped == 550
-    with pytest.raises(OSError, match="log writer"):
-        log.close()
+    assert "killed by SIGKILL" in log.failure  # named, and close() reports it there, not by raising
+    log.close()
     log.close()  # idempotent
     log.step(**FIELDS)  # after close: dropped, no crash
     assert log.dropped + log.logged == 551

@@ -70,11 +70,13 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
             request = stop if stop is not None else StopRequest()
             with stop_on_signals(request):
                 request.attach(node.stop)
-                thread, box = run_in_thread(node.run, "control-loop")
-                wait_with_status(thread, lambda: _status_line(node))
+                try:
+                    thread, box = run_in_thread(node.run, "control-loop")
+                    wait_with_status(thread, lambda: _status_line(node))
+                finally:
+                    request.detach(node.stop)
         finally:
-            if log is not None:
-                log.close()
+            close_error = _close_log(log)
     if "error" in box:
         raise box["error"]
     summary = box["result"]
@@ -85,7 +87,30 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     if log is not None:
         summary["log"] = str(log_file)
         summary["log_dropped"] = log.dropped
+        summary["log_failure"] = summary.get("log_failure") or log.failure or close_error
+    judge_run(summary, node.cfg)
     return summary
+
+
+def _close_log(log) -> str | None:
+    """Close the run's log; a writer that fails at the end is the run's log failure,
+    reported with the summary rather than instead of it."""
+    if log is None:
+        return None
+    try:
+        log.close()
+    except OSError as exc:
+        return str(exc)
+    return None
+
+
+def judge_run(summary: dict, cfg):
+    """Set the summary's ``result`` (``ok``/``degraded``) and ``degraded_reasons``."""
+    from ..rig.verdict import judge
+
+    verdict = judge(summary, cfg.rig.max_missed_fraction)
+    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
+    return verdict
 
 
 def _status_line(node) -> str:
@@ -98,8 +123,8 @@ def _status_line(node) -> str:
 def run(args: argparse.Namespace) -> int:
     from .. import config
 
-    request = StopRequest()
-    with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
+    request = StopRequest(interrupt=True)
+    with stop_on_signals(request):  # from the start: Ctrl-C before the loop interrupts the start-up
         cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
                                         *drive_sets(args)])
         from ..rig.excitation import ExcitationSpec
@@ -120,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print_summary(summary)
-    return 0 if summary["fault"] is None else 1
+    return 0 if summary["result"] == "ok" else 1
 
 
 def print_summary(summary: dict) -> None:
@@ -138,5 +163,8 @@ def print_summary(summary: dict) -> None:
     if "observer_kind" in summary:
         print(f"observer: {summary['observer_kind']}")
     if summary.get("log"):
-        print(f"log: {summary['log']} (dropped {summary['log_dropped']})")
-    print("result: " + ("ok" if summary["fault"] is None else f"FAULT {summary['fault']}: {summary['fault_message']}"))
+        print(f"log: {summary['log']} (dropped {summary['log_dropped']})"
+              + (f"; FAILED: {summary['log_failure']} (the file keeps what came before: "
+                 "beamrig log recover)" if summary.get("log_failure") else ""))
+    reasons = summary.get("degraded_reasons") or []
+    print("result: " + ("degraded: " + "; ".join(reasons) if reasons else "ok"))

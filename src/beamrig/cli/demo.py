@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from .common import add_set_argument, positive, print_json
-from .control import print_summary, run_controller
+from .control import judge_run, print_summary, run_controller
 from .live_view import add_live_view_argument, live_address
 from .live import (DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, fresh_log_name,
                    stop_on_signals)
@@ -36,9 +36,10 @@ def add_subparser(subparsers) -> None:
     add_set_argument(parser)
     parser.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="seconds of control (default: time.duration of the config, in s)")
-    parser.add_argument("--rate", type=positive, default=DEMO_RATE_HZ, metavar="HZ",
-                        help=f"loop rate (default {DEMO_RATE_HZ:g} Hz, so that the demo rides through "
-                             "the stalls of a busy laptop; the rig's nominal rate is rig.rate_hz)")
+    parser.add_argument("--rate", type=positive, default=None, metavar="HZ",
+                        help="loop rate (default: the config's rig.rate_hz; a config that sets none "
+                             f"runs at {DEMO_RATE_HZ:g} Hz, the paper's step in real time, which rides "
+                             "through the stalls of a busy laptop)")
     parser.add_argument("--log", metavar="FILE", help="MCAP file (default runs/demo-<time>.mcap)")
     parser.add_argument("--figures", metavar="DIR", help="figure folder (default next to the log)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
@@ -99,21 +100,38 @@ def _wait_ready(proc: subprocess.Popen, stop, timeout_s: float = 120.0) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    request = StopRequest()
-    with stop_on_signals(request):  # from the very start: no window for an orphaned plant
+    # from the very start: no window for an orphaned plant; Ctrl-C before and after the
+    # loop interrupts (start-up, figures), during it stops the loop safely
+    request = StopRequest(interrupt=True)
+    with stop_on_signals(request):
         return _run(args, request)
+
+
+def demo_rate(args, cfg_path: str, sets: list[str]) -> tuple[float, str]:
+    """The loop rate and why: ``--rate``, else the config's ``rig.rate_hz``, else the
+    paper's step in real time (a config that leaves the rig's rate at its default)."""
+    from .. import config
+
+    if args.rate is not None:
+        return args.rate, "--rate"
+    tree = config.apply_overrides(config.read_raw(cfg_path), sets)
+    rig = tree.get("rig") or {}
+    if isinstance(rig, dict) and rig.get("rate_hz") is not None:
+        return float(rig["rate_hz"]), "the config's rig.rate_hz"
+    return DEMO_RATE_HZ, "the paper's step 0.01 in real time: the config sets no rig.rate_hz"
 
 
 def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from .. import config
-    from ..log.output import refuse_existing
-    from ..log.reader import read_log
-    from ..plots import plot_run
-    from ..report import write_report
+    from ..log.output import check_writable, refuse_busy, refuse_existing
     from .report import report_path
     from ..units import Scaling
 
-    cfg = config.load(args.config, [*args.set, *drive_sets(args)])
+    sets = [*args.set, *drive_sets(args)]
+    cfg = config.load(args.config, sets)
+    args.rate, why = demo_rate(args, args.config, sets)
+    # the plant process runs the energy scheme: the log's config says what ran
+    cfg = config.replaced(cfg, {"sim.scheme": "energy"})
     if args.mode == "lockstep":  # the controller waits for the lockstep plant (rig/sync_clock.py)
         cfg = config.replaced(cfg, {"rig.lockstep": True})
     duration = args.duration
@@ -121,10 +139,14 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
         duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
     log_file = Path(args.log) if args.log else fresh_log_name(Path("runs"), "demo")
     refuse_existing(log_file, args.force)  # before the plant starts, not after
+    refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
     live = live_address(args)  # a busy port, too
-    log_file.parent.mkdir(parents=True, exist_ok=True)
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
+    for directory, what in ((log_file.parent, "log"), (figures, "figures"),
+                            (report_path(log_file).parent, "report")):
+        check_writable(directory, what)
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    announce(f"demo: {args.rate:g} Hz ({why}), {duration:g} s, {args.mode} plant")
 
     plant_summary = None
     if args.in_process:
@@ -169,20 +191,58 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
             plant_summary = json.loads(out) if out.strip() else None
         except json.JSONDecodeError:
             plant_summary = None
-    contents = read_log(log_file)
-    summary["figures"] = str(figures)
-    summary["figure_files"] = [str(p) for p in plot_run(contents, figures)]
-    summary["report"] = str(write_report(contents, report_path(log_file), overwrite=args.force))
     summary["plant"] = plant_summary
+    verdict = judge_run(summary, cfg)
+    request.detach_all()  # the loop is over: Ctrl-C interrupts the figures
+    _outputs(summary, log_file, figures, args.force, request)
     if args.json:
         print_json(summary)
     else:
         print_summary(summary)
         if plant_summary:
-            print(f"plant: settling time {plant_summary['settling_time_s']} s, norm "
-                  f"{plant_summary['initial_l2_norm']:.4g} -> {plant_summary['final_l2_norm']:.4g}, "
-                  f"energy at end {plant_summary.get('energy_final', float('nan')):.3g}, drive "
-                  f"{plant_summary['drive_state']}")
-        print(f"figures: {figures}/")
+            print("plant: " + plant_line(plant_summary))
+        print(f"figures: {summary['figures']}" + ("/" if summary["figure_files"] else ""))
         print(f"report: {summary['report']}")
-    return 0 if summary["fault"] is None else 1
+    return verdict.exit_status
+
+
+def plant_line(plant: dict) -> str:
+    """The plant's truth in one line: settling of its ‖w‖ (named as such), norm, energy, drive."""
+    from ..model.beam import describe_settling
+
+    energy = plant.get("energy_final")
+    return (f"{describe_settling('plant ‖w‖', plant['settling_time_s'], plant.get('duration_s'))}, norm "
+            f"{plant['initial_l2_norm']:.4g} -> {plant['final_l2_norm']:.4g}"
+            + ("" if energy is None else
+               f", energy {plant.get('energy_initial', float('nan')):.3g} -> {energy:.3g}")
+            + f", drive {plant['drive_state']}"
+            + (f" (was {plant['drive_state_at_stop']} when the plant stopped)"
+               if plant.get("drive_state_at_stop") not in (None, plant["drive_state"]) else "")
+            + (f", {plant['steps_skipped']} model steps skipped (longest stall "
+               f"{plant['longest_stall_s']:.3f} s)" if plant.get("steps_skipped") else ""))
+
+
+def _outputs(summary: dict, log_file: Path, figures: Path, overwrite: bool, request) -> None:
+    """Figures and the report from the log; none from a run stopped in its start-up or
+    whose log failed (they would show a fragment as if it were the run)."""
+    from ..log.reader import read_log
+    from ..plots import plot_run
+    from ..report import write_report
+    from .report import report_path
+
+    summary["figure_files"], summary["report"] = [], None
+    if summary.get("log_failure"):
+        summary["figures"] = "not written: the log failed"
+        summary["report"] = "not written: the log failed"
+        return
+    if request.requested and not summary.get("running_cycles"):
+        summary["figures"] = summary["report"] = "not written: stopped before the drive was enabled"
+        return
+    summary["figures"] = str(figures)
+    try:
+        contents = read_log(log_file)
+        summary["figure_files"] = [str(p) for p in plot_run(contents, figures)]
+        summary["report"] = str(write_report(contents, report_path(log_file), overwrite=overwrite))
+    except KeyboardInterrupt:
+        summary["figures"] = f"{figures} (interrupted: incomplete)"
+        summary["report"] = summary["report"] or "not written: interrupted"

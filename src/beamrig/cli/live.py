@@ -76,14 +76,21 @@ class StopRequest:
 
     Install it with :func:`stop_on_signals` first thing in a live command; :meth:`attach`
     each node's ``stop`` once it is built (a request that came earlier stops it at once).
+
+    While nothing is attached (start-up, JIT, figures), a signal raises
+    :class:`KeyboardInterrupt` instead when ``interrupt`` is set: nothing needs a safe
+    stop yet, and waiting 15 s for a compile to finish is not honouring Ctrl-C.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, interrupt: bool = False) -> None:
         self._event = threading.Event()
         self._targets: list = []
+        self.interrupt = interrupt
 
     def __call__(self) -> None:
         self._event.set()
+        if self.interrupt and not self._targets:
+            raise KeyboardInterrupt
         for stop in list(self._targets):
             stop()
 
@@ -91,6 +98,14 @@ class StopRequest:
         self._targets.append(stop)
         if self._event.is_set():
             stop()
+
+    def detach_all(self) -> None:
+        self._targets.clear()
+
+    def detach(self, stop) -> None:
+        """The node has stopped: a later signal is the command's again (see ``interrupt``)."""
+        if stop in self._targets:
+            self._targets.remove(stop)
 
     @property
     def requested(self) -> bool:

@@ -81,7 +81,8 @@ def run_info(args: argparse.Namespace) -> int:
         "start": summary["start_time"] or "?",
         "duration_s": summary["duration_s"],
         "steps": summary["steps"],
-        "dropped messages": summary["dropped_messages"],
+        "dropped messages": (summary["dropped_messages"] if summary["dropped_known"] else
+                             f"{summary['dropped_messages']} or more (not known: no close record)"),
         "faults": summary["faults"],
         "git revision": summary["git_revision"] or "?",
         "host": summary["host"] or "?",
@@ -105,6 +106,14 @@ def run_recover(args: argparse.Namespace) -> int:
     print(f"wrote {args.output}: {recovery['messages']} messages, {contents.duration_s:.3f} s"
           + ("" if recovery["source_clean"] == "True"
              else f" (source stopped: {recovery['stopped_because']})"))
+    if contents.close_reason is None:  # the writer never finished: say what the file cannot have
+        print(f"lost: everything the run logged after {contents.duration_s:.3f} s (the writer "
+              "stopped without closing the log: killed, or a write failed) and the count of "
+              f"messages dropped after that ({contents.dropped} reported before); the run's "
+              "summary has log_failure and log_dropped")
+    else:
+        print(f"lost: {contents.dropped} messages dropped during the run "
+              f"(the log was closed: {contents.close_reason})")
     return 0
 
 

@@ -27,6 +27,9 @@ def summarize(contents: LogContents) -> dict[str, Any]:
         "end_ns": None if span is None else span[1],
         "steps": len(contents.steps),
         "dropped_messages": contents.dropped,
+        #: only a close record has the final count; a log whose writer stopped early
+        #: (killed, a full disk) has at most the last once-a-second report
+        "dropped_known": contents.close_reason is not None,
         "channels": [{"topic": topic, "schema": schema, "encoding": encoding,
                       "messages": contents.counts.get(topic, 0)}
                      for topic, (schema, encoding) in contents.channels.items()],

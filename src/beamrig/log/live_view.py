@@ -221,6 +221,12 @@ class LiveTee:
         finally:
             self.live.close()
 
+    def abandon(self) -> None:
+        try:
+            self.sink.abandon()
+        finally:
+            self.live.close()
+
 
 def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
     """The writer process's sink: the MCAP file, with a live server if ``live`` is given.

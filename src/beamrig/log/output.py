@@ -4,7 +4,10 @@ Two ways to write a file:
 
 * :func:`open_new` for a log written as the run goes (the live writer): the file is
   created exclusively (``O_EXCL``), so an existing file is refused even if it appears
-  between the check and the open; ``overwrite=True`` truncates it instead.
+  between the check and the open; ``overwrite=True`` truncates it instead.  Either way
+  the open file holds an exclusive ``flock`` for as long as it is written, so two runs
+  can never write one file: ``--force`` replaces a finished file only, never one that
+  another run is still writing (:func:`refuse_busy`).
 * :func:`atomic_output` for a file produced in one go from an input (``log recover``,
   ``log export``): it is written to a temporary file in the output's directory and
   renamed over the output only when complete, so a failure leaves no partial output
@@ -15,13 +18,15 @@ Two ways to write a file:
 from __future__ import annotations
 
 import contextlib
+import errno
+import fcntl
 import os
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from ..errors import LogFormatError, OutputExistsError
+from ..errors import LogFormatError, OutputError, OutputExistsError
 
 
 def refuse_existing(path: str | Path, overwrite: bool) -> None:
@@ -33,13 +38,62 @@ def refuse_existing(path: str | Path, overwrite: bool) -> None:
         raise OutputExistsError(f"{path} exists already; use --force to overwrite it")
 
 
-def open_new(path: str | Path, overwrite: bool = False) -> BinaryIO:
-    """Open ``path`` for writing in binary mode, refusing an existing file unless ``overwrite``."""
-    refuse_existing(path, overwrite)
+def refuse_busy(path: str | Path) -> None:
+    """Raise :class:`~beamrig.errors.OutputExistsError` if another run is writing ``path``."""
     try:
-        return open(path, "wb" if overwrite else "xb")
+        fd = os.open(path, os.O_RDONLY)
+    except FileNotFoundError:
+        return
+    try:
+        _lock(fd, path)
+    finally:
+        os.close(fd)  # releases the probe's lock
+
+
+def _lock(fd: int, path: str | Path) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
+            raise
+        raise OutputExistsError(f"{path} is being written by another run; "
+                                "--force replaces a finished log only") from exc
+
+
+def open_new(path: str | Path, overwrite: bool = False) -> BinaryIO:
+    """Open ``path`` for writing in binary mode, refusing an existing file unless ``overwrite``.
+
+    The file is locked (``flock``, exclusive) until it is closed; with ``overwrite`` a
+    file another run holds is refused, and only a file this call locked is truncated.
+    """
+    refuse_existing(path, overwrite)
+    flags = os.O_WRONLY | os.O_CREAT | (0 if overwrite else os.O_EXCL)
+    try:
+        fd = os.open(path, flags, 0o666)
     except FileExistsError as exc:  # created between the check and the open
         raise OutputExistsError(f"{path} exists already; use --force to overwrite it") from exc
+    try:
+        _lock(fd, path)
+        os.ftruncate(fd, 0)  # only now: the file is ours
+        return open(fd, "wb", closefd=True)
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def check_writable(directory: str | Path, what: str) -> None:
+    """Create ``directory`` if needed and prove a file can be made in it, or raise
+    :class:`~beamrig.errors.OutputError` naming ``what`` (checked before a run starts,
+    not found out after it)."""
+    directory = Path(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=".beamrig-probe.", dir=directory)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        raise OutputError(f"{what} directory {directory} is not writable: "
+                          f"{exc.strerror or exc}") from exc
 
 
 def refuse_same_file(output: str | Path, inputs: Iterable[str | Path]) -> None:

@@ -9,6 +9,14 @@ slot.  A separate process (``spawn``) owns the ``mcap.Writer``: it copies each
 published slot out, frees it, writes the messages and flushes every
 ``flush_period_s``, so a SIGKILL of everything loses at most about one batch plus one flush period.
 
+A writer that fails (a write error such as ENOSPC, or the process killed) is noticed
+by the loop thread at its next hand-off (a ``poll`` of the pipe, every
+``batch_period_s``): :attr:`LogWriter.failure` then names the cause, every later
+record is dropped and counted, and :meth:`LogWriter.close` returns without raising, so
+the run goes on and its summary survives.  The writer process itself never prints a
+traceback: it tells the parent why it failed and leaves the file as a crash would
+(``log recover`` reads it).
+
 The hand-off never blocks: at most ``n_slots`` notes are ever in flight (far below
 the socket buffer), and when no slot is free the record is dropped and counted
 (:attr:`LogWriter.dropped`).  The writer process logs the count as ``/events`` and in
@@ -26,12 +34,14 @@ only after copying it out.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import json
 import multiprocessing
 import multiprocessing.connection
 import os
 import signal
 import struct
+import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -43,7 +53,7 @@ import numpy as np
 
 from ..errors import OutputExistsError
 from .metadata import config_dict
-from .output import refuse_existing
+from .output import refuse_busy, refuse_existing
 from .schema import (CDR_HEADER, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS, STEP_NAMES, STEP_STRUCT,
                      TOPIC_ID, ShapeLayout, StepRecord, encode_log)
 from .live_view import LiveAddress, open_sink
@@ -54,6 +64,8 @@ _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
 _NOTE = struct.Struct("<IIQ")
 _CLOSE = b"close"
 _READY = b"ready"
+_FAILED = b"failed:"  #: writer → loop: a write error, then its cause
+_ENDED = b"ended:"  #: writer → loop: the log ended before close (the writer got SIGTERM)
 _WRITER_NICENESS = 5
 _RING_HEADER = 64  # bytes before the first slot; word 0 = slots consumed by the writer
 
@@ -117,12 +129,14 @@ class LogWriter:
             raise ValueError(f"compression must be zstd, lz4 or none, not {compression!r}")
         self.path = Path(path)
         refuse_existing(self.path, overwrite)  # here, before a process is spawned
+        refuse_busy(self.path)  # another run's log, even with overwrite (the sink locks it)
         self._shape = None if shape_x is None else ShapeLayout(np.asarray(shape_x, float))
         self._n_slots = max(2, ring_bytes // slot_bytes)
         self._slot_bytes = slot_bytes
         self._period_ns = int(batch_period_s * 1e9)
         self._closed = False
         self._dead = False  # writer process gone: everything from now on is dropped
+        self.failure: str | None = None  #: why the log stopped before close(), once noticed
         self.dropped = 0  #: messages dropped because the hand-off was full
         self.logged = 0  #: messages accepted into the hand-off
         self._batch_count = 0
@@ -273,10 +287,12 @@ class LogWriter:
         self._batch_t0 = now
         if self._pos > self._slot_base:  # publish a non-empty batch
             try:
+                if self._dead or self._conn.poll(0):  # the writer only speaks when it stops
+                    raise OSError(self._writer_stopped())
                 self._conn.send_bytes(_NOTE.pack(self._published % self._n_slots,
                                                  self._pos - self._slot_base, self.dropped))
-            except OSError:  # the writer process is gone
-                self._dead = True
+            except OSError as exc:  # the writer process is gone
+                self._writer_gone(exc)
                 self.dropped += self._batch_count
                 self.logged -= self._batch_count
             self._published += 1
@@ -291,6 +307,33 @@ class LogWriter:
         base = _RING_HEADER + (self._published % self._n_slots) * self._slot_bytes
         self._slot_base = self._pos = base
         self._end = base + self._slot_bytes
+
+    def _writer_stopped(self) -> str:
+        """Why the writer process stopped talking (it says why, or it died)."""
+        if self.failure is not None:
+            return self.failure
+        try:
+            reply = self._conn.recv_bytes()
+        except (EOFError, OSError):
+            return self._death()
+        for prefix in (_FAILED, _ENDED):
+            if reply.startswith(prefix):
+                return reply[len(prefix):].decode(errors="replace")
+        return f"unexpected reply from the log writer: {reply[:40]!r}"
+
+    def _death(self) -> str:
+        self._process.join(0.05)  # a killed child is reaped at once
+        code = self._process.exitcode
+        if code is None:
+            return "log writer process stopped answering"
+        if code < 0:
+            return f"log writer process killed by {signal.Signals(-code).name}"
+        return f"log writer process exited (exit code {code})"
+
+    def _writer_gone(self, exc: OSError) -> None:
+        self._dead = True
+        if self.failure is None:
+            self.failure = (str(exc) if exc.errno is None else self._death()) or self._death()
 
     # -- life cycle --------------------------------------------------------------
     def _await_ready(self, timeout_s: float) -> None:
@@ -307,7 +350,12 @@ class LogWriter:
             raise OSError(f"cannot log to {self.path}: {reply.decode(errors='replace')}")
 
     def close(self, timeout_s: float = 60.0) -> None:
-        """Publish the last batch, let the writer finish the file, and wait for it."""
+        """Publish the last batch, let the writer finish the file, and wait for it.
+
+        A writer that failed during the run (:attr:`failure`) is not an error here:
+        the run's records up to the failure are in the file and its summary says what
+        was lost.  Raises :class:`OSError` only when the writer fails at the close itself.
+        """
         if self._closed:
             return
         self._closed = True
@@ -315,19 +363,30 @@ class LogWriter:
         error = None
         try:
             self._handoff(time.monotonic_ns())
-            self._conn.send_bytes(_CLOSE + struct.pack("<Q", self.dropped))
-            self._process.join(timeout_s)
-            if self._conn.poll(0):
-                reply = self._conn.recv_bytes()
-                if reply != _READY:
-                    error = reply.decode(errors="replace")
+            if self.failure is None:
+                self._conn.send_bytes(_CLOSE + struct.pack("<Q", self.dropped))
+                self._process.join(timeout_s)
+                if self._conn.poll(0):
+                    reply = self._conn.recv_bytes()
+                    if reply != _READY:
+                        error = self._writer_message(reply)
+                elif self._process.exitcode is None:
+                    error = f"did not finish within {timeout_s:g} s"
         except (OSError, EOFError) as exc:
-            error = str(exc)
+            error = str(exc) or self._death()
         finally:
             self._abort()
-        if error or self._process.exitcode:
-            raise OSError(f"log writer for {self.path} failed: "
-                          f"{error or f'exit code {self._process.exitcode}'}")
+        if error is None and self.failure is None and self._process.exitcode:
+            error = self._death()
+        if error is not None:
+            raise OSError(f"log writer for {self.path} failed: {error}")
+
+    @staticmethod
+    def _writer_message(reply: bytes) -> str:
+        for prefix in (_FAILED, _ENDED):
+            if reply.startswith(prefix):
+                return reply[len(prefix):].decode(errors="replace")
+        return reply.decode(errors="replace")
 
     def _abort(self) -> None:
         """Release the process, pipe and ring, whatever state they are in."""
@@ -378,23 +437,36 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
     shm = shared_memory.SharedMemory(name=ring.shm_name)
     words = shm.buf[:_RING_HEADER].cast("Q")
     parent = multiprocessing.parent_process()
+    failed = False
     try:
         conn.send_bytes(_READY)
         reason = _consume(sink, ring, conn, shm.buf, words, parent.sentinel, stop)
         sink.finish(reason)
-        try:
-            conn.send_bytes(_READY)
-        except OSError:
-            pass  # parent gone: nobody to tell
-    except Exception as exc:
-        try:
-            conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
-        except OSError:
-            pass
-        raise
+        _tell(conn, _READY if reason == "closed" else _ENDED + f"log writer stopped: {reason}".encode())
+    except Exception as exc:  # noqa: BLE001 - the parent reports it; no traceback here
+        failed = True
+        with contextlib.suppress(Exception):
+            sink.abandon()  # what a crash leaves: ``log recover`` reads it
+        _tell(conn, _FAILED + f"log write failed: {_cause(exc)}".encode())
     finally:
         words.release()
         shm.close()  # the parent unlinks it (or its resource tracker, if it died)
+    if failed:
+        sys.exit(1)
+
+
+def _tell(conn, message: bytes) -> None:
+    try:
+        conn.send_bytes(message)
+    except OSError:
+        pass  # parent gone: nobody to tell
+
+
+def _cause(exc: BaseException) -> str:
+    """An exception as a person reads it: ``No space left on device``, not a traceback."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror + (f" ({exc.filename})" if exc.filename else "")
+    return f"{type(exc).__name__}: {exc}"
 
 
 def _consume(sink: McapSink, ring: _Ring, conn, buf, words, parent_sentinel, stop: list) -> str:

@@ -44,6 +44,18 @@ def scaled_norm(w: np.ndarray, dx: float) -> np.ndarray:
     return np.sqrt(dx) * grid_norm(w)
 
 
+#: What every settling time beamrig prints means (console, report, README).
+SETTLING_DEFINITION = "the last time the norm is above 2 % of its maximum"
+
+
+def describe_settling(what: str, value: float | None, within_s: float | None = None) -> str:
+    """``plant ‖w‖ settles (2 %) at 7.92 s`` or ``… not settled within 5 s``: a settling
+    time in words, naming whose norm it is (the plant's ‖w‖ or the estimate's ‖ŵ‖)."""
+    if value is None or not np.isfinite(value):
+        return f"{what} not settled" + ("" if within_s is None else f" within {within_s:.3g} s")
+    return f"{what} settles (2 %) at {value:.3g} s"
+
+
 def settling_time(t: np.ndarray, norm: np.ndarray, fraction: float = 0.02) -> float:
     """Paper's definition: the last time the norm is above ``fraction`` of its maximum.
 

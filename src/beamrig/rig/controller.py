@@ -170,6 +170,7 @@ class ControllerNode(BusNode):
         self.counters = Counters()
         self.status = LiveStatus()
         self.fault: Event | None = None
+        self.log_failure: str | None = None  #: why the log stopped during the run (LOG_FAILED)
         self._stop = threading.Event()
         self.realtime_report: list[str] = []
         latency = self.cfg.rig.cpu_dma_latency_us
@@ -593,6 +594,8 @@ class ControllerNode(BusNode):
         status.frames_lost = counters.frames_lost
         log = self.log
         if log is not None:
+            if log.failure is not None and self.log_failure is None:
+                self._log_failed(log.failure)
             log.step_record(StepRecord(
                      cycle=self._cycle, t=(deadline - self._t0_ns) / 1e9,
                      w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
@@ -608,6 +611,14 @@ class ControllerNode(BusNode):
                      frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
                      frames_bad=counters.frames_bad, overrun=overrun), deadline)
             log.shape(compute.observer.shape)
+
+    def _log_failed(self, cause: str) -> None:
+        """The log writer stopped (a write error, killed): the loop goes on, unlogged.
+
+        Not a fault: the drive is as safe as before; the verdict (rig/verdict.py) and the
+        summary's ``log_failure`` say the record is incomplete."""
+        self.log_failure = cause
+        self.event("error", "LOG_FAILED", f"{cause}; the run goes on without its log")
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -629,6 +640,7 @@ class ControllerNode(BusNode):
             "rate_hz": self.rate_hz,
             "observer_kind": self.compute.kind,
             "cycles": self.stats.count,
+            "running_cycles": self._cycle - self._run_start_cycle if self._run_start_cycle else 0,
             "missed_cycles": self.timer.skipped,
             "missed_cycle_fraction": self.timer.skipped / max(1, self.stats.count + self.timer.skipped),
             "overruns": self.stats.overruns,
@@ -646,6 +658,7 @@ class ControllerNode(BusNode):
             "e2e_repeated": sum(c.repeated for c in checkers),
             "fault": None if self.fault is None else self.fault.name,
             "fault_message": None if self.fault is None else self.fault.message,
+            "log_failure": self.log_failure,
             "final_v_hat": self.status.v_hat,
             "event_counts": self.eventlog.counts(),
             "realtime": self.realtime_report,

@@ -55,7 +55,7 @@ from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.drive import DriveStateMachine
-from ..protocol.e2e import USABLE
+from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
@@ -97,6 +97,7 @@ class PlantStats:
     commands_bad: int = 0
     frames_bad: int = 0  #: received frames not usable (CRC, length, counter, range, format)
     steps_skipped: int = 0  #: realtime mode: model steps the node's clock skipped
+    longest_stall_steps: int = 0  #: realtime mode: most steps skipped at once (a host stall)
     bus_errors: int = 0  #: failed sends and receives (e.g. the interface went down)
 
 
@@ -158,6 +159,7 @@ class PlantNode(BusNode):
         self._parent = ParentWatch.from_environment()
         self.stats = PlantStats()
         self.fault: str | None = None  #: why the node stopped serving (an internal error)
+        self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
 
     def _build(self, rate_hz: float | None) -> None:
@@ -171,6 +173,8 @@ class PlantNode(BusNode):
         self.sensors = sensor_chain(self.cfg)  #: ``plant.sensor``: delay, bias, noise, quantisation
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
+        storage = getattr(self.plant, "storage", None)  # the energy scheme's V_h
+        self.energy_initial = None if storage is None else storage()
 
     # ------------------------------------------------------------------ I/O helpers
 
@@ -271,7 +275,13 @@ class PlantNode(BusNode):
             "frames_bad": self.stats.frames_bad,
             "drive_state": F.DriveState(self.drive.state).name,
             "drive_fault": F.FaultCode(self.drive.fault).name,
-            "settling_time_s": settling_time(t, norms) if norms.size > 1 else None,
+            "drive_state_at_stop": self.drive_state_at_stop,
+            "mode": self.mode,
+            "scheme": self.scheme,
+            "steps_skipped": self.stats.steps_skipped,
+            "longest_stall_s": self.stats.longest_stall_steps * self.period_s,
+            "duration_s": float(t[-1]) if t.size else 0.0,
+            "settling_time_s": _finite_or_none(settling_time(t, norms)) if norms.size > 1 else None,
             "initial_l2_norm": float(norms[0]) if norms.size else None,
             "final_l2_norm": float(norms[-1]) if norms.size else None,
             "faults_injected": dict(self.sender.counts),
@@ -279,7 +289,8 @@ class PlantNode(BusNode):
             "events": self.event_lines,
             "event_counts": self.eventlog.counts(),
         }
-        if self.scheme == "energy":
+        if self.energy_initial is not None:
+            out["energy_initial"] = self.energy_initial
             out["energy_final"] = self.plant.storage()
         return out
 
@@ -408,9 +419,21 @@ class PlantNode(BusNode):
                 self._internal_error(self._stepper_error)
             if hold is not None:
                 hold.close()
+            self._power_off()
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
         return self.stats
+
+    def _power_off(self) -> None:
+        """The node stops serving: an ENABLED drive is disabled (zero force), as the bench
+        drive is when its power goes; what it was at the stop stays in the summary."""
+        state = self.drive.state
+        self.drive_state_at_stop = F.DriveState(state).name
+        if state is F.DriveState.ENABLED:
+            self.drive.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
+            self.event("warning", "DISABLED_AT_STOP",
+                       "the plant stopped with its drive ENABLED (its master never disabled it): "
+                       "disabled, zero force")
 
     def _internal_error(self, exc: Exception) -> None:
         """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""
@@ -427,11 +450,20 @@ class PlantNode(BusNode):
     def _realtime_steps(self) -> None:
         timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
         timer.start()
+        stats = self.stats
         try:
             while not self._stop.is_set():
+                before = timer.skipped
                 timer.wait()
+                stats.longest_stall_steps = max(stats.longest_stall_steps, timer.skipped - before)
+                stats.steps_skipped = timer.skipped
                 self._advance()
         except Exception as exc:  # noqa: BLE001 - handed to the serving thread's guard
             self._stepper_error = exc
             self._stop.set()
         self.stats.steps_skipped = timer.skipped
+
+
+def _finite_or_none(value: float) -> float | None:
+    """A settling time for JSON: None when the norm had not settled at the end (nan)."""
+    return value if np.isfinite(value) else None

@@ -1,0 +1,103 @@
+"""A run's verdict: ``ok`` only when nothing went wrong, else ``degraded`` with the reasons.
+
+A fault is not the only way a run fails: a loop that missed or overran more than
+``rig.max_missed_fraction`` of its cycles did not run at its rate, a plant whose
+energy grew was not damped, a log that failed lost the run's record.  Each rule below
+reads the run's summary (the dict ``beamrig control``/``demo`` print) and returns a
+reason, or None; rules are registered with :func:`rule`, so a new way to fail is one
+function, not another branch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["Verdict", "judge", "rule", "ENERGY_GROWTH_TOLERANCE"]
+
+#: The plant's energy may end this much (relative) above its start and still count as
+#: not grown: rounding, and a run too short for the law to act, are not a failure.
+ENERGY_GROWTH_TOLERANCE = 0.01
+
+Rule = Callable[[Mapping[str, Any], float], "str | None"]
+_RULES: list[Rule] = []
+
+
+def rule(fn: Rule) -> Rule:
+    """Register a verdict rule: ``fn(summary, max_missed_fraction) -> reason | None``."""
+    _RULES.append(fn)
+    return fn
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """``ok`` when no rule found a reason; the reasons in rule order otherwise."""
+
+    reasons: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.reasons
+
+    @property
+    def result(self) -> str:
+        """The JSON ``result``: ``ok`` or ``degraded``."""
+        return "ok" if self.ok else "degraded"
+
+    def line(self) -> str:
+        """The console's last line."""
+        return "result: " + ("ok" if self.ok else "degraded: " + "; ".join(self.reasons))
+
+    @property
+    def exit_status(self) -> int:
+        return 0 if self.ok else 1
+
+
+def judge(summary: Mapping[str, Any], max_missed_fraction: float) -> Verdict:
+    """Apply every registered rule to a run's summary."""
+    return Verdict(tuple(r for fn in _RULES if (r := fn(summary, max_missed_fraction))))
+
+
+@rule
+def _fault(summary, _limit):
+    if summary.get("fault") is not None:
+        return f"FAULT {summary['fault']}: {summary.get('fault_message')}"
+    return None
+
+
+@rule
+def _missed(summary, limit):
+    fraction = summary.get("missed_cycle_fraction", 0.0)
+    if fraction >= limit:
+        return (f"missed {summary.get('missed_cycles')} cycles ({fraction:.2%}, "
+                f"rig.max_missed_fraction {limit:.2%})")
+    return None
+
+
+@rule
+def _overruns(summary, limit):
+    cycles = summary.get("cycles", 0)
+    fraction = summary.get("overruns", 0) / cycles if cycles else 0.0
+    if fraction >= limit:
+        return (f"{summary['overruns']} of {cycles} cycles overran ({fraction:.2%}, "
+                f"rig.max_missed_fraction {limit:.2%})")
+    return None
+
+
+@rule
+def _energy(summary, _limit):
+    plant = summary.get("plant") or {}
+    start, end = plant.get("energy_initial"), plant.get("energy_final")
+    if start is None or end is None:
+        return None  # no plant known (a bench run): nothing to judge
+    if not end <= start * (1.0 + ENERGY_GROWTH_TOLERANCE):
+        return f"the plant's energy grew: {start:.4g} -> {end:.4g}"
+    return None
+
+
+@rule
+def _log(summary, _limit):
+    if summary.get("log_failure"):
+        return f"log failed: {summary['log_failure']}"
+    return None

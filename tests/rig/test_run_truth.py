@@ -1,0 +1,110 @@
+"""A run's record and its plant's summary tell the truth (issue 28, items 4, 5, 7)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from beamrig.protocol import frames as F
+from beamrig.protocol.bus import open_bus
+from beamrig.rig.controller import open_controller_log
+from beamrig.rig.plant_node import PlantNode
+from tests.conftest import CONFIGS
+from tests.rig.live import realtime_cfg, rig_cfg, run_pair, unique_bus
+
+
+def test_a_killed_log_writer_is_a_log_failed_event_and_the_run_goes_on(tmp_path):
+    cfg = rig_cfg()
+    log = open_controller_log(tmp_path / "run.mcap", cfg, "virtual")
+    killed = {}
+
+    def kill_writer(node, plant):
+        while node.status.phase.name != "RUNNING":
+            time.sleep(0.01)
+        time.sleep(0.5)
+        killed["t"] = (time.monotonic_ns() - node._t0_ns) / 1e9  # the events' clock
+        os.kill(log.writer_pid, signal.SIGKILL)
+
+    try:
+        summary, node, _ = run_pair(cfg, duration_s=2.0, log=log, during=kill_writer)
+    finally:
+        log.close()
+    assert summary["fault"] is None  # the drive was as safe as before: the run went on
+    assert summary["running_cycles"] >= 2.0 * 50
+    assert "killed by SIGKILL" in summary["log_failure"]
+    failed = [e for e in node.events if e.name == "LOG_FAILED"]
+    assert len(failed) == 1 and "killed by SIGKILL" in failed[0].message
+    assert 0.0 <= failed[0].t - killed["t"] < 1.0  # noticed within a second
+
+
+def test_the_plant_counts_the_steps_a_stall_made_it_skip():
+    cfg = realtime_cfg()
+    with open_bus(unique_bus()) as bus:
+        plant = PlantNode(cfg, bus, mode="realtime")
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        time.sleep(0.3)
+        with plant._lock:  # the model thread cannot step: a 0.5 s stall of the plant
+            time.sleep(0.5)
+        time.sleep(0.3)
+        plant.stop()
+        thread.join(5)
+    summary = plant.summary()
+    assert summary["steps_skipped"] >= 0.4 * 50 - 2  # it used to say nothing about them
+    assert 0.4 <= summary["longest_stall_s"] <= 0.7
+
+
+def test_a_plant_that_stops_with_its_drive_enabled_disables_it_and_says_so():
+    with open_bus(unique_bus()) as bus:
+        plant = PlantNode(rig_cfg(), bus)
+        plant.drive.state = F.DriveState.ENABLED  # a master that never sent DISABLE
+        plant.drive.force_n = 1.0
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        time.sleep(0.2)
+        plant.stop()
+        thread.join(5)
+    summary = plant.summary()
+    assert summary["drive_state"] == "DISABLED" and plant.drive.force_n == 0.0
+    assert summary["drive_state_at_stop"] == "ENABLED"
+    assert any("DISABLED_AT_STOP" in line for line in summary["events"])
+
+
+def test_the_demo_checks_its_output_directories_before_the_plant_starts(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    t0 = time.monotonic()
+    run = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--duration", "1",
+                          "--log", str(tmp_path / "demo.mcap"), "--figures", str(blocker / "figs")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2
+    assert "figures directory" in run.stderr and "not writable" in run.stderr
+    assert "simulated plant running" not in run.stdout  # refused before, not after the run
+    assert time.monotonic() - t0 < 60
+
+
+@pytest.mark.parametrize("cli_rate, config, expected", [
+    (None, "embedded:aluminium-strip", 1000.0),  # it ran at the demo's 100 Hz
+    (None, "embedded:paper-observer", 100.0),  # no rig.rate_hz: the paper's step in real time
+    (250.0, "embedded:aluminium-strip", 250.0),
+])
+def test_the_demo_runs_at_the_configs_rate_unless_told(cli_rate, config, expected):
+    from beamrig.cli.demo import demo_rate
+
+    rate, why = demo_rate(argparse.Namespace(rate=cli_rate), config, [])
+    assert rate == expected and why
+
+
+def test_the_demo_rate_follows_a_set_rate():
+    from beamrig.cli.demo import demo_rate
+
+    rate, why = demo_rate(argparse.Namespace(rate=None), str(CONFIGS / "paper-observer.yaml"),
+                          ["rig.rate_hz=200"])
+    assert rate == 200.0 and "rig.rate_hz" in why

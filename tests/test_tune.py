@@ -160,3 +160,42 @@ def test_tune_respects_an_active_force_limit(strip_tuned):
     assert limited.force.max_abs_force <= limited_cfg.control.force_limit * (1 + 1e-12)
     assert limited.force.max_abs_force > 0.9 * limited_cfg.control.force_limit  # on the limit
     assert limited.decay_rate_before < limited.decay_rate < free.decay_rate
+
+
+# ---------------------------------------------------------------- the loop's rate (issue 28, item 6)
+
+def test_tune_designs_for_the_sampled_loop_and_names_the_modes_above_nyquist(capsys):
+    """At rig.rate_hz 10 (Nyquist 5 Hz) the strip's beam modes 6.5 and 41 Hz cannot be damped
+    by the loop: tune said nothing and returned the 1 kHz gains."""
+    slow = config.load(STRIP, ["observer.enabled=false", "rig.rate_hz=10"])
+    result = tune(slow, 2)
+    assert result.excluded_modes == (1, 2) and result.rate_hz == 10
+    fast = tune(config.load(STRIP, ["observer.enabled=false"]), 2)
+    assert fast.excluded_modes == ()
+    assert abs(result.c0 / fast.c0 - 1) > 0.5  # a different design, not the same gains
+    assert main(["tune", STRIP, "--set", "observer.enabled=false", "--set", "rig.rate_hz=10", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["excluded_modes"] == [1, 2] and out["nyquist_hz"] == 5.0
+    assert [row["mode"] for row in out["after"]] == ["base"]
+
+
+def test_tune_labels_the_base_mode():
+    from beamrig.model.sampled import SampledLoop, base_mode_index
+    from beamrig.model.tuning import loop_period, tuned_sampled
+
+    cfg = config.load(STRIP)
+    loop = SampledLoop(cfg.model.eps, cfg.model.base_mass, cfg.nodes, loop_period(cfg))
+    lam_s, lam_c = tuned_sampled(loop, cfg.control.c0, cfg.control.c1, 2)
+    scale = Scaling.from_config(cfg)
+    base = base_mode_index(cfg.model.eps, cfg.model.base_mass, cfg.nodes, cfg.control.c0,
+                           cfg.control.c1, lam_c)
+    # the base on its 970 N/m spring: 3.6 Hz, well damped; the beam modes 6.5 and 41.5 Hz
+    assert scale.frequency_to_hz(lam_c[base].imag) == pytest.approx(3.58, abs=0.05)
+    # at 1 kHz the sampled modes are the continuous ones within a few per cent
+    assert np.allclose(lam_s.imag, lam_c.imag, rtol=0.02)
+
+
+def test_tunes_force_limit_error_speaks_si_for_a_physical_config():
+    cfg = config.load(STRIP, ["control.physical.force_limit_N=0.0001"])
+    with pytest.raises(ConfigError, match=r"N/m, .* N s/m .* N > control.physical.force_limit_N = 0.0001 N"):
+        tune(cfg, 2)

@@ -21,20 +21,38 @@ def add_subparser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..model.modes import closed_loop_eigenvalues, describe, mode_list
-    from ..model.tuning import tune, tuned_modes
+    from ..model.modes import describe
+    from ..model.sampled import SampledLoop, base_mode_index
+    from ..model.tuning import tune, tuned_sampled
     from ..units import Scaling
 
     cfg = load_config(args)
     result = tune(cfg, args.modes)
     scale = Scaling.from_config(cfg)
+    loop = SampledLoop(cfg.model.eps, cfg.model.base_mass, cfg.nodes, result.period)
 
     def rows(c0: float, c1: float) -> list[dict]:
-        lam = closed_loop_eigenvalues(cfg.model.eps, cfg.model.base_mass, cfg.nodes, c0, c1)
-        return describe(tuned_modes(mode_list(lam), args.modes), scale.time_s)
+        """The tuned modes of the sampled loop, the base's labelled, beam modes numbered."""
+        lam_s, lam_c = tuned_sampled(loop, c0, c1, args.modes)
+        base = base_mode_index(cfg.model.eps, cfg.model.base_mass, cfg.nodes, c0, c1, lam_c)
+        out, beam = [], 0
+        for k, row in enumerate(describe(lam_s, scale.time_s)):
+            if k == base or (lam_c[k].imag == 0.0 and lam_c[base].imag == 0.0):
+                row["mode"] = "base"
+            else:
+                beam += 1
+                while beam in result.excluded_modes:
+                    beam += 1
+                row["mode"] = f"beam {beam}"
+            out.append(row)
+        return out
 
+    nyquist_hz = cfg.rig.rate_hz / 2.0
     out = {**Scaling.gains_summary(cfg, result.c0, result.c1),
            "before": rows(cfg.control.c0, cfg.control.c1), "after": rows(result.c0, result.c1),
+           "rate_hz": result.rate_hz, "nyquist_hz": nyquist_hz,
+           "excluded_modes": list(result.excluded_modes), "sampled": True,
+           "sampled_spectral_radius": loop.spectral_radius(result.c0, result.c1),
            "modes": result.modes, "objective": "slowest decay rate",
            "slowest_decay_rate_per_s_before": result.decay_rate_before / scale.time_s,
            "slowest_decay_rate_per_s": result.decay_rate / scale.time_s,
@@ -46,14 +64,24 @@ def run(args: argparse.Namespace) -> int:
         print_json(out)
         return 0
     unit = "Hz" if cfg.model.physical is not None else "per model time"
+    print(f"designed for the sampled loop at rig.rate_hz = {result.rate_hz:g} Hz "
+          f"(Nyquist {nyquist_hz:g} Hz, force held over each period)")
+    if result.excluded_modes:
+        print(f"warning: beam mode{'s' if len(result.excluded_modes) > 1 else ''} "
+              f"{', '.join(map(str, result.excluded_modes))} above the loop's Nyquist frequency: "
+              "the sampled loop cannot damp them, they are not in the objective (raise rig.rate_hz)")
     for label, key, c0, c1 in (("before", "before", cfg.control.c0, cfg.control.c1),
                                ("after", "after", result.c0, result.c1)):
         gains = Scaling.gains_summary(cfg, c0, c1)
         print(f"{label}: c0 = {c0:.4g}, c1 = {c1:.4g} (model units) = "
               f"{gains['stiffness_N_per_m']:.4g} N/m, {gains['damping_Ns_per_m']:.4g} N s/m")
-        for k, row in enumerate(out[key], 1):
+        for row in out[key]:
             decay = "never" if row["decay_time_s"] is None else f"{row['decay_time_s']:.4g} s"
-            print(f"  {k:3d}  {row['hz']:10.4g} {unit}  zeta {row['zeta']:9.3g}  2 % decay {decay}")
+            print(f"  {row['mode']:<7} {row['hz']:10.4g} {unit}  zeta {row['zeta']:9.3g}  2 % decay {decay}")
+    if out["sampled_spectral_radius"] >= 1.0:
+        print(f"warning: with these gains the sampled loop has a mode that does not decay "
+              f"(|z| = {out['sampled_spectral_radius']:.6g} >= 1: an aliased high mode the grid "
+              "has, which the beam's own damping must take)")
     print(f"max |U| from the initial condition: {out['max_abs_force_N']:.4g} N "
           f"(limit {out['force_limit_N']:.4g} N"
           + ("" if out["force_max_exact"] else f", over time.duration; energy bound "

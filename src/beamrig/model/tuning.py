@@ -30,6 +30,13 @@ energy scheme runs the unsaturated law from the initial condition (as
 falls below the largest |U| seen — later forces cannot exceed it, so that is the
 exact maximum of the discrete run — or until ``time.duration``.
 
+The sampled loop.  The rig runs the law at ``rig.rate_hz``, the force held over each
+period, so the decay rates are those of the discretised closed loop
+(:mod:`beamrig.model.sampled`), not of the continuous one: at 10 Hz the same gains damp
+quite differently than at 1 kHz.  Beam modes above the loop's Nyquist frequency
+cannot be damped by it (they alias) and are left out of the objective
+(:attr:`TuneResult.excluded_modes` names them).
+
 Search.  Gains are scaled by the beam's own units, c0_ref = (ε + m) ω1² and
 c1_ref = (ε + m) ω1 (ω1 the first clamped-base frequency: the gains that make
 the base a spring and a damper of the beam's size); a grid of 10^{±3} around
@@ -48,7 +55,8 @@ from scipy.optimize import minimize
 from ..config import Config, replaced
 from ..errors import ConfigError, NumericsError
 from .energy_scheme import EnergyScheme
-from .modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
+from .modes import clamped_frequencies
+from .sampled import SampledLoop, above_nyquist
 
 SEARCH_DECADES = 3.0  #: grid ± this many decades around the reference gains
 GRID_POINTS = 9  #: per axis
@@ -75,6 +83,30 @@ def tuned_modes(modes: np.ndarray, count: int) -> np.ndarray:
 def slowest_decay(modes: np.ndarray, count: int) -> float:
     """f: the smallest decay rate σ = −Re λ of :func:`tuned_modes`."""
     return float(-tuned_modes(modes, count).real.max())
+
+
+def tuned_sampled(loop: SampledLoop, c0: float, c1: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`tuned_modes` of the sampled loop: (sampled λ, continuous λ) of the first
+    ``count`` beam modes and the base's, those above the loop's Nyquist frequency left out."""
+    lam_s, lam_c = loop.modes(c0, c1)
+    real = np.nonzero(lam_c.imag == 0.0)[0]
+    oscillatory = np.nonzero(lam_c.imag > 0.0)[0][: max(count + 1 - real.size // 2, 0)]
+    index = np.concatenate([real, oscillatory])
+    index = index[lam_c[index].imag < loop.nyquist]
+    return lam_s[index], lam_c[index]
+
+
+def sampled_decay(loop: SampledLoop, c0: float, c1: float, count: int) -> float:
+    """f of the sampled loop: the smallest decay rate of :func:`tuned_sampled`."""
+    lam_s, _ = tuned_sampled(loop, c0, c1, count)
+    return float(-lam_s.real.max()) if lam_s.size else -math.inf
+
+
+def loop_period(cfg: Config) -> float:
+    """The rig's period 1/``rig.rate_hz`` in model time."""
+    from ..units import Scaling
+
+    return Scaling.from_config(cfg).time_from_si(1.0 / cfg.rig.rate_hz)
 
 
 def reference_gains(cfg: Config) -> tuple[float, float]:
@@ -131,6 +163,10 @@ class TuneResult:
     force: ForceCheck  #: at the tuned gains
     modes: int  #: K
     evaluations: int  #: eigenvalue problems solved
+    rate_hz: float = 0.0  #: the loop rate designed for (``rig.rate_hz``)
+    period: float = 0.0  #: its period in model time
+    #: beam modes (1-based) among the first K above the loop's Nyquist frequency: not tuned
+    excluded_modes: tuple[int, ...] = ()
 
 
 def tune(cfg: Config, modes: int = 2) -> TuneResult:
@@ -144,7 +180,7 @@ def tune(cfg: Config, modes: int = 2) -> TuneResult:
 
 
 def _tune(cfg: Config, modes: int) -> TuneResult:
-    """(c0, c1) maximising :func:`slowest_decay` over the first ``modes`` modes, |U| within the limit.
+    """(c0, c1) maximising :func:`sampled_decay` over the first ``modes`` modes, |U| within the limit.
 
     Raises
     ------
@@ -157,14 +193,16 @@ def _tune(cfg: Config, modes: int) -> TuneResult:
     eps, m = cfg.model.eps, cfg.model.base_mass
     n = min(cfg.nodes, SEARCH_NODES)
     ref0, ref1 = reference_gains(cfg)
+    period = loop_period(cfg)
+    loop = SampledLoop(eps, m, n, period)
+    excluded = tuple(int(k) for k in above_nyquist(eps, m, cfg.nodes, period) if k <= modes)
     cache: dict[tuple[float, float], float] = {}
     feasible: dict[tuple[float, float], ForceCheck] = {}
 
     def decay(p: np.ndarray) -> float:
         key = (float(p[0]), float(p[1]))
         if key not in cache:
-            lam = closed_loop_eigenvalues(eps, m, n, ref0 * 10 ** key[0], ref1 * 10 ** key[1])
-            cache[key] = slowest_decay(mode_list(lam), modes)
+            cache[key] = sampled_decay(loop, ref0 * 10 ** key[0], ref1 * 10 ** key[1], modes)
         return cache[key]
 
     def admissible(p: np.ndarray) -> bool:
@@ -179,16 +217,20 @@ def _tune(cfg: Config, modes: int) -> TuneResult:
     if not admissible(lowest):
         check = feasible[tuple(lowest)]
         raise ConfigError(
-            f"tune: no admissible gains: even c0 = {ref0 * 10 ** lowest[0]:.3g}, c1 = "
-            f"{ref1 * 10 ** lowest[1]:.3g} ({SEARCH_DECADES:g} decades below the beam's reference "
-            f"gains) need max |U| = {check.max_abs_force:.3g} > control.force_limit = "
-            f"{cfg.control.force_limit:.3g} for initial.shape_amplitude = "
+            f"tune: no admissible gains: even {_gains_text(cfg, ref0 * 10 ** lowest[0], ref1 * 10 ** lowest[1])} "
+            f"({SEARCH_DECADES:g} decades below the beam's reference gains) need max |U| = "
+            f"{_force_text(cfg, check.max_abs_force)} > {_limit_key(cfg)} = "
+            f"{_force_text(cfg, cfg.control.force_limit)} for initial.shape_amplitude = "
             f"{cfg.initial.shape_amplitude:g}; raise the force limit or lower the amplitude")
     start = lowest
     for p in sorted(grid, key=decay, reverse=True):
         if decay(p) > 0 and admissible(p):
             start = p
             break
+
+    if not decay(start) > -math.inf:
+        raise ConfigError(f"rig.rate_hz: {cfg.rig.rate_hz:g} Hz resolves none of the modes to tune "
+                          "for any gains searched (all above its Nyquist frequency); raise the loop rate")
 
     def cost(p: np.ndarray) -> float:
         return -decay(p) if admissible(p) else math.inf
@@ -199,9 +241,31 @@ def _tune(cfg: Config, modes: int) -> TuneResult:
     p = best.x if np.isfinite(best.fun) and -best.fun >= decay(start) else start
     c0, c1 = ref0 * 10 ** p[0], ref1 * 10 ** p[1]
 
-    def on_grid(g0: float, g1: float) -> float:  # the config's own grid
-        return slowest_decay(mode_list(closed_loop_eigenvalues(eps, m, cfg.nodes, g0, g1)), modes)
+    full = loop if n == cfg.nodes else SampledLoop(eps, m, cfg.nodes, period)  # the config's own grid
 
-    return TuneResult(c0=float(c0), c1=float(c1), decay_rate=on_grid(c0, c1),
-                      decay_rate_before=on_grid(cfg.control.c0, cfg.control.c1),
-                      force=force_check(cfg, c0, c1, simulate=True), modes=modes, evaluations=len(cache))
+    return TuneResult(c0=float(c0), c1=float(c1), decay_rate=sampled_decay(full, c0, c1, modes),
+                      decay_rate_before=sampled_decay(full, cfg.control.c0, cfg.control.c1, modes),
+                      force=force_check(cfg, c0, c1, simulate=True), modes=modes, evaluations=len(cache),
+                      rate_hz=cfg.rig.rate_hz, period=period, excluded_modes=excluded)
+
+
+def _gains_text(cfg: Config, c0: float, c1: float) -> str:
+    """Gains as the config gives them: N/m and N s/m for a physical config."""
+    if cfg.model.physical is None:
+        return f"c0 = {c0:.3g}, c1 = {c1:.3g}"
+    from ..units import Scaling
+
+    scale = Scaling.from_config(cfg)
+    return f"{scale.stiffness_to_si(c0):.3g} N/m, {scale.damping_to_si(c1):.3g} N s/m"
+
+
+def _force_text(cfg: Config, force: float) -> str:
+    if cfg.model.physical is None:
+        return f"{force:.3g}"
+    from ..units import Scaling
+
+    return f"{Scaling.from_config(cfg).force_to_si(force):.3g} N"
+
+
+def _limit_key(cfg: Config) -> str:
+    return "control.physical.force_limit_N" if cfg.control.physical is not None else "control.force_limit"

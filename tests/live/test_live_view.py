@@ -26,6 +26,7 @@ def _start_demo(tmp_path, *args: str, name: str = "demo") -> tuple[subprocess.Po
     """A demo subprocess (plant in-process); the live view's URL from its stderr, if any."""
     log = tmp_path / f"{name}.mcap"
     proc = subprocess.Popen([sys.executable, "-m", "beamrig", "demo", "--in-process", "--rate", RATE,
+                             "--set", "rig.max_missed_fraction=0.5",  # not a timing test
                              "--log", str(log), "--json", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     url = None
@@ -168,3 +169,27 @@ def test_a_live_view_that_cannot_start_leaves_no_log_file(tmp_path):
         with pytest.raises(OSError, match=str(port)):
             LogWriter(path, {"x": 1}, live=LiveAddress("127.0.0.1", port))
     assert not path.exists()
+
+
+def test_a_client_sending_garbage_does_not_flood_the_console():
+    """The SDK logs one "Invalid message" line per bad client frame: rate-limited (issue 28)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent("""
+        import time
+        from beamrig.log.live_view import LiveAddress, LiveServer
+        from tests.live.client import connect
+        server = LiveServer(LiveAddress("127.0.0.1", 0))
+        with connect(f"ws://127.0.0.1:{server.port}") as ws:
+            for i in range(200):
+                ws.send(f"garbage {i}")
+            time.sleep(0.5)
+        server.close()
+    """)
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
+                         cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]))
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stderr.splitlines() if "Invalid message" in line]
+    assert 1 <= len(lines) <= 3  # it printed all 200

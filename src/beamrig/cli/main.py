@@ -5,7 +5,8 @@ Each module in :mod:`beamrig.cli` listed in ``SUBCOMMANDS`` provides
 
 Exit status: 0 done, 1 a run that failed (a live fault, a diverged simulation),
 2 a bad input (config, argument, file, bus), 3 an internal error (a bug: please
-report it with the ``--debug`` traceback), 130 interrupted.
+report it with the ``--debug`` traceback), 130 interrupted, 141 the output pipe closed
+(``beamrig log info LOG | head``: quietly, as a SIGPIPE death).
 """
 
 from __future__ import annotations
@@ -56,6 +57,24 @@ def _internal_error(exc: Exception) -> int:
     return INTERNAL_ERROR
 
 
+#: The exit status of a command whose output pipe closed (a SIGPIPE death's, 128 + 13).
+CLOSED_PIPE = 141
+
+
+def _flushed(status: int) -> int:
+    sys.stdout.flush()  # a closed pipe shows here, inside main, not at interpreter exit
+    return status
+
+
+def _closed_pipe() -> int:
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush must not fail again
+    os.close(devnull)
+    return CLOSED_PIPE
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -69,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.func(args) or 0)
+        return _flushed(int(args.func(args) or 0))
+    except BrokenPipeError:  # `beamrig log info LOG | head`: the reader is gone, say nothing
+        return _closed_pipe()
     except (BeamrigError, OSError) as exc:
         if args.debug:
             raise

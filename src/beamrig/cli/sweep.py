@@ -23,7 +23,7 @@ def add_subparser(subparsers) -> None:
                         help=f"summary key that ranks the points (default {DEFAULT_METRIC}, smallest best)")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="local worker processes (default: every CPU)")
-    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
                         help="run the points on this dask.distributed scheduler")
     parser.add_argument("--replay", metavar="LOG",
                         help="each point a what-if replay of LOG (CONFIG's keys over the logged config)")
@@ -102,3 +102,23 @@ def _cell(value) -> str:
     if value is None:
         return "-"
     return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+#: Address schemes a dask.distributed client connects with.
+SCHEDULER_SCHEMES = ("tcp", "tls", "ucx", "ws", "wss", "inproc")
+
+
+def scheduler_address(text: str) -> str:
+    """``--scheduler``: ``tcp://HOST:PORT`` (or another dask scheme), never a web address."""
+    import argparse
+
+    scheme, sep, rest = text.partition("://")
+    if sep and scheme.lower() not in SCHEDULER_SCHEMES:
+        hint = (" (that is the dashboard's web address; the scheduler's is tcp://HOST:8786)"
+                if scheme.lower() in ("http", "https") else "")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: not a dask scheduler address: {scheme}:// is not one of "
+            f"{', '.join(s + '://' for s in SCHEDULER_SCHEMES)}{hint}")
+    if not (rest if sep else text).strip(":/"):
+        raise argparse.ArgumentTypeError(f"{text!r}: no host in the scheduler address")
+    return text

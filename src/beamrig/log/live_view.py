@@ -21,6 +21,7 @@ protocol has no authentication: the server binds 127.0.0.1 unless a host is give
 from __future__ import annotations
 
 import ipaddress
+import logging
 import socket
 import threading
 import time
@@ -37,6 +38,43 @@ from .sink import RECORD_HEADER, McapSink, SinkSetup
 LIVE_MAX_RATE_HZ = {"/step": 50.0, "/observer/shape": 20.0, "/can/rx": 200.0, "/can/tx": 200.0}
 #: Per-client queue of the SDK (messages); full: that client's oldest are dropped.
 BACKLOG = 1024
+#: The SDK's log lines (e.g. "Invalid message from …", one per bad client frame): at
+#: most one per logger and level in this time, the rest counted into the next one.
+SDK_LOG_WINDOW_S = 1.0
+
+
+class _RateLimited(logging.Filter):
+    """Pass one record per (logger, level) per window; say how many were held back."""
+
+    def __init__(self, window_s: float = SDK_LOG_WINDOW_S) -> None:
+        super().__init__()
+        self.window_s = window_s
+        self._last: dict[tuple[str, int], float] = {}
+        self._held: dict[tuple[str, int], int] = {}
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        key = (record.name, record.levelno)
+        now = time.monotonic()
+        if now - self._last.get(key, -float("inf")) < self.window_s:
+            self._held[key] = self._held.get(key, 0) + 1
+            return False
+        self._last[key] = now
+        held = self._held.pop(key, 0)
+        if held:
+            record.msg, record.args = f"{record.getMessage()} (+{held} more like it)", None
+        return True
+
+
+def _quiet_sdk_logs() -> None:
+    """Route the SDK's Python log records through one rate-limited stderr handler (once)."""
+    logger = logging.getLogger("foxglove")
+    if any(isinstance(f, _RateLimited) for h in logger.handlers for f in h.filters):
+        return
+    handler = logging.StreamHandler()
+    handler.setFormatter(logging.Formatter("live view: %(message)s"))
+    handler.addFilter(_RateLimited())
+    logger.addHandler(handler)
+    logger.propagate = False
 DEFAULT_HOST = "127.0.0.1"
 _CONFIG = TOPIC_ID["/config"]
 
@@ -139,6 +177,7 @@ class LiveServer:
         self.subscribed = threading.Event()  #: set when a client first subscribes to a channel
         self._closed = False
         self.forwarded = 0  #: messages handed to the server
+        _quiet_sdk_logs()  # a client that sends garbage must not flood the console
         self._context = foxglove.Context()  # our channels only, never the SDK's global one
         try:
             self._server = foxglove.start_server(

@@ -78,7 +78,7 @@ def _on_dask(task, points, scheduler: str, progress: Progress | None) -> list[di
 
     try:
         client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:  # ValueError: an address dask cannot parse
         raise BeamrigError(f"--scheduler {scheduler}: cannot connect ({' '.join(str(exc).split())})") from exc
     with client:
         versions = client.run(_beamrig_version)

@@ -230,3 +230,25 @@ def test_log_directory_names_never_collide(tmp_path):
     first.touch()
     second = log_path(str(tmp_path) + "/")
     assert second != first and second.parent == tmp_path and not second.exists()
+
+
+# ---------------------------------------------------------------- issue 28, item 7
+
+def test_a_web_address_as_scheduler_is_a_clean_argument_error():
+    run = subprocess.run([sys.executable, "-m", "beamrig", "sweep", "embedded:paper", "--vary",
+                          "control.c0=1:2:2", "--scheduler", "http://localhost:8787"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2  # was "internal error: ValueError", exit 3
+    assert "not a dask scheduler address" in run.stderr and "tcp://" in run.stderr
+
+
+def test_a_closed_output_pipe_is_a_quiet_exit(tmp_path):
+    import os
+
+    # a reader that is gone before the first write: every write fails with EPIPE
+    read, write = os.pipe()
+    os.close(read)
+    run = subprocess.run([sys.executable, "-m", "beamrig", "modes", "embedded:paper"], stdout=write,
+                         stderr=subprocess.PIPE, text=True, timeout=120)
+    os.close(write)
+    assert run.returncode == 141 and run.stderr == ""  # was "error: [Errno 32] Broken pipe", exit 2

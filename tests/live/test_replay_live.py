@@ -21,7 +21,7 @@ from .client import Received, connect, handshake, receive
 def demo_log(tmp_path_factory):
     log = tmp_path_factory.mktemp("live") / "demo.mcap"
     proc = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--in-process", "--rate", "50",
-                           "--duration", "1", "--log", str(log), "--json"],
+                           "--set", "rig.max_missed_fraction=0.5", "--duration", "1", "--log", str(log), "--json"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return log

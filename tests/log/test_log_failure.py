@@ -148,4 +148,4 @@ def test_an_unwritable_output_directory_is_named_before_anything_runs(tmp_path):
     with pytest.raises(Exception, match="figures directory .* is not writable"):
         check_writable(blocker / "figs", "figures")
     check_writable(tmp_path / "new" / "dir", "log")
-    assert (tmp_path / "new" / "dir").is_dir()
+    assert not (tmp_path / "new").exists()  # judged by its parent, nothing made

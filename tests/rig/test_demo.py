@@ -15,9 +15,15 @@ from beamrig.rig.phase import Phase
 from tests.socketcan.offline_reference import offline_reference, replay_commands
 
 
+#: These tests are about the run's outputs, not its timing: a busy CI host overruns a few
+#: cycles of a short run, which the verdict (rig/verdict.py) rightly calls degraded.
+_NOT_TIMING = ("--set", "rig.max_missed_fraction=0.5")
+
+
 def _demo(tmp_path, *args: str) -> tuple[dict, object]:
     log = tmp_path / "demo.mcap"
-    proc = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--log", str(log), "--json", *args],
+    proc = subprocess.run([sys.executable, "-m", "beamrig", "demo", "--log", str(log), "--json",
+                           *_NOT_TIMING, *args],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
@@ -37,6 +43,8 @@ def test_demo_runs_logs_and_plots(tmp_path, mode):
         with open(path, "rb") as fh:
             assert fh.read(4) == b"\x89PNG"
     assert read_log(log).clean
+    assert read_log(log).config["sim"]["scheme"] == "energy"  # the plant's scheme, not the config's
+    assert summary["result"] == "ok" and summary["log_failure"] is None
 
 
 @pytest.mark.slow

@@ -401,12 +401,13 @@ def test_ctrl_c_in_the_demo_disables_the_drive_before_the_plant_stops(tmp_path):
     import sys
 
     demo = subprocess.Popen([sys.executable, "-m", "beamrig", "demo", "--rate", "50", "--duration", "30",
+                             "--set", "rig.max_missed_fraction=0.5",  # not a timing test
                              "--log", str(tmp_path / "demo.mcap"), "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)  # a process group of its own, as in a shell
     try:
         for line in demo.stderr:
-            if line.startswith("demo: simulated plant running"):
+            if line.startswith("control: "):  # the loop starts (a Ctrl-C before interrupts the start-up)
                 break
         time.sleep(2.0)
         os.killpg(demo.pid, signal.SIGINT)
@@ -418,4 +419,5 @@ def test_ctrl_c_in_the_demo_disables_the_drive_before_the_plant_stops(tmp_path):
     summary = json.loads(out)
     assert summary["fault"] is None
     assert summary["plant"]["drive_state"] == "DISABLED"
+    assert summary["plant"]["drive_state_at_stop"] == "DISABLED"  # the controller's DISABLE, not the plant's
     assert any("STOP" in e for e in summary["events"])

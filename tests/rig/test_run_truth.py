@@ -108,3 +108,24 @@ def test_the_demo_rate_follows_a_set_rate():
     rate, why = demo_rate(argparse.Namespace(rate=None), str(CONFIGS / "paper-observer.yaml"),
                           ["rig.rate_hz=200"])
     assert rate == 200.0 and "rig.rate_hz" in why
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_the_demos_start_up_interrupts_it_at_once(tmp_path):
+    """It waited for the JIT (15 s), then ran 3 cycles and wrote figures for them."""
+    demo = subprocess.Popen([sys.executable, "-m", "beamrig", "demo", "--in-process", "--duration", "30",
+                             "--log", str(tmp_path / "demo.mcap")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        for line in demo.stdout:
+            if line.startswith("demo: "):  # the first line: rate and why; the JIT comes next
+                break
+        demo.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        out, err = demo.communicate(timeout=60)
+    finally:
+        demo.kill()
+        demo.wait()
+    assert demo.returncode == 130 and "interrupted" in err
+    assert time.monotonic() - t0 < 10
+    assert not (tmp_path / "demo").exists()  # no figures

@@ -145,6 +145,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     for directory, what in ((log_file.parent, "log"), (figures, "figures"),
                             (report_path(log_file).parent, "report")):
         check_writable(directory, what)
+    log_file.parent.mkdir(parents=True, exist_ok=True)
     announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
     announce(f"demo: {args.rate:g} Hz ({why}), {duration:g} s, {args.mode} plant")
 

@@ -82,13 +82,18 @@ def open_new(path: str | Path, overwrite: bool = False) -> BinaryIO:
 
 
 def check_writable(directory: str | Path, what: str) -> None:
-    """Create ``directory`` if needed and prove a file can be made in it, or raise
+    """Prove that ``directory`` can hold new files, or raise
     :class:`~beamrig.errors.OutputError` naming ``what`` (checked before a run starts,
-    not found out after it)."""
+    not found out after it).  Nothing is created: a directory that does not exist yet
+    is judged by its nearest existing parent, where it would be made."""
     directory = Path(directory)
+    probe = directory
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
     try:
-        directory.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=".beamrig-probe.", dir=directory)
+        if not probe.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, f"{probe} is not a directory")
+        fd, name = tempfile.mkstemp(prefix=".beamrig-probe.", dir=probe)
         os.close(fd)
         os.unlink(name)
     except OSError as exc:

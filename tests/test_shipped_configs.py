@@ -23,7 +23,9 @@ SHIPPED = [str(p) for p in sorted(CONFIGS.glob("*.yaml"))] + [
     f"embedded:{name}" for name in config.embedded_names()]
 RATE = "50"  # slow enough for a loaded 2-core machine; the rate itself is not under test
 # Timeouts of 10 cycles (200 ms) ride through scheduling stalls.
-SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10"]
+#: … nor its timing: a loaded host's few overruns of a 0.4 s run would make the verdict degraded
+SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10",
+        "--set", "rig.max_missed_fraction=0.5"]
 
 
 def test_every_config_is_shipped_embedded_too():

@@ -195,12 +195,12 @@ double beamrig_estop_reason_decode(uint8_t value)
 
 bool beamrig_estop_reason_is_in_range(uint8_t value)
 {
-    return (value <= 16u);
+    return (value <= 18u);
 }
 
 bool beamrig_estop_reason_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16.0));
+    return ((value >= 0.0) && (value <= 18.0));
 }
 
 int beamrig_sync_pack(
@@ -359,12 +359,12 @@ double beamrig_emcy_controller_fault_decode(uint8_t value)
 
 bool beamrig_emcy_controller_fault_is_in_range(uint8_t value)
 {
-    return (value <= 16u);
+    return (value <= 18u);
 }
 
 bool beamrig_emcy_controller_fault_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16.0));
+    return ((value >= 0.0) && (value <= 18.0));
 }
 
 uint8_t beamrig_emcy_controller_severity_encode(double value)
@@ -496,12 +496,12 @@ double beamrig_emcy_drive_fault_decode(uint8_t value)
 
 bool beamrig_emcy_drive_fault_is_in_range(uint8_t value)
 {
-    return (value <= 16u);
+    return (value <= 18u);
 }
 
 bool beamrig_emcy_drive_fault_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16.0));
+    return ((value >= 0.0) && (value <= 18.0));
 }
 
 uint8_t beamrig_emcy_drive_severity_encode(double value)
@@ -633,12 +633,12 @@ double beamrig_emcy_tip_sensor_fault_decode(uint8_t value)
 
 bool beamrig_emcy_tip_sensor_fault_is_in_range(uint8_t value)
 {
-    return (value <= 16u);
+    return (value <= 18u);
 }
 
 bool beamrig_emcy_tip_sensor_fault_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16.0));
+    return ((value >= 0.0) && (value <= 18.0));
 }
 
 uint8_t beamrig_emcy_tip_sensor_severity_encode(double value)
@@ -1565,12 +1565,12 @@ double beamrig_drive_status_fault_decode(uint8_t value)
 
 bool beamrig_drive_status_fault_is_in_range(uint8_t value)
 {
-    return (value <= 16u);
+    return (value <= 18u);
 }
 
 bool beamrig_drive_status_fault_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16.0));
+    return ((value >= 0.0) && (value <= 18.0));
 }
 
 int32_t beamrig_drive_status_applied_force_encode(double value)

@@ -120,6 +120,8 @@ extern "C" {
 #define BEAMRIG_ESTOP_REASON_SYNC_TIMEOUT_CHOICE (14u)
 #define BEAMRIG_ESTOP_REASON_DUPLICATE_NODE_CHOICE (15u)
 #define BEAMRIG_ESTOP_REASON_PERIOD_MISMATCH_CHOICE (16u)
+#define BEAMRIG_ESTOP_REASON_SECOND_MASTER_CHOICE (17u)
+#define BEAMRIG_ESTOP_REASON_DRIVE_DISABLED_CHOICE (18u)
 
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_NONE_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_COMMAND_TIMEOUT_CHOICE (1u)
@@ -138,6 +140,8 @@ extern "C" {
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_DUPLICATE_NODE_CHOICE (15u)
 #define BEAMRIG_EMCY_CONTROLLER_FAULT_PERIOD_MISMATCH_CHOICE (16u)
+#define BEAMRIG_EMCY_CONTROLLER_FAULT_SECOND_MASTER_CHOICE (17u)
+#define BEAMRIG_EMCY_CONTROLLER_FAULT_DRIVE_DISABLED_CHOICE (18u)
 
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_CONTROLLER_SEVERITY_WARNING_CHOICE (1u)
@@ -160,6 +164,8 @@ extern "C" {
 #define BEAMRIG_EMCY_DRIVE_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_DUPLICATE_NODE_CHOICE (15u)
 #define BEAMRIG_EMCY_DRIVE_FAULT_PERIOD_MISMATCH_CHOICE (16u)
+#define BEAMRIG_EMCY_DRIVE_FAULT_SECOND_MASTER_CHOICE (17u)
+#define BEAMRIG_EMCY_DRIVE_FAULT_DRIVE_DISABLED_CHOICE (18u)
 
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_DRIVE_SEVERITY_WARNING_CHOICE (1u)
@@ -182,6 +188,8 @@ extern "C" {
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_DUPLICATE_NODE_CHOICE (15u)
 #define BEAMRIG_EMCY_TIP_SENSOR_FAULT_PERIOD_MISMATCH_CHOICE (16u)
+#define BEAMRIG_EMCY_TIP_SENSOR_FAULT_SECOND_MASTER_CHOICE (17u)
+#define BEAMRIG_EMCY_TIP_SENSOR_FAULT_DRIVE_DISABLED_CHOICE (18u)
 
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_CLEARED_CHOICE (0u)
 #define BEAMRIG_EMCY_TIP_SENSOR_SEVERITY_WARNING_CHOICE (1u)
@@ -208,6 +216,8 @@ extern "C" {
 #define BEAMRIG_DRIVE_STATUS_FAULT_SYNC_TIMEOUT_CHOICE (14u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_DUPLICATE_NODE_CHOICE (15u)
 #define BEAMRIG_DRIVE_STATUS_FAULT_PERIOD_MISMATCH_CHOICE (16u)
+#define BEAMRIG_DRIVE_STATUS_FAULT_SECOND_MASTER_CHOICE (17u)
+#define BEAMRIG_DRIVE_STATUS_FAULT_DRIVE_DISABLED_CHOICE (18u)
 
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_ENABLE_CHOICE (1u)
 #define BEAMRIG_DRIVE_CONTROL_REQUEST_DISABLE_CHOICE (2u)
@@ -321,7 +331,7 @@ struct beamrig_estop_t {
     /**
      * why the stop was asserted (out of range: reject)
      *
-     * Range: 0..16 (0..16 -)
+     * Range: 0..18 (0..18 -)
      * Scale: 1
      * Offset: 0
      */
@@ -366,7 +376,7 @@ struct beamrig_emcy_controller_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..16 (0..16 -)
+     * Range: 0..18 (0..18 -)
      * Scale: 1
      * Offset: 0
      */
@@ -411,7 +421,7 @@ struct beamrig_emcy_drive_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..16 (0..16 -)
+     * Range: 0..18 (0..18 -)
      * Scale: 1
      * Offset: 0
      */
@@ -456,7 +466,7 @@ struct beamrig_emcy_tip_sensor_t {
     /**
      * fault code (out of range: reject)
      *
-     * Range: 0..16 (0..16 -)
+     * Range: 0..18 (0..18 -)
      * Scale: 1
      * Offset: 0
      */
@@ -762,7 +772,7 @@ struct beamrig_drive_status_t {
     /**
      * active fault (NONE unless state is FAULT) (out of range: reject)
      *
-     * Range: 0..16 (0..16 -)
+     * Range: 0..18 (0..18 -)
      * Scale: 1
      * Offset: 0
      */

@@ -23,7 +23,7 @@ import numpy as np
 from .errors import LogFormatError
 from .log.info import FAULT_LEVELS, summarize
 from .log.reader import LogContents
-from .model.beam import grid_norm, settling_time
+from .model.beam import SETTLING_DEFINITION, grid_norm, settling_time
 
 #: Timing quantities of ``/step`` and the percentiles the page tabulates.
 TIMING_FIELDS = (("lateness_us", "wake-up lateness"), ("latency_us", "sensor → command"),
@@ -201,7 +201,9 @@ def _run_rows(contents: LogContents, info: dict, m: dict) -> list[tuple[str, Any
         ("loop rate [Hz] (config / measured)", f"{_fmt(m['rate_hz'])} / {_fmt(m['measured_rate_hz'])}"),
         ("steps", m["steps"]), ("missing cycles (gaps in /step)", m["missing_cycles"]),
         ("duration [s]", m["duration_s"]),
-        ("settling time of ‖ŵ‖ (2 %) [s]", "not settled (or no shapes)"
+        ("settling time of the estimate ‖ŵ‖ (the observer's shape; "
+         f"{SETTLING_DEFINITION}) [s]",
+         f"not settled within {_fmt(m['duration_s'])} s (or no shapes)"
          if m["settling_time_s"] is None else m["settling_time_s"]),
         ("V̂ initial / max / final", f"{_fmt(m.get('v_hat_initial'))} / {_fmt(m.get('v_hat_max'))}"
                                     f" / {_fmt(m.get('v_hat_final'))}"),

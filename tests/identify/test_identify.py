@@ -112,6 +112,7 @@ def _live_run(tmp_path, excite: str, duration: str, *sets: str):
             with contextlib.redirect_stdout(out):
                 status = main(["control", "--bus", bus, "--config", "embedded:bench",
                                *(a for s in sets for a in ("--set", s)), "--excite", excite,
+                               "--set", "rig.max_missed_fraction=0.5",  # not a timing test
                                "--duration", duration, "--log", str(log), "--json"])
         finally:
             plant.stop()

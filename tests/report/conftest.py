@@ -19,6 +19,7 @@ def demo_run(tmp_path_factory):
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
         code = main(["demo", "--in-process", "--duration", "1.5", "--rate", "50",
+                     "--set", "rig.max_missed_fraction=0.5",  # the report, not the timing, is tested
                      "--log", str(log), "--json"])
     assert code == 0
     return log, json.loads(out.getvalue())

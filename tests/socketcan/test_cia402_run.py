@@ -30,7 +30,8 @@ def run_cia402(iface: str, log) -> tuple:
         plant.pause()
         process = subprocess.Popen(
             _beamrig("control", "--bus", iface, "--rate", f"{RATE_HZ:g}", "--duration", f"{DURATION_S:g}",
-                     "--log", str(log), "--json", "--lockstep", *DRIVE),
+                     "--log", str(log), "--json", "--lockstep", *DRIVE,
+                     "--set", "rig.max_missed_fraction=0.5"),  # a guest's stalls: not a timing test
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
         stdout, stderr = _Lines(process.stdout), _Lines(process.stderr)
         try:

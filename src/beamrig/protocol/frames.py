@@ -90,6 +90,8 @@ class FaultCode(IntEnum):
     SYNC_TIMEOUT = 14  #: drive: ENABLED and no SYNC for COMMAND_TIMEOUT_CYCLES
     DUPLICATE_NODE = 15  #: controller: a second node answers SYNC (repeated/conflicting frames)
     PERIOD_MISMATCH = 16  #: lockstep plant: SYNC period differs from its model step, detail = SYNC µs
+    SECOND_MASTER = 17  #: controller/drive: SYNC, FORCE_COMMAND or DRIVE_CONTROL from another master
+    DRIVE_DISABLED = 18  #: controller: RUNNING and the drive not ENABLED for the status timeout
 
 
 class Severity(IntEnum):

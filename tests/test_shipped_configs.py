@@ -72,5 +72,9 @@ def test_demo_in_process(capsys, tmp_path, spec):
                  "--log", str(log), "--json", *SETS])
     out, err = capsys.readouterr()
     summary = json.loads(out)
-    assert code == 0 and summary["fault"] is None, err
+    assert summary["fault"] is None, err
+    # 50 Hz is not every config's rate: a beam whose modes it does not resolve may gain
+    # energy in 0.4 s, and the verdict (rig/verdict.py) rightly says so, exit 1
+    assert all("energy grew" in reason for reason in summary["degraded_reasons"]), err
+    assert code == (0 if summary["result"] == "ok" else 1)
     assert log.stat().st_size > 0

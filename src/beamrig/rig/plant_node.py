@@ -59,6 +59,7 @@ from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
+from .masters import Seen, StreamWatch
 from .loop_config import rig_config
 from .node import BusNode
 from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
@@ -161,6 +162,8 @@ class PlantNode(BusNode):
         self.fault: str | None = None  #: why the node stopped serving (an internal error)
         self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
+        # one master per bus (rig/masters.py): the SYNC and command streams followed
+        self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
 
     def _build(self, rate_hz: float | None) -> None:
         """The model at ``rate_hz`` (validated: the CFL bound limits the period)."""
@@ -279,6 +282,8 @@ class PlantNode(BusNode):
             "mode": self.mode,
             "scheme": self.scheme,
             "steps_skipped": self.stats.steps_skipped,
+            "foreign_syncs": self._sync_watch.foreign,
+            "foreign_commands": self._command_watch.foreign,
             "longest_stall_s": self.stats.longest_stall_steps * self.period_s,
             "duration_s": float(t[-1]) if t.size else 0.0,
             "settling_time_s": _finite_or_none(settling_time(t, norms)) if norms.size > 1 else None,
@@ -311,7 +316,11 @@ class PlantNode(BusNode):
             return
         kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
         usable = status in USABLE
-        now = self._drive_time(wall_s, values[1] * 1e-6 if kind is _SYNC and usable else 0.0)
+        sync = kind is _SYNC and usable
+        if sync and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
+            self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
+            return
+        now = self._drive_time(wall_s, values[1] * 1e-6 if sync else 0.0)
         drive = self.drive
         if kind is _ESTOP:
             drive.on_estop(now)
@@ -319,6 +328,9 @@ class PlantNode(BusNode):
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
+            if usable and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
+                self.stats.commands_bad += 1
+                return  # another master's command: never applied
             drive.on_command(now, status, values[0] if values is not None else 0.0)
             if usable:
                 self.stats.commands_ok += 1
@@ -332,6 +344,26 @@ class PlantNode(BusNode):
             drive.on_control(now, status, values[0])
         elif kind is _HEARTBEAT and msg.arbitration_id == _CONTROLLER_HEARTBEAT:
             drive.on_controller_heartbeat(now, status, values[1])
+
+    def _foreign(self, watch: StreamWatch, counter: int, what: str) -> bool:
+        """Whether a frame is another master's; a second master faults the drive while it lasts."""
+        followed = watch.last
+        foreign = watch.feed(counter) is Seen.FOREIGN
+        if watch.second and self.drive.state is not F.DriveState.FAULT:
+            self.event("error", "SECOND_MASTER",
+                       f"two {what} streams on the bus (counter {counter} beside {followed}): "
+                       "a second master; drive faulted")
+            self.drive.raise_fault(F.FaultCode.SECOND_MASTER, counter & 0xFFFF)
+            self._flush_drive_events()
+        return foreign
+
+    def _foreign_sync(self, cycle: int) -> None:
+        """Another master's SYNC: the model never steps on it (a lockstep plant stepped twice
+        per period); its sender gets the drive's status, so it sees the fault."""
+        if self.mode == "realtime":
+            self._sample(cycle)  # the model runs on its own clock: a sample changes nothing
+        else:
+            self._send_status(cycle)
 
     def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
         if self.mode == "lockstep":

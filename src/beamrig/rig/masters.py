@@ -1,0 +1,73 @@
+"""One master per bus: telling a second SYNC source or command stream from a restart.
+
+A master's SYNC cycle counter runs +1 per SYNC (PROTOCOL.md §4), and its FORCE_COMMAND
+carries the low 16 bits of the cycle it answers.  A plant follows one such counter
+stream (:class:`StreamWatch`): a frame a few counts ahead is the same stream after a
+loss, a repeat of the last one a duplicate (not acted on); any other is *not ours*.  Two masters interleave, so the followed stream and
+the other one alternate: :data:`SWITCHES` changes between them within
+:data:`WINDOW` frames is a second master (an interleaving one makes them in about
+:data:`SWITCHES` + 1 frames: three or four cycles).  A restarted master (the first one gone, the
+new one counting from 1) is a run of :data:`ADOPT_AFTER` consecutive foreign frames with
+none of the followed stream between them: the watch adopts it as the stream to follow.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from enum import Enum
+
+__all__ = ["ADOPT_AFTER", "MAX_GAP", "SWITCHES", "StreamWatch", "Seen", "WINDOW"]
+
+MAX_GAP = 8  #: frames of the followed stream that may be lost between two that arrive
+WINDOW = 10  #: frames over which changes of stream are counted
+#: changes of stream within the window that make a second master: an interleaving one
+#: changes it on nearly every frame (a lost frame changes nothing, a repeated one is a
+#: duplicate, not counted)
+SWITCHES = 4
+ADOPT_AFTER = 5  #: consecutive frames of a new stream, none of the old: a restart
+
+
+class Seen(Enum):
+    OURS = "ours"  #: the followed stream (or the first frame, or an adopted restart)
+    FOREIGN = "foreign"  #: another counter: not acted on
+
+
+class StreamWatch:
+    """Follow one counter stream of ``bits`` bits; :attr:`second` once another interleaves."""
+
+    def __init__(self, bits: int) -> None:
+        self._modulus = 1 << bits
+        self.last: int | None = None  #: the followed stream's last counter
+        self._other: int | None = None
+        self._other_run = 0
+        self._recent: deque[bool] = deque(maxlen=WINDOW)  #: True: foreign
+        self.second = False  #: a second stream interleaves with the followed one (now)
+        self.foreign = 0  #: frames not of the followed stream
+
+    def feed(self, counter: int) -> Seen:
+        """Classify one frame by its counter."""
+        if self.last is None:
+            self.last = counter
+            return self._seen(False)
+        step = (counter - self.last) % self._modulus
+        if step == 0:
+            return Seen.FOREIGN  # a duplicate of the last frame: never acted on twice
+        if 1 <= step <= MAX_GAP:
+            self.last = counter
+            self._other_run = 0
+            return self._seen(False)
+        self.foreign += 1
+        consecutive = self._other is not None and (counter - self._other) % self._modulus == 1
+        self._other_run = self._other_run + 1 if consecutive else 1
+        self._other = counter
+        if self._other_run >= ADOPT_AFTER and not any(not f for f in list(self._recent)[-ADOPT_AFTER + 1:]):
+            self.last, self._other_run = counter, 0  # the old stream stopped: a restart
+            self._recent.clear()
+            return Seen.OURS
+        return self._seen(True)
+
+    def _seen(self, foreign: bool) -> Seen:
+        self._recent.append(foreign)
+        items = list(self._recent)
+        self.second = sum(a != b for a, b in zip(items, items[1:])) >= SWITCHES
+        return Seen.FOREIGN if foreign else Seen.OURS

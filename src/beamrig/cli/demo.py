@@ -201,7 +201,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     else:
         print_summary(summary)
         if plant_summary:
-            print("plant: " + plant_line(plant_summary))
+            print(plant_line(plant_summary))
         print(f"figures: {summary['figures']}" + ("/" if summary["figure_files"] else ""))
         print(f"report: {summary['report']}")
     return verdict.exit_status

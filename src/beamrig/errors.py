@@ -41,3 +41,7 @@ class RealtimeRefusedError(BeamrigError):
         self.refused = refused  #: (setting, the OS's reason) for each refusal
         super().__init__("rig.require_realtime: refused to start, not every real-time setting was granted: "
                          + "; ".join(f"{name} refused ({reason})" for name, reason in refused))
+
+
+class OutputError(BeamrigError):
+    """An output (log, figure or report directory) cannot be written."""

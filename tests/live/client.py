@@ -1,4 +1,4 @@
-"""A minimal Foxglove WebSocket client (protocol ``foxglove.websocket.v1``) on ``websockets``.
+"""A minimal Foxglove WebSocket client (subprotocol ``foxglove.sdk.v1``) on ``websockets``.
 
 Server → client: JSON text ops (``serverInfo``, ``advertise``, …) and binary frames;
 opcode 0x01 is a message: ``<B I Q`` = opcode, subscription id, log time [ns], then
@@ -12,9 +12,9 @@ import struct
 import time
 from dataclasses import dataclass, field
 
-#: foxglove-sdk ≥ 0.x speaks the protocol as ``foxglove.sdk.v1`` (the same protocol as the
-#: legacy ``foxglove.websocket.v1``, renamed); a client offers both, the server picks.
-SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
+#: What foxglove-sdk 0.30 accepts (``beamrig.log.live_view.SUBPROTOCOLS``); the legacy
+#: ``foxglove.websocket.v1`` alone is refused, so offering it here would prove nothing.
+SUBPROTOCOLS = ("foxglove.sdk.v1",)
 _MESSAGE = struct.Struct("<BIQ")
 
 

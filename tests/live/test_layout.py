@@ -8,11 +8,13 @@ from pathlib import Path
 
 import pytest
 
+from beamrig.log.live_schema import ENVELOPE_DTYPE, LIVE_TOPICS
 from beamrig.log.schema import LOG_JSONSCHEMA, SHAPE_MSGDEF, STEP_NAMES, TOPICS
 
 LAYOUT = Path(__file__).resolve().parents[2] / "docs" / "foxglove" / "beamrig-layout.json"
 #: The fields of each numeric topic a layout may plot.
-FIELDS = {"/step": set(STEP_NAMES), "/observer/shape": {"w_hat", "x"}}
+FIELDS = {"/step": set(STEP_NAMES), "/observer/shape": {"w_hat", "x"},
+          "/live/step_envelope": set(ENVELOPE_DTYPE.names), "/live/step_batch": set(STEP_NAMES)}
 #: Panels whose config names one topic to show whole messages of, and its schema.
 WHOLE_TOPIC = {"topicToRender": ("/events", "foxglove.Log")}
 
@@ -38,7 +40,7 @@ def _message_paths(node) -> list[str]:
 
 def _split(path: str) -> tuple[str, str]:
     """``/observer/shape.w_hat[:]`` → (``/observer/shape``, ``w_hat``): the longest log topic."""
-    topic = max((t.topic for t in TOPICS if path.startswith(t.topic + ".")), key=len, default=None)
+    topic = max((t.topic for t in TOPICS + LIVE_TOPICS if path.startswith(t.topic + ".")), key=len, default=None)
     assert topic is not None, f"{path}: not a log topic"
     field = re.split(r"[.\[{]", path[len(topic) + 1:], maxsplit=1)[0]
     return topic, field
@@ -73,6 +75,9 @@ def test_the_layout_plots_what_the_issue_asks_for():
     wanted = {("/step", f) for f in ("w0_m", "phi0_rad", "base_w", "u_n", "v_hat", "lateness_us",
                                       "latency_us", "compute_us")}
     assert wanted | {("/observer/shape", "w_hat"), ("/observer/shape", "x")} <= paths
+    # live, each /step series also as its window's envelope (no aliased first-of-window trace alone)
+    for f in ("w0_m", "u_n", "lateness_us"):
+        assert {("/live/step_envelope", f"{f}_min"), ("/live/step_envelope", f"{f}_max")} <= paths
     shape = _layout()["configById"]["Plot!shape"]  # ŵ(x) against x, not against time
     assert shape["xAxisVal"] == "currentCustom" and shape["xAxisPath"]["value"] == "/observer/shape.x[:]"
 
@@ -92,7 +97,8 @@ def test_the_split_tree_shows_every_panel_once():
     assert 0 < layout["layout"]["splitPercentage"] < 100
 
 
-@pytest.mark.parametrize("bad", ["/step.no_such_field", "/nope.x", "/observer/shape.w[:]", "/events.level"])
+@pytest.mark.parametrize("bad", ["/step.no_such_field", "/nope.x", "/observer/shape.w[:]", "/events.level",
+                                 "/live/step_envelope.w0_m"])
 def test_the_check_catches_a_wrong_path(bad):
     with pytest.raises(AssertionError):
         _check(bad)

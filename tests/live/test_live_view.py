@@ -15,7 +15,8 @@ import pytest
 
 from beamrig.log.live_view import LIVE_MAX_RATE_HZ, LiveViewError, parse_address
 from beamrig.log.reader import read_log
-from beamrig.log.schema import STEP_DTYPE, TOPICS
+from beamrig.log.live_schema import LIVE_TOPICS
+from beamrig.log.schema import FRAME_DTYPE, STEP_DTYPE, TOPICS
 
 from .client import Received, connect, handshake, receive
 
@@ -50,16 +51,17 @@ def test_a_live_demo_serves_the_logs_channels_and_the_logged_step_values(tmp_pat
     try:
         got = Received()
         with connect(url, timeout_s=120) as ws:
-            handshake(ws, ("/step", "/events"), got, timeout_s=120)
+            handshake(ws, ("/step", "/events", "/can/rx", "/can/tx"), got, timeout_s=120)
             assert ws.subprotocol == "foxglove.sdk.v1"
             receive(ws, got, lambda g: False, timeout_s=120)  # until the run ends and the server closes
     finally:
         summary = _finish(proc)
     assert got.server_info["op"] == "serverInfo" and got.server_info["name"] == "beamrig"
-    # exactly the log's channels: topic, schema name, schema encoding and text, message encoding
+    # exactly the log's channels (topic, schema name, schema encoding and text, message
+    # encoding) and the live-only ones
     advertised = {(c["topic"], c["schemaName"], c["schemaEncoding"], c["schema"], c["encoding"])
                   for c in got.channels.values()}
-    assert advertised == {tuple(t) for t in TOPICS}
+    assert advertised == {tuple(t) for t in TOPICS + LIVE_TOPICS}
     contents = read_log(summary["log"])
     index = {t: i for i, t in enumerate(contents.steps.log_time_ns.tolist())}
     live = got.messages["/step"]
@@ -69,6 +71,21 @@ def test_a_live_demo_serves_the_logs_channels_and_the_logged_step_values(tmp_pat
     logged = contents.steps.data[[index[t] for t, _ in live]]
     for name in STEP_DTYPE.names:  # every value equal to the MCAP record's (NaN as NaN)
         np.testing.assert_array_equal(rows[name], logged[name], err_msg=name)
+    # every cyclic CAN ID the file has shows live at its own rate (here all below the cap):
+    # its share is its median rate × the time the client was subscribed (a start-up burst
+    # of queued heartbeats is not a rate)
+    for direction in ("rx", "tx"):
+        frames, live_frames = contents.frames[direction], got.messages[f"/can/{direction}"]
+        since = frames.log_time_ns >= live_frames[0][0]
+        span_s = (live_frames[-1][0] - live_frames[0][0]) / 1e9
+        live_ids = np.array([int(np.frombuffer(p, FRAME_DTYPE)["id"][0]) for _, p in live_frames])
+        for can_id in np.unique(frames.data["id"]):
+            times = frames.log_time_ns[since & (frames.data["id"] == can_id)]
+            if times.size < 10:  # not cyclic (a fault reset, the last heartbeat)
+                continue
+            rate_hz = min(1e9 / np.median(np.diff(times)), LIVE_MAX_RATE_HZ[f"/can/{direction}"])
+            share = min(times.size, rate_hz * span_s)
+            assert (live_ids == can_id).sum() == pytest.approx(share, rel=0.2), (direction, hex(can_id))
     names = [json.loads(p)["name"] for _, p in got.messages["/events"]]
     assert "ENABLED" in names
 

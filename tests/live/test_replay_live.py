@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from beamrig.log.live_view import LiveViewError, stream_log
+from beamrig.log.live_schema import LIVE_TOPICS, decode_batch
 from beamrig.log.reader import read_log
 from beamrig.log.schema import TOPIC_ID, TOPICS
 
@@ -33,6 +34,9 @@ class _Recorder:
 
     def publish(self, topic, log_time, payload) -> None:
         self.sent.append((self.clock[0], topic, log_time, payload))
+
+    def flush(self) -> None:
+        pass
 
 
 @pytest.mark.parametrize("speed", [1.0, 4.0])
@@ -74,7 +78,7 @@ def test_replay_live_streams_the_logged_channels_once_a_client_subscribes(demo_l
         assert url
         got = Received()
         with connect(url, timeout_s=120) as ws:
-            handshake(ws, tuple(t.topic for t in TOPICS), got, timeout_s=120)
+            handshake(ws, tuple(t.topic for t in TOPICS + LIVE_TOPICS), got, timeout_s=120)
             receive(ws, got, lambda g: False, timeout_s=120)
         out, err = proc.communicate(timeout=120)
     finally:
@@ -83,7 +87,7 @@ def test_replay_live_streams_the_logged_channels_once_a_client_subscribes(demo_l
     assert json.loads(out)["max_abs_command_diff"] == 0.0
     contents = read_log(demo_log)
     assert {(c["topic"], c["schemaName"], c["encoding"]) for c in got.channels.values()} == \
-        {(t.topic, t.schema_name, t.message_encoding) for t in TOPICS}
+        {(t.topic, t.schema_name, t.message_encoding) for t in TOPICS + LIVE_TOPICS}
     # rare channels in full, the config first; /step a (decimated) subset with the logged bytes
     assert [json.loads(p)["name"] for _, p in got.messages["/events"]] == [e.name for e in contents.events]
     assert json.loads(got.messages["/config"][0][1]) == contents.config
@@ -92,3 +96,12 @@ def test_replay_live_streams_the_logged_channels_once_a_client_subscribes(demo_l
     assert len(live) >= 0.5 * len(logged)
     assert all(logged[t] == p for t, p in live)
     assert np.all(np.diff([t for t, _ in live]) > 0)
+    # the live-only batch carries every logged /step sample from its first on, in order (the
+    # SDK subscribes a client's channels one by one: the first window may precede the batch's)
+    batch = [decode_batch(p) for _, p in got.messages["/live/step_batch"]]
+    cycles = np.concatenate([b["cycle"] for b in batch])
+    first = int(np.searchsorted(contents.steps.data["cycle"], cycles[0]))
+    assert first <= 5
+    np.testing.assert_array_equal(cycles, contents.steps.data["cycle"][first:])
+    np.testing.assert_array_equal(np.concatenate([b["u_n"] for b in batch]),
+                                  contents.steps.data["u_n"][first:])

@@ -76,6 +76,7 @@ def _stream(path: str, address, speed: float) -> None:
               file=sys.stderr)
         while not server.subscribed.wait(0.5):  # a timeout keeps Ctrl-C responsive
             pass
+        time.sleep(0.25)  # one subscribe op names several channels; the SDK takes them one by one
         count = stream_log(path, server, speed)
         print(f"live view: streamed {count} messages at {speed:g}x", file=sys.stderr)
         time.sleep(1.0)  # let the clients' queues drain before the server closes

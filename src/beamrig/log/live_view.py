@@ -1,9 +1,10 @@
 """Live view: the log's channels served to Foxglove over WebSocket, off the real-time path.
 
-A :class:`LiveServer` is a Foxglove WebSocket server (``foxglove-sdk``, protocol
-``foxglove.websocket.v1``) advertising exactly the channels of the MCAP log —
+A :class:`LiveServer` is a Foxglove WebSocket server (``foxglove-sdk``, the Foxglove
+WebSocket protocol) advertising the channels of the MCAP log —
 :data:`~beamrig.log.schema.TOPICS`: same topics, schema names, schema encodings and
-text, message encodings — so one Foxglove layout serves a live run and its file.
+text, message encodings — so one Foxglove layout serves a live run and its file, plus
+the live-only ``/step`` envelope and batch (:data:`~.live_schema.LIVE_TOPICS`).
 
 Where it runs: in the log writer process (:func:`open_sink` puts it beside the MCAP
 sink, :class:`LiveTee` hands it every batch the writer copied out of the ring), or in
@@ -14,22 +15,37 @@ client's oldest messages when it fills, so a stalled client cannot stall the wri
 
 Decimation (live clients only; the log keeps every record): a topic listed in
 :data:`LIVE_MAX_RATE_HZ` forwards at most one message per 1/rate window of log time
-(the first message of each window), every other topic forwards everything.  The
-protocol has no authentication: the server binds 127.0.0.1 unless a host is given.
+(the first message of each window), every other topic forwards everything.  CAN
+topics keep one window per CAN ID, so every ID shows at its own rate up to the cap
+(one window for the whole topic let the 1 kHz tip sensor hide the encoder, the drive's
+status and the heartbeat).  A ``/step`` window is also sent whole, as its envelope
+(min, max, mean of every field) and as a batch of every sample: the live-only
+channels of :mod:`.live_schema`, so a plot shows a 41 Hz mode at 41 Hz, not aliased.
+
+Subprotocol: foxglove-sdk 0.30 accepts ``foxglove.sdk.v1`` and ``foxglove.sdk.v1.1``
+only (the Foxglove WebSocket protocol under its current names); a client offering
+only the legacy name ``foxglove.websocket.v1`` (older Lichtblick releases,
+``@foxglove/ws-protocol``'s default) is refused with HTTP 400, and the SDK has no
+option to accept it.  The protocol has no authentication: the server binds 127.0.0.1
+unless a host is given.
 """
 
 from __future__ import annotations
 
 import ipaddress
 import socket
+import struct
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import BeamrigError
-from .schema import TOPIC_ID, TOPICS
+from .live_schema import LIVE_TOPICS, encode_batch, encode_envelope
+from .schema import STEP_DTYPE, TOPIC_ID, TOPICS
 from .sink import RECORD_HEADER, McapSink, SinkSetup
 
 #: Most messages per second a live client gets, per topic (absent: every message).
@@ -38,7 +54,16 @@ LIVE_MAX_RATE_HZ = {"/step": 50.0, "/observer/shape": 20.0, "/can/rx": 200.0, "/
 #: Per-client queue of the SDK (messages); full: that client's oldest are dropped.
 BACKLOG = 1024
 DEFAULT_HOST = "127.0.0.1"
+#: Subprotocols the server accepts (foxglove-sdk's; see the module docstring).
+SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.sdk.v1.1")
+#: Distinct CAN IDs with their own window per topic; further IDs share one (a flood of
+#: bogus IDs cannot grow the table without bound).
+MAX_TRACKED_CAN_IDS = 4096
 _CONFIG = TOPIC_ID["/config"]
+_STEP = TOPIC_ID["/step"]
+_CAN_TOPICS = frozenset((TOPIC_ID["/can/rx"], TOPIC_ID["/can/tx"]))
+_CAN_ID = struct.Struct("<I")  # frame id at byte 20 of a can_msgs/msg/Frame payload
+_CAN_ID_OFFSET, _CAN_EXTENDED_OFFSET = 20, 25
 
 
 class LiveViewError(BeamrigError):
@@ -135,6 +160,9 @@ class LiveServer:
         self._interval_ns = [int(1e9 / LIVE_MAX_RATE_HZ[t.topic]) if t.topic in LIVE_MAX_RATE_HZ
                              else 0 for t in TOPICS]
         self._window = [-1] * len(TOPICS)
+        self._can_window: dict[tuple[int, int], int] = {}  # (topic, CAN ID) → last window
+        self._step_rows: list[bytes] = []  # this /step window's records, for the live-only channels
+        self._step_last_ns = 0
         self._config_wanted = threading.Event()
         self.subscribed = threading.Event()  #: set when a client first subscribes to a channel
         self._closed = False
@@ -147,18 +175,21 @@ class LiveServer:
                 message_backlog_size=BACKLOG)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
-        self._channels = [
+        channels = [
             foxglove.Channel(t.topic, message_encoding=t.message_encoding, context=self._context,
                              schema=foxglove.Schema(name=t.schema_name, encoding=t.schema_encoding,
                                                     data=t.schema.encode()))
-            for t in TOPICS]
+            for t in TOPICS + LIVE_TOPICS]
+        self._channels = channels[:len(TOPICS)]
+        self._envelope, self._batch = channels[len(TOPICS):]
 
     @property
     def port(self) -> int:
         return self._server.port
 
     def publish(self, topic: int, log_time_ns: int, payload: bytes) -> None:
-        """Forward one message of topic id ``topic`` unless its topic's window had one."""
+        """Forward one message of topic id ``topic`` unless its window (per CAN ID on
+        the CAN topics) had one; a ``/step`` also joins its window's envelope and batch."""
         if self._config_wanted.is_set() and self._config is not None:
             self._config_wanted.clear()
             self._channels[_CONFIG].log(self._config.encode(), log_time=log_time_ns)
@@ -167,11 +198,45 @@ class LiveServer:
         interval = self._interval_ns[topic]
         if interval:
             window = log_time_ns // interval
-            if window == self._window[topic]:
+            if topic == _STEP:
+                self._collect_step(window, log_time_ns, payload)
+            if window == self._last_window(topic, payload, window):
                 return
-            self._window[topic] = window
         self._channels[topic].log(payload, log_time=log_time_ns)
         self.forwarded += 1
+
+    def _last_window(self, topic: int, payload: bytes, window: int) -> int:
+        """The window this topic (this CAN ID) last forwarded in; records ``window``."""
+        if topic not in _CAN_TOPICS or len(payload) < _CAN_EXTENDED_OFFSET + 1:
+            last, self._window[topic] = self._window[topic], window
+            return last
+        key = (topic, _CAN_ID.unpack_from(payload, _CAN_ID_OFFSET)[0]
+               | payload[_CAN_EXTENDED_OFFSET] << 31)
+        if key not in self._can_window and len(self._can_window) >= MAX_TRACKED_CAN_IDS:
+            key = (topic, -1)
+        last = self._can_window.get(key, -1)
+        self._can_window[key] = window
+        return last
+
+    def _collect_step(self, window: int, log_time_ns: int, payload: bytes) -> None:
+        if self._step_rows and window != self._window[_STEP]:
+            self._send_step_window()
+        if len(payload) == STEP_DTYPE.itemsize:  # an older log's other layout: not aggregated
+            self._step_rows.append(payload)
+            self._step_last_ns = log_time_ns
+
+    def _send_step_window(self) -> None:
+        """The collected window as envelope and batch, stamped with its last record's time."""
+        rows, self._step_rows = np.frombuffer(b"".join(self._step_rows), STEP_DTYPE), []
+        if self._envelope.has_sinks():
+            self._envelope.log(encode_envelope(rows), log_time=self._step_last_ns)
+        if self._batch.has_sinks():
+            self._batch.log(encode_batch(rows), log_time=self._step_last_ns)
+
+    def flush(self) -> None:
+        """Send the ``/step`` window collected so far (the end of a stream has no next window)."""
+        if self._step_rows:
+            self._send_step_window()
 
     def write_batch(self, batch: bytes) -> None:
         """Publish every framed record of a writer batch (framing: :mod:`.sink`)."""
@@ -187,7 +252,8 @@ class LiveServer:
         if self._closed:
             return
         self._closed = True
-        for channel in self._channels:
+        self.flush()
+        for channel in (*self._channels, self._envelope, self._batch):
             channel.close()
         self._server.stop()
 
@@ -266,4 +332,5 @@ def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0, *,
                 sleep(wait)
             server.publish(topic_of[record.channel_id], record.log_time, record.data)
             count += 1
+    server.flush()
     return count

@@ -114,3 +114,18 @@ def test_replay_points_are_what_if_replays_of_the_log(tmp_path, capsys):
     # a key a replay cannot change fails its point, with the reason
     fixed = run_grid(ReplayPoint(log), [{"rig.rate_hz": 50.0}], workers=1)
     assert fixed[0]["values"] == {"rig.rate_hz": 50.0} and "rig.rate_hz" in fixed[0]["error"]
+
+
+def test_the_sweep_parquet_table_reads_back_with_pyarrow_value_for_value(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from beamrig.study.table import write_tables
+
+    keys = ["control.c1"]
+    rows = run_grid(SimulatePoint(_cfg()), grid_points([parse_vary("control.c1=-1.0,1.75")]), workers=1)
+    written = write_tables(tmp_path, keys, rows, {"keys": keys, "points": rows})
+    assert tmp_path / "sweep.parquet" in written
+    table = pq.read_table(tmp_path / "sweep.parquet")
+    flat = flat_rows(keys, rows)
+    assert table.column_names == list(flat[0])
+    assert table.to_pylist() == flat  # every value, the failed point's None and error text too
+    assert table.column("control.c1").to_pylist() == [-1.0, 1.75]

@@ -30,13 +30,17 @@ def add_subparser(subparsers) -> None:
     recover.add_argument("--force", action="store_true", help="overwrite an existing OUT")
     recover.set_defaults(func=run_recover)
 
-    export = actions.add_parser("export", help="export signals (csv) or raw frames (candump, asc)",
+    export = actions.add_parser("export", help="export signals (csv, mat, parquet) or raw frames "
+                                               "(candump, asc)",
                                 description="csv: one row per /step record; candump / asc: "
-                                            "/can/rx and /can/tx frames in time order.")
+                                            "/can/rx and /can/tx frames in time order; mat: one "
+                                            "MATLAB struct per channel (units in the field names); "
+                                            "parquet: the /step table (needs pyarrow: the "
+                                            "'parquet' extra).")
     export.add_argument("file", metavar="FILE")
-    export.add_argument("--format", required=True, choices=("csv", "candump", "asc"))
+    export.add_argument("--format", required=True, choices=("csv", "candump", "asc", "mat", "parquet"))
     export.add_argument("-o", "--output", metavar="OUT",
-                        help="output file (default: FILE with .csv, .log or .asc)")
+                        help="output file (default: FILE with .csv, .log, .asc, .mat or .parquet)")
     export.add_argument("--channel", type=_channel, default=1, metavar="N",
                         help="asc: the channel number of every frame (default 1)")
     export.add_argument("--interface", type=_interface, default="can0", metavar="NAME",
@@ -115,5 +119,6 @@ def run_export(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path(args.file).with_suffix(SUFFIX[args.format])
     count = export(read_log(args.file), args.format, out, channel=args.channel,
                    interface=args.interface, overwrite=args.force)
-    print(f"wrote {out}: {count} {'rows' if args.format == 'csv' else 'frames'}")
+    unit = {"candump": "frames", "asc": "frames", "mat": "records"}.get(args.format, "rows")
+    print(f"wrote {out}: {count} {unit}")
     return 0

@@ -1,4 +1,5 @@
-"""Export a log's signals (CSV of ``/step``) or raw frames (candump, Vector ASC).
+"""Export a log's signals (CSV of ``/step``), raw frames (candump, Vector ASC) or its
+channels for array tools (MATLAB ``.mat``, Parquet: :mod:`.export_arrays`).
 
 Frames are exported in log-time order and stamped with that same clock (the wall
 clock of the host that logged them, at the moment the loop handled them), so the
@@ -22,8 +23,8 @@ from ..errors import LogFormatError
 from .output import atomic_output
 from .reader import LogContents
 
-FORMATS = ("csv", "candump", "asc")
-SUFFIX = {"csv": ".csv", "candump": ".log", "asc": ".asc"}
+SUFFIX = {"csv": ".csv", "candump": ".log", "asc": ".asc", "mat": ".mat", "parquet": ".parquet"}
+FORMATS = tuple(SUFFIX)
 DEFAULT_INTERFACE = "can0"
 #: Linux network interface names: at most IFNAMSIZ − 1 bytes, no whitespace, '/' or ':'.
 IFNAMSIZ = 16
@@ -80,41 +81,66 @@ def start_time_s(contents: LogContents) -> float:
         return 0.0 if span is None else span[0] / 1e9
 
 
+def _csv(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:
+    with open(tmp, "w", newline="") as out:
+        return export_steps_csv(contents, out)
+
+
+def _candump(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:
+    messages = frame_messages(contents, interface)
+    with can.CanutilsLogWriter(tmp, channel=interface) as writer:
+        for msg in messages:
+            writer.on_message_received(msg)
+    return len(messages)
+
+
+def _asc(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:
+    messages = frame_messages(contents)  # no channel of their own: the writer's
+    text = io.StringIO()
+    writer = can.ASCWriter(text, channel=channel)
+    for msg in messages:
+        writer.on_message_received(msg)
+    body = text.getvalue()  # not writer.stop(): it would close the text before we read it
+    # the header's date is the run's start, not the time of the export
+    start = writer._format_header_datetime(datetime.datetime.fromtimestamp(start_time_s(contents)))
+    first, _, rest = body.partition("\n")
+    if not first.startswith("date "):
+        raise LogFormatError("python-can's ASC writer changed its header")  # pragma: no cover
+    with open(tmp, "w") as out:
+        out.write(f"date {start}\n{rest}")
+        out.write("End TriggerBlock\n")
+    return len(messages)
+
+
+def _mat(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:
+    from .export_arrays import write_mat
+
+    return write_mat(contents, tmp)
+
+
+def _parquet(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:
+    from .export_arrays import write_parquet
+
+    return write_parquet(contents, tmp)
+
+
+#: Format → writer of the temporary output (``contents, tmp, channel, interface`` → count).
+EXPORTERS = {"csv": _csv, "candump": _candump, "asc": _asc, "mat": _mat, "parquet": _parquet}
+
+
 def export(contents: LogContents, fmt: str, path: str | Path, *, channel: int = 1,
            interface: str = DEFAULT_INTERFACE, overwrite: bool = False) -> int:
-    """Write ``contents`` to ``path`` as ``fmt``; returns the number of rows or frames.
+    """Write ``contents`` to ``path`` as ``fmt``; returns the number of rows or frames
+    (``mat``: records of every channel; ``parquet``: ``/step`` rows).
 
     ``channel`` is the ASC channel number (≥ 1), ``interface`` the candump interface
     name.  The file appears complete or not at all; it is never the log itself
     (same path or a hard link), and an existing file is refused unless ``overwrite``.
     """
-    if fmt not in FORMATS:
+    if fmt not in EXPORTERS:
         raise ValueError(f"format must be one of {', '.join(FORMATS)}, not {fmt!r}")
     if channel < 1:
         raise ValueError(f"ASC channel numbers start at 1, not {channel}")
     check_interface(interface)
     with atomic_output(path, inputs=[contents.path], overwrite=overwrite) as tmp:
-        if fmt == "csv":
-            with open(tmp, "w", newline="") as out:
-                return export_steps_csv(contents, out)
-        if fmt == "candump":
-            messages = frame_messages(contents, interface)
-            with can.CanutilsLogWriter(tmp, channel=interface) as writer:
-                for msg in messages:
-                    writer.on_message_received(msg)
-            return len(messages)
-        messages = frame_messages(contents)  # no channel of their own: the writer's
-        text = io.StringIO()
-        writer = can.ASCWriter(text, channel=channel)
-        for msg in messages:
-            writer.on_message_received(msg)
-        body = text.getvalue()  # not writer.stop(): it would close the text before we read it
-        # the header's date is the run's start, not the time of the export
-        start = writer._format_header_datetime(datetime.datetime.fromtimestamp(start_time_s(contents)))
-        first, _, rest = body.partition("\n")
-        if not first.startswith("date "):
-            raise LogFormatError("python-can's ASC writer changed its header")  # pragma: no cover
-        with open(tmp, "w") as out:
-            out.write(f"date {start}\n{rest}")
-            out.write("End TriggerBlock\n")
-        return len(messages)
+        return EXPORTERS[fmt](contents, tmp, channel, interface)

@@ -90,6 +90,12 @@ def run_info(args: argparse.Namespace) -> int:
         "git revision": summary["git_revision"] or "?",
         "host": summary["host"] or "?",
     })
+    print("\nenvironment:")
+    versions = ", ".join(f"{k} {v or '(absent)'}" for k, v in summary["versions"].items())
+    print(f"  versions: {versions or '(not recorded)'}")
+    for key, value in summary["environment"].items():
+        print(f"  {key}: {value if value != '' else '(none)'}")
+    print("  real-time settings: " + ("; ".join(summary["realtime"]) or "(no REALTIME event)"))
     print("\nchannels:")
     width = max((len(c["topic"]) for c in summary["channels"]), default=5)
     for c in summary["channels"]:

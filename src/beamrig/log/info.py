@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .environment import HOST_KEYS
 from .reader import LogContents, read_log
 
 #: Event levels that count as faults.
@@ -36,10 +37,21 @@ def summarize(contents: LogContents) -> dict[str, Any]:
         "faults": sum(e.level in FAULT_LEVELS for e in contents.events),
         "versions": {k.removeprefix("version."): v for k, v in beamrig_meta.items()
                      if k.startswith("version.")},
+        "environment": {k: beamrig_meta[k] for k in HOST_KEYS if k in beamrig_meta},
+        "realtime": realtime_granted(contents),
         "git_revision": beamrig_meta.get("git_revision"),
         "host": beamrig_meta.get("host"),
         "attachments": sorted(contents.attachments),
     }
+
+
+def realtime_granted(contents: LogContents) -> list[str]:
+    """The real-time settings the run asked for and what it got (its ``REALTIME`` event:
+    ``SCHED_FIFO 80: set``, ``mlockall: refused (…)``, …); [] if it logged none."""
+    for e in contents.events:
+        if e.name == "REALTIME":
+            return [part.strip() for part in e.message.split(";") if part.strip()]
+    return []
 
 
 def log_info(path: str) -> dict[str, Any]:

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-_DISTRIBUTIONS = ("beamrig", "numpy", "numba", "python-can", "mcap")
+from .environment import environment
 
 
 def config_dict(config: Any) -> dict[str, Any]:
@@ -52,13 +52,13 @@ def _git_revision() -> str:
 
 
 def run_metadata(start_time_ns: int, extra: Mapping[str, str]) -> dict[str, str]:
-    """The ``beamrig`` metadata record: versions, git revision, host, start time, ``extra``."""
-    meta = {}
-    for dist in _DISTRIBUTIONS:
-        try:
-            meta[f"version.{dist}"] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            meta[f"version.{dist}"] = ""
+    """The ``beamrig`` metadata record: versions (beamrig and every runtime dependency),
+    git revision, host, kernel and CPU facts (:mod:`.environment`), start time, ``extra``."""
+    try:
+        meta = {"version.beamrig": importlib.metadata.version("beamrig")}
+    except importlib.metadata.PackageNotFoundError:
+        meta = {"version.beamrig": ""}
+    meta.update(environment())
     meta["version.python"] = platform.python_version()
     meta["git_revision"] = _git_revision()
     meta["host"] = socket.gethostname()

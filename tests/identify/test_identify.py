@@ -62,9 +62,10 @@ def test_a_tap_test_without_physical_units_gives_the_nondimensional_parameters(t
 def test_a_chirp_recovers_the_modes_eps_and_the_carriage_mass(tmp_path):
     cfg = _bench()
     chirp_test(tmp_path / "chirp.mcap", cfg, "chirp:1:60:8:0.5", zetas=ZETAS, seconds=18.0)
-    # ζ of the modes below the hold (41 Hz here: ten times f1); mode 4 (38.8 Hz) shares
-    # its motion with the held base, whose damper damps it too (ζ 0.0039 for 0.003)
-    s = _check(identify(tmp_path / "chirp.mcap"), cfg, 0.2, zetas=3)
+    # ζ of the modes well below the hold (41 Hz here: ten times f1); modes 3 and 4 share
+    # their motion with the held base, whose damper damps them too: the held system's own
+    # ζ3, ζ4 are 0.00519, 0.00424 for 0.004, 0.003 (its eigenvalues), identify gives 0.0053, 0.0046
+    s = _check(identify(tmp_path / "chirp.mcap"), cfg, 0.2, zetas=2)
     assert abs(s["physical"]["base_mass"] / 0.5 - 1) < 0.05  # kg
     assert abs(s["base_mass"] / cfg.model.base_mass - 1) < 0.05  # model units
     assert s["frf_residual"] < 0.1
@@ -74,12 +75,19 @@ def test_the_cli_json_and_the_config_block(tmp_path, capsys):
     cfg = _bench()
     log, out = tmp_path / "tap.mcap", tmp_path / "beam.yaml"
     tap_test(log, cfg, zetas=ZETAS, seconds=10.0)
-    assert main(["identify", str(log), "--json", "--write-config", str(out)]) == 0
+    assert main(["identify", str(log), "--json", "--write-config", str(out),
+                 "--base-config", "embedded:bench"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert {"modes", "eps", "time_unit_s", "base_mass", "residual"} <= set(doc)
-    assert set(doc["modes"][0]) >= {"hz", "zeta"}
-    block = yaml.safe_load(out.read_text())
+    assert {"modes", "eps", "time_unit_s", "base_mass", "residual", "segment", "parameters"} <= set(doc)
+    assert set(doc["modes"][0]) >= {"hz", "zeta", "hz_std", "zeta_std", "model_hz", "model"}
+    # a tap test does not determine the carriage mass: --base-config's is written, and says so
+    assert doc["parameters"]["base_mass"]["determined"] is False
+    assert doc["parameters"]["eps"]["determined"] is True  # ε = 0.2: the ratios fix it
+    text = out.read_text()
+    assert "# base_mass: from --base-config embedded:bench (not determined: no chirp" in text
+    block = yaml.safe_load(text)
     assert set(block) == {"model"}
+    assert block["model"]["physical"]["base_mass"] == cfg.model.physical.base_mass
     rebuilt = config.replaced(cfg, {"model.physical": block["model"]["physical"]})
     assert abs(rebuilt.model.eps / 0.2 - 1) < 0.02
     assert main(["identify", str(log), "--write-config", str(out)]) == 2  # never overwritten

@@ -10,8 +10,20 @@ damping of a metal beam; Prony is the single-output, noise-sensitive ancestor of
 
 Noise shows up as extra singular values, so the model order is over-specified
 (4K states for K modes) and the physical poles are the ones that match the peaks of
-the tip displacement's periodogram (:func:`peaks`); the spread between two orders (n and n + 4) is the
-confidence reported for each mode (the stabilisation-diagram criterion).
+the tip displacement's periodogram (:func:`peaks`).
+
+**Refinement and uncertainty** (:func:`refine`).  ERA's poles start a nonlinear least-squares
+fit of the decay itself, y_p(t) = Σ_k e^{−σ_k t}(a_pk cos ω_k t + b_pk sin ω_k t) + c_p on the
+full-rate samples (variable projection: the amplitudes are solved linearly for each (σ, ω)),
+the maximum-likelihood estimate for white sensor noise.  Its 1-σ uncertainties are the
+Gauss–Newton covariance (JᵀWJ)⁻¹ of (σ_k, ω_k) with, for mode k, each output weighted by
+the residual's power spectral density *near f_k* (Welch, the median over f_k ± 15 %): the
+noise that competes with that mode, not the unmodelled higher modes elsewhere in the band.
+(f, ζ) and their σ follow from λ = −σ + iω by first-order propagation.  Measured coverage
+(``tests/identify/test_uncertainty.py``): over seeded synthetic decays of a known beam the
+truth lies within ±1 σ in the fraction the test reports (nominal 68 %).  The spread between
+two ERA orders (the stabilisation-diagram criterion), which this replaces, understated
+the error up to 90-fold.
 """
 
 from __future__ import annotations
@@ -25,6 +37,7 @@ from ..errors import BeamrigError
 MAX_ZETA = 0.3  #: poles more damped than this are noise, not beam modes
 #: poles this slightly growing still count: an undamped mode (the simulated plant) within noise
 ZETA_FLOOR = -1e-3
+NUISANCE_ZETA = 0.05  #: other ERA poles at most this damped are fitted along (:func:`_nuisance`)
 MATCH = 0.05  #: a pole belongs to a periodogram peak within this relative distance (or 2 bins)
 SAMPLES_PER_PERIOD = 6  #: decimate to at least this many samples per period of the top mode
 MAX_ROWS = 240  #: most Hankel block rows (the SVD is (rows·outputs) × columns)
@@ -35,7 +48,7 @@ COLUMN_FACTOR = 20  #: Hankel columns per block row (averaging over the record)
 class Mode:
     hz: float
     zeta: float
-    hz_std: float  #: spread between two model orders
+    hz_std: float  #: 1-σ (least-squares covariance with the local noise density, :func:`refine`)
     zeta_std: float
 
 
@@ -88,6 +101,7 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     y = np.asarray(y, float)
     y = (y - y.mean(axis=1, keepdims=True))
     y /= np.maximum(y.std(axis=1, keepdims=True), 1e-300)  # w and φ on one footing
+    full, dt_full = y, dt
     targets, resolution = peaks(y, dt, count)
     q = max(1, int(1.0 / (dt * SAMPLES_PER_PERIOD * targets[-1])))
     if q > 1:  # zero-phase FIR filter: decay rates below the cut-off are kept
@@ -100,16 +114,95 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
         raise BeamrigError(f"free decay too short: {n} samples after decimation for "
                            f"{rows} Hankel rows")
     order = 4 * count
-    sets = [_matched(era(y, dt, o, rows, columns), targets, resolution) for o in (order, order + 4)]
-    modes = []
-    for (f, z), (f2, z2) in zip(*sets):
-        if np.isfinite(f):
-            spread_f = abs(f2 - f) if np.isfinite(f2) else abs(f) * MATCH
-            spread_z = abs(z2 - z) if np.isfinite(z2) else abs(z)
-            modes.append(Mode(float(f), float(z), float(spread_f), float(spread_z)))
-    if not modes:
+    lam = era(y, dt, order, rows, columns)
+    poles = [(f, z) for f, z in _matched(lam, targets, resolution) if np.isfinite(f)]
+    if not poles:
         raise BeamrigError("no stable mode found in the free decay")
+    return refine(full, dt_full, poles, _nuisance(lam, poles))[:len(poles)]
+
+
+def _nuisance(lam: np.ndarray, poles: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """ERA's other lightly damped poles (a mode not asked for, the hold's base mode): fitted
+    along with the modes, so that they do not bias them."""
+    lam = lam[lam.imag > 0]
+    hz, zeta = np.abs(lam) / (2 * np.pi), -lam.real / np.abs(lam)
+    taken = np.array([p[0] for p in poles])
+    keep = (zeta > ZETA_FLOOR) & (zeta < NUISANCE_ZETA)
+    keep &= np.array([np.all(np.abs(f - taken) > MATCH * taken) for f in hz], dtype=bool)
+    return [(float(f), float(z)) for f, z in zip(hz[keep], zeta[keep])]
+
+
+def _basis(t: np.ndarray, sigma: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    env = np.exp(-np.outer(t, sigma))
+    phase = np.outer(t, omega)
+    return np.hstack([env * np.cos(phase), env * np.sin(phase), np.ones((t.size, 1))])
+
+
+def _projected(params: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Residuals (outputs × samples) of the best amplitudes for the poles in ``params``."""
+    k = params.size // 2
+    basis = _basis(t, params[:k], params[k:])
+    coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
+    return y - (basis @ coef).T
+
+
+def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
+           nuisance: list[tuple[float, float]] = ()) -> list[Mode]:
+    """Modes from a least-squares fit of the decay ``y`` started at ERA's ``poles`` (Hz, ζ),
+    with their 1-σ uncertainties (the module docstring); ``nuisance`` poles are fitted too
+    and returned after them."""
+    from scipy.optimize import least_squares
+    from scipy.signal import welch
+
+    poles = [*poles, *nuisance]
+    t = np.arange(y.shape[1]) * dt
+    hz = np.array([p[0] for p in poles])
+    zeta = np.array([p[1] for p in poles])
+    w = 2 * np.pi * hz
+    x0 = np.concatenate([zeta * w, w * np.sqrt(np.maximum(1 - zeta ** 2, 0.0))])
+    k = hz.size
+    scale = np.maximum(np.array([noise_of(row) for row in y]), 1e-12 * np.abs(y).max())
+    ys = y / scale[:, None]
+    lower = np.concatenate([np.full(k, -1e-3) * w, x0[k:] * (1 - MATCH)])
+    upper = np.concatenate([MAX_ZETA * w, x0[k:] * (1 + MATCH)])
+    sol = least_squares(lambda p: _projected(p, t, ys).ravel(), np.clip(x0, lower, upper),
+                        bounds=(lower, upper), x_scale=np.concatenate([w * 1e-3, w * 1e-4]),
+                        method="trf", xtol=1e-12, ftol=1e-12, max_nfev=200)
+    p = sol.x
+    resid = _projected(p, t, ys)
+    # the reduced problem's Jacobian, per output (central differences)
+    jac = np.empty((y.shape[0], t.size, 2 * k))
+    for j in range(2 * k):
+        h = 1e-6 * max(abs(p[j]), w[j % k] * 1e-3)
+        up, down = p.copy(), p.copy()
+        up[j] += h
+        down[j] -= h
+        jac[:, :, j] = (_projected(up, t, ys) - _projected(down, t, ys)) / (2 * h)
+    freq, power = welch(resid, fs=1.0 / dt, nperseg=min(t.size, 1024), axis=1)
+    modes = []
+    for i in range(k):
+        sigma, omega = p[i], p[k + i]
+        lam = float(np.hypot(sigma, omega))
+        near = (freq > omega / (2 * np.pi) / 1.15) & (freq < omega / (2 * np.pi) * 1.15)
+        # white-noise variance equivalent to the residual's density near this mode
+        var = np.median(power[:, near], axis=1) / (2 * dt) if near.any() else resid.var(axis=1)
+        info = sum(jac[o].T @ jac[o] / max(var[o], 1e-300) for o in range(y.shape[0]))
+        try:
+            cov = np.linalg.inv(info)
+        except np.linalg.LinAlgError:
+            cov = np.full((2 * k, 2 * k), np.inf)
+        c = cov[np.ix_([i, k + i], [i, k + i])]
+        d_f = np.array([sigma, omega]) / (2 * np.pi * lam)
+        d_z = np.array([omega * omega, -sigma * omega]) / lam ** 3
+        modes.append(Mode(lam / (2 * np.pi), sigma / lam, float(np.sqrt(max(d_f @ c @ d_f, 0.0))),
+                          float(np.sqrt(max(d_z @ c @ d_z, 0.0)))))
     return modes
+
+
+def noise_of(row: np.ndarray) -> float:
+    """σ of white noise on a smooth signal, from the third difference (√20 σ for white noise)."""
+    d3 = np.diff(row, 3)
+    return float(1.4826 * np.median(np.abs(d3 - np.median(d3))) / np.sqrt(20.0)) if d3.size else 0.0
 
 
 def _matched(lam: np.ndarray, targets: np.ndarray, resolution: float) -> list[tuple[float, float]]:

@@ -23,17 +23,31 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ..errors import BeamrigError
 from ..model.fem import assemble
 
-FIT_NODES = 161  #: nodes of the model the frequencies are fitted on
+FIT_NODES = 161  #: nodes of the model the frequencies are fitted on (and 81, extrapolated)
 EPS_RANGE = (1e-7, 10.0)  #: the ε searched
-SCAN = 33  #: log-spaced ε of the first scan
+SCAN = 25  #: log-spaced ε of the first scan (on the coarser model)
+SCAN_NODES = 81
 BANDS = 40  #: log-spaced frequency bands of the chirp's FRF
 ROBUST_SCALE = 0.05  #: log-magnitude residual beyond which a band counts as an outlier
+EXTRA_MODES = 3  #: model modes beyond the identified ones a found mode may be matched to
+MATCH_FLOOR = 0.01  #: relative σ floor of the matching cost (model error: tip mass, hold, grid)
+GAP_COST = 0.1  #: a skipped model mode costs this (in floored σ²): with equal fits, no gap
+#: relative σ floor of a frequency in the fit: what the model itself is worth for a real
+#: beam (the extrapolated elements are within 3e-6 of the analytic beam for five modes; a
+#: clamp is not perfectly rigid): a slender beam's ε, which moves f_k/f_1 by < 1e-6, is
+#: then honestly undetermined instead of fitted to the model's own error
+MODEL_FLOOR = 1e-5
+DETERMINED = 3.0  #: a parameter is determined when its value exceeds this many σ
+BOUND_MARGIN = 0.05  #: log ε this close to a bound of EPS_RANGE is "at the bound"
+#: Euler–Bernoulli clamped–free f2/f1 ((4.6941/1.8751)²): shear lowers it, a tip mass raises it
+EULER_BERNOULLI_RATIO = 6.2669
 
 
 @dataclass(frozen=True)
@@ -42,69 +56,154 @@ class BeamFit:
     time_unit_s: float
     eps_std: float  #: 1-σ from the frequencies' uncertainty (inf: not determined)
     time_unit_std_s: float
-    residual: float  #: RMS relative frequency residual of the fit
-    model_hz: tuple[float, ...]  #: the fitted model's clamped frequencies
+    residual: float  #: RMS relative frequency residual of the fit (matched modes)
+    model_hz: tuple[float, ...]  #: the fitted model's frequency of each identified mode
+    numbers: tuple[int, ...] = ()  #: the model mode (1, 2, …) each identified mode is matched to
+    eps_at_bound: bool = False  #: the best ε is at an end of ``EPS_RANGE``
+    tip_mass: float = 0.0  #: μ = tip mass / (ρA L) the model had
+
+    @property
+    def gaps(self) -> list[int]:
+        """Model modes below the highest matched one that were not found."""
+        return sorted(set(range(1, max(self.numbers, default=0) + 1)) - set(self.numbers))
+
+    @property
+    def eps_determined(self) -> bool:
+        return (not self.eps_at_bound and math.isfinite(self.eps_std)
+                and self.eps > DETERMINED * self.eps_std)
+
+    @property
+    def eps_why(self) -> str:
+        if len(self.numbers) < 2:
+            return "one mode: its ratios to others fix eps, there are none"
+        if self.eps_at_bound:
+            return (f"the best eps is at the end of the searched range {EPS_RANGE[0]:g}–{EPS_RANGE[1]:g}"
+                    " (no model beam has these frequency ratios)")
+        if not self.eps_determined:
+            return (f"eps_std {self.eps_std:.2g} is not well below eps {self.eps:.2g}: the frequency "
+                    "ratios are Euler–Bernoulli's whatever eps (a slender beam)")
+        return f"eps {self.eps:.4g} ± {self.eps_std:.2g}"
 
 
-def _log_omegas(eps: float, count: int) -> np.ndarray:
-    """log Ω_1…Ω_count of the clamped beam: :func:`~beamrig.model.modes.clamped_frequencies`'s
-    problem, solved for the lowest ``count`` eigenvalues only (a fit evaluates it ~50 times)."""
-    from scipy.linalg import eigh
+@lru_cache(maxsize=4)
+def _pieces(nodes: int):
+    """ε-independent sparse pieces of :func:`~beamrig.model.fem.assemble` on the free dofs
+    (w and φ at nodes 0…N−2): M1, K1, G (φ rows, w columns), P (the shear's φ²)."""
+    from scipy.sparse import csc_matrix
 
-    mats = assemble(eps, 0.0, FIT_NODES)
-    omega2 = eigh(mats.stiffness[:-1, :-1], mats.mass[:-1, :-1], eigvals_only=True,
-                  subset_by_index=[0, count - 1])
-    return 0.5 * np.log(omega2)
+    mats = assemble(1.0, 0.0, nodes)
+    free = slice(0, nodes - 1)
+    k1 = mats.k1[free, free]
+    return (csc_matrix(mats.mass[free, free]), csc_matrix(k1), csc_matrix(mats.coupling[free, free]),
+            csc_matrix(mats.phi_stiffness - k1))
 
 
-def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float) -> BeamFit:
-    """ε and T from clamped-base frequencies (Hz) and their 1-σ uncertainties."""
+def _omegas(eps: float, tip: float, count: int, nodes: int) -> np.ndarray:
+    """Ω_1…Ω_count of the clamped beam with φ kept (the banded form of the potential,
+    2E = wᵀK1w − 2φᵀGw + φᵀ(εK1 + P)φ, φ carries no inertia): shift-invert Lanczos at 0
+    instead of a dense eigensolve of the Schur complement (~50× faster at 161 nodes)."""
+    from scipy.sparse import bmat, csc_matrix
+    from scipy.sparse.linalg import eigsh
+
+    m1, k1, g, p = _pieces(nodes)
+    n = nodes - 1
+    mass_w = (m1 * eps).tolil()
+    mass_w[0, 0] += eps * tip  # the tip mass at x = 0, in model units (as plant.tip_mass)
+    stiff = bmat([[k1, -g.T], [-g, k1 * eps + p]], format="csc")
+    mass = bmat([[mass_w.tocsc(), None], [None, csc_matrix((n, n))]], format="csc")
+    nu = eigsh(stiff, k=count, M=mass, sigma=0.0, which="LM", return_eigenvectors=False, tol=1e-9)
+    return np.sqrt(np.sort(nu))
+
+
+def _log_omegas(eps: float, count: int, tip: float = 0.0, nodes: int = FIT_NODES) -> np.ndarray:
+    """log Ω_1…Ω_count of the clamped beam with a tip mass εμ at x = 0: P1 elements on 161 and 81
+    nodes, Richardson-extrapolated (the error is O(h²): the extrapolation leaves < 1e-6 for
+    the first six modes at ε = 0.2, where 161 nodes alone are 6e-4 off for mode 4).  The scan
+    uses 81 and 41 (≈ 1e-5)."""
+    fine = _omegas(eps, tip, count, nodes)
+    coarse = _omegas(eps, tip, count, (nodes + 1) // 2)
+    return np.log((4.0 * fine - coarse) / 3.0)
+
+
+def _assignment(log_f: np.ndarray, lo: np.ndarray) -> tuple[tuple[int, ...], float]:
+    """The model modes (0-based, increasing, gaps allowed) that fit log f best up to a common
+    offset, with ``MATCH_FLOOR`` as each mode's σ, and that cost."""
+    from itertools import combinations
+
+    best, best_cost = tuple(range(log_f.size)), math.inf
+    for combo in combinations(range(lo.size), log_f.size):
+        r = lo[list(combo)] - log_f
+        cost = float(np.sum((r - r.mean()) ** 2)) / MATCH_FLOOR ** 2
+        cost += GAP_COST * (combo[-1] + 1 - log_f.size)
+        if cost < best_cost:
+            best, best_cost = combo, cost
+    return best, best_cost
+
+
+def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float, tip_mass: float = 0.0) -> BeamFit:
+    """ε and T from clamped-base frequencies (Hz, ascending) and their 1-σ uncertainties, each
+    mode matched to a model mode number by its frequency ratios (:func:`_assignment`: a mode
+    the experiment missed is a gap); ``tip_mass`` μ = M_tip/(ρA L)."""
     from scipy.optimize import minimize_scalar
 
     hz = np.asarray(hz, float)
     k = hz.size
-    rel = np.maximum(np.asarray(hz_std, float) / hz, 1e-6)  # relative σ, floored at 1 ppm
+    n_model = k + EXTRA_MODES
+    rel = np.maximum(np.asarray(hz_std, float) / hz, MODEL_FLOOR)
     weight = 1.0 / rel ** 2
     log_f = np.log(hz)
 
-    def residual(log_eps: float) -> tuple[float, np.ndarray, float]:
-        lo = _log_omegas(math.exp(log_eps), k)
+    def residual(log_eps: float, combo, nodes: int = FIT_NODES) -> tuple[float, np.ndarray, float]:
+        lo = _log_omegas(math.exp(log_eps), n_model, tip_mass, nodes)[list(combo)]
         log_2pit = np.sum(weight * (lo - log_f)) / np.sum(weight)
         r = lo - log_2pit - log_f
         return float(np.sum(weight * r * r)), r, log_2pit
 
+    at_bound = False
     if k == 1:
         eps = eps_guess
-        _, r, log_2pit = residual(math.log(eps))
+        combo = (0,)
+        _, r, log_2pit = residual(math.log(eps), combo)
         eps_std = math.inf
     else:
         grid = np.linspace(math.log(EPS_RANGE[0]), math.log(EPS_RANGE[1]), SCAN)
-        costs = [residual(g)[0] for g in grid]
+        models = [_log_omegas(math.exp(g), n_model, tip_mass, SCAN_NODES) for g in grid]
+        combos = [_assignment(log_f, lo) for lo in models]
+        # the assignment by the floored cost, then the weighted fit among the best assignments
+        floor_best = min(c for _, c in combos)
+        costs = [residual(g, c, SCAN_NODES)[0] if cost <= floor_best + 10.0 else math.inf
+                 for g, (c, cost) in zip(grid, combos)]
         i = int(np.argmin(costs))
+        combo = combos[i][0]
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, SCAN - 1)]
-        best = minimize_scalar(lambda g: residual(g)[0], bounds=(lo, hi), method="bounded",
-                               options={"xatol": 1e-6})
+        best = minimize_scalar(lambda g: residual(g, combo)[0], bounds=(lo, hi), method="bounded",
+                               options={"xatol": 1e-4})
         log_eps = float(best.x)
+        at_bound = (log_eps - grid[0] < BOUND_MARGIN) or (grid[-1] - log_eps < BOUND_MARGIN)
         eps = math.exp(log_eps)
-        _, r, log_2pit = residual(log_eps)
+        _, r, log_2pit = residual(log_eps, combo)
         # Gauss–Newton covariance of (log ε, log 2πT): J = [d log Ω_k/d log ε, −1]
         h = 1e-4
-        slope = (_log_omegas(math.exp(log_eps + h), k) - _log_omegas(math.exp(log_eps - h), k)) / (2 * h)
+        slope = (_log_omegas(math.exp(log_eps + h), n_model, tip_mass)
+                 - _log_omegas(math.exp(log_eps - h), n_model, tip_mass))[list(combo)] / (2 * h)
         jac = np.column_stack([slope, -np.ones(k)])
         info = jac.T @ (weight[:, None] * jac)
         dof = k - 2
         scale = max(1.0, float(np.sum(weight * r * r)) / dof) if dof > 0 else 1.0
         try:
             cov = np.linalg.inv(info) * scale
-            eps_std = eps * math.sqrt(max(cov[0, 0], 0.0))
+            eps_std = eps * math.sqrt(cov[0, 0]) if cov[0, 0] >= 0 else math.inf
         except np.linalg.LinAlgError:
             eps_std = math.inf
     time_unit = math.exp(log_2pit) / (2 * math.pi)
     t_rel = math.sqrt(1.0 / float(np.sum(weight)))  # the mean's σ, relative
-    model = np.exp(_log_omegas(eps, k)) / (2 * math.pi * time_unit)
+    if k > 1 and math.isfinite(eps_std):  # T shares the fit with ε: its marginal σ
+        t_rel = math.sqrt(max(cov[1, 1], t_rel ** 2))
+    model = np.exp(_log_omegas(eps, n_model, tip_mass)[list(combo)]) / (2 * math.pi * time_unit)
     return BeamFit(eps=eps, time_unit_s=time_unit, eps_std=eps_std,
                    time_unit_std_s=time_unit * t_rel, residual=float(np.sqrt(np.mean(r * r))),
-                   model_hz=tuple(float(v) for v in model))
+                   model_hz=tuple(float(v) for v in model), numbers=tuple(c + 1 for c in combo),
+                   eps_at_bound=at_bound, tip_mass=tip_mass)
 
 
 @dataclass(frozen=True)
@@ -134,9 +233,11 @@ def frf_bands(w: np.ndarray, u: np.ndarray, dt: float, f0: float, f1: float) -> 
     return np.array(centres), np.array(mags)
 
 
-def base_compliance(eps: float, base_mass: float, omega: np.ndarray, zeta: float) -> np.ndarray:
-    """|G(Ω)| = |e^T (K(1 + 2iζ) − Ω² M(m))^{-1} e| in model units, per Ω."""
+def base_compliance(eps: float, base_mass: float, omega: np.ndarray, zeta: float,
+                    tip_mass: float = 0.0) -> np.ndarray:
+    """|G(Ω)| = |e^T (K(1 + 2iζ) − Ω² M(m))^{-1} e| in model units, per Ω (a tip mass εμ at x = 0)."""
     mats = assemble(eps, 0.0, FIT_NODES)
+    mats.mass[0, 0] += eps * tip_mass
     e = np.zeros(FIT_NODES)
     e[-1] = 1.0
     out = np.empty(omega.size)
@@ -148,7 +249,7 @@ def base_compliance(eps: float, base_mass: float, omega: np.ndarray, zeta: float
 
 
 def fit_base_mass(hz: np.ndarray, mag: np.ndarray, eps: float, time_unit_s: float, zeta: float,
-                  compliance_unit: float | None, m_guess: float) -> MassFit:
+                  compliance_unit: float | None, m_guess: float, tip_mass: float = 0.0) -> MassFit:
     """m (and s when ``compliance_unit`` is None) from the band magnitudes |W/U|."""
     from scipy.optimize import least_squares
 
@@ -159,7 +260,7 @@ def fit_base_mass(hz: np.ndarray, mag: np.ndarray, eps: float, time_unit_s: floa
     def resid(p: np.ndarray) -> np.ndarray:
         m = math.exp(p[0])
         s = compliance_unit if fixed else math.exp(p[1])
-        return np.log(s * base_compliance(eps, m, omega, zeta)) - log_mag
+        return np.log(s * base_compliance(eps, m, omega, zeta, tip_mass)) - log_mag
 
     # start s from the rigid-body line |W/U| ≈ s/((ε + m)Ω²) at the lowest band
     s0 = compliance_unit if fixed else mag[0] * (eps + m_guess) * omega[0] ** 2

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.integrate import simpson
@@ -109,6 +110,11 @@ def beam(eps: float, tip: float = 0.0, count: int = 8) -> Beam:
     return Beam(eps, tip, np.array(omegas), np.array(w_tip), np.array(phi_tip))
 
 
+@lru_cache(maxsize=16)
+def cached_beam(eps: float, tip: float, count: int) -> Beam:
+    return beam(eps, tip, count)
+
+
 def tip_mass_ratio(cfg: Config, kg: float) -> float:
     p = cfg.model.physical
     return kg / (p.rho_A * p.length)
@@ -116,17 +122,20 @@ def tip_mass_ratio(cfg: Config, kg: float) -> float:
 
 def tap_log(path, cfg: Config, *, zetas, seconds: float, tip_kg: float = 0.0, hold_s: float = 0.0,
             rest_s: float = 0.5, tip_mm: float = 5.0, second_tap_s: float | None = None,
-            clip_mm: float | None = None, seed: int = 1, modes: int = 8,
+            clip_mm: float | None = None, seed: int = 1, modes: int = 8, silent: tuple[int, ...] = (),
             w_noise_m: float = W_NOISE_M, phi_noise_rad: float = PHI_NOISE_RAD) -> dict:
     """A tap-test log of the analytic beam; returns the truth (Hz, ζ, release time).
 
     ``hold_s`` = 0: at rest for ``rest_s``, then a tap (the largest tip excursion ≈ ``tip_mm``).
     ``hold_s`` > 0: at rest, the tip pushed to ``tip_mm`` over 0.2 s, held ``hold_s``
     (with a hand's slight tremor), then released.  ζ beyond the given ones are the last one's.
+    ``silent``: mode numbers (1-based) the sensor does not see (at a node of theirs).
     """
     cfg = rig_config(cfg)
     scale = Scaling.from_config(cfg)
-    b = beam(cfg.model.eps, tip_mass_ratio(cfg, tip_kg) if tip_kg else 0.0, modes)
+    b = cached_beam(cfg.model.eps, tip_mass_ratio(cfg, tip_kg) if tip_kg else 0.0, modes)
+    seen = np.ones(b.omega.size)
+    seen[[k - 1 for k in silent]] = 0.0
     zeta = np.full(b.omega.size, zetas[-1])
     zeta[:len(zetas)] = zetas[:b.omega.size]
     n = round(seconds * cfg.rig.rate_hz)
@@ -145,7 +154,7 @@ def tap_log(path, cfg: Config, *, zetas, seconds: float, tip_kg: float = 0.0, ho
         c, s = np.cos(wd[:, None] * tau), np.sin(wd[:, None] * tau)
         q = env * (q0[:, None] * (c + (zeta * b.omega / wd)[:, None] * s) + (v0 / wd)[:, None] * s)
         q[:, t < t0] = 0.0
-        return b.w_tip @ q, b.phi_tip @ q
+        return (seen * b.w_tip) @ q, (seen * b.phi_tip) @ q
 
     if hold_s > 0:
         release = rest_s + 0.2 + hold_s

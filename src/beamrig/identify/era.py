@@ -14,7 +14,8 @@ the tip displacement's periodogram (:func:`peaks`).
 
 **Refinement and uncertainty** (:func:`refine`).  ERA's poles start a nonlinear least-squares
 fit of the decay itself, y_p(t) = Σ_k e^{−σ_k t}(a_pk cos ω_k t + b_pk sin ω_k t) + c_p on the
-full-rate samples (variable projection: the amplitudes are solved linearly for each (σ, ω)),
+(decimated) samples (variable projection: the amplitudes are solved linearly for each (σ, ω);
+ERA's other lightly damped poles are fitted along, so that they do not bias the modes),
 the maximum-likelihood estimate for white sensor noise.  Its 1-σ uncertainties are the
 Gauss–Newton covariance (JᵀWJ)⁻¹ of (σ_k, ω_k) with, for mode k, each output weighted by
 the residual's power spectral density *near f_k* (Welch, the median over f_k ± 15 %): the
@@ -38,6 +39,7 @@ MAX_ZETA = 0.3  #: poles more damped than this are noise, not beam modes
 #: poles this slightly growing still count: an undamped mode (the simulated plant) within noise
 ZETA_FLOOR = -1e-3
 NUISANCE_ZETA = 0.05  #: other ERA poles at most this damped are fitted along (:func:`_nuisance`)
+GN_STEPS = 8  #: most Gauss–Newton steps of the refinement
 MATCH = 0.05  #: a pole belongs to a periodogram peak within this relative distance (or 2 bins)
 SAMPLES_PER_PERIOD = 6  #: decimate to at least this many samples per period of the top mode
 MAX_ROWS = 240  #: most Hankel block rows (the SVD is (rows·outputs) × columns)
@@ -101,7 +103,6 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     y = np.asarray(y, float)
     y = (y - y.mean(axis=1, keepdims=True))
     y /= np.maximum(y.std(axis=1, keepdims=True), 1e-300)  # w and φ on one footing
-    full, dt_full = y, dt
     targets, resolution = peaks(y, dt, count)
     q = max(1, int(1.0 / (dt * SAMPLES_PER_PERIOD * targets[-1])))
     if q > 1:  # zero-phase FIR filter: decay rates below the cut-off are kept
@@ -118,7 +119,7 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     poles = [(f, z) for f, z in _matched(lam, targets, resolution) if np.isfinite(f)]
     if not poles:
         raise BeamrigError("no stable mode found in the free decay")
-    return refine(full, dt_full, poles, _nuisance(lam, poles))[:len(poles)]
+    return refine(y, dt, poles, _nuisance(lam, poles))[:len(poles)]
 
 
 def _nuisance(lam: np.ndarray, poles: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -138,12 +139,31 @@ def _basis(t: np.ndarray, sigma: np.ndarray, omega: np.ndarray) -> np.ndarray:
     return np.hstack([env * np.cos(phase), env * np.sin(phase), np.ones((t.size, 1))])
 
 
-def _projected(params: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Residuals (outputs × samples) of the best amplitudes for the poles in ``params``."""
+def _parts(params: np.ndarray, t: np.ndarray, y: np.ndarray):
+    """For the poles in ``params`` (σ…, ω…): the basis, its orthonormal Q, the best amplitudes
+    and the residuals (samples × outputs)."""
     k = params.size // 2
     basis = _basis(t, params[:k], params[k:])
+    q, _ = np.linalg.qr(basis)
     coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
-    return y - (basis @ coef).T
+    return basis, q, coef, y.T - basis @ coef
+
+
+def _jacobian(params: np.ndarray, t: np.ndarray, parts) -> np.ndarray:
+    """Kaufman's Jacobian of the projected residuals, −P⊥ (∂Φ/∂θ_j) c, rows as the residuals
+    are raveled (outputs × samples); with it (JᵀJ)⁻¹ is the Gauss–Newton covariance of the poles
+    with the amplitudes marginalised out."""
+    basis, q, coef, _ = parts
+    k = params.size // 2
+    outputs = coef.shape[1]
+    jac = np.empty((outputs, t.size, 2 * k))
+    for j in range(k):
+        ec, es = basis[:, j] * t, basis[:, k + j] * t  # t e^{−σt} cos, t e^{−σt} sin
+        a, b = coef[j], coef[k + j]
+        for col, d in ((j, -np.outer(ec, a) - np.outer(es, b)),  # ∂/∂σ
+                       (k + j, -np.outer(es, a) + np.outer(ec, b))):  # ∂/∂ω
+            jac[:, :, col] = -(d - q @ (q.T @ d)).T
+    return jac
 
 
 def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
@@ -151,7 +171,6 @@ def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
     """Modes from a least-squares fit of the decay ``y`` started at ERA's ``poles`` (Hz, ζ),
     with their 1-σ uncertainties (the module docstring); ``nuisance`` poles are fitted too
     and returned after them."""
-    from scipy.optimize import least_squares
     from scipy.signal import welch
 
     poles = [*poles, *nuisance]
@@ -165,19 +184,10 @@ def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
     ys = y / scale[:, None]
     lower = np.concatenate([np.full(k, -1e-3) * w, x0[k:] * (1 - MATCH)])
     upper = np.concatenate([MAX_ZETA * w, x0[k:] * (1 + MATCH)])
-    sol = least_squares(lambda p: _projected(p, t, ys).ravel(), np.clip(x0, lower, upper),
-                        bounds=(lower, upper), x_scale=np.concatenate([w * 1e-3, w * 1e-4]),
-                        method="trf", xtol=1e-12, ftol=1e-12, max_nfev=200)
-    p = sol.x
-    resid = _projected(p, t, ys)
-    # the reduced problem's Jacobian, per output (central differences)
-    jac = np.empty((y.shape[0], t.size, 2 * k))
-    for j in range(2 * k):
-        h = 1e-6 * max(abs(p[j]), w[j % k] * 1e-3)
-        up, down = p.copy(), p.copy()
-        up[j] += h
-        down[j] -= h
-        jac[:, :, j] = (_projected(up, t, ys) - _projected(down, t, ys)) / (2 * h)
+    p = _gauss_newton(np.clip(x0, lower, upper), t, ys, lower, upper)
+    final = _parts(p, t, ys)
+    resid = final[3].T
+    jac = _jacobian(p, t, final)
     freq, power = welch(resid, fs=1.0 / dt, nperseg=min(t.size, 1024), axis=1)
     modes = []
     for i in range(k):
@@ -197,6 +207,31 @@ def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
         modes.append(Mode(lam / (2 * np.pi), sigma / lam, float(np.sqrt(max(d_f @ c @ d_f, 0.0))),
                           float(np.sqrt(max(d_z @ c @ d_z, 0.0)))))
     return modes
+
+
+def _gauss_newton(p: np.ndarray, t: np.ndarray, y: np.ndarray, lower: np.ndarray,
+                  upper: np.ndarray) -> np.ndarray:
+    """Damped Gauss–Newton on the projected residuals from ERA's poles (already close: a few
+    steps), each step halved until the cost falls, kept within the bounds."""
+    parts = _parts(p, t, y)
+    cost = float(np.sum(parts[3] ** 2))
+    for _ in range(GN_STEPS):
+        jac = _jacobian(p, t, parts).reshape(-1, p.size)
+        step = np.linalg.lstsq(jac, -parts[3].T.ravel(), rcond=None)[0]
+        for _ in range(20):
+            trial = np.clip(p + step, lower, upper)
+            trial_parts = _parts(trial, t, y)
+            trial_cost = float(np.sum(trial_parts[3] ** 2))
+            if trial_cost <= cost:
+                break
+            step /= 2
+        else:
+            return p
+        converged = np.max(np.abs(trial - p) / np.maximum(np.abs(p), 1e-12)) < 1e-9
+        p, parts, cost = trial, trial_parts, trial_cost
+        if converged:
+            break
+    return p
 
 
 def noise_of(row: np.ndarray) -> float:

@@ -119,12 +119,13 @@ def choose(rel: np.ndarray, raw: list[np.ndarray], dt: float, *, first: int = 0,
         return _checked(sig, seg, chosen=True, context=context)
     start, why = _release(sig, lo, hi, context)
     avoided = []
-    clips = _clipped(sig, start, hi)
+    clips = _clipped(sig, lo, hi)
     if clips:
-        last = clips[-1]
         avoided += clips
-        start = round(last.end_s / dt) + 1 + SETTLE_SAMPLES
-        why += f"; after the last clipped sample ({last.end_s:.3f} s)"
+        after = round(clips[-1].end_s / dt) + 1 + SETTLE_SAMPLES
+        if after > start:
+            start = after
+            why += f"; after the last clipped sample ({clips[-1].end_s:.3f} s)"
     half = sig.half_period(start) if start < n else 8
     taps = _second_taps(sig, start, hi, half)
     if taps:
@@ -145,6 +146,7 @@ def _index(s: float, dt: float, n: int, flag: str) -> int:
 
 
 def _release(sig: _Signal, lo: int, hi: int, context: str) -> tuple[int, str]:
+    _held_to_the_end(sig, lo, hi, context)
     mag = sig.mag[lo:hi]
     peak_at = lo + int(np.argmax(mag))
     peak = float(sig.mag[peak_at])
@@ -172,6 +174,18 @@ def _release(sig: _Signal, lo: int, hi: int, context: str) -> tuple[int, str]:
         why = (f"the crest of the first swing ({peak * 1e3:.3g} mm) at {start * sig.dt:.3f} s, "
                f"after a tap")
     return min(start + SETTLE_SAMPLES, hi), why
+
+
+def _held_to_the_end(sig: _Signal, lo: int, hi: int, context: str) -> None:
+    """A record that starts at rest and ends still but elsewhere: the tip is held at the end
+    (the "rest" there is the hand's), or the sensor's zero moved."""
+    n = min(max(20, (hi - lo) // 20), round(0.2 / sig.dt))
+    head = sig.x[lo:lo + n]
+    band = max(NOISE_FACTOR * sig.sigma, 0.01 * float(np.max(sig.mag[lo:hi])))
+    if head.size == n and np.ptp(head) <= 2 * band and abs(float(np.median(head))) > 3 * band:
+        raise NotAFreeDecay(f"{context}no free decay: the tip is still at {-np.median(head) * 1e3:+.3g} mm "
+                            f"from where it ends, at the start and at the end: held to the end "
+                            f"(no release), or the sensor's zero moved")
 
 
 def _plateaus(sig: _Signal, lo: int, hi: int, window: int) -> list[Finding]:
@@ -202,9 +216,9 @@ def _second_taps(sig: _Signal, lo: int, hi: int, half: int) -> list[Finding]:
     floor = np.minimum.accumulate(env)
     rise = np.nonzero(env[1:] > TAP_RISE * floor[:-1] + NOISE_FACTOR * sig.sigma)[0]
     out = []
-    for b in rise[:1] + 1:
+    for b in rise[:1] + 1:  # the tap is in block b or, early in its motion, at the end of b − 1
         a = lo + (b - 1) * block
-        out.append(Finding("second tap", (a + block) * sig.dt, (a + 2 * block - 1) * sig.dt,
+        out.append(Finding("second tap", a * sig.dt, (a + 2 * block - 1) * sig.dt,
                            f"the envelope {env[b] * 1e3:.3g} mm after {floor[b - 1] * 1e3:.3g} mm"))
     return out
 

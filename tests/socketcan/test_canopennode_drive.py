@@ -1,0 +1,205 @@
+"""beamrig's CiA 402 master against a drive it did not write: CANopenNode (three processes).
+
+The drive (tests/peers/cia402-canopennode/, built from ../shared/peers/canopen-stack) is
+node 16 on the bus with a carriage model; :mod:`.tip_sensor_peer` is the tip sensor;
+``beamrig control --drive cia402 --lockstep`` configures the drive over SDO and runs the
+loop.  What must hold (issue 21):
+
+* the SDO start-up completes (every write accepted, or the refusal named with the object),
+  the drive reaches OPERATION ENABLED, ≥ 2 s of cycles run with every command applied (the
+  drive's 0x6077 in the next TPDO1 equals the 0x6071 sent, within one 0x6071 step), and the
+  run ends with a quick stop into SWITCH ON DISABLED;
+* a drive fault (EMCY) ends the run with its code decoded; ``--clear-fault`` resets it;
+* a SIGKILLed controller makes the drive leave OPERATION ENABLED within the RPDO deadline
+  the master configured (0x1400 sub 5: max(5 T, 5 ms) by default), measured on the bus from
+  the last RPDO1 to the drive's EMCY, and its heartbeat consumer (0x1016) fires as well;
+* a lost drive heartbeat ends the run.
+
+The measured reaction times are printed (``pytest -rP`` shows them).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from beamrig.cia402 import objects as O
+from beamrig.cia402 import pdo as P
+from beamrig.cia402.state import State, decode_statusword
+
+from .canopennode_drive import (NODE_ID, SDO_IDS, BusMonitor, Control, Drive, TipSensor, build_drive,
+                                emcy_prefix, sdo_transcript)
+
+pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
+
+RATE_HZ = 25.0  #: a loop the guest keeps up with under TCG on a loaded host (≈ 50 ms a cycle)
+PERIOD_S = 1.0 / RATE_HZ
+RUN_S = 3.0
+#: commands that move the carriage (the law sees a beam at rest): a base-force chirp
+EXCITE = ("--excite", "chirp:1:4:2.5:2")
+CONTROL_TIMEOUT_S = 300.0
+#: scheduling slack of a reaction in the guest: the drive's 250 us RT tick, the guest's timer
+REACTION_SLACK_MS = 15.0
+#: the default RPDO deadline (issue 21, item 4): max(5 T, 5 ms)
+DEFAULT_DEADLINE_MS = max(5 * PERIOD_S, 5e-3) * 1e3
+IDS = O.drive_ids(NODE_ID)
+
+
+@pytest.fixture(scope="module")
+def drive_binary():
+    return build_drive()
+
+
+@pytest.fixture
+def rig(drive_binary, can_interface, tmp_path):
+    """The drive and the tip sensor on the bus, the bus monitor recording."""
+    monitor = BusMonitor(can_interface, (IDS["RPDO1"], IDS["EMCY"], IDS["HEARTBEAT"], IDS["TPDO1"],
+                                         O.HEARTBEAT_BASE + O.CONTROLLER_NODE, O.SYNC_ID, *SDO_IDS))
+    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log")
+    try:
+        drive.wait_running()
+        with TipSensor(can_interface) as tip:
+            yield drive, tip, monitor
+    finally:
+        drive.stop()
+        monitor.stop()
+
+
+def _control(can_interface, tmp_path, name: str, duration_s: float, *extra: str) -> Control:
+    return Control(can_interface, RATE_HZ, duration_s, tmp_path / f"{name}.mcap", *EXCITE, *extra)
+
+
+def _explain(control, drive, monitor) -> str:
+    transcript = "\n".join(sdo_transcript(monitor.frames))
+    return (f"{control.describe()}\n--- SDO start-up (master -> CANopenNode) ---\n{transcript}\n"
+            f"--- drive events ---\n" + "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in drive.events()))
+
+
+def _tracked_cycles(log) -> tuple[int, int, int]:
+    """From the controller's log: (TPDO1s in OPERATION ENABLED, of them with a command ≠ 0,
+    largest |0x6077 − the 0x6071 of the RPDO1 before the SYNC it answers|)."""
+    from beamrig.log.reader import read_log
+
+    contents = read_log(log)
+    frames = sorted([(t, "rx", f) for t, f in zip(contents.frames["rx"].log_time_ns, contents.frames["rx"].data)]
+                    + [(t, "tx", f) for t, f in zip(contents.frames["tx"].log_time_ns, contents.frames["tx"].data)],
+                    key=lambda item: item[0])
+    command = None  # the last RPDO1's 0x6071 before the last SYNC
+    sent = None  # the last RPDO1 sent
+    tracked = moving = 0
+    worst = 0
+    for _, direction, frame in frames:
+        can_id, data = int(frame["id"]), bytes(frame["data"][:frame["dlc"]])
+        if direction == "tx" and can_id == IDS["RPDO1"]:
+            sent = P.unpack_rpdo1(data) if hasattr(P, "unpack_rpdo1") else P.RPDO1_STRUCT.unpack(data)
+        elif direction == "tx" and can_id == O.SYNC_ID:
+            command, sent = sent, None
+        elif direction == "rx" and can_id == IDS["TPDO1"] and command is not None:
+            statusword, applied, _ = P.unpack_tpdo1(data)
+            if decode_statusword(statusword) is State.OPERATION_ENABLED and command[0] & 0x0F == 0x0F:
+                tracked += 1
+                moving += command[1] != 0
+                worst = max(worst, abs(applied - command[1]))
+    return tracked, moving, worst
+
+
+def test_startup_run_and_stop_against_canopennode(rig, can_interface, tmp_path):
+    drive, _tip, monitor = rig
+    with _control(can_interface, tmp_path, "run", RUN_S) as control:
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 0 and result.summary is not None, explain
+    summary = result.summary
+    assert summary["fault"] is None, explain
+    refused = [line for line in sdo_transcript(monitor.frames) if "refused" in line]
+    assert not refused, explain
+    assert any("DRIVE" in e and "OPERATIONAL" in e for e in summary["events"]), explain
+    enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), 1.0)
+    assert enabled is not None, explain
+    tracked, moving, worst = _tracked_cycles(tmp_path / "run.mcap")
+    assert tracked >= 2.0 * RATE_HZ and moving >= RATE_HZ, (tracked, moving, explain)
+    assert worst <= 1, f"0x6077 differs from the 0x6071 it answers by {worst} per mille\n{explain}"
+    # the end: quick stop from OPERATION ENABLED, then SWITCH ON DISABLED once it stands still
+    left = [e.transition for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"]
+    assert left and left[-1] == ("OPERATION_ENABLED", "QUICK_STOP_ACTIVE"), explain
+    assert drive.wait_for(lambda e: e.transition == ("QUICK_STOP_ACTIVE", "SWITCH_ON_DISABLED"), 2.0), explain
+    print("\nSDO start-up against CANopenNode:\n" + "\n".join(sdo_transcript(monitor.frames)))
+
+
+def test_drive_fault_ends_the_run_and_clear_fault_resets_it(rig, can_interface, tmp_path):
+    drive, _tip, monitor = rig
+    with _control(can_interface, tmp_path, "fault", 60.0) as control:
+        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
+        assert enabled is not None, control.stderr()
+        drive.wait_for(lambda e: False, 0.5)  # running for a while
+        drive.inject_over_temperature()
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 1 and result.summary is not None, explain
+    assert result.summary["fault"] == "DRIVE_FAULT", explain
+    assert "0x4310" in result.summary["fault_message"], explain
+    assert "over-temperature" in result.summary["fault_message"], explain
+    assert any("EMCY" in e and "0x4310" in e for e in result.summary["events"]), explain
+    with _control(can_interface, tmp_path, "cleared", RUN_S, "--clear-fault") as control:
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 0 and result.summary["fault"] is None, explain
+    assert drive.wait_for(lambda e: e.transition == ("FAULT", "SWITCH_ON_DISABLED")
+                          and e.fields.get("cause") == "fault_reset", 1.0), explain
+    assert sum(1 for e in drive.events() if drive.entered("OPERATION_ENABLED")(e)) >= 2, explain
+
+
+def test_sigkilled_controller_drive_leaves_operation_enabled_within_the_rpdo_deadline(
+        rig, can_interface, tmp_path):
+    drive, _tip, monitor = rig
+    with _control(can_interface, tmp_path, "killed", 60.0) as control:
+        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
+        assert enabled is not None, control.stderr()
+        drive.wait_for(lambda e: False, 1.0)  # cycles running
+        killed_at = time.monotonic()  # the drive's clock too (CLOCK_MONOTONIC)
+        control.kill()
+    heartbeat_ms = 250  # rig.cia402.heartbeat_ms default: the consumer's time
+    drive.wait_for(lambda e: e.kind == "HEARTBEAT_LOST", 3.0 * heartbeat_ms / 1e3 + 1.0)
+    explain = "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in drive.events())
+    left = next((e for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"
+                 and e.t > killed_at), None)
+    assert left is not None, f"the drive stayed in OPERATION ENABLED after the controller's SIGKILL\n{explain}"
+    deadline = next((e for e in drive.events() if e.kind == "RPDO_DEADLINE"), None)
+    assert deadline is not None and left.fields.get("cause") == "rpdo_deadline", (
+        f"the drive left OPERATION ENABLED by {left.fields.get('cause')}, not by the RPDO deadline\n{explain}")
+    timer_ms = float(deadline.fields["event_timer_ms"])
+    assert 0 < timer_ms <= DEFAULT_DEADLINE_MS, f"0x1400 sub 5 = {timer_ms} ms\n{explain}"
+    # on the bus: the last RPDO1 -> the drive's EMCY 0x8250 (sent as it leaves the state)
+    last_command = monitor.last(IDS["RPDO1"])
+    emcy_deadline = monitor.first(IDS["EMCY"], emcy_prefix(0x8250), after=last_command)
+    assert emcy_deadline is not None, explain
+    reaction_ms = (emcy_deadline - last_command) * 1e3
+    assert reaction_ms <= timer_ms + REACTION_SLACK_MS, f"{reaction_ms:.2f} ms\n{explain}"
+    # the heartbeat path, the second line: the last controller heartbeat -> EMCY 0x8130
+    last_heartbeat = monitor.last(O.HEARTBEAT_BASE + O.CONTROLLER_NODE)
+    emcy_heartbeat = monitor.first(IDS["EMCY"], emcy_prefix(O.EMCY_HEARTBEAT), after=last_command)
+    assert emcy_heartbeat is not None, f"no heartbeat-consumer EMCY after the SIGKILL\n{explain}"
+    heartbeat_reaction_ms = (emcy_heartbeat - last_heartbeat) * 1e3
+    assert heartbeat_reaction_ms <= heartbeat_ms + REACTION_SLACK_MS + 100.0, explain
+    print(f"\nSIGKILL at {RATE_HZ:g} Hz: 0x1400 sub 5 = {timer_ms:g} ms; last RPDO1 -> EMCY 0x8250 "
+          f"{reaction_ms:.2f} ms (drive: left OPERATION ENABLED {left.ms('since_rpdo_ms'):.2f} ms after its "
+          f"last RPDO1); last controller heartbeat -> EMCY 0x8130 {heartbeat_reaction_ms:.1f} ms "
+          f"(last RPDO1 -> EMCY 0x8130 {(emcy_heartbeat - last_command) * 1e3:.1f} ms)")
+
+
+def test_lost_drive_heartbeat_ends_the_run(rig, can_interface, tmp_path):
+    drive, _tip, monitor = rig
+    with _control(can_interface, tmp_path, "silent", 60.0) as control:
+        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
+        assert enabled is not None, control.stderr()
+        drive.wait_for(lambda e: False, 0.5)
+        drive.silence_heartbeat()
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 1 and result.summary is not None, explain
+    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
+    assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain
+    silent_at = monitor.last(IDS["HEARTBEAT"])
+    assert silent_at is not None and np.isfinite(silent_at), explain

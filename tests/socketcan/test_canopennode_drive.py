@@ -203,3 +203,60 @@ def test_lost_drive_heartbeat_ends_the_run(rig, can_interface, tmp_path):
     assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain
     silent_at = monitor.last(IDS["HEARTBEAT"])
     assert silent_at is not None and np.isfinite(silent_at), explain
+
+
+KILLS_AT_1KHZ = 3
+#: the issue's target for the reaction at 1 kHz (the default deadline max(5 T, 5 ms) = 5 ms + detection)
+TARGET_1KHZ_MS = 10.0
+
+
+def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
+    """beamrig's start-up at a 1 ms cycle, the cycle kept by the kernel (:mod:`.bcm_master`),
+    SIGKILLed KILLS_AT_1KHZ times: the drive leaves OPERATION ENABLED by the RPDO deadline
+    within TARGET_1KHZ_MS of the last RPDO1 on the bus; the heartbeat path follows."""
+    import subprocess
+    import sys
+
+    from .bcm_master import READY_LINE
+    from .canopennode_drive import REPO
+    from .rig_processes import _env, _Lines
+
+    drive, _tip, monitor = rig
+    deadline_ms, heartbeat_ms, hb_after_command_ms = [], [], []
+    for kill in range(KILLS_AT_1KHZ):
+        process = subprocess.Popen([sys.executable, "-m", "tests.socketcan.bcm_master", can_interface],
+                                   stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                   text=True, env=_env(), cwd=REPO)
+        lines = _Lines(process.stderr)
+        try:
+            ready = lines.wait_for(READY_LINE, CONTROL_TIMEOUT_S)
+            assert ready, "".join(lines.lines)[-3000:]
+            entered = drive.wait_for(lambda e, n=kill: drive.entered("OPERATION_ENABLED")(e)
+                                     and sum(drive.entered("OPERATION_ENABLED")(x) for x in drive.events()) > n,
+                                     5.0)
+            assert entered is not None, "".join(lines.lines)[-3000:]
+            time.sleep(1.0)
+            killed_at, killed_mono = time.time(), time.monotonic()  # bus stamps / the drive's clock
+        finally:
+            process.kill()
+            process.wait()
+        drive.wait_for(lambda e, t=killed_mono: e.kind == "HEARTBEAT_LOST" and e.t > t, 3.0)
+        time.sleep(0.5)
+        explain = "".join(lines.lines)[-2000:] + "\n" + "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in drive.events())
+        last_command = monitor.last(IDS["RPDO1"])
+        assert last_command is not None and killed_at - 1.0 < last_command, explain
+        emcy_deadline = monitor.first(IDS["EMCY"], emcy_prefix(0x8250), after=last_command)
+        assert emcy_deadline is not None, f"no RPDO-deadline EMCY 0x8250 after the kill\n{explain}"
+        deadline_ms.append((emcy_deadline - last_command) * 1e3)
+        last_heartbeat = monitor.last(O.HEARTBEAT_BASE + O.CONTROLLER_NODE)
+        emcy_heartbeat = monitor.first(IDS["EMCY"], emcy_prefix(O.EMCY_HEARTBEAT), after=last_command)
+        assert emcy_heartbeat is not None, f"no heartbeat-consumer EMCY 0x8130 after the kill\n{explain}"
+        heartbeat_ms.append((emcy_heartbeat - last_heartbeat) * 1e3)
+        hb_after_command_ms.append((emcy_heartbeat - last_command) * 1e3)
+        left = [e for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"]
+        assert left and left[-1].fields.get("cause") == "rpdo_deadline", explain
+    print(f"\n1 kHz controller SIGKILLed {KILLS_AT_1KHZ}x: last RPDO1 -> EMCY 0x8250 (RPDO deadline) "
+          f"median {np.median(deadline_ms):.2f} ms, max {max(deadline_ms):.2f} ms {np.round(deadline_ms, 2)}; "
+          f"last heartbeat -> EMCY 0x8130 median {np.median(heartbeat_ms):.1f} ms, max {max(heartbeat_ms):.1f} ms "
+          f"(from the last RPDO1: median {np.median(hb_after_command_ms):.1f} ms)")
+    assert max(deadline_ms) <= TARGET_1KHZ_MS, deadline_ms

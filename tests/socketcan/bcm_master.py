@@ -1,0 +1,62 @@
+"""A CiA 402 controller at 1 kHz whose cycle the kernel keeps: beamrig's start-up, then SYNC,
+RPDO1 and the CiA 301 heartbeat as SocketCAN broadcast-manager (can_bcm) cyclic jobs.
+
+The drive's reaction to a dead controller at the loop rate the README states (1 kHz) cannot
+be measured with ``beamrig control`` in the QEMU guest (under TCG its loop takes tens of ms a
+cycle); here the start-up is beamrig's own (:class:`beamrig.cia402.master.Master`, at a
+1000 us cycle: 0x1006, 0x1016, 0x1400 sub 5, …) and the kernel sends the cycle's frames
+every 1 ms.  SIGKILL closes the process's sockets and so ends the cyclic jobs at once: from
+the drive's side, a controller that died.
+
+usage: python -m tests.socketcan.bcm_master IFACE   (prints "bcm-master: enabled" on stderr
+once the enable sequence went out, then runs until killed)
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import can
+
+from beamrig import config
+from beamrig.cia402 import objects as O
+from beamrig.cia402 import pdo as P
+from beamrig.cia402.master import Master
+from beamrig.cia402.state import CW_ENABLE_OPERATION, CW_SHUTDOWN, CW_SWITCH_ON
+from beamrig.cli.live import DEFAULT_RIG_CONFIG
+from beamrig.protocol.bus import open_bus
+
+READY_LINE = "bcm-master: enabled"
+PERIOD_US = 1000
+FORCE_LIMIT_N = 20.0
+STEP_S = 0.1  #: each enable command this long (100 cycles)
+
+
+def _frame(can_id: int, data: bytes) -> can.Message:
+    return can.Message(arbitration_id=can_id, data=data, is_extended_id=False)
+
+
+def main(iface: str) -> int:
+    settings = config.load(DEFAULT_RIG_CONFIG, ["rig.drive=cia402"]).rig.cia402
+    rpdo1 = O.RPDO1_BASE + settings.node_id
+    with open_bus(iface, filters=None) as bus:
+        master = Master(bus, settings)
+        setup = master.configure(period_us=PERIOD_US, force_limit_n=FORCE_LIMIT_N)
+        master.close()
+        print("bcm-master: " + "; ".join(setup.lines), file=sys.stderr, flush=True)
+        command = _frame(rpdo1, P.pack_rpdo1(CW_SHUTDOWN, 0))
+        jobs = [bus.send_periodic(_frame(O.SYNC_ID, b""), PERIOD_US * 1e-6),
+                bus.send_periodic(command, PERIOD_US * 1e-6),
+                # the CiA 301 heartbeat (DLC 1, OPERATIONAL), as a CiA 402 controller sends it
+                bus.send_periodic(_frame(O.HEARTBEAT_BASE + O.CONTROLLER_NODE, b"\x05"), O.HEARTBEAT_PERIOD_MS / 1e3)]
+        for controlword in (CW_SHUTDOWN, CW_SWITCH_ON, CW_ENABLE_OPERATION):
+            jobs[1].modify_data(_frame(rpdo1, P.pack_rpdo1(controlword, 0)))
+            time.sleep(STEP_S)
+        print(READY_LINE, file=sys.stderr, flush=True)
+        while True:
+            time.sleep(1.0)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

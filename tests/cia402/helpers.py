@@ -25,8 +25,9 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
     with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as controller_bus:
         plant = plant_class(cfg, plant_bus, mode="lockstep")
         thread = threading.Thread(target=plant.run, daemon=True)
+        # the delay counts from the loop's start: building the controller (numba caches) can
+        # itself take seconds on a loaded host, which would hide the delay from the start-up
         starter = threading.Timer(plant_delay_s, thread.start)
-        starter.start()
         node = ControllerNode(cfg, controller_bus, duration_s=duration_s, clear_fault=clear_fault, log=log)
         commands: dict[int, float] = {}
         send = node.drive.command
@@ -48,6 +49,7 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
         node.drive.dispatch = held
         if before is not None:
             before(node, plant)
+        starter.start()
         try:
             summary = node.run()
         finally:

@@ -82,3 +82,34 @@ def test_a_bad_command_timeout_is_one_error_naming_the_key(value, why):
     with pytest.raises(ConfigError, match=rf"rig\.cia402\.command_timeout_ms: .*{why}"):
         config.load(RIG_CONFIG, ["rig.drive=cia402", f"rig.cia402.command_timeout_ms={value}"])
 
+
+
+def test_a_drive_without_the_optional_objects_runs_and_the_report_says_so():
+    """0x605A, 0x605E, 0x6402 and RPDO1's sub 5 absent (CiA 301 abort 0x0602xxxx/0x0609xxxx):
+    no failure, but the start report names each, and the heartbeat is the only line."""
+    cfg = rig_cfg("rig.drive=cia402")
+
+    n = cfg.rig.cia402.node_id
+    absent = {(O.QUICK_STOP_OPTION, 0): 0x06020000, (O.FAULT_REACTION_OPTION, 0): 0x06020000,
+              (O.MOTOR_TYPE, 0): 0x06020000, (O.RPDO_COMM_BASE, O.RPDO_EVENT_TIMER): 0x06090011}
+
+    def before(node, plant):
+        sim, handle = plant.sim, plant.sim.handle
+
+        def lacking(can_id, data, now):  # the drive's SDO server aborts requests for these
+            request = can_id == O.SDO_RX_BASE + n and data[0] >> 5 in (1, 2)
+            code = absent.get((int.from_bytes(data[1:3], "little"), data[3])) if request else None
+            if code is not None:
+                sim.network.send_message(O.SDO_TX_BASE + n, bytes((0x80, *data[1:4])) + code.to_bytes(4, "little"))
+                return
+            handle(can_id, data, now)
+
+        sim.handle = lacking
+
+    summary, node, plant, _ = run_loop(cfg, duration_s=0.5, before=before)
+    assert summary["fault"] is None, summary["fault_message"]
+    report = " ".join(e.message for e in node.eventlog.events if e.name == "DRIVE")
+    assert "0x605A absent (the drive's own)" in report and "0x605E absent (the drive's own)" in report
+    assert "0x6402 absent: linear motor" in report
+    assert "0x1400 sub 5 absent (the drive's own): NO command deadline" in report
+    assert plant.sim._deadlines == {}  # (the master could not write it)

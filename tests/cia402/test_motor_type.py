@@ -67,7 +67,7 @@ def test_a_rotary_motor_converts_its_torques_through_the_screw():
 
 def test_a_rotary_motor_without_its_screw_is_refused_naming_0x6402_and_the_keys():
     cfg = rig_cfg("rig.drive=cia402")
-    summary, _, plant, commands = run_loop(cfg, duration_s=1.0, before=_rotary)
+    summary, _, _, commands = run_loop(cfg, duration_s=1.0, before=_rotary)
     assert summary["fault"] == "DRIVE_FAULT" and summary["cycles"] == 0 and not commands
     message = summary["fault_message"]
     assert "\n" not in message

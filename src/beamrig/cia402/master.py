@@ -25,11 +25,10 @@ from __future__ import annotations
 import logging
 import math
 import struct
+import threading
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-
-import threading
 
 import can
 import canopen
@@ -190,8 +189,9 @@ class Master:
             self.node.sdo.deadline = None
             notifier.stop(0.5)
             self.network.notifier = None
-        retries = self.node.sdo.retries
+        retries, stale = self.node.sdo.retries, self.node.sdo.stale
         found += f"; {retries} unanswered SDO request{'s' * (retries != 1)} repeated" if retries else ""
+        found += f"; {stale} late SDO answer{'s' * (stale != 1)} to earlier requests skipped" if stale else ""
         return replace(setup, lines=(found, *setup.lines))
 
     def _wait_for_drive(self, deadline: float) -> str:

@@ -53,6 +53,12 @@ class DriveBackend:
     def sync(self, cycle: int) -> None:
         """Start of a cycle, before beamrig's SYNC."""
 
+    def heartbeat(self) -> None:
+        """The controller's heartbeat (every HEARTBEAT_PERIOD_S): beamrig's own, 3 bytes
+        (NMT state, protocol version, counter: PROTOCOL.md §4), which the native drive consumes."""
+        encoder = self.node.encoder
+        self.node._send(encoder.heartbeat_id, encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+
     def command(self, force_n: float, cycle: int) -> None:
         raise NotImplementedError
 
@@ -70,6 +76,9 @@ class DriveBackend:
     def fault_detail(self) -> str:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""
+
+    def finish(self) -> None:
+        """After the last cycle (the drive is stopped): leave the drive tidy; never raises."""
 
     def summary(self) -> dict:
         return {}
@@ -127,11 +136,14 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
+        self._controller_heartbeat = O.HEARTBEAT_BASE + O.CONTROLLER_NODE
+        self._heartbeat_data = bytes((F.NmtState.OPERATIONAL,))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
         self.master = None
         self.rated_n = math.nan
+        self.motor: str | None = None  #: linear or rotary, once the start-up read 0x6402
         self._max_permille = 0
         self._target = S.State.READY_TO_SWITCH_ON  # arming: shutdown until enabled
         self.state402: S.State | None = None
@@ -154,6 +166,7 @@ class Cia402Drive(DriveBackend):
         setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
                                       clear_fault=self.clear_fault)
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
+        self.motor = setup.motor
         self.master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
         if setup.state is self._S.State.FAULT:
@@ -186,7 +199,8 @@ class Cia402Drive(DriveBackend):
 
     def _fault_of(self, code: int) -> F.FaultCode:
         O = self._O
-        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
+        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_RPDO_TIMEOUT: F.FaultCode.COMMAND_TIMEOUT,
+                O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
                 O.EMCY_ESTOP: F.FaultCode.EMERGENCY_STOP, O.EMCY_INTERNAL: F.FaultCode.INTERNAL,
                 O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH}.get(code, F.FaultCode.DRIVE_FAULT)
 
@@ -232,6 +246,15 @@ class Cia402Drive(DriveBackend):
             self.node.event("error", "HEARTBEAT_LOST", f"CiA 402 drive {self.settings.node_id}: no heartbeat "
                             f"for {cycle - seen} cycles (heartbeat_ms {self.settings.heartbeat_ms})")
 
+    def heartbeat(self) -> None:
+        """The CiA 301 heartbeat on 0x701: DLC 1, the NMT state (PROTOCOL.md §12).
+
+        The drive's consumer (0x1016) takes exactly this: CANopenNode's ignores any other
+        length, so beamrig's 3-byte heartbeat would leave it unsupervised.  No node on this
+        bus consumes the version and counter: they are for the native drive, which the CiA
+        402 drive replaces (the tip sensor supervises no heartbeat: §8)."""
+        self.node._send(self._controller_heartbeat, self._heartbeat_data)
+
     def command(self, force_n: float, cycle: int) -> None:
         S = self._S
         enable = self._target is S.State.OPERATION_ENABLED and self.state402 is S.State.OPERATION_ENABLED
@@ -261,10 +284,20 @@ class Cia402Drive(DriveBackend):
 
     def summary(self) -> dict:
         return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),
-                "cia402_rated_force_N": self.rated_n,
+                "cia402_motor": self.motor, "cia402_rated_force_N": self.rated_n,
                 "cia402_quantisation_step_N": self.rated_n / 1000.0,
                 "cia402_quantisation_max_N": float(self.quantisation_max_n),
                 "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}
+
+    def finish(self) -> None:
+        """NMT PRE-OPERATIONAL: no PDOs expected any more, so the drive's RPDO deadline does
+        not fire after a run that ended in order (its heartbeat consumer still watches)."""
+        if self.master is None:
+            return
+        try:
+            self.master.node.nmt.send_command(0x80)
+        except Exception:  # noqa: BLE001 - a failed bus: the drive's deadline makes it safe anyway
+            pass
 
     def close(self) -> None:
         if self.master is not None:

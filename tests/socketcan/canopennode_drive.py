@@ -181,12 +181,13 @@ class TipSensor:
 
 
 class Control:
-    """``beamrig control --drive cia402 --lockstep --json --log LOG`` on ``iface``."""
+    """``beamrig control --drive cia402 --lockstep --json [--log LOG]`` on ``iface``."""
 
-    def __init__(self, iface: str, rate_hz: float, duration_s: float, log: Path, *extra: str) -> None:
+    def __init__(self, iface: str, rate_hz: float, duration_s: float, log: Path | None, *extra: str) -> None:
+        logging = ("--log", str(log)) if log is not None else ()
         self.process = subprocess.Popen(
             _beamrig("control", "--bus", iface, "--rate", f"{rate_hz:g}", "--duration", f"{duration_s:g}",
-                     "--log", str(log), "--json", "--lockstep", "--drive", "cia402", *extra),
+                     *logging, "--json", "--lockstep", "--drive", "cia402", *extra),
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
         self._stdout, self._stderr = _Lines(self.process.stdout), _Lines(self.process.stderr)
 

@@ -34,7 +34,7 @@ from .canopennode_drive import (NODE_ID, SDO_IDS, BusMonitor, Control, Drive, Ti
 
 pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 
-RATE_HZ = 25.0  #: a loop the guest keeps up with under TCG on a loaded host (≈ 50 ms a cycle)
+RATE_HZ = 50.0  #: the slowest the shipped grid allows (time.dt ≤ 0.025); the guest needs ≈ 50 ms a cycle under load
 PERIOD_S = 1.0 / RATE_HZ
 RUN_S = 3.0
 #: commands that move the carriage (the law sees a beam at rest): a base-force chirp
@@ -67,8 +67,15 @@ def rig(drive_binary, can_interface, tmp_path):
         monitor.stop()
 
 
-def _control(can_interface, tmp_path, name: str, duration_s: float, *extra: str) -> Control:
-    return Control(can_interface, RATE_HZ, duration_s, tmp_path / f"{name}.mcap", *EXCITE, *extra)
+def _control(can_interface, tmp_path, name: str | None, duration_s: float, *extra: str) -> Control:
+    """The controller; ``name``: its MCAP log (None: none, one process fewer to start)."""
+    return Control(can_interface, RATE_HZ, duration_s, tmp_path / f"{name}.mcap" if name else None,
+                   *EXCITE, *extra)
+
+
+def _show_startup(monitor, what: str) -> None:
+    """The SDO start-up as CANopenNode answered it (shown by ``pytest -rP`` and on failure)."""
+    print(f"\nSDO start-up against CANopenNode ({what}):\n" + "\n".join(sdo_transcript(monitor.frames)))
 
 
 def _explain(control, drive, monitor) -> str:
@@ -109,6 +116,7 @@ def test_startup_run_and_stop_against_canopennode(rig, can_interface, tmp_path):
     drive, _tip, monitor = rig
     with _control(can_interface, tmp_path, "run", RUN_S) as control:
         result = control.wait(CONTROL_TIMEOUT_S)
+    _show_startup(monitor, "a run")
     explain = _explain(result, drive, monitor)
     assert result.returncode == 0 and result.summary is not None, explain
     summary = result.summary
@@ -125,12 +133,11 @@ def test_startup_run_and_stop_against_canopennode(rig, can_interface, tmp_path):
     left = [e.transition for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"]
     assert left and left[-1] == ("OPERATION_ENABLED", "QUICK_STOP_ACTIVE"), explain
     assert drive.wait_for(lambda e: e.transition == ("QUICK_STOP_ACTIVE", "SWITCH_ON_DISABLED"), 2.0), explain
-    print("\nSDO start-up against CANopenNode:\n" + "\n".join(sdo_transcript(monitor.frames)))
 
 
 def test_drive_fault_ends_the_run_and_clear_fault_resets_it(rig, can_interface, tmp_path):
     drive, _tip, monitor = rig
-    with _control(can_interface, tmp_path, "fault", 60.0) as control:
+    with _control(can_interface, tmp_path, None, 60.0) as control:
         enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
         assert enabled is not None, control.stderr()
         drive.wait_for(lambda e: False, 0.5)  # running for a while
@@ -142,7 +149,7 @@ def test_drive_fault_ends_the_run_and_clear_fault_resets_it(rig, can_interface, 
     assert "0x4310" in result.summary["fault_message"], explain
     assert "over-temperature" in result.summary["fault_message"], explain
     assert any("EMCY" in e and "0x4310" in e for e in result.summary["events"]), explain
-    with _control(can_interface, tmp_path, "cleared", RUN_S, "--clear-fault") as control:
+    with _control(can_interface, tmp_path, None, RUN_S, "--clear-fault") as control:
         result = control.wait(CONTROL_TIMEOUT_S)
     explain = _explain(result, drive, monitor)
     assert result.returncode == 0 and result.summary["fault"] is None, explain
@@ -154,7 +161,7 @@ def test_drive_fault_ends_the_run_and_clear_fault_resets_it(rig, can_interface, 
 def test_sigkilled_controller_drive_leaves_operation_enabled_within_the_rpdo_deadline(
         rig, can_interface, tmp_path):
     drive, _tip, monitor = rig
-    with _control(can_interface, tmp_path, "killed", 60.0) as control:
+    with _control(can_interface, tmp_path, None, 60.0) as control:
         enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
         assert enabled is not None, control.stderr()
         drive.wait_for(lambda e: False, 1.0)  # cycles running
@@ -191,7 +198,7 @@ def test_sigkilled_controller_drive_leaves_operation_enabled_within_the_rpdo_dea
 
 def test_lost_drive_heartbeat_ends_the_run(rig, can_interface, tmp_path):
     drive, _tip, monitor = rig
-    with _control(can_interface, tmp_path, "silent", 60.0) as control:
+    with _control(can_interface, tmp_path, None, 60.0) as control:
         enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
         assert enabled is not None, control.stderr()
         drive.wait_for(lambda e: False, 0.5)
@@ -230,6 +237,8 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
         lines = _Lines(process.stderr)
         try:
             ready = lines.wait_for(READY_LINE, CONTROL_TIMEOUT_S)
+            if kill == 0:
+                _show_startup(monitor, "1 ms cycle")
             assert ready, "".join(lines.lines)[-3000:]
             entered = drive.wait_for(lambda e, n=kill: drive.entered("OPERATION_ENABLED")(e)
                                      and sum(drive.entered("OPERATION_ENABLED")(x) for x in drive.events()) > n,
@@ -260,3 +269,36 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
           f"last heartbeat -> EMCY 0x8130 median {np.median(heartbeat_ms):.1f} ms, max {max(heartbeat_ms):.1f} ms "
           f"(from the last RPDO1: median {np.median(hb_after_command_ms):.1f} ms)")
     assert max(deadline_ms) <= TARGET_1KHZ_MS, deadline_ms
+
+
+@pytest.fixture
+def rotary_rig(drive_binary, can_interface, tmp_path):
+    """The drive as a rotary motor on a 10 mm screw (0x6402 0x000A, 0x6076 200 mNm)."""
+    monitor = BusMonitor(can_interface, SDO_IDS)
+    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log",
+                  ("--motor", "rotary", "--feed-m-per-rev", "0.01", "--rated", "200"))
+    try:
+        drive.wait_running()
+        with TipSensor(can_interface):
+            yield drive, monitor
+    finally:
+        drive.stop()
+        monitor.stop()
+
+
+def test_rotary_motor_is_refused_without_the_feed_and_runs_with_it(rotary_rig, can_interface, tmp_path):
+    drive, monitor = rotary_rig
+    with _control(can_interface, tmp_path, None, RUN_S) as control:
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 1 and result.summary is not None, explain
+    message = result.summary["fault_message"]
+    assert "0x6402" in message and "feed_m_per_rev" in message, explain
+    assert not any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain
+    with _control(can_interface, tmp_path, None, RUN_S, "--set", "rig.cia402.feed_m_per_rev=0.01") as control:
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.returncode == 0 and result.summary["fault"] is None, explain
+    # 200 mNm on a 10 mm lead: 0.2 N m * 2 pi / 0.01 m = 125.66 N rated force
+    assert result.summary["cia402_rated_force_N"] == pytest.approx(0.2 * 2 * np.pi / 0.01, rel=1e-6), explain
+    assert any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain

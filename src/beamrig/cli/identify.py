@@ -85,8 +85,9 @@ def _print(args, summary, result) -> None:
         print(f"base mass {summary['base_mass']:.6g} (± {summary['base_mass_std']:.2g}) model units "
               f"(logged {summary['logged_base_mass']:.6g}), "
               f"|W/U| residual {summary['frf_residual']:.2g} (log magnitude, median)")
+    shown_below = {"base_mass", "base_mass_kg", "kappa_G_A"} if "physical" in summary else set()
     for name, p in params.items():
-        if not p["determined"]:
+        if not p["determined"] and name not in shown_below:
             print(f"  {name}: not determined ({p['why']})")
     if "physical" in summary:
         p = summary["physical"]

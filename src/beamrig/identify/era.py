@@ -14,12 +14,14 @@ the tip displacement's periodogram (:func:`peaks`).
 
 **Refinement and uncertainty** (:func:`refine`).  ERA's poles start a nonlinear least-squares
 fit of the decay itself, y_p(t) = Σ_k e^{−σ_k t}(a_pk cos ω_k t + b_pk sin ω_k t) + c_p on the
-(decimated) samples (variable projection: the amplitudes are solved linearly for each (σ, ω);
+full-rate samples (no decimation filter in the way; variable projection: the amplitudes are
+solved linearly for each (σ, ω), a few Gauss–Newton steps with Kaufman's Jacobian;
 ERA's other lightly damped poles are fitted along, so that they do not bias the modes),
 the maximum-likelihood estimate for white sensor noise.  Its 1-σ uncertainties are the
 Gauss–Newton covariance (JᵀWJ)⁻¹ of (σ_k, ω_k) with, for mode k, each output weighted by
-the residual's power spectral density *near f_k* (Welch, the median over f_k ± 15 %): the
-noise that competes with that mode, not the unmodelled higher modes elsewhere in the band.
+the residual's power spectral density *near f_k* (Welch, the mean over f_k ± 15 % or ± 8
+bins, without the notch the fit leaves at f_k): the noise that competes with that mode, not
+the unmodelled higher modes elsewhere in the band.
 (f, ζ) and their σ follow from λ = −σ + iω by first-order propagation.  Measured coverage
 (``tests/identify/test_uncertainty.py``): over seeded synthetic decays of a known beam the
 truth lies within ±1 σ in the fraction the test reports (nominal 68 %).  The spread between
@@ -39,6 +41,9 @@ MAX_ZETA = 0.3  #: poles more damped than this are noise, not beam modes
 #: poles this slightly growing still count: an undamped mode (the simulated plant) within noise
 ZETA_FLOOR = -1e-3
 NUISANCE_ZETA = 0.05  #: other ERA poles at most this damped are fitted along (:func:`_nuisance`)
+WELCH_SEGMENT = 1024  #: samples per Welch segment of the residual's density
+NOISE_BAND = 0.15  #: the residual's density is taken within ± this fraction of a mode's frequency
+NOISE_BINS = 8  #: or ± this many Welch bins, whichever is wider
 GN_STEPS = 8  #: most Gauss–Newton steps of the refinement
 MATCH = 0.05  #: a pole belongs to a periodogram peak within this relative distance (or 2 bins)
 SAMPLES_PER_PERIOD = 6  #: decimate to at least this many samples per period of the top mode
@@ -103,6 +108,7 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     y = np.asarray(y, float)
     y = (y - y.mean(axis=1, keepdims=True))
     y /= np.maximum(y.std(axis=1, keepdims=True), 1e-300)  # w and φ on one footing
+    full, dt_full = y, dt
     targets, resolution = peaks(y, dt, count)
     q = max(1, int(1.0 / (dt * SAMPLES_PER_PERIOD * targets[-1])))
     if q > 1:  # zero-phase FIR filter: decay rates below the cut-off are kept
@@ -119,7 +125,7 @@ def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     poles = [(f, z) for f, z in _matched(lam, targets, resolution) if np.isfinite(f)]
     if not poles:
         raise BeamrigError("no stable mode found in the free decay")
-    return refine(y, dt, poles, _nuisance(lam, poles))[:len(poles)]
+    return refine(full, dt_full, poles, _nuisance(lam, poles))[:len(poles)]
 
 
 def _nuisance(lam: np.ndarray, poles: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -188,14 +194,18 @@ def refine(y: np.ndarray, dt: float, poles: list[tuple[float, float]],
     final = _parts(p, t, ys)
     resid = final[3].T
     jac = _jacobian(p, t, final)
-    freq, power = welch(resid, fs=1.0 / dt, nperseg=min(t.size, 1024), axis=1)
+    freq, power = welch(resid, fs=1.0 / dt, nperseg=min(t.size, WELCH_SEGMENT), axis=1)
+    bin_hz = freq[1] - freq[0]
     modes = []
     for i in range(k):
         sigma, omega = p[i], p[k + i]
         lam = float(np.hypot(sigma, omega))
-        near = (freq > omega / (2 * np.pi) / 1.15) & (freq < omega / (2 * np.pi) * 1.15)
-        # white-noise variance equivalent to the residual's density near this mode
-        var = np.median(power[:, near], axis=1) / (2 * dt) if near.any() else resid.var(axis=1)
+        # the band around the mode, without the notch the fit leaves at its own frequency
+        offset = np.abs(freq - omega / (2 * np.pi))
+        near = (offset <= max(NOISE_BAND * omega / (2 * np.pi), NOISE_BINS * bin_hz)) & (offset > 2 * bin_hz) & (freq > 0)
+        # white-noise variance equivalent to the residual's density near this mode (the mean:
+        # Welch's estimate is unbiased, its median is not)
+        var = np.mean(power[:, near], axis=1) / (2 * dt) if near.any() else resid.var(axis=1)
         info = sum(jac[o].T @ jac[o] / max(var[o], 1e-300) for o in range(y.shape[0]))
         try:
             cov = np.linalg.inv(info)

@@ -140,6 +140,12 @@ def _assignment(log_f: np.ndarray, lo: np.ndarray) -> tuple[tuple[int, ...], flo
     return best, best_cost
 
 
+def _chi2_quantile(dof: int) -> float:
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(0.95, dof))
+
+
 def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float, tip_mass: float = 0.0) -> BeamFit:
     """ε and T from clamped-base frequencies (Hz, ascending) and their 1-σ uncertainties, each
     mode matched to a model mode number by its frequency ratios (:func:`_assignment`: a mode
@@ -188,8 +194,12 @@ def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float, tip_mass:
                  - _log_omegas(math.exp(log_eps - h), n_model, tip_mass))[list(combo)] / (2 * h)
         jac = np.column_stack([slope, -np.ones(k)])
         info = jac.T @ (weight[:, None] * jac)
+        # the frequencies' σ are calibrated (``era.refine``): the covariance is scaled by the
+        # misfit only when the model evidently does not fit them (χ² beyond its 95 % quantile:
+        # a tip mass not given, a clamp that is not rigid), then by χ²/dof
         dof = k - 2
-        scale = max(1.0, float(np.sum(weight * r * r)) / dof) if dof > 0 else 1.0
+        chi2 = float(np.sum(weight * r * r))
+        scale = chi2 / dof if dof > 0 and chi2 > _chi2_quantile(dof) else 1.0
         try:
             cov = np.linalg.inv(info) * scale
             eps_std = eps * math.sqrt(cov[0, 0]) if cov[0, 0] >= 0 else math.inf

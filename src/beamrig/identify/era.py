@@ -102,7 +102,17 @@ def era(y: np.ndarray, dt: float, order: int, rows: int, columns: int) -> np.nda
 
 
 def free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
-    """The ``count`` lowest modes of a multi-output free decay ``y`` (outputs × samples)."""
+    """The ``count`` lowest modes of a multi-output free decay ``y`` (outputs × samples).
+
+    On one BLAS thread (see :func:`beamrig.identify.identify`: small matrices, threads that
+    spin against each other on a busy host)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _free_decay_modes(y, dt, count)
+
+
+def _free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     from scipy.signal import decimate
 
     y = np.asarray(y, float)

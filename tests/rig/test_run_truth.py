@@ -129,3 +129,42 @@ def test_ctrl_c_during_the_demos_start_up_interrupts_it_at_once(tmp_path):
     assert demo.returncode == 130 and "interrupted" in err
     assert time.monotonic() - t0 < 10
     assert not (tmp_path / "demo").exists()  # no figures
+
+
+def test_control_prints_its_summary_and_exits_1_when_its_log_writer_dies(tmp_path, capsys):
+    """It ended "error: log writer … failed: [Errno 32] Broken pipe", exit 2, no summary."""
+    import json
+    import multiprocessing
+
+    from beamrig.cli.main import main
+    from tests.rig.live import RIG_CONFIG
+
+    def kill_the_writer():
+        t_end = time.monotonic() + 60
+        while time.monotonic() < t_end:
+            writers = [p for p in multiprocessing.active_children() if p.name == "beamrig-log-writer"]
+            if writers:
+                time.sleep(1.5)
+                os.kill(writers[0].pid, signal.SIGKILL)
+                return
+            time.sleep(0.05)
+
+    bus, log = unique_bus(), tmp_path / "run.mcap"
+    with open_bus(bus) as plant_bus:
+        plant = PlantNode(rig_cfg(), plant_bus)
+        threads = [threading.Thread(target=plant.run, daemon=True),
+                   threading.Thread(target=kill_the_writer, daemon=True)]
+        for t in threads:
+            t.start()
+        try:
+            rc = main(["control", "--bus", bus, "--config", str(RIG_CONFIG), "--set", "rig.rate_hz=50",
+                       "--set", "rig.collect_window=0.9", "--set", "rig.lockstep=true",
+                       "--set", "rig.max_missed_fraction=0.5", "--duration", "3", "--log", str(log), "--json"])
+        finally:
+            plant.stop()
+            threads[0].join(5)
+    summary = json.loads(capsys.readouterr().out)
+    assert rc == 1 and summary["fault"] is None
+    assert "killed by SIGKILL" in summary["log_failure"]
+    assert summary["result"] == "degraded" and any("log failed" in r for r in summary["degraded_reasons"])
+    assert any("LOG_FAILED" in line for line in summary["events"])

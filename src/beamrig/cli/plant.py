@@ -57,9 +57,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
+        from ..model.beam import describe_settling
+
         print(f"plant: {summary['cycles']} cycles, drive {summary['drive_state']} ({summary['drive_fault']}), "
               f"commands ok {summary['commands_ok']} bad {summary['commands_bad']}, "
-              f"settling {summary['settling_time_s']} s")
+              + describe_settling("plant ‖w‖", summary["settling_time_s"], summary["duration_s"]))
         for event in node.events:
             print(f"  {event}")
     return 0

@@ -67,3 +67,22 @@ def test_lost_and_duplicated_frames_are_one_master():
     for c in counters:
         watch.feed(c % (1 << 16))
         assert not watch.second
+
+
+def test_the_controllers_own_echo_is_not_a_second_master():
+    from beamrig.rig.masters import FOREIGN_CYCLES, ForeignCycles, OwnFrames
+
+    own = OwnFrames([F.SYNC.can_id])
+    count = ForeignCycles()
+    for cycle in range(1, 30):
+        data = cycle.to_bytes(4, "little") + b"\x10\x27"
+        own.sent(F.SYNC.can_id, data)
+        assert not own.foreign(F.SYNC.can_id, data)  # udp_multicast's echo, same cycle
+        if cycle > 2:
+            assert not own.foreign(F.SYNC.can_id, (cycle - 2).to_bytes(4, "little") + b"\x10\x27")
+        assert not count.end_cycle()
+    other = (7).to_bytes(4, "little") + b"\x10\x27"
+    for k in range(FOREIGN_CYCLES):
+        assert own.foreign(F.SYNC.can_id, other)
+        count.frame(F.SYNC.can_id)
+        assert count.end_cycle() == (k == FOREIGN_CYCLES - 1)

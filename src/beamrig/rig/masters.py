@@ -9,6 +9,12 @@ the other one alternate: :data:`SWITCHES` changes between them within
 :data:`SWITCHES` + 1 frames: three or four cycles).  A restarted master (the first one gone, the
 new one counting from 1) is a run of :data:`ADOPT_AFTER` consecutive foreign frames with
 none of the followed stream between them: the watch adopts it as the stream to follow.
+
+A controller sees the other side of it: frames on the master's own IDs (SYNC,
+FORCE_COMMAND, DRIVE_CONTROL; a CiA 402 drive's RPDO) that it did not send
+(:class:`OwnFrames`: udp_multicast echoes its own, which are not foreign), and ends the
+run when they come in :data:`FOREIGN_CYCLES` of the last :data:`WINDOW` cycles
+(:class:`ForeignCycles`).
 """
 
 from __future__ import annotations
@@ -16,7 +22,8 @@ from __future__ import annotations
 from collections import deque
 from enum import Enum
 
-__all__ = ["ADOPT_AFTER", "MAX_GAP", "SWITCHES", "StreamWatch", "Seen", "WINDOW"]
+__all__ = ["ADOPT_AFTER", "FOREIGN_CYCLES", "ForeignCycles", "MAX_GAP", "OwnFrames", "SWITCHES",
+           "Seen", "StreamWatch", "WINDOW"]
 
 MAX_GAP = 8  #: frames of the followed stream that may be lost between two that arrive
 WINDOW = 10  #: frames over which changes of stream are counted
@@ -25,6 +32,10 @@ WINDOW = 10  #: frames over which changes of stream are counted
 #: duplicate, not counted)
 SWITCHES = 4
 ADOPT_AFTER = 5  #: consecutive frames of a new stream, none of the old: a restart
+#: controller: cycles (of the last WINDOW) with a master frame it did not send: a second
+#: master (one stray frame is not; a master sends several every cycle)
+FOREIGN_CYCLES = 3
+OWN_DEPTH = 4  #: frames remembered per ID (an echo may come a few cycles late)
 
 
 class Seen(Enum):
@@ -71,3 +82,45 @@ class StreamWatch:
         items = list(self._recent)
         self.second = sum(a != b for a, b in zip(items, items[1:])) >= SWITCHES
         return Seen.FOREIGN if foreign else Seen.OURS
+
+
+class OwnFrames:
+    """The payloads this master sent lately on each of its ``ids``: an echo is one of them."""
+
+    def __init__(self, ids) -> None:
+        self._sent: dict[int, deque[bytes]] = {i: deque(maxlen=OWN_DEPTH) for i in ids}
+        self.ids = frozenset(self._sent)
+
+    def sent(self, can_id: int, data) -> None:
+        recent = self._sent.get(can_id)
+        if recent is not None:
+            recent.append(bytes(data))
+
+    def foreign(self, can_id: int, data) -> bool:
+        """Whether a received frame on one of :attr:`ids` is not one this master sent."""
+        return bytes(data) not in self._sent[can_id]
+
+
+class ForeignCycles:
+    """Cycles with a foreign master frame among the last :data:`WINDOW`."""
+
+    def __init__(self) -> None:
+        self._recent: deque[bool] = deque(maxlen=WINDOW)
+        self._this_cycle = False
+        self.frames = 0  #: foreign master frames seen in all
+        self.last_id: int | None = None
+
+    def frame(self, can_id: int) -> None:
+        self._this_cycle = True
+        self.frames += 1
+        self.last_id = can_id
+
+    def end_cycle(self) -> bool:
+        """Close the cycle; True when a second master is established."""
+        self._recent.append(self._this_cycle)
+        self._this_cycle = False
+        return sum(self._recent) >= FOREIGN_CYCLES
+
+    @property
+    def cycles(self) -> int:
+        return sum(self._recent)

@@ -131,8 +131,10 @@ def run(args: argparse.Namespace) -> int:
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
-            from ..log.output import refuse_existing
+            from ..log.output import check_writable, refuse_busy, refuse_existing
             refuse_existing(log_file, args.force)
+            refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
+            check_writable(log_file.parent, "log")
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
         live = live_address(args)

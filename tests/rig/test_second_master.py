@@ -8,7 +8,7 @@ import pytest
 
 from beamrig.protocol import frames as F
 from beamrig.protocol.bus import open_bus
-from beamrig.rig.controller import ControllerNode
+from beamrig.rig.controller import STOP_CYCLES, ControllerNode
 from beamrig.rig.masters import ADOPT_AFTER, StreamWatch
 from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import realtime_cfg, rig_cfg, unique_bus
@@ -37,16 +37,60 @@ def _two_controllers(cfg, plant_mode: str, *, duration_s: float = 3.0, plant_cfg
 
 
 @pytest.mark.parametrize("plant_mode", ["lockstep", "realtime"])
-def test_two_controllers_on_one_plant_fault_its_drive_as_a_second_master(plant_mode):
+def test_two_controllers_on_one_plant_both_end_with_second_master(plant_mode):
+    """Both exited 0 "result: ok"; one stayed RUNNING with the drive DISABLED."""
     cfg = rig_cfg() if plant_mode == "lockstep" else realtime_cfg()
     summaries, nodes, plant = _two_controllers(cfg, plant_mode)
-    names = [e.name for e in plant.events]
-    assert "SECOND_MASTER" in names, names  # nobody named a second master
+    for summary in summaries:
+        assert summary["fault"] == "SECOND_MASTER", summary["fault_message"]
+    assert plant.drive.state is not F.DriveState.ENABLED and plant.drive.force_n == 0.0
+    if plant_mode == "lockstep":  # it stepped twice per period (1029 steps in 5 s at 100 Hz);
+        # now once per period of one of them (the other's STOPPING cycles after the first ended)
+        assert plant.stats.cycles <= max(s["cycles"] for s in summaries) + STOP_CYCLES
+
+
+@pytest.mark.parametrize("plant_mode", ["lockstep", "realtime"])
+def test_a_second_sync_and_command_stream_faults_the_plants_drive(plant_mode):
+    """A plant took both command streams without an event; a lockstep one stepped on both."""
+    from beamrig.protocol.codec import Encoder
+    from tests.rig.live import run_pair
+
+    cfg = rig_cfg() if plant_mode == "lockstep" else realtime_cfg()
+    bus = unique_bus()
+    other = Encoder(F.Node.CONTROLLER)
+    period_us = round(1e6 / cfg.rig.rate_hz)
+    marks: dict[str, int] = {}
+
+    def second_master(node, plant):
+        import can
+        import time
+
+        while node.status.phase.name != "RUNNING":
+            time.sleep(0.005)
+        fail = node._fail
+
+        def first_fault(code, message):
+            marks.setdefault("fault_cycle", node._cycle)
+            fail(code, message)
+        node._fail = first_fault
+        marks["cycle"] = node._cycle
+        with can.Bus(interface="virtual", channel=bus.partition(":")[2]) as intruder:
+            for k in range(1000, 1000 + 3 * int(cfg.rig.rate_hz)):
+                if node.status.phase.name == "DONE":
+                    return
+                for can_id, data in ((F.SYNC.can_id, other.encode_sync(k, period_us)),
+                                     (F.FORCE_COMMAND.can_id, other.encode_force_command(5.0, k))):
+                    intruder.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
+                time.sleep(1.0 / cfg.rig.rate_hz)
+
+    summary, node, plant = run_pair(cfg, duration_s=4.0, bus=bus, during=second_master)
+    assert "SECOND_MASTER" in [e.name for e in plant.events]
     assert plant.drive.fault == F.FaultCode.SECOND_MASTER and plant.drive.force_n == 0.0
-    for summary in summaries:  # neither run is "ok"
-        assert summary["fault"] is not None
-    if plant_mode == "lockstep":  # it stepped twice per period (1029 steps in 5 s at 100 Hz)
-        assert plant.stats.cycles <= max(s["cycles"] for s in summaries) + 1
+    assert plant.summary()["foreign_syncs"] > 0 and plant.summary()["foreign_commands"] > 0
+    assert summary["fault"] == "SECOND_MASTER"  # the controller sees the intruder's frames too
+    assert marks["fault_cycle"] - marks["cycle"] <= 10  # within 10 cycles
+    if plant_mode == "lockstep":
+        assert plant.stats.cycles <= summary["cycles"]  # never a step on the intruder's SYNC
 
 
 def test_a_restarted_master_is_followed_not_a_second_one():
@@ -62,7 +106,7 @@ def test_a_restarted_master_is_followed_not_a_second_one():
 def test_lost_and_duplicated_frames_are_one_master():
     watch = StreamWatch(16)
     counters = [c for c in range(0, 300) if c % 7]  # every seventh lost
-    counters[50:50] = [counters[49]]  # one duplicated
+    counters[50:50] = [counters[49]]  # one duplicated now and then
     counters[150:150] = [counters[149]]
     for c in counters:
         watch.feed(c % (1 << 16))
@@ -72,17 +116,44 @@ def test_lost_and_duplicated_frames_are_one_master():
 def test_the_controllers_own_echo_is_not_a_second_master():
     from beamrig.rig.masters import FOREIGN_CYCLES, ForeignCycles, OwnFrames
 
-    own = OwnFrames([F.SYNC.can_id])
+    own = OwnFrames([F.SYNC.can_id], echoes=1)
     count = ForeignCycles()
     for cycle in range(1, 30):
         data = cycle.to_bytes(4, "little") + b"\x10\x27"
         own.sent(F.SYNC.can_id, data)
         assert not own.foreign(F.SYNC.can_id, data)  # udp_multicast's echo, same cycle
-        if cycle > 2:
-            assert not own.foreign(F.SYNC.can_id, (cycle - 2).to_bytes(4, "little") + b"\x10\x27")
         assert not count.end_cycle()
+    assert own.foreign(F.SYNC.can_id, data)  # a second copy: a twin master's identical frame
     other = (7).to_bytes(4, "little") + b"\x10\x27"
     for k in range(FOREIGN_CYCLES):
         assert own.foreign(F.SYNC.can_id, other)
         count.frame(F.SYNC.can_id)
         assert count.end_cycle() == (k == FOREIGN_CYCLES - 1)
+
+
+def test_a_second_master_is_caught_in_a_cia402_run():
+    """The CiA 402 loop sends beamrig's SYNC too: another master's is foreign there as well."""
+    import can
+    import time
+
+    from beamrig.protocol.codec import Encoder
+    from tests.cia402.helpers import run_loop
+
+    other = Encoder(F.Node.CONTROLLER)
+
+    def before(node, plant):
+        def intrude():
+            while node.status.phase.name != "RUNNING":
+                time.sleep(0.005)
+            with can.Bus(interface="virtual", channel=node.bus.channel_id) as intruder:
+                for k in range(500, 800):
+                    if node.status.phase.name == "DONE":
+                        return
+                    intruder.send(can.Message(arbitration_id=F.SYNC.can_id, is_extended_id=False,
+                                              data=other.encode_sync(k, 20000)))
+                    time.sleep(0.02)
+        threading.Thread(target=intrude, daemon=True).start()
+
+    summary, node, plant, _ = run_loop(rig_cfg("rig.drive=cia402"), duration_s=4.0, before=before)
+    assert summary["fault"] == "SECOND_MASTER", summary["fault_message"]
+    assert summary["foreign_master_frames"] >= 3

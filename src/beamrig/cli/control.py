@@ -51,9 +51,11 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.controller import ControllerNode, open_controller_log
-    from ..rig.drive_backend import drive_filters
+    from ..protocol.bus import filters_for
+    from ..rig.drive_backend import drive_filters, master_ids
 
-    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
+    # a master's own IDs too: a frame on them it did not send is a second master's
+    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg) + filters_for(master_ids(cfg))
     with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
                               clear_fault=clear_fault)

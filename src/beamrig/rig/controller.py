@@ -19,8 +19,8 @@ Each cycle (period T, deadlines from ``firmware-protocol/PROTOCOL.md`` §5):
 Phases (:class:`~beamrig.rig.phase.Phase`): ARMING (zero commands until the drive is
 armed, then ENABLE until it reports ENABLED), RUNNING, STOPPING (zero force, DISABLE
 until the drive confirms), DONE.  Faults (sensor timeout, non-finite state, travel
-limit, drive fault, e-stop, enable refused, bus failure, duplicate node) are events
-with a cause.  Any exception inside the loop is caught by :meth:`ControllerNode.run`:
+limit, drive fault, a drive that left ENABLED, e-stop, enable refused, bus failure,
+duplicate node, a second master) are events with a cause.  Any exception inside the loop is caught by :meth:`ControllerNode.run`:
 zero force, DISABLE, an ``INTERNAL`` fault naming the exception.
 
 Nothing on the loop thread allocates beyond small temporaries, compiles, prints
@@ -52,6 +52,7 @@ from .cycle_stats import CycleStats
 from .events import Event
 from .excitation import Excitation
 from .loop_config import rig_config
+from .masters import ForeignCycles, OwnFrames
 from .drive_backend import make_drive
 from .node import BusNode
 from .phase import Phase
@@ -77,6 +78,7 @@ _TIP_SENSOR, _BASE_ENCODER, _DRIVE_STATUS, _TIP_RATE = (
     F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.DRIVE_STATUS, F.FrameKind.TIP_RATE)
 _ESTOP, _EMCY = F.FrameKind.ESTOP, F.FrameKind.EMCY
 _ENABLED, _FAULT = F.DriveState.ENABLED, F.DriveState.FAULT
+_LEFT_ENABLED = F.FaultCode.DRIVE_DISABLED  #: a CiA 402 drive's backend: left OPERATION ENABLED by itself
 _ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
 #: Arming + enabling (first samples, armed, ENABLED) must finish within this time, or within
 #: the run's duration when that is shorter, but never less than ENABLE_MIN_CYCLES cycles.
@@ -155,6 +157,11 @@ class ControllerNode(BusNode):
         self.drive = make_drive(self, clear_fault)  # native frames or CiA 402 (rig/drive_backend.py)
         self._drive_ids = self.drive.ids
         self._consumed = self._consumed | self._drive_ids
+        # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
+        self._own = OwnFrames({F.SYNC.can_id} | self.drive.master_ids, echoes=_echoes(bus))
+        self._foreign = ForeignCycles()
+        self._consumed = self._consumed | self._own.ids
+        self._disabled_cycles = 0  #: RUNNING cycles with a drive status that is not ENABLED
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(self.cfg.rig.spin_us * 1000))
         self._collect_ns = round(self.cfg.rig.collect_window * self.period_ns)
@@ -224,6 +231,7 @@ class ControllerNode(BusNode):
     # ------------------------------------------------------------------ bus I/O
 
     def _sent(self, msg: can.Message) -> None:
+        self._own.sent(msg.arbitration_id, msg.data)
         if self.log is not None:
             self.log.frame("tx", msg)
 
@@ -329,6 +337,10 @@ class ControllerNode(BusNode):
             counters.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
             return 0
         data = msg.data
+        if can_id in self._own.ids:  # a master's frame: our echo (udp_multicast), or another master's
+            if self._own.foreign(can_id, data):
+                self._foreign.frame(can_id)
+            return 0
         if can_id in self._drive_ids:  # the backend's own frames (CiA 402: PDOs, EMCY, heartbeat)
             return self._drive_frame(can_id, data, msg.timestamp)
         stream = self._stream_of.get(can_id)
@@ -502,12 +514,17 @@ class ControllerNode(BusNode):
         self._status_age = 0 if got & _STATUS else self._status_age + 1
         if self._repeats or self._duplicate_cycles:
             self._duplicates()
+        second_master = self._foreign.end_cycle()
         phase = self.status.phase
+        self._disabled_cycles = (self._disabled_cycles + 1 if phase is _RUNNING and got & _STATUS
+                                 and self._drive_state is not _ENABLED else 0)
         if phase > _RUNNING:
             return
         if self._rx_failures and (failure := self.bus_failure(
                 self._sampling and self._missing >= self._sensor_timeout)):
             self._fail(F.FaultCode.INTERNAL, failure)  # the cause of a sensor timeout, if both
+        elif second_master:  # before the timeouts and the drive's faults it causes
+            self._second_master()
         elif self._sampling and self._missing >= self._sensor_timeout:
             self._fail(F.FaultCode.SENSOR_TIMEOUT,
                        f"no valid tip-sensor and encoder frames for {self._missing} cycles")
@@ -518,10 +535,14 @@ class ControllerNode(BusNode):
                        f"base at {self._base:+.6f} m beyond the travel limit "
                        f"{self.scale.length_to_si(self.cfg.rig.travel_limit):.6f} m")
         elif self._drive_state is _FAULT:
-            self._fail(F.FaultCode.DRIVE_FAULT, f"drive reports FAULT {self._drive_fault.name}"
-                       + self.drive.fault_detail())
+            self._fail(F.FaultCode.DRIVE_DISABLED if self._drive_fault is _LEFT_ENABLED else F.FaultCode.DRIVE_FAULT,
+                       f"drive reports FAULT {self._drive_fault.name}" + self.drive.fault_detail())
         elif self._status_age >= self._status_timeout and phase is _RUNNING:
             self._fail(F.FaultCode.DRIVE_FAULT, f"no drive status for {self._status_age} cycles")
+        elif self._disabled_cycles >= self._status_timeout:
+            self._fail(F.FaultCode.DRIVE_DISABLED,
+                       f"drive reports {getattr(self._drive_state, 'name', self._drive_state)}, not "
+                       f"ENABLED, for {self._disabled_cycles} cycles while running (no FAULT)")
         elif self._duplicate_cycles >= DUPLICATE_NODE_CYCLES:
             self._fail(F.FaultCode.DUPLICATE_NODE,
                        f"repeated or conflicting sensor/drive frames in {self._duplicate_cycles} "
@@ -530,6 +551,14 @@ class ControllerNode(BusNode):
         elif self._stop.is_set():
             self.event("info", "STOP", "stop requested")
             self.status.phase = _STOPPING
+
+    def _second_master(self) -> None:
+        """Master frames (SYNC, the drive's commands) this node did not send: another master."""
+        foreign = self._foreign
+        self._fail(F.FaultCode.SECOND_MASTER,
+                   f"{foreign.frames} frames on master IDs this controller did not send (last "
+                   f"0x{foreign.last_id:03X}) in {foreign.cycles} of the last cycles: a second "
+                   "master on the bus")
 
     def _duplicates(self) -> None:
         """Track cycles with a repeated cycle frame; warn on a burst (fault: _supervise)."""
@@ -649,6 +678,7 @@ class ControllerNode(BusNode):
             "frames_bad": self.counters.frames_bad,
             "sensor_misses": self.counters.sensor_misses,
             "duplicate_frames": self.counters.duplicates,
+            "foreign_master_frames": self._foreign.frames,
             "late_commands": self.late_commands,
             "lockstep": self._lockstep,
             "lockstep_waits": self.lockstep_waits,
@@ -666,6 +696,12 @@ class ControllerNode(BusNode):
         out.update(self.stats.summary())
         out.update(self.drive.summary())
         return out
+
+
+def _echoes(bus) -> int:
+    """Copies of each sent frame the bus hands back: udp_multicast always echoes (one)."""
+    echoes = "udp_multicast" in type(bus).__module__ or getattr(bus, "receive_own_messages", False)
+    return 1 if echoes else 0
 
 
 def open_controller_log(path, rig_cfg: Config, bus_spec: str, *, excitation=None, **options):

@@ -34,6 +34,9 @@ class DriveBackend:
     """The interface (and the native defaults) of a drive backend."""
 
     ids: frozenset[int] = frozenset()  #: frames :meth:`dispatch` takes (beyond the native table)
+    #: frames only the master sends to the drive (beyond beamrig's SYNC): one it did not
+    #: send is a second master's (rig/masters.py)
+    master_ids: frozenset[int] = frozenset((F.FORCE_COMMAND.can_id, F.DRIVE_CONTROL.can_id))
     state: F.DriveState | int = -1  #: -1: nothing heard yet
     fault: F.FaultCode = F.FaultCode.NONE
     armed: bool = False
@@ -127,6 +130,8 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
+        # RPDO1 (controlword, force); not the CANopen SYNC: its empty payload is everyone's
+        self.master_ids = frozenset((self._rpdo1,))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
@@ -141,6 +146,7 @@ class Cia402Drive(DriveBackend):
         self._was_enabled = self._left_reported = False
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
+        self._emcy_while_enabled = False  #: an EMCY fault came since OPERATION ENABLED
         self._last_emcy = 0  #: the last EMCY error code (or 0x603F at start-up)
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
         self.limited_commands = 0  #: commands beyond 0x6072 (saturated by the drive)
@@ -170,10 +176,13 @@ class Cia402Drive(DriveBackend):
         elif state is S.State.OPERATION_ENABLED:
             self.state = _ENABLED
             self._was_enabled = True
+            self._emcy_while_enabled = False
         elif self._was_enabled and self._target is S.State.OPERATION_ENABLED:
             # the drive left OPERATION ENABLED by itself (its 0x6007 reaction, a quick stop
-            # input, …): a fault for the loop, which did not ask for it
-            self.state, self.fault = _FAULT, self._emcy_fault
+            # input, …): a fault for the loop, which did not ask for it, at once (the
+            # controlword would walk it back); DRIVE_DISABLED when no EMCY named a cause
+            self.state = _FAULT
+            self.fault = self._emcy_fault if self._emcy_while_enabled else F.FaultCode.DRIVE_DISABLED
             if not self._left_reported:
                 self._left_reported = True
                 self.node.event("error", "DRIVE_LEFT_ENABLED", f"CiA 402 drive {self.settings.node_id} "
@@ -195,6 +204,7 @@ class Cia402Drive(DriveBackend):
         self.emcy_count += 1
         if error.code:
             self._emcy_fault = self._fault_of(error.code)
+            self._emcy_while_enabled = self._was_enabled
             self._last_emcy = error.code
         self.node.event("warning" if error.code else "info", "EMCY",
                         f"CiA 402 drive {self.settings.node_id}: 0x{error.code:04X} "
@@ -276,6 +286,16 @@ def make_drive(node, clear_fault: bool = False) -> DriveBackend:
     if node.cfg.rig.drive == "cia402":
         return Cia402Drive(node, clear_fault)
     return BeamrigDrive(node, clear_fault)
+
+
+def master_ids(cfg) -> frozenset[int]:
+    """The IDs only a master sends (beamrig's SYNC and the drive's command frames): a
+    controller receives them to see a second master's."""
+    if cfg.rig.drive != "cia402":
+        return frozenset((F.SYNC.can_id,)) | DriveBackend.master_ids
+    from ..cia402 import objects as O
+
+    return frozenset((F.SYNC.can_id, O.drive_ids(cfg.rig.cia402.node_id)["RPDO1"]))
 
 
 def drive_filters(cfg) -> list:

@@ -3,7 +3,8 @@
 A master's SYNC cycle counter runs +1 per SYNC (PROTOCOL.md §4), and its FORCE_COMMAND
 carries the low 16 bits of the cycle it answers.  A plant follows one such counter
 stream (:class:`StreamWatch`): a frame a few counts ahead is the same stream after a
-loss, a repeat of the last one a duplicate (not acted on); any other is *not ours*.  Two masters interleave, so the followed stream and
+loss, a repeat of the last one a duplicate (not acted on: a twin master counting the
+same cycles, when it keeps coming); any other is *not ours*.  Two masters interleave, so the followed stream and
 the other one alternate: :data:`SWITCHES` changes between them within
 :data:`WINDOW` frames is a second master (an interleaving one makes them in about
 :data:`SWITCHES` + 1 frames: three or four cycles).  A restarted master (the first one gone, the
@@ -28,8 +29,8 @@ __all__ = ["ADOPT_AFTER", "FOREIGN_CYCLES", "ForeignCycles", "MAX_GAP", "OwnFram
 MAX_GAP = 8  #: frames of the followed stream that may be lost between two that arrive
 WINDOW = 10  #: frames over which changes of stream are counted
 #: changes of stream within the window that make a second master: an interleaving one
-#: changes it on nearly every frame (a lost frame changes nothing, a repeated one is a
-#: duplicate, not counted)
+#: changes it on nearly every frame (a lost frame changes nothing; a repeated one, a
+#: duplicate, makes two: one now and then is not a second master)
 SWITCHES = 4
 ADOPT_AFTER = 5  #: consecutive frames of a new stream, none of the old: a restart
 #: controller: cycles (of the last WINDOW) with a master frame it did not send: a second
@@ -61,8 +62,9 @@ class StreamWatch:
             self.last = counter
             return self._seen(False)
         step = (counter - self.last) % self._modulus
-        if step == 0:
-            return Seen.FOREIGN  # a duplicate of the last frame: never acted on twice
+        if step == 0:  # a duplicate of the last frame: never acted on twice; a twin master's
+            self.foreign += 1  # (two masters counting the same cycles) when it keeps coming
+            return self._seen(True)
         if 1 <= step <= MAX_GAP:
             self.last = counter
             self._other_run = 0
@@ -85,20 +87,28 @@ class StreamWatch:
 
 
 class OwnFrames:
-    """The payloads this master sent lately on each of its ``ids``: an echo is one of them."""
+    """The payloads this master sent lately on each of its ``ids``, with the copies of each
+    received: ``echoes`` per frame are the bus's (udp_multicast: 1), any more another
+    master's identical frame (two controllers started together send the same cycles)."""
 
-    def __init__(self, ids) -> None:
-        self._sent: dict[int, deque[bytes]] = {i: deque(maxlen=OWN_DEPTH) for i in ids}
+    def __init__(self, ids, echoes: int = 0) -> None:
+        self._sent: dict[int, deque[list]] = {i: deque(maxlen=OWN_DEPTH) for i in ids}
         self.ids = frozenset(self._sent)
+        self.echoes = echoes
 
     def sent(self, can_id: int, data) -> None:
         recent = self._sent.get(can_id)
         if recent is not None:
-            recent.append(bytes(data))
+            recent.append([bytes(data), 0])
 
     def foreign(self, can_id: int, data) -> bool:
-        """Whether a received frame on one of :attr:`ids` is not one this master sent."""
-        return bytes(data) not in self._sent[can_id]
+        """Whether a received frame on one of :attr:`ids` is not (only) this master's."""
+        payload = bytes(data)
+        for entry in self._sent[can_id]:
+            if entry[0] == payload:
+                entry[1] += 1
+                return entry[1] > self.echoes
+        return True
 
 
 class ForeignCycles:

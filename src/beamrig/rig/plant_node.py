@@ -317,7 +317,9 @@ class PlantNode(BusNode):
         kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
         usable = status in USABLE
         sync = kind is _SYNC and usable
-        if sync and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
+        # a REPEATED counter too: a twin master's identical frame is one (rig/masters.py)
+        watched = usable or status is FrameStatus.REPEATED
+        if kind is _SYNC and watched and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
             self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
             return
         now = self._drive_time(wall_s, values[1] * 1e-6 if sync else 0.0)
@@ -328,7 +330,7 @@ class PlantNode(BusNode):
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
-            if usable and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
+            if watched and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
                 self.stats.commands_bad += 1
                 return  # another master's command: never applied
             drive.on_command(now, status, values[0] if values is not None else 0.0)

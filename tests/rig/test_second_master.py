@@ -136,6 +136,7 @@ def test_a_second_master_is_caught_in_a_cia402_run():
     import can
     import time
 
+    from beamrig.cia402.objects import SYNC_ID as CANOPEN_SYNC
     from beamrig.protocol.codec import Encoder
     from tests.cia402.helpers import run_loop
 
@@ -149,6 +150,7 @@ def test_a_second_master_is_caught_in_a_cia402_run():
                 for k in range(500, 800):
                     if node.status.phase.name == "DONE":
                         return
+                    intruder.send(can.Message(arbitration_id=CANOPEN_SYNC, is_extended_id=False, data=b""))
                     intruder.send(can.Message(arbitration_id=F.SYNC.can_id, is_extended_id=False,
                                               data=other.encode_sync(k, 20000)))
                     time.sleep(0.02)
@@ -157,3 +159,5 @@ def test_a_second_master_is_caught_in_a_cia402_run():
     summary, node, plant, _ = run_loop(rig_cfg("rig.drive=cia402"), duration_s=4.0, before=before)
     assert summary["fault"] == "SECOND_MASTER", summary["fault_message"]
     assert summary["foreign_master_frames"] >= 3
+    # the lockstep CiA 402 plant: one model step per followed SYNC, not one per CANopen SYNC
+    assert plant.stats.cycles <= summary["cycles"]

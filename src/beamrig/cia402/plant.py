@@ -92,6 +92,7 @@ class Cia402PlantNode(PlantNode):
                                    O.RPDO1_BASE + 0x100 + self.sim.node_id))
         self._consumed = self._consumed | self._canopen
         self._reported = 0
+        self._step_credit = False  #: a followed beamrig SYNC came since the last model step
 
     def _handle(self, msg: can.Message, wall_s: float) -> None:
         can_id = msg.arbitration_id
@@ -117,10 +118,16 @@ class Cia402PlantNode(PlantNode):
             if period_us and period_us != self.period_us and not self._adopt_period(period_us):
                 self.sim.on_sync(now)
                 return
-            step, self._synced = self._synced, True
+            # one model step per SYNC of the master this plant follows (rig/masters.py): a
+            # second master's CANopen SYNC (it has no counter) finds no credit and is not stepped
+            step = self._synced and self._step_credit
+            self._synced, self._step_credit = True, False
         self.sim.on_sync(now, lambda: self._stage(step))
         self._check_travel()
         self.stats.commands_ok += 1 if self.sim.table.enabled else 0
+
+    def _disable_drive(self) -> None:
+        self.sim.power_off()
 
     def _stage(self, step: bool) -> tuple[float, float]:
         """Lockstep: one period with the force the drive latched at this SYNC; then W, W_t."""
@@ -132,6 +139,7 @@ class Cia402PlantNode(PlantNode):
 
     def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
         """beamrig SYNC: the tip sensor samples the state the CANopen SYNC stepped to."""
+        self._step_credit = True  # the next CANopen SYNC steps the model
         self.drive.cycle = cycle
         self._sample(cycle)
 

@@ -261,6 +261,11 @@ class SimulatedDrive:
             self.table.quick_stop()
         self._apply_torque()
 
+    def power_off(self) -> None:
+        """The plant stops serving: disable voltage (SWITCH ON DISABLED), zero torque."""
+        self.table.disable_voltage()
+        self._apply_torque()
+
     def fault(self, code: int, text: str) -> None:
         """A local fault (travel limit, internal error): FAULT REACTION ACTIVE, zero torque, EMCY."""
         if self.table.fault(code):

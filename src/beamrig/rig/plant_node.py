@@ -464,10 +464,13 @@ class PlantNode(BusNode):
         state = self.drive.state
         self.drive_state_at_stop = F.DriveState(state).name
         if state is F.DriveState.ENABLED:
-            self.drive.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
+            self._disable_drive()
             self.event("warning", "DISABLED_AT_STOP",
                        "the plant stopped with its drive ENABLED (its master never disabled it): "
                        "disabled, zero force")
+
+    def _disable_drive(self) -> None:
+        self.drive.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
 
     def _internal_error(self, exc: Exception) -> None:
         """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""

@@ -51,9 +51,11 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     from ..protocol.bus import open_bus, receive_filters
     from ..protocol.frames import Node
     from ..rig.controller import ControllerNode, open_controller_log
-    from ..rig.drive_backend import drive_filters
+    from ..protocol.bus import filters_for
+    from ..rig.drive_backend import drive_filters, master_ids
 
-    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
+    # a master's own IDs too: a frame on them it did not send is a second master's
+    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg) + filters_for(master_ids(cfg))
     with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
                               clear_fault=clear_fault)
@@ -131,8 +133,10 @@ def run(args: argparse.Namespace) -> int:
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
-            from ..log.output import refuse_existing
+            from ..log.output import check_writable, refuse_busy, refuse_existing
             refuse_existing(log_file, args.force)
+            refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
+            check_writable(log_file.parent, "log")
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
         live = live_address(args)

@@ -7,6 +7,7 @@
 # m = eps M/(rhoA L) = 2.62e-5, time unit L^2 sqrt(rhoA/EI) = 85.7 ms, force unit kGA = 1.3 MN,
 # length unit L = 0.5 m.  First clamped-base mode 6.53 Hz (Euler-Bernoulli: 6.528 Hz);
 # beamrig modes configs/aluminium-strip.yaml lists the rest.
+config_version: 1   # the config format (beamrig config schema; older ones are migrated)
 model:
   physical:
     length: 0.5

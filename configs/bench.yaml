@@ -16,6 +16,7 @@
 #   4. beamrig simulate configs/bench.yaml, then the live run.
 # With the numbers below: eps = 0.2, m = 0.667, time unit L^2 sqrt(rhoA/EI) = 96.8 ms, force
 # unit kGA = 40 N, length unit L = 0.5 m.
+config_version: 1   # the config format (beamrig config schema; older ones are migrated)
 model:
   physical:
     length: 0.5        # L [m]

@@ -1,5 +1,6 @@
 # The paper's observer-based run: the controller uses the backstepping observer's
 # estimate (paper (38)), the observer starting at 1.5x the plant's initial shape.
+config_version: 1   # the config format (beamrig config schema; older ones are migrated)
 model:
   eps: 1.0          # shear parameter ε = EI/(κGA L²)
   base_mass: 0.05   # m

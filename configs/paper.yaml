@@ -1,5 +1,6 @@
 # The paper's simulation (Boonkumkrong et al., section 6), collocated passivity control.
 # All values in the paper's nondimensional model units.
+config_version: 1   # the config format (beamrig config schema; older ones are migrated)
 model:
   eps: 1.0          # shear parameter ε = EI/(κGA L²)
   base_mass: 0.05   # m

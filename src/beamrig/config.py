@@ -27,6 +27,7 @@ from typing import Any, Literal, Mapping, Union, get_args, get_origin
 
 import yaml
 
+from .config_version import CONFIG_VERSION, migrate
 from .errors import ConfigError
 from .plant_config import PlantConfig, validate as _validate_plant
 
@@ -255,6 +256,8 @@ class Config:
     rig: RigConfig = field(default_factory=RigConfig)
     #: the simulated plant's non-idealities (:mod:`beamrig.plant_config`); None: plant = model
     plant: PlantConfig | None = None
+    #: the config format's version (:mod:`beamrig.config_version`: older ones are migrated)
+    config_version: int = CONFIG_VERSION
 
     def __post_init__(self) -> None:
         gains = self.control.physical
@@ -600,7 +603,10 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
 
 
 def from_dict(data: Any) -> Config:
-    """Build and validate a :class:`Config` from a raw (already parsed) tree."""
+    """Build and validate a :class:`Config` from a raw (already parsed) tree, migrated
+    from an older ``config_version`` first."""
+    if isinstance(data, dict):
+        data, _ = migrate(data)
     cfg = _build_dataclass(Config, data, "")
     _validate(cfg)
     return cfg

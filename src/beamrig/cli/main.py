@@ -17,7 +17,7 @@ import sys
 from .. import __version__
 from ..errors import BeamrigError
 
-SUBCOMMANDS = ("simulate", "modes", "tune", "kernel", "control", "plant", "demo", "replay", "log", "sweep", "identify", "report", "robustness")
+SUBCOMMANDS = ("simulate", "modes", "tune", "kernel", "control", "plant", "demo", "replay", "log", "sweep", "identify", "report", "robustness", "config")
 INTERNAL_ERROR = 3
 #: Most characters of an unexpected exception's message shown.
 MESSAGE_CHARS = 300

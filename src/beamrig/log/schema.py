@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import re
 import struct
+from importlib import resources
 from typing import NamedTuple
 
 import numpy as np
@@ -220,11 +221,10 @@ LOG_JSONSCHEMA = {
 }
 
 CONFIG_SCHEMA_NAME = "beamrig.Config"
-CONFIG_JSONSCHEMA = {
-    "title": "beamrig.Config",
-    "description": "The run's configuration (model units), as loaded and validated",
-    "type": "object",
-}
+#: The config's JSON Schema, generated from the config dataclasses (``beamrig config
+#: schema``; ``log/`` does not import the config, so it ships the generated text and a
+#: test keeps the two equal).
+CONFIG_JSONSCHEMA = json.loads(resources.files(__package__).joinpath("config.schema.json").read_text("utf-8"))
 
 
 def encode_log(log_time_ns: int, level: int, name: str, message: str) -> bytes:

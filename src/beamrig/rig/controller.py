@@ -40,7 +40,7 @@ import can
 
 from ..config import Config
 from ..control import PassivityLaw
-from ..errors import ConfigError, ProtocolError
+from ..errors import ConfigError, ProtocolError, RealtimeRefusedError
 from ..log.schema import StepRecord
 from ..protocol import frames as F
 from ..protocol import cycle_decode as CD
@@ -55,7 +55,7 @@ from .loop_config import rig_config
 from .drive_backend import make_drive
 from .node import BusNode
 from .phase import Phase
-from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import LOCKSTEP_STALL_S
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
@@ -170,10 +170,14 @@ class ControllerNode(BusNode):
         self.counters = Counters()
         self.status = LiveStatus()
         self.fault: Event | None = None
+        self.log_failure: str | None = None  #: why the log stopped during the run (LOG_FAILED)
         self._stop = threading.Event()
         self.realtime_report: list[str] = []
-        latency = self.cfg.rig.cpu_dma_latency_us
-        self._latency_hold = None if latency is None else CpuLatencyHold(latency)
+        rt = self.cfg.rig
+        # entered when the loop starts, left when run() returns, however it ends
+        self._realtime = RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                                       lock_memory=rt.lock_memory),
+                                       latency_us=rt.cpu_dma_latency_us)
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
         period_s = 1.0 / self.rate_hz
         self._sensor_timeout = F.timeout_cycles(self.cfg.rig.sensor_timeout_cycles, period_s)
@@ -422,10 +426,13 @@ class ControllerNode(BusNode):
             self._start()
             while self.status.phase is not _DONE and self._cycle_once():
                 pass
+        except RealtimeRefusedError:
+            raise  # rig.require_realtime: no cycle ran, nothing to make safe; the CLI says why
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
-        if self._latency_hold is not None:
-            self._latency_hold.close()
+        finally:
+            self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
+        self.drive.finish()
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -434,6 +441,8 @@ class ControllerNode(BusNode):
 
     def _start(self) -> None:
         rt = self.cfg.rig
+        if rt.require_realtime:
+            self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
         except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
@@ -442,11 +451,7 @@ class ControllerNode(BusNode):
             return
         if lines:
             self.event("info", "DRIVE", "; ".join(lines))
-        self._before_loop()
-        self.realtime_report = apply_realtime(RealtimeRequest(
-            priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
-        if self._latency_hold is not None:
-            self.realtime_report.append(self._latency_hold.open())
+        self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
         self._t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", "REALTIME", "; ".join(self.realtime_report))
@@ -462,7 +467,7 @@ class ControllerNode(BusNode):
             self._drive_state, self._drive_fault = _FAULT, self.drive.fault  # heartbeat lost
         self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
         if cycle % self._heartbeat_every == 1:
-            self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+            self.drive.heartbeat()  # native: beamrig's 3 bytes; CiA 402: CiA 301's 1 byte
         got, last_rx = self._collect(deadline)
         t_compute = time.monotonic_ns()
         compute = self.compute
@@ -593,6 +598,8 @@ class ControllerNode(BusNode):
         status.frames_lost = counters.frames_lost
         log = self.log
         if log is not None:
+            if log.failure is not None and self.log_failure is None:
+                self._log_failed(log.failure)
             log.step_record(StepRecord(
                      cycle=self._cycle, t=(deadline - self._t0_ns) / 1e9,
                      w0_m=self._w0, phi0_rad=self._phi0, base_w_m=self._base, wt0_mps=self._wt0,
@@ -608,6 +615,14 @@ class ControllerNode(BusNode):
                      frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
                      frames_bad=counters.frames_bad, overrun=overrun), deadline)
             log.shape(compute.observer.shape)
+
+    def _log_failed(self, cause: str) -> None:
+        """The log writer stopped (a write error, killed): the loop goes on, unlogged.
+
+        Not a fault: the drive is as safe as before; the verdict (rig/verdict.py) and the
+        summary's ``log_failure`` say the record is incomplete."""
+        self.log_failure = cause
+        self.event("error", "LOG_FAILED", f"{cause}; the run goes on without its log")
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -629,6 +644,7 @@ class ControllerNode(BusNode):
             "rate_hz": self.rate_hz,
             "observer_kind": self.compute.kind,
             "cycles": self.stats.count,
+            "running_cycles": self._cycle - self._run_start_cycle if self._run_start_cycle else 0,
             "missed_cycles": self.timer.skipped,
             "missed_cycle_fraction": self.timer.skipped / max(1, self.stats.count + self.timer.skipped),
             "overruns": self.stats.overruns,
@@ -646,6 +662,7 @@ class ControllerNode(BusNode):
             "e2e_repeated": sum(c.repeated for c in checkers),
             "fault": None if self.fault is None else self.fault.name,
             "fault_message": None if self.fault is None else self.fault.message,
+            "log_failure": self.log_failure,
             "final_v_hat": self.status.v_hat,
             "event_counts": self.eventlog.counts(),
             "realtime": self.realtime_report,

@@ -55,6 +55,5 @@ rig:
   lock_memory: true     # mlockall: no page faults in the loop
   cpu_dma_latency_us: 0 # PM QoS: no deep idle states while it runs (the default; null on a laptop)
   require_realtime: true # refuse to start unless all four above are granted (exit 2, each named)
-  require_realtime: true # refuse to start unless all four above are granted (exit 2, each named)
   busy_poll: false      # true polls the bus while collecting; with SCHED_FIFO it can hit the
                         # kernel's RT throttling (sched_rt_runtime_us) unless that is lifted

@@ -49,6 +49,14 @@ def handshake(ws, topics: tuple[str, ...], got: Received, timeout_s: float = 30.
     got.subscriptions = {i: t for i, t in enumerate(topics)}
 
 
+def publish(ws, channel_id: int, topic: str, message: dict) -> None:
+    """Advertise client channel ``channel_id`` on ``topic`` (JSON) and send ``message`` on it
+    (binary opcode 0x01: channel id, then the payload), as Foxglove's Publish panel does."""
+    ws.send(json.dumps({"op": "advertise", "channels": [
+        {"id": channel_id, "topic": topic, "encoding": "json", "schemaName": "beamrig.Operator"}]}))
+    ws.send(struct.pack("<BI", 0x01, channel_id) + json.dumps(message).encode())
+
+
 def receive(ws, got: Received, until, timeout_s: float = 60.0) -> None:
     """Collect messages until ``until(got)`` is true or the server closes."""
     from websockets.exceptions import ConnectionClosed

@@ -102,3 +102,11 @@ def test_the_split_tree_shows_every_panel_once():
 def test_the_check_catches_a_wrong_path(bad):
     with pytest.raises(AssertionError):
         _check(bad)
+
+
+def test_the_layout_has_a_stop_button_on_the_operator_channel():
+    from beamrig.log.operator import STOP_TOPIC
+
+    buttons = [cfg for key, cfg in _layout()["configById"].items() if key.startswith("Publish!")]
+    assert [b["topicName"] for b in buttons] == [STOP_TOPIC]
+    assert json.loads(buttons[0]["value"]) == {} and buttons[0]["buttonText"].startswith("Stop")

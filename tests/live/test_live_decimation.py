@@ -3,8 +3,8 @@ sent as envelope and batch so a 41 Hz mode on a 1 kHz loop shows at 41 Hz."""
 
 from __future__ import annotations
 
-import struct
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -91,8 +91,12 @@ def test_each_cyclic_can_id_shows_at_its_own_rate_up_to_the_cap():
                     for i, (can_id, rate) in enumerate(rates.items())
                     for k in range(rate * SECONDS))
 
-    def publish(server):
+    def publish(server):  # paced (2 s for the 5 s): the SDK's queue of 1024 must not overflow
+        next_pause = T0_NS
         for log_time, can_id in events:
+            if log_time >= next_pause:
+                time.sleep(0.02)
+                next_pause += 50_000_000
             server.publish(TOPIC_ID["/can/rx"], log_time, _frame(can_id))
 
     got = _serve(("/can/rx",), publish)

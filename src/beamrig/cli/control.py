@@ -58,6 +58,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
                               clear_fault=clear_fault)
         log = None
+        stopped_by: list[str] = []  #: who stopped the run from the live view
         if log_file is not None:
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite, live=live,
                                                  excitation=node.excitation)
@@ -72,7 +73,8 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
                 request.attach(node.stop)
                 try:
                     thread, box = run_in_thread(node.run, "control-loop")
-                    wait_with_status(thread, lambda: _status_line(node))
+                    wait_with_status(thread, lambda: _status_line(node),
+                                     tick=_operator_tick(log, request, announce, stopped_by))
                 finally:
                     request.detach(node.stop)
         finally:
@@ -81,6 +83,8 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         raise box["error"]
     summary = box["result"]
     summary["events"] = [e.line() for e in node.events]
+    if stopped_by:
+        summary["stopped_by"] = stopped_by[0]
     summary.update(Scaling.gains_summary(node.cfg))
     if excite is not None:
         summary["excitation"] = str(excite)
@@ -90,6 +94,21 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
         summary["log_failure"] = summary.get("log_failure") or log.failure or close_error
     judge_run(summary, node.cfg)
     return summary
+
+
+def _operator_tick(log, request, announce, stopped_by: list[str]):
+    """The live view's granted stop (``/operator/stop``), taken like Ctrl-C: ``request()``."""
+    if log is None:
+        return None
+
+    def tick() -> None:
+        for note in log.operator_requests():
+            kind, _, who = note.partition(" ")
+            if kind == "stop" and not stopped_by:
+                stopped_by.append(who)
+                announce(f"control: stop requested from the live view by {who}")
+                request()
+    return tick
 
 
 def _close_log(log) -> str | None:
@@ -135,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
             refuse_existing(log_file, args.force)
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
-        live = live_address(args)
+        live = live_address(args, operator=True)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce,

@@ -140,7 +140,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     log_file = Path(args.log) if args.log else fresh_log_name(Path("runs"), "demo")
     refuse_existing(log_file, args.force)  # before the plant starts, not after
     refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
-    live = live_address(args)  # a busy port, too
+    live = live_address(args, operator=True)  # a busy port, too
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
     for directory, what in ((log_file.parent, "log"), (figures, "figures"),
                             (report_path(log_file).parent, "report")):

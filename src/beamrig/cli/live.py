@@ -144,11 +144,15 @@ def run_in_thread(target, name: str) -> tuple[threading.Thread, dict]:
     return thread, box
 
 
-def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3) -> None:
-    """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second."""
+def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3,
+                     tick=None) -> None:
+    """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second
+    (and calling ``tick()``, if given, as often: the live view's operator requests)."""
     tty = sys.stderr.isatty()
     while thread.is_alive():
         thread.join(refresh_s)
+        if tick is not None:
+            tick()
         if tty and thread.is_alive():
             sys.stderr.write("\r" + status_line() + "\x1b[K")
             sys.stderr.flush()

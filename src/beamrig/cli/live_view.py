@@ -11,7 +11,11 @@ import argparse
 import socket
 import sys
 
+import dataclasses
+from pathlib import Path
+
 from ..log.live_view import LiveAddress, LiveViewError, parse_address, resolve
+from ..log.operator import STOP_TOPIC, TOKEN_TOPIC, OperatorAccess
 
 
 def _address(text: str) -> LiveAddress:
@@ -26,19 +30,54 @@ def add_live_view_argument(parser: argparse.ArgumentParser) -> None:
         "--live", type=_address, default=None, metavar="[HOST:]PORT",
         help="serve the run to Foxglove over WebSocket (the log's channels; host 127.0.0.1 "
              "unless given; port 0: any free port; no authentication)")
+    parser.add_argument(
+        "--live-token", metavar="FILE", default=None,
+        help=f"control/demo: a client must first publish {{\"token\": …}} with FILE's content on "
+             f"{TOKEN_TOPIC} before its {STOP_TOPIC} is obeyed (needed on a non-loopback --live)")
 
 
-def live_address(args: argparse.Namespace) -> LiveAddress | None:
-    """The checked ``--live`` address (a busy port is an error now, not mid-run), announced."""
+def _token(path: str) -> str:
+    try:
+        token = Path(path).read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LiveViewError(f"--live-token {path}: cannot read it ({getattr(exc, 'strerror', None) or exc})") from exc
+    if len(token) < 8:
+        raise LiveViewError(f"--live-token {path}: a token has at least 8 characters")
+    return token
+
+
+def live_address(args: argparse.Namespace, operator: bool = False) -> LiveAddress | None:
+    """The checked ``--live`` address (a busy port is an error now, not mid-run), announced;
+    ``operator``: a run a client may stop (``/operator/stop``, see :mod:`beamrig.log.operator`)."""
     if args.live is None:
+        if getattr(args, "live_token", None):
+            raise LiveViewError("--live-token needs --live [HOST:]PORT")
         return None
+    if getattr(args, "live_token", None) and not operator:
+        raise LiveViewError("--live-token: only control and demo runs take operator requests")
     address = resolve(args.live)
+    if operator:
+        address = dataclasses.replace(address, operator=_operator_access(address, args))
     if not address.loopback:
         print(f"warning: --live {address.host}:{address.port}: the Foxglove WebSocket protocol has "
               "no authentication: anyone who can reach this port sees the run", file=sys.stderr)
     url = address.url
     if address.host in ("0.0.0.0", "::"):  # every interface: name one a client can use
         url = f"ws://127.0.0.1:{address.port} (here), ws://{socket.gethostname()}:{address.port} (elsewhere)"
+    access = address.operator
+    if access is not None and access.stop:
+        print(f"live view: {STOP_TOPIC} stops the run" + (f" after {TOKEN_TOPIC}" if access.token else ""),
+              file=sys.stderr)
     print(f"live view: {url} (Foxglove: Open connection > Foxglove WebSocket; layout "
           "docs/foxglove/beamrig-layout.json)", file=sys.stderr)
     return address
+
+
+def _operator_access(address: LiveAddress, args: argparse.Namespace) -> OperatorAccess:
+    """Loopback: any client may stop; elsewhere only with ``--live-token`` (no authentication)."""
+    token = _token(args.live_token) if getattr(args, "live_token", None) else None
+    if token is None and not address.loopback:
+        print(f"warning: --live {address.host}:{address.port}: {STOP_TOPIC} is not offered "
+              "(the stop from the screen needs --live-token FILE off this host)", file=sys.stderr)
+        return OperatorAccess(stop=False)
+    return OperatorAccess(stop=True, token=token)

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BeamrigError
+from .operator import OperatorAccess, OperatorGate
 from .live_schema import LIVE_TOPICS, encode_batch, encode_envelope
 from .schema import STEP_DTYPE, TOPIC_ID, TOPICS
 from .sink import RECORD_HEADER, McapSink, SinkSetup
@@ -114,6 +115,8 @@ class LiveAddress:
 
     host: str
     port: int  #: 1–65535 once :func:`resolve` ran (0 asks for a free port)
+    #: what clients may do to the run (:mod:`.operator`); None: view only
+    operator: OperatorAccess | None = None
 
     @property
     def url(self) -> str:
@@ -161,20 +164,34 @@ def resolve(address: LiveAddress) -> LiveAddress:
     except OSError as exc:
         raise LiveViewError(f"--live {address.host}:{address.port}: cannot listen there "
                             f"({exc.strerror or exc})") from exc
-    return LiveAddress(address.host, port)
+    return LiveAddress(address.host, port, address.operator)
 
 
-def _subscriptions(config_wanted: threading.Event, subscribed: threading.Event):
-    """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``."""
+def _listener(config_wanted: threading.Event, subscribed: threading.Event,
+              gate: OperatorGate | None):
+    """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``;
+    the operator channels a client advertises and publishes on (``gate``)."""
     from foxglove.websocket import ServerListener
 
-    class Subscriptions(ServerListener):  # the protocol's other callbacks do nothing
+    class Listener(ServerListener):  # the protocol's other callbacks do nothing
         def on_subscribe(self, client, channel) -> None:
             subscribed.set()
             if channel.topic == "/config":
                 config_wanted.set()
 
-    return Subscriptions()
+        def on_client_advertise(self, client, channel) -> None:
+            if gate is not None:
+                gate.advertised(client.id, channel.id, channel.topic)
+
+        def on_client_unadvertise(self, client, client_channel_id) -> None:
+            if gate is not None:
+                gate.unadvertised(client.id, client_channel_id)
+
+        def on_message_data(self, client, client_channel_id, data) -> None:
+            if gate is not None:
+                gate.message(client.id, client_channel_id, bytes(data))
+
+    return Listener()
 
 
 class LiveServer:
@@ -207,11 +224,21 @@ class LiveServer:
         self.forwarded = 0  #: messages handed to the server
         _quiet_sdk_logs()  # a client that sends garbage must not flood the console
         self._context = foxglove.Context()  # our channels only, never the SDK's global one
+        #: receives the operator gate's decisions (kind, who, message); set by :class:`LiveTee`
+        self.on_operator: Callable[[str, str, str], None] = lambda kind, who, message: None
+        access = address.operator
+        gate = None
+        options = {}
+        if access is not None and access.stop:
+            gate = OperatorGate(access, lambda: self.port,
+                                lambda *decision: self.on_operator(*decision))
+            options = {"capabilities": [foxglove.Capability.ClientPublish],
+                       "supported_encodings": ["json"]}
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
-                server_listener=_subscriptions(self._config_wanted, self.subscribed),
-                message_backlog_size=BACKLOG)
+                server_listener=_listener(self._config_wanted, self.subscribed, gate),
+                message_backlog_size=BACKLOG, **options)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
         channels = [
@@ -305,36 +332,58 @@ class LiveServer:
 
 class LiveTee:
     """The writer process's sink with a live view beside it: the MCAP sink gets every
-    batch first and in full; the live server gets it after (decimated)."""
+    batch first and in full; the live server gets it after (decimated).
 
-    def __init__(self, sink: McapSink, live: LiveServer) -> None:
-        self.sink, self.live = sink, live
+    The operator's decisions (:mod:`.operator`, on the SDK's threads) become ``/events``
+    entries here and a granted stop a note on ``notify`` to the controller's process;
+    a lock keeps them apart from the writer thread's batches (both in this process:
+    the loop never waits on it).
+    """
+
+    def __init__(self, sink: McapSink, live: LiveServer, notify=None) -> None:
+        self.sink, self.live, self._notify = sink, live, notify
+        self._lock = threading.Lock()
+        self._finished = False
+        live.on_operator = self.operator
 
     def write_batch(self, batch: bytes) -> None:
-        self.sink.write_batch(batch)
+        with self._lock:
+            self.sink.write_batch(batch)
         self.live.write_batch(batch)
 
     def flush(self) -> None:
-        self.sink.flush()
+        with self._lock:
+            self.sink.flush()
 
     def note_dropped(self, dropped: int, force: bool = False) -> None:
-        self.sink.note_dropped(dropped, force)
+        with self._lock:
+            self.sink.note_dropped(dropped, force)
+
+    def operator(self, kind: str, who: str, message: str) -> None:
+        """Log an operator decision; pass a granted stop on to the controller."""
+        name = {"stop": "OPERATOR_STOP", "refused": "OPERATOR_REFUSED"}.get(kind, "OPERATOR_TOKEN")
+        level = "info" if kind == "stop" or message == "token accepted" else "warning"
+        with self._lock:
+            if not self._finished:
+                self.sink.event(level, name, f"{message}: {who}")
+        if kind == "stop" and self._notify is not None:
+            try:
+                self._notify.send_bytes(f"stop {who}".encode())
+            except OSError:
+                pass  # the controller's process is gone: nothing left to stop
 
     def finish(self, reason: str) -> None:
         try:
-            self.sink.finish(reason)
-        finally:
-            self.live.close()
-
-    def abandon(self) -> None:
-        try:
-            self.sink.abandon()
+            with self._lock:
+                self._finished = True
+                self.sink.finish(reason)
         finally:
             self.live.close()
 
 
-def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
-    """The writer process's sink: the MCAP file, with a live server if ``live`` is given.
+def open_sink(setup: SinkSetup, live: LiveAddress | None, notify=None) -> McapSink | LiveTee:
+    """The writer process's sink: the MCAP file, with a live server if ``live`` is given
+    (``notify``: where a granted operator stop is sent).
 
     The server starts first, so a failure to serve leaves no file behind.
     """
@@ -342,7 +391,7 @@ def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
         return McapSink(setup)
     server = LiveServer(live, setup.config_json)
     try:
-        return LiveTee(McapSink(setup), server)
+        return LiveTee(McapSink(setup), server, notify)
     except BaseException:
         server.close()
         raise

@@ -104,6 +104,13 @@ class McapSink:
                                                dropped_message(dropped)), now)
             self.dropped_reported, self.last_report_ns = dropped, now
 
+    def event(self, level: str, name: str, message: str) -> None:
+        """An ``/events`` entry written by the writer process itself (the live view's
+        operator decisions), stamped now."""
+        now = time.time_ns()
+        self.writer.add_message(self.channels[_TOPIC_EVENTS], now,
+                                encode_log(now, LOG_LEVELS[level], name, message), now)
+
     def finish(self, reason: str) -> None:
         """Write the ``beamrig.close`` record (why the log ended, counts) and the footer."""
         self.note_dropped(self.dropped, force=True)

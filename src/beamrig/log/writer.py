@@ -154,17 +154,23 @@ class LogWriter:
 
         ctx = multiprocessing.get_context("spawn")
         self._conn, child_conn = ctx.Pipe(duplex=True)
+        # the live view's operator requests (a stop from the screen), read by the command's
+        # main thread (operator_requests), never by the loop
+        self._operator, operator_end = (ctx.Pipe(duplex=False) if live is not None
+                                        and live.operator is not None else (None, None))
         setup = SinkSetup(path=str(self.path), config_json=json.dumps(config_dict(config)),
                           start_time_ns=start_wall_ns, metadata=dict(metadata or {}),
                           compression=compression, overwrite=overwrite)
         ring = _Ring(self._shm.name, self._n_slots, slot_bytes, flush_period_s)
-        self._process = ctx.Process(target=_writer_main, args=(setup, ring, child_conn, live),
+        self._process = ctx.Process(target=_writer_main, args=(setup, ring, child_conn, live, operator_end),
                                     name="beamrig-log-writer", daemon=True)
         # daemon: if close() is forgotten, exit terminates the writer, and SIGTERM
         # makes it finish the file rather than hang the interpreter's exit.
         try:
             self._process.start()
             child_conn.close()
+            if operator_end is not None:
+                operator_end.close()
             self._await_ready(start_timeout_s)
         except BaseException:
             self._abort()
@@ -253,6 +259,17 @@ class LogWriter:
         RECORD_HEADER.pack_into(self._buf, pos, log_time, len(payload), _TOPIC_EVENTS)
         start = pos + RECORD_HEADER.size
         self._buf[start:start + len(payload)] = payload
+
+    def operator_requests(self) -> list[str]:
+        """The live view's granted operator requests since the last call (``stop CLIENT``);
+        for the command's main thread, never the loop's (a pipe read)."""
+        out = []
+        try:
+            while self._operator is not None and self._operator.poll(0):
+                out.append(self._operator.recv_bytes().decode(errors="replace"))
+        except (OSError, EOFError):
+            self._operator = None  # the writer is gone: its failure is reported elsewhere
+        return out
 
     @property
     def writer_pid(self) -> int | None:
@@ -397,6 +414,9 @@ class LogWriter:
             self._process.terminate()
             self._process.join(5)
         self._conn.close()
+        if self._operator is not None:
+            self._operator.close()
+            self._operator = None
         self._words.release()
         self._buf = None
         self._shm.close()
@@ -421,7 +441,8 @@ class _Ring:
 
 
 def _writer_main(setup: SinkSetup, ring: _Ring,
-                 conn: multiprocessing.connection.Connection, live: LiveAddress | None = None) -> None:
+                 conn: multiprocessing.connection.Connection, live: LiveAddress | None = None,
+                 operator: multiprocessing.connection.Connection | None = None) -> None:
     """Entry point of the writer process: own the MCAP sink (and live view) until told to close."""
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -430,7 +451,7 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
     try:
-        sink = open_sink(setup, live)
+        sink = open_sink(setup, live, operator)
     except Exception as exc:  # report why the file could not be started, then exit
         conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
         return

@@ -121,6 +121,31 @@ def demo_rate(args, cfg_path: str, sets: list[str]) -> tuple[float, str]:
     return DEMO_RATE_HZ, "the paper's step 0.01 in real time: the config sets no rig.rate_hz"
 
 
+def run_in_process(cfg, rate: float, duration: float, log_file, *, mode: str = "lockstep",
+                   announce=print, overwrite: bool = False, stop: StopRequest | None = None,
+                   live=None) -> tuple[dict, dict]:
+    """The controller against a plant thread on a private virtual bus (``demo --in-process``,
+    :func:`beamrig.api.run_demo`); returns the controller's and the plant's summaries."""
+    from ..protocol.bus import open_bus
+    from ..rig.plant_node import PlantNode
+
+    bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
+    # the default filters pass beamrig's IDs only; the CiA 402 drive needs its CANopen ones too
+    with open_bus(bus, **({"filters": None} if cfg.rig.drive == "cia402" else {})) as plant_bus:
+        if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive
+            from ..cia402.plant import Cia402PlantNode as PlantNode
+        plant = PlantNode(cfg, plant_bus, rate_hz=rate, mode=mode)
+        thread = threading.Thread(target=plant.run, name="plant", daemon=True)
+        thread.start()
+        try:
+            summary = run_controller(cfg, bus, rate=rate, duration=duration, log_file=log_file,
+                                     announce=announce, overwrite=overwrite, stop=stop, live=live)
+        finally:
+            plant.stop()
+            thread.join(2.0)
+    return summary, plant.summary()
+
+
 def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from .. import config
     from ..log.output import check_writable, refuse_busy, refuse_existing
@@ -151,25 +176,9 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
 
     plant_summary = None
     if args.in_process:
-        from ..protocol.bus import open_bus
-        from ..rig.plant_node import PlantNode
-
-        bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
-        # the default filters pass beamrig's IDs only; the CiA 402 drive needs its CANopen ones too
-        with open_bus(bus, **({"filters": None} if cfg.rig.drive == "cia402" else {})) as plant_bus:
-            if cfg.rig.drive == "cia402":  # the simulated CiA 402 drive
-                from ..cia402.plant import Cia402PlantNode as PlantNode
-            plant = PlantNode(cfg, plant_bus, rate_hz=args.rate, mode=args.mode)
-            thread = threading.Thread(target=plant.run, name="plant", daemon=True)
-            thread.start()
-            try:
-                summary = run_controller(cfg, bus, rate=args.rate, duration=duration,
-                                         log_file=log_file, announce=announce,
-                                         overwrite=args.force, stop=request, live=live)
-            finally:
-                plant.stop()
-                thread.join(2.0)
-            plant_summary = plant.summary()
+        summary, plant_summary = run_in_process(cfg, args.rate, duration, log_file, mode=args.mode,
+                                                announce=announce, overwrite=args.force,
+                                                stop=request, live=live)
     else:
         bus = f"udp_multicast:{random.randrange(20000, 60000)}"
         proc = _start_plant(_plant_command(args, bus, duration + 60.0))

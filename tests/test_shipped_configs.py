@@ -23,7 +23,11 @@ SHIPPED = [str(p) for p in sorted(CONFIGS.glob("*.yaml"))] + [
     f"embedded:{name}" for name in config.embedded_names()]
 RATE = "50"  # slow enough for a loaded 2-core machine; the rate itself is not under test
 # Timeouts of 10 cycles (200 ms) ride through scheduling stalls.
-SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10"]
+# bench.yaml requires its real-time settings; granted or not is tests/rig/test_realtime_scope.py's
+# subject, so the configs also run where SCHED_FIFO or the PM QoS device is not permitted …
+#: … nor its timing: a loaded host's few overruns of a 0.4 s run would make the verdict degraded
+SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10",
+        "--set", "rig.require_realtime=false", "--set", "rig.max_missed_fraction=0.5"]
 
 
 def test_every_config_is_shipped_embedded_too():
@@ -70,5 +74,9 @@ def test_demo_in_process(capsys, tmp_path, spec):
                  "--log", str(log), "--json", *SETS])
     out, err = capsys.readouterr()
     summary = json.loads(out)
-    assert code == 0 and summary["fault"] is None, err
+    assert summary["fault"] is None, err
+    # 50 Hz is not every config's rate: a beam whose modes it does not resolve may gain
+    # energy in 0.4 s, and the verdict (rig/verdict.py) rightly says so, exit 1
+    assert all("energy grew" in reason for reason in summary["degraded_reasons"]), err
+    assert code == (0 if summary["result"] == "ok" else 1)
     assert log.stat().st_size > 0

@@ -28,6 +28,7 @@ from typing import Any, Literal, Mapping, Union, get_args, get_origin
 import yaml
 
 from .drives import DRIVE_NAMES
+from .config_version import CONFIG_VERSION, migrate
 from .errors import ConfigError
 from .stability import cfl_bound, within_cfl
 from .plant_config import PlantConfig, validate as _validate_plant
@@ -184,6 +185,19 @@ class Cia402Config:
     counts_per_m: float = 1.0e6  #: 0x6064 position counts per metre of base travel
     velocity_units_per_mps: float = 1.0e6  #: 0x606C units per m/s
     heartbeat_ms: int = 250  #: heartbeat consumer time, both ways (producers every 100 ms)
+    #: the drive's RPDO deadline (0x1400 sub 5, ms): no command for this long → the 0x6007
+    #: reaction (None: max(5 T, 5 ms), T the loop period; rounded up to whole ms)
+    command_timeout_ms: int | None = None
+    #: start-up limit: the controller waits this long for the drive (its boot-up or heartbeat,
+    #: else an SDO answer) and retries unanswered SDO requests within it; generous for a drive
+    #: that is still booting, or a simulated one in an emulated guest
+    boot_timeout_s: float = 120.0
+    #: the motor: ``auto`` (0x6402 decides: a rotating-machine code is rotary; none, 0 or a
+    #: manufacturer code: rotary if ``feed_m_per_rev`` is set, else linear), ``linear``
+    #: (torque objects are forces, 0x6076 in mN) or ``rotary`` (torques, 0x6076 in mN·m)
+    motor: Literal["auto", "linear", "rotary"] = "auto"
+    feed_m_per_rev: float | None = None  #: rotary: travel per revolution of the screw/pulley (0x6092), m
+    gear_ratio: float = 1.0  #: rotary: motor revolutions per screw revolution (0x6091)
     #: 0x6007: what the drive does when the controller's heartbeat is lost
     abort_connection: Literal["quick_stop", "fault", "disable_voltage"] = "quick_stop"
     max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
@@ -194,13 +208,24 @@ class Cia402Config:
         from .cia402.objects import HEARTBEAT_PERIOD_MS, check_node_id
 
         check_node_id(self.node_id)
-        for key in ("rated_force_N", "counts_per_m", "velocity_units_per_mps", "max_force_N", "max_speed"):
+        for key in ("rated_force_N", "counts_per_m", "velocity_units_per_mps", "max_force_N", "max_speed",
+                    "feed_m_per_rev", "gear_ratio"):
             value = getattr(self, key)
             if value is not None and not value > 0:
                 raise ConfigError(f"{key}: must be > 0, got {value}")
         if not 2 * HEARTBEAT_PERIOD_MS <= self.heartbeat_ms <= 0xFFFF:
             raise ConfigError(f"heartbeat_ms: must be in {2 * HEARTBEAT_PERIOD_MS}..65535 (two "
                               f"{HEARTBEAT_PERIOD_MS} ms heartbeat periods at least), got {self.heartbeat_ms}")
+        if self.motor == "rotary" and self.feed_m_per_rev is None:
+            raise ConfigError("feed_m_per_rev: a rotary motor needs it (travel per screw revolution, m; "
+                              "and gear_ratio, motor revolutions per screw revolution)")
+        if self.motor == "linear" and self.feed_m_per_rev is not None:
+            raise ConfigError("feed_m_per_rev: set for a motor declared linear (motor: linear): "
+                              "remove one of the two")
+        if not 0 < self.boot_timeout_s <= 3600:
+            raise ConfigError(f"boot_timeout_s: must be in (0, 3600] s, got {self.boot_timeout_s}")
+        if self.command_timeout_ms is not None and not 1 <= self.command_timeout_ms <= 0xFFFF:
+            raise ConfigError(f"command_timeout_ms: 0x1400 sub 5 is 1..65535 ms, got {self.command_timeout_ms}")
         if self.max_speed is not None and self.max_speed > 0xFFFFFFFF:
             raise ConfigError(f"max_speed: 0x6080 is 32 bits, got {self.max_speed}")
         if (self.rated_force_N is not None and self.max_force_N is not None
@@ -230,9 +255,15 @@ class RigConfig:
     #: while a node runs: no deep idle states, so a core wakes into the cycle with warm caches
     #: (rig/scheduler.py's CpuLatencyHold; docs/timing.md); null leaves the idle states alone
     cpu_dma_latency_us: int | None = 0
+    #: refuse to start (exit 2, each refusal named) unless every requested setting above
+    #: (priority, CPU, mlockall, PM QoS) is granted; off: a refused setting is only reported
+    require_realtime: bool = False
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
+    #: a run whose missed-cycle or overrun fraction reaches this is ``degraded``, not ``ok``
+    #: (rig/verdict.py)
+    max_missed_fraction: float = 0.01
     #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``);
     #: the choices are drives.py's table
     drive: Literal[DRIVE_NAMES] = "beamrig"  # type: ignore[valid-type]
@@ -241,6 +272,12 @@ class RigConfig:
     def __post_init__(self) -> None:
         if self.drive == "cia402" and self.cia402 is None:
             object.__setattr__(self, "cia402", Cia402Config())
+        if self.drive == "cia402" and self.cia402.command_timeout_ms is not None:
+            period_ms = 1000.0 / self.rate_hz
+            if self.cia402.command_timeout_ms < 2 * period_ms:  # one late command must not stop the drive
+                raise ConfigError(f"cia402.command_timeout_ms: {self.cia402.command_timeout_ms} ms is "
+                                  f"shorter than two loop periods ({2 * period_ms:g} ms at rate_hz "
+                                  f"{self.rate_hz:g})")
         elif self.drive == "beamrig" and self.cia402 is not None:
             raise ConfigError("cia402: settings for a CiA 402 drive, but rig.drive is beamrig "
                               "(set rig.drive: cia402, or remove rig.cia402)")
@@ -258,6 +295,8 @@ class Config:
     rig: RigConfig = field(default_factory=RigConfig)
     #: the simulated plant's non-idealities (:mod:`beamrig.plant_config`); None: plant = model
     plant: PlantConfig | None = None
+    #: the config format's version (:mod:`beamrig.config_version`: older ones are migrated)
+    config_version: int = CONFIG_VERSION
 
     def __post_init__(self) -> None:
         gains = self.control.physical
@@ -374,6 +413,9 @@ def _validate(cfg: Config) -> None:
     if cfg.observer.modes is not None and cfg.observer.modes > cfg.nodes - 1:
         raise ConfigError(f"observer.modes: {cfg.observer.modes} exceeds the {cfg.nodes - 1} "
                           "clamped-base modes of the grid (grid.dx)")
+    if not 0.0 < cfg.rig.max_missed_fraction <= 1.0:
+        raise ConfigError("rig.max_missed_fraction: must be in (0, 1] (a fraction of the cycles), "
+                          f"got {cfg.rig.max_missed_fraction}")
     if cfg.rig.collect_window >= 1.0:
         raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
     if cfg.time.duration < cfg.time.dt:
@@ -486,6 +528,20 @@ class _TreeLoader(yaml.SafeLoader):
                 None, None, "YAML anchors and aliases (&name, *name) are not allowed in a config",
                 event.start_mark)
         return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        """A key given twice is an error (YAML's default keeps the last one, silently)."""
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, (str, int, float, bool)) and key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        "while reading a mapping", node.start_mark,
+                        f"duplicate key {key!r} (first at line {seen[key].line + 1})",
+                        key_node.start_mark)
+                seen[key] = key_node.start_mark
+        return super().construct_mapping(node, deep)
 
 
 def parse_yaml(text: str, where: str) -> Any:
@@ -602,7 +658,10 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
 
 
 def from_dict(data: Any) -> Config:
-    """Build and validate a :class:`Config` from a raw (already parsed) tree."""
+    """Build and validate a :class:`Config` from a raw (already parsed) tree, migrated
+    from an older ``config_version`` first."""
+    if isinstance(data, dict):
+        data, _ = migrate(data)
     cfg = _build_dataclass(Config, data, "")
     _validate(cfg)
     return cfg

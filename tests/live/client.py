@@ -1,4 +1,4 @@
-"""A minimal Foxglove WebSocket client (protocol ``foxglove.websocket.v1``) on ``websockets``.
+"""A minimal Foxglove WebSocket client (subprotocol ``foxglove.sdk.v1``) on ``websockets``.
 
 Server → client: JSON text ops (``serverInfo``, ``advertise``, …) and binary frames;
 opcode 0x01 is a message: ``<B I Q`` = opcode, subscription id, log time [ns], then
@@ -12,9 +12,9 @@ import struct
 import time
 from dataclasses import dataclass, field
 
-#: foxglove-sdk ≥ 0.x speaks the protocol as ``foxglove.sdk.v1`` (the same protocol as the
-#: legacy ``foxglove.websocket.v1``, renamed); a client offers both, the server picks.
-SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
+#: What foxglove-sdk 0.30 accepts (``beamrig.log.live_view.SUBPROTOCOLS``); the legacy
+#: ``foxglove.websocket.v1`` alone is refused, so offering it here would prove nothing.
+SUBPROTOCOLS = ("foxglove.sdk.v1",)
 _MESSAGE = struct.Struct("<BIQ")
 
 
@@ -47,6 +47,14 @@ def handshake(ws, topics: tuple[str, ...], got: Received, timeout_s: float = 30.
     subs = [{"id": i, "channelId": got.channels[t]["id"]} for i, t in enumerate(topics)]
     ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
     got.subscriptions = {i: t for i, t in enumerate(topics)}
+
+
+def publish(ws, channel_id: int, topic: str, message: dict) -> None:
+    """Advertise client channel ``channel_id`` on ``topic`` (JSON) and send ``message`` on it
+    (binary opcode 0x01: channel id, then the payload), as Foxglove's Publish panel does."""
+    ws.send(json.dumps({"op": "advertise", "channels": [
+        {"id": channel_id, "topic": topic, "encoding": "json", "schemaName": "beamrig.Operator"}]}))
+    ws.send(struct.pack("<BI", 0x01, channel_id) + json.dumps(message).encode())
 
 
 def receive(ws, got: Received, until, timeout_s: float = 60.0) -> None:

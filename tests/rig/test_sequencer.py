@@ -102,8 +102,10 @@ def _intake():
             self.events.append(e)
 
     node, state = Node(), CycleState(LIMITS)
-    return Intake(node, lambda timeout: None, state, _Drive(), collect_ns=0, lockstep=False,
-                  busy_poll=False), node, state
+    from beamrig.rig.masters import OwnFrames
+
+    return Intake(node, lambda timeout: None, state, _Drive(), OwnFrames({F.SYNC.can_id}), collect_ns=0,
+                  lockstep=False, busy_poll=False), node, state
 
 
 def test_the_cycle_tally_counts_missing_samples_lost_frames_and_status_age():

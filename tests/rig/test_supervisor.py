@@ -27,12 +27,16 @@ BROKEN = [
     ("sensor_at_range", dict(saturation="TIP_SENSOR: tip_displacement_saturated"),
      F.FaultCode.TRAVEL_LIMIT, "tip_displacement_saturated (sensor at its range)"),
     ("bus_failed", dict(bus_failure="bus receive failed 3 times"), F.FaultCode.INTERNAL, "receive failed"),
+    ("second_master", dict(second_master="12 frames on master IDs this controller did not send"),
+     F.FaultCode.SECOND_MASTER, "did not send: a second master on the bus"),
     ("sensor_timeout", dict(missing=20), F.FaultCode.SENSOR_TIMEOUT, "for 20 cycles"),
     ("non_finite_state", dict(non_finite=True), F.FaultCode.NON_FINITE_STATE, "not finite"),
     ("travel_limit", dict(base_m=-0.0101), F.FaultCode.TRAVEL_LIMIT, "-0.010100 m beyond the travel limit 0.010000"),
     ("drive_fault", dict(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.COMMAND_TIMEOUT,
                          drive_fault_detail=" (more)"), F.FaultCode.DRIVE_FAULT, "FAULT COMMAND_TIMEOUT (more)"),
     ("drive_status_timeout", dict(status_age=20), F.FaultCode.DRIVE_FAULT, "no drive status for 20"),
+    ("drive_disabled", dict(drive_state=F.DriveState.DISABLED, disabled_cycles=20), F.FaultCode.DRIVE_DISABLED,
+     "drive reports DISABLED, not ENABLED, for 20 cycles while running"),
     ("duplicate_node", dict(duplicate_cycles=10, conflicts=4), F.FaultCode.DUPLICATE_NODE, "(4 conflicting)"),
 ]
 
@@ -112,6 +116,23 @@ def test_the_travel_limit_is_symmetric_and_exclusive():
     assert supervise(_state(base_m=0.01)) is None
     assert supervise(_state(base_m=-0.01)) is None
     assert supervise(_state(base_m=math.nextafter(0.01, 1.0))).code is F.FaultCode.TRAVEL_LIMIT
+
+
+def test_a_drive_that_left_enabled_by_itself_is_drive_disabled_not_drive_fault():
+    left = _state(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.DRIVE_DISABLED)
+    assert supervise(left).code is F.FaultCode.DRIVE_DISABLED
+    assert supervise(_state(disabled_cycles=19, drive_state=F.DriveState.DISABLED)) is None
+
+
+def test_a_drive_that_saw_the_second_master_first_names_it_too():
+    seen = _state(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.SECOND_MASTER)
+    assert supervise(seen).code is F.FaultCode.SECOND_MASTER
+    other = _state(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.COMMAND_TIMEOUT)
+    assert supervise(other).code is F.FaultCode.DRIVE_FAULT
+
+
+def test_a_second_master_is_the_cause_before_the_timeouts_it_makes():
+    assert supervise(_state(second_master="x", missing=25, status_age=25)).code is F.FaultCode.SECOND_MASTER
 
 
 def test_nothing_heard_from_the_drive_is_no_drive_fault():

@@ -35,7 +35,8 @@ class _DriveSeam:
     """What :class:`PlantNode` asks of its drive, answered by the CiA 402 drive.
 
     beamrig's own drive frames (FORCE_COMMAND, DRIVE_CONTROL) are not this drive's
-    protocol and are ignored; the controller's beamrig heartbeat is its CANopen one.
+    protocol and are ignored; the controller's heartbeat (CiA 301, 1 byte) goes straight
+    to the drive's consumer.
     """
 
     def __init__(self, sim: SimulatedDrive) -> None:
@@ -68,7 +69,7 @@ class _DriveSeam:
         self.raise_fault(F.FaultCode.EMERGENCY_STOP)
 
     def on_controller_heartbeat(self, now: float, status, version: int) -> None:
-        self.sim.controller_heartbeat(now)
+        """Not called: 0x701 goes to the drive's CiA 301 consumer (:meth:`SimulatedDrive.handle`)."""
 
     def on_sync(self, now: float, cycle: int, period_us: int) -> None:
         self.cycle = cycle
@@ -88,10 +89,13 @@ class Cia402PlantNode(PlantNode):
         self.sim = SimulatedDrive(self.cfg.rig.cia402, self._send)
         self.drive = _DriveSeam(self.sim)
         ids = O.drive_ids(self.sim.node_id)
+        # the controller's heartbeat is CiA 301's here (PROTOCOL.md §12): the drive's consumer
+        # judges it, not beamrig's decoder (to which a 1-byte 0x701 is WRONG_DLC)
         self._canopen = frozenset((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"],
-                                   O.RPDO1_BASE + 0x100 + self.sim.node_id))
+                                   O.RPDO1_BASE + 0x100 + self.sim.node_id, O.CONTROLLER_HEARTBEAT))
         self._consumed = self._consumed | self._canopen
         self._reported = 0
+        self._step_credit = False  #: a followed beamrig SYNC came since the last model step
 
     def _handle(self, msg: can.Message, wall_s: float) -> None:
         can_id = msg.arbitration_id
@@ -117,10 +121,16 @@ class Cia402PlantNode(PlantNode):
             if period_us and period_us != self.period_us and not self._adopt_period(period_us):
                 self.sim.on_sync(now)
                 return
-            step, self._synced = self._synced, True
+            # one model step per SYNC of the master this plant follows (rig/masters.py): a
+            # second master's CANopen SYNC (it has no counter) finds no credit and is not stepped
+            step = self._synced and self._step_credit
+            self._synced, self._step_credit = True, False
         self.sim.on_sync(now, lambda: self._stage(step))
         self._check_travel()
         self.stats.commands_ok += 1 if self.sim.table.enabled else 0
+
+    def _disable_drive(self) -> None:
+        self.sim.power_off()
 
     def _stage(self, step: bool) -> tuple[float, float]:
         """Lockstep: one period with the force the drive latched at this SYNC; then W, W_t."""
@@ -132,6 +142,7 @@ class Cia402PlantNode(PlantNode):
 
     def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
         """beamrig SYNC: the tip sensor samples the state the CANopen SYNC stepped to."""
+        self._step_credit = True  # the next CANopen SYNC steps the model
         self.drive.cycle = cycle
         self._sample(cycle)
 

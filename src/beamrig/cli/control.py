@@ -36,33 +36,45 @@ def add_subparser(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+def judge_run(summary: dict, cfg):
+    """Set the summary's ``result`` (``ok``/``degraded``) and ``degraded_reasons``."""
+    from ..rig.verdict import judge
+
+    verdict = judge(summary, cfg.rig.max_missed_fraction)
+    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
+    return verdict
+
+
 def run(args: argparse.Namespace) -> int:
     from .. import config
 
-    request = StopRequest()
-    with stop_on_signals(request):  # from the start: a stop before the loop ends it at once
+    request = StopRequest(interrupt=True)
+    with stop_on_signals(request):  # from the start: Ctrl-C before the loop interrupts the start-up
         cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
                                         *drive_sets(args)])
         from ..rig.excitation import ExcitationSpec
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(args.log)
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
-            from ..log.output import refuse_existing
+            from ..log.output import check_writable, refuse_busy, refuse_existing
             refuse_existing(log_file, args.force)
+            refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
+            check_writable(log_file.parent, "log")
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
-        live = live_address(args)
+        live = live_address(args, operator=True)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         from ..rig.session import run_controller
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce, watch=watch_with_status,
                                  bus_options=bus_options(args), overwrite=args.force, stop=request, live=live,
                                  excite=excite, clear_fault=args.clear_fault).to_json()
+        judge_run(summary, cfg)
     if args.json:
         print_json(summary)
     else:
         print_summary(summary)
-    return 0 if summary["fault"] is None else 1
+    return 0 if summary["result"] == "ok" else 1
 
 
 def print_summary(summary: dict) -> None:
@@ -80,5 +92,8 @@ def print_summary(summary: dict) -> None:
     if "observer_kind" in summary:
         print(f"observer: {summary['observer_kind']}")
     if summary.get("log"):
-        print(f"log: {summary['log']} (dropped {summary['log_dropped']})")
-    print("result: " + ("ok" if summary["fault"] is None else f"FAULT {summary['fault']}: {summary['fault_message']}"))
+        print(f"log: {summary['log']} (dropped {summary['log_dropped']})"
+              + (f"; FAILED: {summary['log_failure']} (the file keeps what came before: "
+                 "beamrig log recover)" if summary.get("log_failure") else ""))
+    reasons = summary.get("degraded_reasons") or []
+    print("result: " + ("degraded: " + "; ".join(reasons) if reasons else "ok"))

@@ -90,11 +90,15 @@ def stop_on_signals(stop):
             signal.signal(sig, old)
 
 
-def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3) -> None:
-    """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second."""
+def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0.3,
+                     tick=None) -> None:
+    """Join ``thread``, refreshing ``status_line()`` on a TTY a few times a second
+    (and calling ``tick()``, if given, as often: the live view's operator requests)."""
     tty = sys.stderr.isatty()
     while thread.is_alive():
         thread.join(refresh_s)
+        if tick is not None:
+            tick()
         if tty and thread.is_alive():
             sys.stderr.write("\r" + status_line() + "\x1b[K")
             sys.stderr.flush()
@@ -102,9 +106,9 @@ def wait_with_status(thread: threading.Thread, status_line, refresh_s: float = 0
         sys.stderr.write("\r\x1b[K")
 
 
-def watch_with_status(thread: threading.Thread, node) -> None:
+def watch_with_status(thread: threading.Thread, node, tick=None) -> None:
     """Wait for a controller's loop thread with its status line (``run_controller``'s ``watch``)."""
-    wait_with_status(thread, lambda: _status_line(node))
+    wait_with_status(thread, lambda: _status_line(node), tick=tick)
 
 
 def _status_line(node) -> str:

@@ -30,13 +30,17 @@ def add_subparser(subparsers) -> None:
     recover.add_argument("--force", action="store_true", help="overwrite an existing OUT")
     recover.set_defaults(func=run_recover)
 
-    export = actions.add_parser("export", help="export signals (csv) or raw frames (candump, asc)",
+    export = actions.add_parser("export", help="export signals (csv, mat, parquet) or raw frames "
+                                               "(candump, asc)",
                                 description="csv: one row per /step record; candump / asc: "
-                                            "/can/rx and /can/tx frames in time order.")
+                                            "/can/rx and /can/tx frames in time order; mat: one "
+                                            "MATLAB struct per channel (units in the field names); "
+                                            "parquet: the /step table (needs pyarrow: the "
+                                            "'parquet' extra).")
     export.add_argument("file", metavar="FILE")
-    export.add_argument("--format", required=True, choices=("csv", "candump", "asc"))
+    export.add_argument("--format", required=True, choices=("csv", "candump", "asc", "mat", "parquet"))
     export.add_argument("-o", "--output", metavar="OUT",
-                        help="output file (default: FILE with .csv, .log or .asc)")
+                        help="output file (default: FILE with .csv, .log, .asc, .mat or .parquet)")
     export.add_argument("--channel", type=_channel, default=1, metavar="N",
                         help="asc: the channel number of every frame (default 1)")
     export.add_argument("--interface", type=_interface, default="can0", metavar="NAME",
@@ -81,11 +85,18 @@ def run_info(args: argparse.Namespace) -> int:
         "start": summary["start_time"] or "?",
         "duration_s": summary["duration_s"],
         "steps": summary["steps"],
-        "dropped messages": summary["dropped_messages"],
+        "dropped messages": (summary["dropped_messages"] if summary["dropped_known"] else
+                             f"{summary['dropped_messages']} or more (not known: no close record)"),
         "faults": summary["faults"],
         "git revision": summary["git_revision"] or "?",
         "host": summary["host"] or "?",
     })
+    print("\nenvironment:")
+    versions = ", ".join(f"{k} {v or '(absent)'}" for k, v in summary["versions"].items())
+    print(f"  versions: {versions or '(not recorded)'}")
+    for key, value in summary["environment"].items():
+        print(f"  {key}: {value if value != '' else '(none)'}")
+    print("  real-time settings: " + ("; ".join(summary["realtime"]) or "(no REALTIME event)"))
     print("\nchannels:")
     width = max((len(c["topic"]) for c in summary["channels"]), default=5)
     for c in summary["channels"]:
@@ -105,6 +116,14 @@ def run_recover(args: argparse.Namespace) -> int:
     print(f"wrote {args.output}: {recovery['messages']} messages, {contents.duration_s:.3f} s"
           + ("" if recovery["source_clean"] == "True"
              else f" (source stopped: {recovery['stopped_because']})"))
+    if contents.close_reason is None:  # the writer never finished: say what the file cannot have
+        print(f"lost: everything the run logged after {contents.duration_s:.3f} s (the writer "
+              "stopped without closing the log: killed, or a write failed) and the count of "
+              f"messages dropped after that ({contents.dropped} reported before); the run's "
+              "summary has log_failure and log_dropped")
+    else:
+        print(f"lost: {contents.dropped} messages dropped during the run "
+              f"(the log was closed: {contents.close_reason})")
     return 0
 
 
@@ -115,5 +134,6 @@ def run_export(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path(args.file).with_suffix(SUFFIX[args.format])
     count = export(read_log(args.file), args.format, out, channel=args.channel,
                    interface=args.interface, overwrite=args.force)
-    print(f"wrote {out}: {count} {'rows' if args.format == 'csv' else 'frames'}")
+    unit = {"candump": "frames", "asc": "frames", "mat": "records"}.get(args.format, "rows")
+    print(f"wrote {out}: {count} {unit}")
     return 0

@@ -57,9 +57,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
+        from ..model.beam import describe_settling
+
         print(f"plant: {summary['cycles']} cycles, drive {summary['drive_state']} ({summary['drive_fault']}), "
               f"commands ok {summary['commands_ok']} bad {summary['commands_bad']}, "
-              f"settling {summary['settling_time_s']} s")
+              + describe_settling("plant ‖w‖", summary["settling_time_s"], summary["duration_s"]))
         for event in node.events:
             print(f"  {event}")
     return 0
@@ -84,6 +86,7 @@ def _run(args: argparse.Namespace, request: StopRequest):
         node = node_class(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
+        node.check_realtime()  # rig.require_realtime: refused settings end it before "ready"
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         request.attach(node.stop)

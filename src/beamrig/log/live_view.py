@@ -1,9 +1,10 @@
 """Live view: the log's channels served to Foxglove over WebSocket, off the real-time path.
 
-A :class:`LiveServer` is a Foxglove WebSocket server (``foxglove-sdk``, protocol
-``foxglove.websocket.v1``) advertising exactly the channels of the MCAP log —
+A :class:`LiveServer` is a Foxglove WebSocket server (``foxglove-sdk``, the Foxglove
+WebSocket protocol) advertising the channels of the MCAP log —
 :data:`~beamrig.log.schema.TOPICS`: same topics, schema names, schema encodings and
-text, message encodings — so one Foxglove layout serves a live run and its file.
+text, message encodings — so one Foxglove layout serves a live run and its file, plus
+the live-only ``/step`` envelope and batch (:data:`~.live_schema.LIVE_TOPICS`).
 
 Where it runs: in the log writer process (:func:`open_sink` puts it beside the MCAP
 sink, :class:`LiveTee` hands it every batch the writer copied out of the ring), or in
@@ -14,22 +15,39 @@ client's oldest messages when it fills, so a stalled client cannot stall the wri
 
 Decimation (live clients only; the log keeps every record): a topic listed in
 :data:`LIVE_MAX_RATE_HZ` forwards at most one message per 1/rate window of log time
-(the first message of each window), every other topic forwards everything.  The
-protocol has no authentication: the server binds 127.0.0.1 unless a host is given.
+(the first message of each window), every other topic forwards everything.  CAN
+topics keep one window per CAN ID, so every ID shows at its own rate up to the cap
+(one window for the whole topic let the 1 kHz tip sensor hide the encoder, the drive's
+status and the heartbeat).  A ``/step`` window is also sent whole, as its envelope
+(min, max, mean of every field) and as a batch of every sample: the live-only
+channels of :mod:`.live_schema`, so a plot shows a 41 Hz mode at 41 Hz, not aliased.
+
+Subprotocol: foxglove-sdk 0.30 accepts ``foxglove.sdk.v1`` and ``foxglove.sdk.v1.1``
+only (the Foxglove WebSocket protocol under its current names); a client offering
+only the legacy name ``foxglove.websocket.v1`` (older Lichtblick releases,
+``@foxglove/ws-protocol``'s default) is refused with HTTP 400, and the SDK has no
+option to accept it.  The protocol has no authentication: the server binds 127.0.0.1
+unless a host is given.
 """
 
 from __future__ import annotations
 
 import ipaddress
+import logging
 import socket
+import struct
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import BeamrigError
-from .schema import TOPIC_ID, TOPICS
+from .operator import OperatorAccess, OperatorGate
+from .live_schema import LIVE_TOPICS, encode_batch, encode_envelope
+from .schema import STEP_DTYPE, TOPIC_ID, TOPICS
 from .sink import RECORD_HEADER, McapSink, SinkSetup
 
 #: Most messages per second a live client gets, per topic (absent: every message).
@@ -37,8 +55,54 @@ from .sink import RECORD_HEADER, McapSink, SinkSetup
 LIVE_MAX_RATE_HZ = {"/step": 50.0, "/observer/shape": 20.0, "/can/rx": 200.0, "/can/tx": 200.0}
 #: Per-client queue of the SDK (messages); full: that client's oldest are dropped.
 BACKLOG = 1024
+#: The SDK's log lines (e.g. "Invalid message from …", one per bad client frame): at
+#: most one per logger and level in this time, the rest counted into the next one.
+SDK_LOG_WINDOW_S = 1.0
+
+
+class _RateLimited(logging.Filter):
+    """Pass one record per (logger, level) per window; say how many were held back."""
+
+    def __init__(self, window_s: float = SDK_LOG_WINDOW_S) -> None:
+        super().__init__()
+        self.window_s = window_s
+        self._last: dict[tuple[str, int], float] = {}
+        self._held: dict[tuple[str, int], int] = {}
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        key = (record.name, record.levelno)
+        now = time.monotonic()
+        if now - self._last.get(key, -float("inf")) < self.window_s:
+            self._held[key] = self._held.get(key, 0) + 1
+            return False
+        self._last[key] = now
+        held = self._held.pop(key, 0)
+        if held:
+            record.msg, record.args = f"{record.getMessage()} (+{held} more like it)", None
+        return True
+
+
+def _quiet_sdk_logs() -> None:
+    """Route the SDK's Python log records through one rate-limited stderr handler (once)."""
+    logger = logging.getLogger("foxglove")
+    if any(isinstance(f, _RateLimited) for h in logger.handlers for f in h.filters):
+        return
+    handler = logging.StreamHandler()
+    handler.setFormatter(logging.Formatter("live view: %(message)s"))
+    handler.addFilter(_RateLimited())
+    logger.addHandler(handler)
+    logger.propagate = False
 DEFAULT_HOST = "127.0.0.1"
+#: Subprotocols the server accepts (foxglove-sdk's; see the module docstring).
+SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.sdk.v1.1")
+#: Distinct CAN IDs with their own window per topic; further IDs share one (a flood of
+#: bogus IDs cannot grow the table without bound).
+MAX_TRACKED_CAN_IDS = 4096
 _CONFIG = TOPIC_ID["/config"]
+_STEP = TOPIC_ID["/step"]
+_CAN_TOPICS = frozenset((TOPIC_ID["/can/rx"], TOPIC_ID["/can/tx"]))
+_CAN_ID = struct.Struct("<I")  # frame id at byte 20 of a can_msgs/msg/Frame payload
+_CAN_ID_OFFSET, _CAN_EXTENDED_OFFSET = 20, 25
 
 
 class LiveViewError(BeamrigError):
@@ -51,6 +115,8 @@ class LiveAddress:
 
     host: str
     port: int  #: 1–65535 once :func:`resolve` ran (0 asks for a free port)
+    #: what clients may do to the run (:mod:`.operator`); None: view only
+    operator: OperatorAccess | None = None
 
     @property
     def url(self) -> str:
@@ -98,20 +164,34 @@ def resolve(address: LiveAddress) -> LiveAddress:
     except OSError as exc:
         raise LiveViewError(f"--live {address.host}:{address.port}: cannot listen there "
                             f"({exc.strerror or exc})") from exc
-    return LiveAddress(address.host, port)
+    return LiveAddress(address.host, port, address.operator)
 
 
-def _subscriptions(config_wanted: threading.Event, subscribed: threading.Event):
-    """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``."""
+def _listener(config_wanted: threading.Event, subscribed: threading.Event,
+              gate: OperatorGate | None):
+    """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``;
+    the operator channels a client advertises and publishes on (``gate``)."""
     from foxglove.websocket import ServerListener
 
-    class Subscriptions(ServerListener):  # the protocol's other callbacks do nothing
+    class Listener(ServerListener):  # the protocol's other callbacks do nothing
         def on_subscribe(self, client, channel) -> None:
             subscribed.set()
             if channel.topic == "/config":
                 config_wanted.set()
 
-    return Subscriptions()
+        def on_client_advertise(self, client, channel) -> None:
+            if gate is not None:
+                gate.advertised(client.id, channel.id, channel.topic)
+
+        def on_client_unadvertise(self, client, client_channel_id) -> None:
+            if gate is not None:
+                gate.unadvertised(client.id, client_channel_id)
+
+        def on_message_data(self, client, client_channel_id, data) -> None:
+            if gate is not None:
+                gate.message(client.id, client_channel_id, bytes(data))
+
+    return Listener()
 
 
 class LiveServer:
@@ -135,30 +215,47 @@ class LiveServer:
         self._interval_ns = [int(1e9 / LIVE_MAX_RATE_HZ[t.topic]) if t.topic in LIVE_MAX_RATE_HZ
                              else 0 for t in TOPICS]
         self._window = [-1] * len(TOPICS)
+        self._can_window: dict[tuple[int, int], int] = {}  # (topic, CAN ID) → last window
+        self._step_rows: list[bytes] = []  # this /step window's records, for the live-only channels
+        self._step_last_ns = 0
         self._config_wanted = threading.Event()
         self.subscribed = threading.Event()  #: set when a client first subscribes to a channel
         self._closed = False
         self.forwarded = 0  #: messages handed to the server
+        _quiet_sdk_logs()  # a client that sends garbage must not flood the console
         self._context = foxglove.Context()  # our channels only, never the SDK's global one
+        #: receives the operator gate's decisions (kind, who, message); set by :class:`LiveTee`
+        self.on_operator: Callable[[str, str, str], None] = lambda kind, who, message: None
+        access = address.operator
+        gate = None
+        options = {}
+        if access is not None and access.stop:
+            gate = OperatorGate(access, lambda: self.port,
+                                lambda *decision: self.on_operator(*decision))
+            options = {"capabilities": [foxglove.Capability.ClientPublish],
+                       "supported_encodings": ["json"]}
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
-                server_listener=_subscriptions(self._config_wanted, self.subscribed),
-                message_backlog_size=BACKLOG)
+                server_listener=_listener(self._config_wanted, self.subscribed, gate),
+                message_backlog_size=BACKLOG, **options)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
-        self._channels = [
+        channels = [
             foxglove.Channel(t.topic, message_encoding=t.message_encoding, context=self._context,
                              schema=foxglove.Schema(name=t.schema_name, encoding=t.schema_encoding,
                                                     data=t.schema.encode()))
-            for t in TOPICS]
+            for t in TOPICS + LIVE_TOPICS]
+        self._channels = channels[:len(TOPICS)]
+        self._envelope, self._batch = channels[len(TOPICS):]
 
     @property
     def port(self) -> int:
         return self._server.port
 
     def publish(self, topic: int, log_time_ns: int, payload: bytes) -> None:
-        """Forward one message of topic id ``topic`` unless its topic's window had one."""
+        """Forward one message of topic id ``topic`` unless its window (per CAN ID on
+        the CAN topics) had one; a ``/step`` also joins its window's envelope and batch."""
         if self._config_wanted.is_set() and self._config is not None:
             self._config_wanted.clear()
             self._channels[_CONFIG].log(self._config.encode(), log_time=log_time_ns)
@@ -167,11 +264,45 @@ class LiveServer:
         interval = self._interval_ns[topic]
         if interval:
             window = log_time_ns // interval
-            if window == self._window[topic]:
+            if topic == _STEP:
+                self._collect_step(window, log_time_ns, payload)
+            if window == self._last_window(topic, payload, window):
                 return
-            self._window[topic] = window
         self._channels[topic].log(payload, log_time=log_time_ns)
         self.forwarded += 1
+
+    def _last_window(self, topic: int, payload: bytes, window: int) -> int:
+        """The window this topic (this CAN ID) last forwarded in; records ``window``."""
+        if topic not in _CAN_TOPICS or len(payload) < _CAN_EXTENDED_OFFSET + 1:
+            last, self._window[topic] = self._window[topic], window
+            return last
+        key = (topic, _CAN_ID.unpack_from(payload, _CAN_ID_OFFSET)[0]
+               | payload[_CAN_EXTENDED_OFFSET] << 31)
+        if key not in self._can_window and len(self._can_window) >= MAX_TRACKED_CAN_IDS:
+            key = (topic, -1)
+        last = self._can_window.get(key, -1)
+        self._can_window[key] = window
+        return last
+
+    def _collect_step(self, window: int, log_time_ns: int, payload: bytes) -> None:
+        if self._step_rows and window != self._window[_STEP]:
+            self._send_step_window()
+        if len(payload) == STEP_DTYPE.itemsize:  # an older log's other layout: not aggregated
+            self._step_rows.append(payload)
+            self._step_last_ns = log_time_ns
+
+    def _send_step_window(self) -> None:
+        """The collected window as envelope and batch, stamped with its last record's time."""
+        rows, self._step_rows = np.frombuffer(b"".join(self._step_rows), STEP_DTYPE), []
+        if self._envelope.has_sinks():
+            self._envelope.log(encode_envelope(rows), log_time=self._step_last_ns)
+        if self._batch.has_sinks():
+            self._batch.log(encode_batch(rows), log_time=self._step_last_ns)
+
+    def flush(self) -> None:
+        """Send the ``/step`` window collected so far (the end of a stream has no next window)."""
+        if self._step_rows:
+            self._send_step_window()
 
     def write_batch(self, batch: bytes) -> None:
         """Publish every framed record of a writer batch (framing: :mod:`.sink`)."""
@@ -187,7 +318,8 @@ class LiveServer:
         if self._closed:
             return
         self._closed = True
-        for channel in self._channels:
+        self.flush()
+        for channel in (*self._channels, self._envelope, self._batch):
             channel.close()
         self._server.stop()
 
@@ -200,30 +332,58 @@ class LiveServer:
 
 class LiveTee:
     """The writer process's sink with a live view beside it: the MCAP sink gets every
-    batch first and in full; the live server gets it after (decimated)."""
+    batch first and in full; the live server gets it after (decimated).
 
-    def __init__(self, sink: McapSink, live: LiveServer) -> None:
-        self.sink, self.live = sink, live
+    The operator's decisions (:mod:`.operator`, on the SDK's threads) become ``/events``
+    entries here and a granted stop a note on ``notify`` to the controller's process;
+    a lock keeps them apart from the writer thread's batches (both in this process:
+    the loop never waits on it).
+    """
+
+    def __init__(self, sink: McapSink, live: LiveServer, notify=None) -> None:
+        self.sink, self.live, self._notify = sink, live, notify
+        self._lock = threading.Lock()
+        self._finished = False
+        live.on_operator = self.operator
 
     def write_batch(self, batch: bytes) -> None:
-        self.sink.write_batch(batch)
+        with self._lock:
+            self.sink.write_batch(batch)
         self.live.write_batch(batch)
 
     def flush(self) -> None:
-        self.sink.flush()
+        with self._lock:
+            self.sink.flush()
 
     def note_dropped(self, dropped: int, force: bool = False) -> None:
-        self.sink.note_dropped(dropped, force)
+        with self._lock:
+            self.sink.note_dropped(dropped, force)
+
+    def operator(self, kind: str, who: str, message: str) -> None:
+        """Log an operator decision; pass a granted stop on to the controller."""
+        name = {"stop": "OPERATOR_STOP", "refused": "OPERATOR_REFUSED"}.get(kind, "OPERATOR_TOKEN")
+        level = "info" if kind == "stop" or message == "token accepted" else "warning"
+        with self._lock:
+            if not self._finished:
+                self.sink.event(level, name, f"{message}: {who}")
+        if kind == "stop" and self._notify is not None:
+            try:
+                self._notify.send_bytes(f"stop {who}".encode())
+            except OSError:
+                pass  # the controller's process is gone: nothing left to stop
 
     def finish(self, reason: str) -> None:
         try:
-            self.sink.finish(reason)
+            with self._lock:
+                self._finished = True
+                self.sink.finish(reason)
         finally:
             self.live.close()
 
 
-def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
-    """The writer process's sink: the MCAP file, with a live server if ``live`` is given.
+def open_sink(setup: SinkSetup, live: LiveAddress | None, notify=None) -> McapSink | LiveTee:
+    """The writer process's sink: the MCAP file, with a live server if ``live`` is given
+    (``notify``: where a granted operator stop is sent).
 
     The server starts first, so a failure to serve leaves no file behind.
     """
@@ -231,7 +391,7 @@ def open_sink(setup: SinkSetup, live: LiveAddress | None) -> McapSink | LiveTee:
         return McapSink(setup)
     server = LiveServer(live, setup.config_json)
     try:
-        return LiveTee(McapSink(setup), server)
+        return LiveTee(McapSink(setup), server, notify)
     except BaseException:
         server.close()
         raise
@@ -266,4 +426,5 @@ def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0, *,
                 sleep(wait)
             server.publish(topic_of[record.channel_id], record.log_time, record.data)
             count += 1
+    server.flush()
     return count

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import re
 import struct
+from importlib import resources
 from typing import NamedTuple
 
 import numpy as np
@@ -84,7 +85,7 @@ _PYTHON_TYPES = {"bool": bool, "float32": float, "float64": float}  # the rest a
 StepRecord = NamedTuple("StepRecord", [(f.name, _PYTHON_TYPES.get(f.ros_type, int)) for f in STEP_FIELDS])
 
 
-def _layout(fields: tuple[Field, ...]) -> tuple[str, list[int]]:
+def struct_layout(fields: tuple[Field, ...]) -> tuple[str, list[int]]:
     """struct format (after the CDR header) with CDR alignment padding, and field offsets."""
     fmt, offsets, offset = "<", [], 0
     for f in fields:
@@ -119,7 +120,7 @@ def fields_from_msgdef(text: str) -> tuple[Field, ...]:
 
 def record_dtype(fields: tuple[Field, ...]) -> np.dtype:
     """NumPy dtype of a whole CDR payload (header included), for ``np.frombuffer``."""
-    fmt, offsets = _layout(fields)
+    fmt, offsets = struct_layout(fields)
     np_types = {"bool": "?", "float64": "<f8", "float32": "<f4", "uint64": "<u8",
                 "int64": "<i8", "uint32": "<u4", "int32": "<i4", "uint16": "<u2",
                 "int16": "<i2", "uint8": "u1", "int8": "i1"}
@@ -134,7 +135,7 @@ def record_dtype(fields: tuple[Field, ...]) -> np.dtype:
 STEP_SCHEMA_NAME = "beamrig_msgs/msg/Step"
 STEP_MSGDEF = msgdef(STEP_FIELDS)
 #: Packs the Step fields (in ``STEP_NAMES`` order) after the CDR header.
-STEP_STRUCT = struct.Struct("<4s" + _layout(STEP_FIELDS)[0][1:])
+STEP_STRUCT = struct.Struct("<4s" + struct_layout(STEP_FIELDS)[0][1:])
 STEP_DTYPE = record_dtype(STEP_FIELDS)
 
 # -- can_msgs/msg/Frame ------------------------------------------------------------
@@ -222,11 +223,10 @@ LOG_JSONSCHEMA = {
 }
 
 CONFIG_SCHEMA_NAME = "beamrig.Config"
-CONFIG_JSONSCHEMA = {
-    "title": "beamrig.Config",
-    "description": "The run's configuration (model units), as loaded and validated",
-    "type": "object",
-}
+#: The config's JSON Schema, generated from the config dataclasses (``beamrig config
+#: schema``; ``log/`` does not import the config, so it ships the generated text and a
+#: test keeps the two equal).
+CONFIG_JSONSCHEMA = json.loads(resources.files(__package__).joinpath("config.schema.json").read_text("utf-8"))
 
 
 def encode_log(log_time_ns: int, level: int, name: str, message: str) -> bytes:

@@ -16,5 +16,5 @@ its public names in ``__all__``; nothing is imported here (the nodes pull in num
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
-           "intake", "lifeline", "loop_config", "node", "phase", "plant_node", "recorder", "scheduler",
-           "sequencer", "session", "summary", "supervisor", "sync_clock"]
+           "intake", "lifeline", "loop_config", "masters", "node", "phase", "plant_node", "recorder", "scheduler",
+           "sequencer", "session", "summary", "supervisor", "sync_clock", "verdict"]

@@ -31,7 +31,7 @@ from typing import Any
 import can
 
 from ..config import Config
-from ..errors import ConfigError, ProtocolError
+from ..errors import ConfigError, ProtocolError, RealtimeRefusedError
 from ..protocol import frames as F
 from ..protocol.codec import Encoder
 from ..units import Scaling
@@ -42,10 +42,11 @@ from .events import Event
 from .excitation import Excitation
 from .intake import DUPLICATE_WARN_CYCLES, Counters, Intake
 from .loop_config import rig_config
+from .masters import OwnFrames
 from .node import BusNode
 from .phase import Phase
 from .recorder import CycleRecorder, LiveStatus
-from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
 from .supervisor import CycleState, Limits, Supervisor
@@ -56,7 +57,7 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
 
 DUPLICATE_NODE_CYCLES = 10  #: cycles in a row with repeated cycle frames: DUPLICATE_NODE
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
-_FAULT = F.DriveState.FAULT
+_FAULT, _ENABLED = F.DriveState.FAULT, F.DriveState.ENABLED
 _RUNNING, _STOPPING, _DONE = Phase.RUNNING, Phase.STOPPING, Phase.DONE
 
 
@@ -106,7 +107,9 @@ class ControllerNode(BusNode):
             travel_limit_m=self.scale.length_to_si(rt.travel_limit),
             duplicate_node_cycles=DUPLICATE_NODE_CYCLES))
         self.supervisor = Supervisor()  # rig/supervisor.py's RULES
-        self.intake = Intake(self, self._receive, self.state, self.drive,
+        # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
+        self._own = OwnFrames({F.SYNC.can_id} | self.drive.master_ids, echoes=_echoes(bus))
+        self.intake = Intake(self, self._receive, self.state, self.drive, self._own,
                              collect_ns=round(rt.collect_window * self.period_ns),
                              lockstep=rt.lockstep, busy_poll=rt.busy_poll)
         self.counters = self.intake.counters
@@ -117,13 +120,15 @@ class ControllerNode(BusNode):
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
         self.status = LiveStatus()
         self.recorder = CycleRecorder(self.compute, self.state, self.counters, self.status,
-                                      self.stats, self.scale, self.period_ns)
+                                      self.stats, self.scale, self.period_ns, self.event)
         self.log = log
         self.fault: Event | None = None
         self._stop = threading.Event()
         self.realtime_report: list[str] = []
-        latency = rt.cpu_dma_latency_us
-        self._latency_hold = None if latency is None else CpuLatencyHold(latency)
+        # entered when the loop starts, left when run() returns, however it ends
+        self._realtime = RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
+                                                       lock_memory=rt.lock_memory),
+                                       latency_us=rt.cpu_dma_latency_us)
         self._command_deadline_ns = round(F.COMMAND_DEADLINE * self.period_ns)
         self.late_commands = 0  #: FORCE_COMMANDs queued after COMMAND_DEADLINE·T
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
@@ -143,6 +148,11 @@ class ControllerNode(BusNode):
     def run_start_cycle(self) -> int:
         """The cycle the drive reported ENABLED (0 before)."""
         return self.sequencer.run_start_cycle
+
+    @property
+    def log_failure(self) -> str | None:
+        """Why the log stopped during the run (LOG_FAILED), else None."""
+        return self.recorder.log_failure
 
     @property
     def lockstep_waits(self) -> int:
@@ -167,6 +177,7 @@ class ControllerNode(BusNode):
         self._stop.set()
 
     def _sent(self, msg: can.Message) -> None:
+        self._own.sent(msg.arbitration_id, msg.data)
         if self._log is not None:
             self._log.frame("tx", msg)
 
@@ -182,10 +193,13 @@ class ControllerNode(BusNode):
             self._start()
             while self.status.phase is not _DONE and self._cycle_once():
                 pass
+        except RealtimeRefusedError:
+            raise  # rig.require_realtime: no cycle ran, nothing to make safe; the CLI says why
         except Exception as exc:  # noqa: BLE001 - the guard of the loop thread
             self._internal_error(exc)
-        if self._latency_hold is not None:
-            self._latency_hold.close()
+        finally:
+            self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
+        self.drive.finish()
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -193,7 +207,8 @@ class ControllerNode(BusNode):
         return self.summary()
 
     def _start(self) -> None:
-        rt = self.cfg.rig
+        if self.cfg.rig.require_realtime:
+            self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
         except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
@@ -202,11 +217,7 @@ class ControllerNode(BusNode):
             return
         if lines:
             self.event("info", "DRIVE", "; ".join(lines))
-        self._before_loop()
-        self.realtime_report = apply_realtime(RealtimeRequest(
-            priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory))
-        if self._latency_hold is not None:
-            self.realtime_report.append(self._latency_hold.open())
+        self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", "REALTIME", "; ".join(self.realtime_report))
@@ -251,7 +262,7 @@ class ControllerNode(BusNode):
             self.state.drive_state, self.state.drive_fault = _FAULT, drive.fault
         self._send(F.SYNC.can_id, self.encoder.encode_sync(cycle, self.period_us))
         if cycle % self._heartbeat_every == 1:
-            self._send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+            drive.heartbeat()  # native: beamrig's 3 bytes; CiA 402: CiA 301's 1 byte
 
     def _supervise(self) -> None:
         """The safety rules on the cycle's state (a fault → STOPPING), then a stop request."""
@@ -259,6 +270,9 @@ class ControllerNode(BusNode):
         state.phase = self.status.phase
         state.non_finite = not self.compute.finite
         state.bus_failure = self.bus_failure(state.timed_out) if self._rx_failures else None
+        # RUNNING cycles whose fresh drive status is not ENABLED (the DRIVE_DISABLED rule)
+        state.disabled_cycles = (state.disabled_cycles + 1 if state.phase is _RUNNING and state.status_age == 0
+                                 and state.drive_state is not _ENABLED else 0)
         if state.drive_state is _FAULT:
             state.drive_fault_detail = self.drive.fault_detail()
         fault = self.supervisor(state)
@@ -295,17 +309,25 @@ class ControllerNode(BusNode):
         checkers: list[Any] = [*intake.decoder.checkers.values(), *intake.cycle_decoder.checkers.values()]
         return ControllerSummary(
             rate_hz=self.rate_hz, observer_kind=self.compute.kind, cycles=stats.count,
+            running_cycles=self._cycle - self.sequencer.run_start_cycle if self.sequencer.run_start_cycle else 0,
             missed_cycles=skipped, missed_cycle_fraction=skipped / max(1, stats.count + skipped),
             overruns=stats.overruns, frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
             frames_bad=counters.frames_bad, sensor_misses=counters.sensor_misses,
-            duplicate_frames=counters.duplicates, late_commands=self.late_commands,
+            duplicate_frames=counters.duplicates, foreign_master_frames=intake.foreign.frames,
+            late_commands=self.late_commands,
             lockstep=self.cfg.rig.lockstep, lockstep_waits=intake.lockstep_waits,
             send_errors=self.send_errors, receive_errors=self.receive_errors,
             e2e_lost=sum(c.lost for c in checkers), e2e_repeated=sum(c.repeated for c in checkers),
             fault=None if self.fault is None else self.fault.name,
             fault_message=None if self.fault is None else self.fault.message,
-            final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
+            log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary())
+
+
+def _echoes(bus: can.BusABC) -> int:
+    """Copies of each sent frame the bus hands back: udp_multicast always echoes (one)."""
+    echoes = "udp_multicast" in type(bus).__module__ or getattr(bus, "receive_own_messages", False)
+    return 1 if echoes else 0
 
 
 def open_controller_log(path: Any, rig_cfg: Config, bus_spec: str, *, excitation: Any = None,

@@ -36,6 +36,9 @@ class DriveBackend:
     """The interface (and the native defaults) of a drive backend."""
 
     ids: frozenset[int] = frozenset()  #: frames :meth:`dispatch` takes (beyond the native table)
+    #: frames only the master sends to the drive (beyond beamrig's SYNC): one it did not
+    #: send is a second master's (rig/masters.py)
+    master_ids: frozenset[int] = frozenset((F.FORCE_COMMAND.can_id, F.DRIVE_CONTROL.can_id))
     state: F.DriveState | None = None  #: None: nothing heard yet
     fault: F.FaultCode = F.FaultCode.NONE
     armed: bool = False
@@ -55,6 +58,12 @@ class DriveBackend:
     def sync(self, cycle: int) -> None:
         """Start of a cycle, before beamrig's SYNC."""
 
+    def heartbeat(self) -> None:
+        """The controller's heartbeat (every HEARTBEAT_PERIOD_S): beamrig's own, 3 bytes
+        (NMT state, protocol version, counter: PROTOCOL.md §4), which the native drive consumes."""
+        encoder = self.node.encoder
+        self.node._send(encoder.heartbeat_id, encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+
     def command(self, force_n: float, cycle: int) -> None:
         raise NotImplementedError
 
@@ -72,6 +81,9 @@ class DriveBackend:
     def fault_detail(self) -> str:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""
+
+    def finish(self) -> None:
+        """After the last cycle (the drive is stopped): leave the drive tidy; never raises."""
 
     def summary(self) -> DriveSummary:
         return DriveSummary()
@@ -129,11 +141,16 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
+        self._controller_heartbeat = O.HEARTBEAT_BASE + O.CONTROLLER_NODE
+        self._heartbeat_data = bytes((F.NmtState.OPERATIONAL,))
+        # RPDO1 (controlword, force); not the CANopen SYNC: its empty payload is everyone's
+        self.master_ids = frozenset((self._rpdo1,))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
         self.master = None
         self.rated_n = math.nan
+        self.motor: str | None = None  #: linear or rotary, once the start-up read 0x6402
         self._max_permille = 0
         self._target = S.State.READY_TO_SWITCH_ON  # arming: shutdown until enabled
         self.state402: S.State | None = None
@@ -143,6 +160,7 @@ class Cia402Drive(DriveBackend):
         self._was_enabled = self._left_reported = False
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
+        self._emcy_while_enabled = False  #: an EMCY fault came since OPERATION ENABLED
         self._last_emcy = 0  #: the last EMCY error code (or 0x603F at start-up)
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
         self.limited_commands = 0  #: commands beyond 0x6072 (saturated by the drive)
@@ -156,6 +174,7 @@ class Cia402Drive(DriveBackend):
         setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
                                       clear_fault=self.clear_fault)
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
+        self.motor = setup.motor
         self.master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
         if setup.state is self._S.State.FAULT:
@@ -172,10 +191,13 @@ class Cia402Drive(DriveBackend):
         elif state is S.State.OPERATION_ENABLED:
             self.state = _ENABLED
             self._was_enabled = True
+            self._emcy_while_enabled = False
         elif self._was_enabled and self._target is S.State.OPERATION_ENABLED:
             # the drive left OPERATION ENABLED by itself (its 0x6007 reaction, a quick stop
-            # input, …): a fault for the loop, which did not ask for it
-            self.state, self.fault = _FAULT, self._emcy_fault
+            # input, …): a fault for the loop, which did not ask for it, at once (the
+            # controlword would walk it back); DRIVE_DISABLED when no EMCY named a cause
+            self.state = _FAULT
+            self.fault = self._emcy_fault if self._emcy_while_enabled else F.FaultCode.DRIVE_DISABLED
             if not self._left_reported:
                 self._left_reported = True
                 self.node.event("error", "DRIVE_LEFT_ENABLED", f"CiA 402 drive {self.settings.node_id} "
@@ -188,7 +210,8 @@ class Cia402Drive(DriveBackend):
 
     def _fault_of(self, code: int) -> F.FaultCode:
         O = self._O
-        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
+        return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_RPDO_TIMEOUT: F.FaultCode.COMMAND_TIMEOUT,
+                O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
                 O.EMCY_ESTOP: F.FaultCode.EMERGENCY_STOP, O.EMCY_INTERNAL: F.FaultCode.INTERNAL,
                 O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH}.get(code, F.FaultCode.DRIVE_FAULT)
 
@@ -197,6 +220,7 @@ class Cia402Drive(DriveBackend):
         self.emcy_count += 1
         if error.code:
             self._emcy_fault = self._fault_of(error.code)
+            self._emcy_while_enabled = self._was_enabled
             self._last_emcy = error.code
         self.node.event("warning" if error.code else "info", "EMCY",
                         f"CiA 402 drive {self.settings.node_id}: 0x{error.code:04X} "
@@ -234,6 +258,15 @@ class Cia402Drive(DriveBackend):
             self.node.event("error", "HEARTBEAT_LOST", f"CiA 402 drive {self.settings.node_id}: no heartbeat "
                             f"for {cycle - seen} cycles (heartbeat_ms {self.settings.heartbeat_ms})")
 
+    def heartbeat(self) -> None:
+        """The CiA 301 heartbeat on 0x701: DLC 1, the NMT state (PROTOCOL.md §12).
+
+        The drive's consumer (0x1016) takes exactly this: CANopenNode's ignores any other
+        length, so beamrig's 3-byte heartbeat would leave it unsupervised.  No node on this
+        bus consumes the version and counter: they are for the native drive, which the CiA
+        402 drive replaces (the tip sensor supervises no heartbeat: §8)."""
+        self.node._send(self._controller_heartbeat, self._heartbeat_data)
+
     def command(self, force_n: float, cycle: int) -> None:
         S = self._S
         enable = self._target is S.State.OPERATION_ENABLED and self.state402 is S.State.OPERATION_ENABLED
@@ -264,9 +297,20 @@ class Cia402Drive(DriveBackend):
     def summary(self) -> Cia402DriveSummary:
         return Cia402DriveSummary(
             drive="cia402", cia402_state=None if self.state402 is None else self.state402.name,
-            cia402_rated_force_N=self.rated_n, cia402_quantisation_step_N=self.rated_n / 1000.0,
+            cia402_motor=self.motor, cia402_rated_force_N=self.rated_n,
+            cia402_quantisation_step_N=self.rated_n / 1000.0,
             cia402_quantisation_max_N=float(self.quantisation_max_n),
             cia402_limited_commands=self.limited_commands, cia402_emcy=self.emcy_count)
+
+    def finish(self) -> None:
+        """NMT PRE-OPERATIONAL: no PDOs expected any more, so the drive's RPDO deadline does
+        not fire after a run that ended in order (its heartbeat consumer still watches)."""
+        if self.master is None:
+            return
+        try:
+            self.master.node.nmt.send_command(0x80)
+        except Exception:  # noqa: BLE001 - a failed bus: the drive's deadline makes it safe anyway
+            pass
 
     def close(self) -> None:
         if self.master is not None:
@@ -277,6 +321,16 @@ def make_drive(node, clear_fault: bool = False) -> DriveBackend:
     """The backend ``rig.drive`` names (``beamrig/drives.py``'s table), for controller ``node``."""
     backend: DriveBackend = load(drive_kind(node.cfg.rig.drive).backend)(node, clear_fault)
     return backend
+
+
+def master_ids(cfg) -> frozenset[int]:
+    """The IDs only a master sends (beamrig's SYNC and the drive's command frames): a
+    controller receives them to see a second master's."""
+    if cfg.rig.drive != "cia402":
+        return frozenset((F.SYNC.can_id,)) | DriveBackend.master_ids
+    from ..cia402 import objects as O
+
+    return frozenset((F.SYNC.can_id, O.drive_ids(cfg.rig.cia402.node_id)["RPDO1"]))
 
 
 def drive_filters(cfg) -> list:

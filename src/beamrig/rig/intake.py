@@ -23,6 +23,7 @@ from ..protocol import cycle_decode as CD
 from ..protocol import frames as F
 from ..protocol.codec import Decoder
 from ..protocol.e2e import USABLE, FrameStatus
+from .masters import ForeignCycles, OwnFrames
 from .sync_clock import LOCKSTEP_STALL_S
 from .supervisor import CycleState
 
@@ -90,12 +91,13 @@ class Intake:
     state : CycleState
         Written with every value taken.
     drive : the drive backend (its frames, state and W)
+    own : the master frames this node sends (a foreign one on their IDs: a second master)
     collect_ns, lockstep, busy_poll : from ``rig.collect_window``·T, ``rig.lockstep``,
         ``rig.busy_poll``
     """
 
     def __init__(self, node: _Node, receive: Callable[[float], can.Message | None], state: CycleState,
-                 drive: _Drive, *,
+                 drive: _Drive, own: OwnFrames, *,
                  collect_ns: int, lockstep: bool, busy_poll: bool) -> None:
         self.node = node
         self._receive = receive
@@ -109,7 +111,10 @@ class Intake:
         self._stream_of = self.cycle_decoder.stream_of
         self._values = self.cycle_decoder.values
         self._drive_ids = drive.ids
-        self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER)) | drive.ids
+        self._own = own  #: the master frames this node sent (rig/masters.py)
+        self.foreign = ForeignCycles()  #: master frames it did not send: a second master?
+        self._own_ids = own.ids
+        self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER)) | drive.ids | own.ids
         self.cycle = 0  #: the SYNC cycle whose replies complete a cycle
         self._collect_ns = collect_ns
         self._lockstep = lockstep
@@ -231,6 +236,10 @@ class Intake:
             counters.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
             return 0
         data = msg.data
+        if can_id in self._own_ids:  # a master's frame: our echo (udp_multicast), or another master's
+            if self._own.foreign(can_id, data):
+                self.foreign.frame(can_id)
+            return 0
         if can_id in self._drive_ids:  # the backend's own frames (CiA 402: PDOs, EMCY, heartbeat)
             return self._drive_frame(can_id, data, msg.timestamp)
         stream = self._stream_of.get(can_id)
@@ -330,6 +339,10 @@ class Intake:
         if got != ALL_FRAMES:
             counters.frames_lost += (not got & TIP) + (not got & BASE) + (not got & STATUS)
         state.status_age = 0 if got & STATUS else state.status_age + 1
+        foreign = self.foreign
+        if foreign.end_cycle():  # established: the supervisor's SECOND_MASTER rule
+            state.second_master = (f"{foreign.frames} frames on master IDs this controller did not send "
+                                   f"(last 0x{foreign.last_id or 0:03X}) in {foreign.cycles} of the last cycles")
         if self._repeats:
             state.duplicate_cycles += 1
             if state.duplicate_cycles == DUPLICATE_WARN_CYCLES:

@@ -55,13 +55,14 @@ from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.drive import DriveStateMachine
-from ..protocol.e2e import USABLE
+from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
+from .masters import Seen, StreamWatch
 from .loop_config import rig_config
 from .node import BusNode
-from .scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
+from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
@@ -97,6 +98,7 @@ class PlantStats:
     commands_bad: int = 0
     frames_bad: int = 0  #: received frames not usable (CRC, length, counter, range, format)
     steps_skipped: int = 0  #: realtime mode: model steps the node's clock skipped
+    longest_stall_steps: int = 0  #: realtime mode: most steps skipped at once (a host stall)
     bus_errors: int = 0  #: failed sends and receives (e.g. the interface went down)
 
 
@@ -158,7 +160,10 @@ class PlantNode(BusNode):
         self._parent = ParentWatch.from_environment()
         self.stats = PlantStats()
         self.fault: str | None = None  #: why the node stopped serving (an internal error)
+        self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
+        # one master per bus (rig/masters.py): the SYNC and command streams followed
+        self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
 
     def _build(self, rate_hz: float | None) -> None:
         """The model at ``rate_hz`` (validated: the CFL bound limits the period)."""
@@ -171,6 +176,8 @@ class PlantNode(BusNode):
         self.sensors = sensor_chain(self.cfg)  #: ``plant.sensor``: delay, bias, noise, quantisation
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
+        storage = getattr(self.plant, "storage", None)  # the energy scheme's V_h
+        self.energy_initial = None if storage is None else storage()
 
     # ------------------------------------------------------------------ I/O helpers
 
@@ -271,7 +278,15 @@ class PlantNode(BusNode):
             "frames_bad": self.stats.frames_bad,
             "drive_state": F.DriveState(self.drive.state).name,
             "drive_fault": F.FaultCode(self.drive.fault).name,
-            "settling_time_s": settling_time(t, norms) if norms.size > 1 else None,
+            "drive_state_at_stop": self.drive_state_at_stop,
+            "mode": self.mode,
+            "scheme": self.scheme,
+            "steps_skipped": self.stats.steps_skipped,
+            "foreign_syncs": self._sync_watch.foreign,
+            "foreign_commands": self._command_watch.foreign,
+            "longest_stall_s": self.stats.longest_stall_steps * self.period_s,
+            "duration_s": float(t[-1]) if t.size else 0.0,
+            "settling_time_s": _finite_or_none(settling_time(t, norms)) if norms.size > 1 else None,
             "initial_l2_norm": float(norms[0]) if norms.size else None,
             "final_l2_norm": float(norms[-1]) if norms.size else None,
             "faults_injected": dict(self.sender.counts),
@@ -279,7 +294,8 @@ class PlantNode(BusNode):
             "events": self.event_lines,
             "event_counts": self.eventlog.counts(),
         }
-        if self.scheme == "energy":
+        if self.energy_initial is not None:
+            out["energy_initial"] = self.energy_initial
             out["energy_final"] = self.plant.storage()
         return out
 
@@ -300,7 +316,13 @@ class PlantNode(BusNode):
             return
         kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
         usable = status in USABLE
-        now = self._drive_time(wall_s, values[1] * 1e-6 if kind is _SYNC and usable else 0.0)
+        sync = kind is _SYNC and usable
+        # a REPEATED counter too: a twin master's identical frame is one (rig/masters.py)
+        watched = usable or status is FrameStatus.REPEATED
+        if kind is _SYNC and watched and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
+            self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
+            return
+        now = self._drive_time(wall_s, values[1] * 1e-6 if sync else 0.0)
         drive = self.drive
         if kind is _ESTOP:
             drive.on_estop(now)
@@ -308,6 +330,9 @@ class PlantNode(BusNode):
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
+            if watched and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
+                self.stats.commands_bad += 1
+                return  # another master's command: never applied
             drive.on_command(now, status, values[0] if values is not None else 0.0)
             if usable:
                 self.stats.commands_ok += 1
@@ -321,6 +346,26 @@ class PlantNode(BusNode):
             drive.on_control(now, status, values[0])
         elif kind is _HEARTBEAT and msg.arbitration_id == _CONTROLLER_HEARTBEAT:
             drive.on_controller_heartbeat(now, status, values[1])
+
+    def _foreign(self, watch: StreamWatch, counter: int, what: str) -> bool:
+        """Whether a frame is another master's; a second master faults the drive while it lasts."""
+        followed = watch.last
+        foreign = watch.feed(counter) is Seen.FOREIGN
+        if watch.second and self.drive.state is not F.DriveState.FAULT:
+            self.event("error", "SECOND_MASTER",
+                       f"two {what} streams on the bus (counter {counter} beside {followed}): "
+                       "a second master; drive faulted")
+            self.drive.raise_fault(F.FaultCode.SECOND_MASTER, counter & 0xFFFF)
+            self._flush_drive_events()
+        return foreign
+
+    def _foreign_sync(self, cycle: int) -> None:
+        """Another master's SYNC: the model never steps on it (a lockstep plant stepped twice
+        per period); its sender gets the drive's status, so it sees the fault."""
+        if self.mode == "realtime":
+            self._sample(cycle)  # the model runs on its own clock: a sample changes nothing
+        else:
+            self._send_status(cycle)
 
     def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
         if self.mode == "lockstep":
@@ -362,27 +407,36 @@ class PlantNode(BusNode):
     def stop(self) -> None:
         self._stop.set()
 
+    def _realtime_scope(self) -> RealtimeScope:
+        """The loop's optional real-time settings (the model thread inherits them)."""
+        rt = self.cfg.rig
+        return RealtimeScope(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu, lock_memory=rt.lock_memory),
+                             latency_us=rt.cpu_dma_latency_us)
+
+    def check_realtime(self) -> None:
+        """With ``rig.require_realtime``: raise RealtimeRefusedError naming each setting the
+        OS refuses (tried and undone), so the plant does not start; else nothing."""
+        if self.cfg.rig.require_realtime:
+            self._realtime_scope().check_granted()
+
     def run(self, duration_s: float | None = None) -> PlantStats:
         """Serve the bus until stopped, ``duration_s`` elapsed or an internal error.
 
         Never raises for what happens while serving: an exception makes the drive safe
         (FAULT ``INTERNAL``: disabled, zero force), is reported and ends the run.
         """
-        self._before_loop()
-        rt = self.cfg.rig  # the same optional real-time settings as the loop (its model thread inherits them)
-        hold = None if rt.cpu_dma_latency_us is None else CpuLatencyHold(rt.cpu_dma_latency_us)
-        lines = apply_realtime(RealtimeRequest(priority=rt.realtime_priority, cpu=rt.cpu,
-                                               lock_memory=rt.lock_memory))
-        lines += [hold.open()] if hold is not None else []
+        realtime = self._realtime_scope()
+        self.check_realtime()
+        lines = realtime.enter()  # left in the finally below: nothing leaks into the caller
         self.event("info", "REALTIME", "; ".join(lines))  # one event: the log keeps one a second
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
         stepper = None
-        if self.mode == "realtime":
-            stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
-            stepper.start()
         try:
+            if self.mode == "realtime":
+                stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
+                stepper.start()
             while not self._stop.is_set():
                 now = time.monotonic()
                 if t_end is not None and now >= t_end:
@@ -406,11 +460,25 @@ class PlantNode(BusNode):
                 stepper.join(timeout=1.0)
             if self._stepper_error is not None and self.fault is None:
                 self._internal_error(self._stepper_error)
-            if hold is not None:
-                hold.close()
+            realtime.exit()
+            self._power_off()
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
         return self.stats
+
+    def _power_off(self) -> None:
+        """The node stops serving: an ENABLED drive is disabled (zero force), as the bench
+        drive is when its power goes; what it was at the stop stays in the summary."""
+        state = self.drive.state
+        self.drive_state_at_stop = F.DriveState(state).name
+        if state is F.DriveState.ENABLED:
+            self._disable_drive()
+            self.event("warning", "DISABLED_AT_STOP",
+                       "the plant stopped with its drive ENABLED (its master never disabled it): "
+                       "disabled, zero force")
+
+    def _disable_drive(self) -> None:
+        self.drive.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
 
     def _internal_error(self, exc: Exception) -> None:
         """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""
@@ -427,11 +495,20 @@ class PlantNode(BusNode):
     def _realtime_steps(self) -> None:
         timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
         timer.start()
+        stats = self.stats
         try:
             while not self._stop.is_set():
+                before = timer.skipped
                 timer.wait()
+                stats.longest_stall_steps = max(stats.longest_stall_steps, timer.skipped - before)
+                stats.steps_skipped = timer.skipped
                 self._advance()
         except Exception as exc:  # noqa: BLE001 - handed to the serving thread's guard
             self._stepper_error = exc
             self._stop.set()
         self.stats.steps_skipped = timer.skipped
+
+
+def _finite_or_none(value: float) -> float | None:
+    """A settling time for JSON: None when the norm had not settled at the end (nan)."""
+    return value if np.isfinite(value) else None

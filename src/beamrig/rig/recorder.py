@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from ..control import PassivityLaw
 from ..log.schema import StepRecord
@@ -40,7 +40,8 @@ class CycleRecorder:
     """Records each cycle of one run (see the module docstring)."""
 
     def __init__(self, compute: Any, state: CycleState, counters: Counters, status: LiveStatus,
-                 stats: CycleStats, scale: Scaling, period_ns: int) -> None:
+                 stats: CycleStats, scale: Scaling, period_ns: int,
+                 event: Callable[[str, str, str], object] = lambda *_: None) -> None:
         self.compute = compute
         self.state = state
         self.counters = counters
@@ -49,6 +50,8 @@ class CycleRecorder:
         self.scale = scale
         self.period_ns = period_ns
         self.log: Any = None  #: a LogWriter, or None
+        self.event = event  #: the node's event log
+        self.log_failure: str | None = None  #: why the log stopped during the run (LOG_FAILED)
         self.t0_ns = 0  #: the loop's start (the records' time origin)
 
     def record(self, cycle: int, deadline: int, late_ns: int, got: int, last_rx: int, phase: Phase,
@@ -65,6 +68,8 @@ class CycleRecorder:
         log = self.log
         if log is None:
             return
+        if log.failure is not None and self.log_failure is None:
+            self._log_failed(log.failure)
         s, flags, drive_state = self.scale, compute.flags, st.drive_state
         log.step_record(StepRecord(  # type: ignore[call-arg]  # fields from STEP_FIELDS
                  cycle=cycle, t=(deadline - self.t0_ns) / 1e9,
@@ -80,3 +85,11 @@ class CycleRecorder:
                  frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
                  frames_bad=counters.frames_bad, overrun=overrun), deadline)
         log.shape(compute.observer.shape)
+
+    def _log_failed(self, cause: str) -> None:
+        """The log writer stopped (a write error, killed): the loop goes on, unlogged.
+
+        Not a fault: the drive is as safe as before; the verdict (rig/verdict.py) and the
+        summary's ``log_failure`` say the record is incomplete."""
+        self.log_failure = cause
+        self.event("error", "LOG_FAILED", f"{cause}; the run goes on without its log")

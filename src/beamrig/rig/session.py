@@ -46,14 +46,21 @@ class StopRequest:
 
     :meth:`attach` each node's ``stop`` once it is built (a request that came earlier
     stops it at once); calling the request stops every attached node.
+
+    While nothing is attached (start-up, JIT, figures), a signal raises
+    :class:`KeyboardInterrupt` instead when ``interrupt`` is set: nothing needs a safe
+    stop yet, and waiting 15 s for a compile to finish is not honouring Ctrl-C.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, interrupt: bool = False) -> None:
         self._event = threading.Event()
         self._targets: list[Callable[[], None]] = []
+        self.interrupt = interrupt
 
     def __call__(self) -> None:
         self._event.set()
+        if self.interrupt and not self._targets:
+            raise KeyboardInterrupt
         for stop in list(self._targets):
             stop()
 
@@ -61,6 +68,14 @@ class StopRequest:
         self._targets.append(stop)
         if self._event.is_set():
             stop()
+
+    def detach_all(self) -> None:
+        self._targets.clear()
+
+    def detach(self, stop: Callable[[], None]) -> None:
+        """The node has stopped: a later signal is the command's again (see ``interrupt``)."""
+        if stop in self._targets:
+            self._targets.remove(stop)
 
     @property
     def requested(self) -> bool:
@@ -82,13 +97,47 @@ def run_in_thread(target: Callable[[], Any], name: str) -> tuple[threading.Threa
     return thread, box
 
 
-def _join(thread: threading.Thread, node: Any) -> None:
-    """Wait for the loop; a KeyboardInterrupt (a notebook's stop button) stops it safely."""
+Tick = Callable[[], None] | None
+Watch = Callable[[threading.Thread, Any, Tick], None]
+
+
+def _join(thread: threading.Thread, node: Any, tick: Tick = None) -> None:
+    """Wait for the loop (calling ``tick`` a few times a second); a KeyboardInterrupt (a
+    notebook's stop button) stops it safely."""
     while thread.is_alive():
         try:
             thread.join(0.2)
+            if tick is not None:
+                tick()
         except KeyboardInterrupt:
             node.stop()
+
+
+def _operator_tick(log: Any, request: "StopRequest", announce: Announce, stopped_by: list[str]) -> Tick:
+    """The live view's granted stop (``/operator/stop``), taken like Ctrl-C: ``request()``."""
+    if log is None:
+        return None
+
+    def tick() -> None:
+        for note in log.operator_requests():
+            kind, _, who = note.partition(" ")
+            if kind == "stop" and not stopped_by:
+                stopped_by.append(who)
+                announce(f"control: stop requested from the live view by {who}")
+                request()
+    return tick
+
+
+def _close_log(log: Any) -> str | None:
+    """Close the run's log; a writer that fails at the end is the run's log failure,
+    reported with the summary rather than instead of it."""
+    if log is None:
+        return None
+    try:
+        log.close()
+    except OSError as exc:
+        return str(exc)
+    return None
 
 
 @dataclass(frozen=True)
@@ -101,17 +150,23 @@ class SessionSummary:
     excitation: str | None = None  #: ``--excite``'s spec
     log: str | None = None  #: the MCAP file
     log_dropped: int | None = None  #: records the writer could not keep up with
+    log_failure: str | None = None  #: the log's failure, during the run or at its close
+    stopped_by: str | None = None  #: who stopped the run from the live view
 
     def to_json(self) -> dict[str, Any]:
-        """``beamrig control --json``'s object (its keys are contracts)."""
+        """``beamrig control --json``'s object (its keys are contracts; the verdict's
+        ``result`` and ``degraded_reasons`` are added by the caller: ``cli/control.judge_run``)."""
         out = self.run.to_json()
         out["events"] = self.events
+        if self.stopped_by is not None:
+            out["stopped_by"] = self.stopped_by
         out.update(self.gains)
         if self.excitation is not None:
             out["excitation"] = self.excitation
         if self.log is not None:
             out["log"] = self.log
             out["log_dropped"] = self.log_dropped
+            out["log_failure"] = self.log_failure
         return out
 
 
@@ -120,28 +175,31 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                    bus_options: dict[str, Any] | None = None, overwrite: bool = False,
                    stop: StopRequest | None = None, excite: Any = None, live: Any = None,
                    clear_fault: bool = False,
-                   watch: Callable[[threading.Thread, Any], None] = _join) -> SessionSummary:
+                   watch: Watch = _join) -> SessionSummary:
     """Open the bus and the log, run the loop until it ends; return its summary.
 
     ``stop``: a :class:`StopRequest` made before anything slow ran (one that came before
     the loop stops it in its first cycle).  An existing ``log_file`` is refused
     (:class:`~beamrig.errors.OutputExistsError`) unless ``overwrite``.  ``live``: a
     :class:`~beamrig.log.live_view.LiveAddress` the log's writer process also serves the
-    run at (needs ``log_file``).  ``watch(thread, node)`` waits for the loop's thread
+    run at (needs ``log_file``; its operator's stop request is taken like a signal).
+    ``watch(thread, node, tick)`` waits for the loop's thread, calling ``tick`` as it goes
     (the CLI: with a status line).
     """
     from ..model.resolution import under_resolved
-    from ..protocol.bus import open_bus, receive_filters
+    from ..protocol.bus import filters_for, open_bus, receive_filters
     from ..protocol.frames import Node
     from ..units import Scaling
     from .controller import ControllerNode, open_controller_log
-    from .drive_backend import drive_filters
+    from .drive_backend import drive_filters, master_ids
 
-    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg)
+    # a master's own IDs too: a frame on them it did not send is a second master's
+    filters = receive_filters(Node.CONTROLLER) + drive_filters(cfg) + filters_for(master_ids(cfg))
     with open_bus(bus_spec, filters=filters, **(bus_options or {})) as bus:
         node = ControllerNode(cfg, bus, rate_hz=rate, duration_s=duration, excitation=excite,
                               clear_fault=clear_fault)
         log = None
+        stopped_by: list[str] = []  #: who stopped the run from the live view
         if log_file is not None:
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
                                                  live=live, excitation=node.excitation)
@@ -155,18 +213,23 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                         f"{gains.hold_ns_per_m:.4g} N s/m)" if gains is not None else ""))
             request = stop if stop is not None else StopRequest()
             request.attach(node.stop)
-            thread, box = run_in_thread(node.run, "control-loop")
-            watch(thread, node)
+            try:
+                thread, box = run_in_thread(node.run, "control-loop")
+                watch(thread, node, _operator_tick(log, request, announce, stopped_by))
+            finally:
+                request.detach(node.stop)
         finally:
-            if log is not None:
-                log.close()
+            close_error = _close_log(log)
     if "error" in box:
         raise box["error"]
-    return SessionSummary(run=box["result"], events=[e.line() for e in node.events],
+    run: ControllerSummary = box["result"]
+    return SessionSummary(run=run, events=[e.line() for e in node.events],
                           gains=Scaling.gains_summary(node.cfg),
                           excitation=None if excite is None else str(excite),
                           log=None if log is None else str(log_file),
-                          log_dropped=None if log is None else log.dropped)
+                          log_dropped=None if log is None else log.dropped,
+                          log_failure=None if log is None else (run.log_failure or log.failure or close_error),
+                          stopped_by=stopped_by[0] if stopped_by else None)
 
 
 class PlantThread:

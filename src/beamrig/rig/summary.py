@@ -57,6 +57,7 @@ class Cia402DriveSummary(DriveSummary):
 
     drive: str
     cia402_state: str | None
+    cia402_motor: str | None  #: linear or rotary (0x6402), once the start-up read it
     cia402_rated_force_N: float
     cia402_quantisation_step_N: float
     cia402_quantisation_max_N: float
@@ -71,6 +72,7 @@ class ControllerSummary(JsonSummary):
     rate_hz: float
     observer_kind: str
     cycles: int
+    running_cycles: int  #: cycles since the drive was enabled (0: never enabled)
     missed_cycles: int
     missed_cycle_fraction: float
     overruns: int
@@ -79,6 +81,7 @@ class ControllerSummary(JsonSummary):
     frames_bad: int
     sensor_misses: int
     duplicate_frames: int
+    foreign_master_frames: int  #: frames on master IDs this controller did not send
     late_commands: int
     lockstep: bool
     lockstep_waits: int
@@ -88,6 +91,7 @@ class ControllerSummary(JsonSummary):
     e2e_repeated: int
     fault: str | None  #: the fault code's name (None: a clean run)
     fault_message: str | None
+    log_failure: str | None  #: why the log stopped during the run (LOG_FAILED), else None
     final_v_hat: float
     event_counts: dict[str, int]
     realtime: list[str]

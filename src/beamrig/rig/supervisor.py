@@ -29,6 +29,11 @@ from .phase import Phase
 __all__ = ["CycleState", "Fault", "Limits", "Rule", "RULES", "Supervisor", "supervise"]
 
 _FAULT = F.DriveState.FAULT
+#: drive fault codes that name the run's cause: a CiA 402 drive that left OPERATION ENABLED by
+#: itself (DRIVE_DISABLED), a drive that saw a second master's stream before this controller
+#: did (SECOND_MASTER: the same cause, whichever side sees it first); any other is DRIVE_FAULT
+_DRIVE_CAUSES = {F.FaultCode.DRIVE_DISABLED: F.FaultCode.DRIVE_DISABLED,
+                 F.FaultCode.SECOND_MASTER: F.FaultCode.SECOND_MASTER}
 
 
 class Fault(NamedTuple):
@@ -69,6 +74,8 @@ class CycleState:
     missing: int = 0  #: cycles in a row without fresh tip + encoder samples
     status_age: int = 0  #: cycles since the last DRIVE_STATUS
     duplicate_cycles: int = 0  #: cycles in a row with a repeated cycle frame
+    disabled_cycles: int = 0  #: RUNNING cycles in a row with a fresh drive status not ENABLED
+    second_master: str = ""  #: what the intake saw of another master, once established (rig/masters.py)
     conflicts: int = 0  #: repeated frames whose payload differed from the one taken
     # latched by the intake: acted on whatever else happens
     estop: bool = False  #: an ESTOP frame came (acted on by ID alone, PROTOCOL.md §4)
@@ -121,6 +128,12 @@ def bus_failed(s: CycleState) -> Fault | None:
     return None
 
 
+def second_master(s: CycleState) -> Fault | None:
+    if s.second_master:  # before the timeouts and the drive faults a second master causes
+        return Fault(F.FaultCode.SECOND_MASTER, f"{s.second_master}: a second master on the bus")
+    return None
+
+
 def sensor_timeout(s: CycleState) -> Fault | None:
     if s.sampling and s.missing >= s.limits.sensor_timeout:  # CycleState.timed_out, without a call
         return Fault(F.FaultCode.SENSOR_TIMEOUT,
@@ -142,15 +155,24 @@ def travel_limit(s: CycleState) -> Fault | None:
 
 
 def drive_fault(s: CycleState) -> Fault | None:
-    if s.drive_state is _FAULT:
-        return Fault(F.FaultCode.DRIVE_FAULT,
-                     f"drive reports FAULT {s.drive_fault.name}{s.drive_fault_detail}")
+    if s.drive_state is _FAULT:  # the drive's own verdict, where it names the cause
+        code = _DRIVE_CAUSES.get(s.drive_fault, F.FaultCode.DRIVE_FAULT)
+        return Fault(code, f"drive reports FAULT {s.drive_fault.name}{s.drive_fault_detail}")
     return None
 
 
 def drive_status_timeout(s: CycleState) -> Fault | None:
     if s.phase is Phase.RUNNING and s.status_age >= s.limits.status_timeout:
         return Fault(F.FaultCode.DRIVE_FAULT, f"no drive status for {s.status_age} cycles")
+    return None
+
+
+def drive_disabled(s: CycleState) -> Fault | None:
+    if s.disabled_cycles >= s.limits.status_timeout:
+        state = "unknown" if s.drive_state is None else s.drive_state.name
+        return Fault(F.FaultCode.DRIVE_DISABLED,
+                     f"drive reports {state}, not ENABLED, for {s.disabled_cycles} cycles while running "
+                     "(no FAULT)")
     return None
 
 
@@ -167,11 +189,13 @@ RULES: tuple[Rule, ...] = (
     Rule("emergency_stop", emergency_stop, Phase.STOPPING, "estop"),
     Rule("sensor_at_range", sensor_at_range, Phase.STOPPING, "saturation"),
     Rule("bus_failed", bus_failed, watches="bus_failure"),
+    Rule("second_master", second_master, watches="second_master"),
     Rule("sensor_timeout", sensor_timeout, watches="missing"),
     Rule("non_finite_state", non_finite_state, watches="non_finite"),
     Rule("travel_limit", travel_limit),
     Rule("drive_fault", drive_fault),
     Rule("drive_status_timeout", drive_status_timeout, watches="status_age"),
+    Rule("drive_disabled", drive_disabled, watches="disabled_cycles"),
     Rule("duplicate_node", duplicate_node, watches="duplicate_cycles"),
 )
 

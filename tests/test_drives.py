@@ -59,3 +59,14 @@ def test_the_native_drive_needs_no_filters_and_cia402_its_own():
 
     assert drive_filters(native) == [] and len(drive_filters(cia402)) >= 1
     assert not DRIVE_KINDS["beamrig"].needs_every_id and DRIVE_KINDS["cia402"].needs_every_id
+
+
+def test_a_backend_without_command_and_request_cannot_be_built():
+    from beamrig.rig.drive_backend import DriveBackend
+
+    class Incomplete(DriveBackend):
+        def command(self, force_n, cycle):
+            pass
+
+    with pytest.raises(TypeError, match="request"):
+        Incomplete(node=None)

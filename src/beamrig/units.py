@@ -30,6 +30,11 @@ def force_to_si(value: float, force_n: float) -> float:
     return value * force_n
 
 
+def frequency_to_hz(omega: float, time_s: float) -> float:
+    """An angular frequency in model units (per ``time_s`` seconds) → Hz."""
+    return omega / (2.0 * math.pi * time_s)
+
+
 # A rotary motor on a screw or belt (a CiA 402 drive's 0x6402): its "torque" objects are motor
 # torques.  Lossless transmission, F·v = τ·ω with v = feed·ω / (2π·gear): ``gear_ratio`` motor
 # revolutions per revolution of the driving shaft (0x6091), ``feed_m_per_rev`` travel per
@@ -92,7 +97,15 @@ class Scaling:
 
     def frequency_to_hz(self, omega: float) -> float:
         """Angular frequency in model units → Hz."""
-        return omega / (2.0 * math.pi * self.time_s)
+        return frequency_to_hz(omega, self.time_s)
+
+    def time_constant_from_bandwidth(self, hz: float) -> float:
+        """A first-order lag's time constant 1/(2π f) for a bandwidth in Hz, in model time."""
+        return self.time_from_si(1.0 / (2.0 * math.pi * hz))
+
+    def damping_from_si(self, ns_per_m: float) -> float:
+        """A viscous coefficient in N s/m → model units (force per velocity)."""
+        return ns_per_m * self.length_m / (self.force_n * self.time_s)
 
     # The law's gains: U = −c0 W − c1 W_t in model units is U_SI = −k W_SI − b W_t,SI with
     # k = c0 F/L and b = c1 F T/L (F, L, T the force, length and time units).

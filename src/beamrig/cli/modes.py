@@ -78,8 +78,7 @@ def _run(args: argparse.Namespace) -> int:
         out["clamped_hz"] = [scale.frequency_to_hz(w) for w in omega]
         if plant:
             out["model_clamped_hz"] = [scale.frequency_to_hz(w) for w in model_omega]
-        out["closed_loop_hz"] = [[z.real / (2 * np.pi * scale.time_s),
-                                  z.imag / (2 * np.pi * scale.time_s)] for z in lam]
+        out["closed_loop_hz"] = [[scale.frequency_to_hz(z.real), scale.frequency_to_hz(z.imag)] for z in lam]
         out["closed_loop_modes"] = rows
     else:
         out["closed_loop_modes_model_units"] = rows  # hz = Im λ/2π per model time unit

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..units import frequency_to_hz
 from .fem import assemble
 
 __all__ = ["clamped_frequencies", "closed_loop_eigenvalues", "DECAY_FRACTION",
@@ -106,7 +107,7 @@ def describe(modes: np.ndarray, time_unit_s: float = 1.0) -> list[dict]:
     1 gives model units.  ``decay_time_s`` is the 2 % time (None if not decaying).
     """
     zeta, sigma, times = damping_ratios(modes), decay_rates(modes), decay_times(modes)
-    return [{"hz": float(z.imag / (2.0 * np.pi * time_unit_s)), "zeta": float(zt),
+    return [{"hz": float(frequency_to_hz(z.imag, time_unit_s)), "zeta": float(zt),
              "decay_rate_per_s": float(s / time_unit_s),
              "decay_time_s": float(t * time_unit_s) if np.isfinite(t) else None}
             for z, zt, s, t in zip(modes, zeta, sigma, times)]
@@ -189,7 +190,7 @@ def plant_system(cfg, c0: float, c1: float, *, clamped: bool = False, delay: flo
     a = p.actuator
     d = (scale.time_from_si(a.delay_s + p.sensor.delay_s)) if delay is None else delay
     pa, pb, pc, pd = pade(d)
-    tau = None if a.bandwidth_hz is None else scale.time_from_si(1.0 / (2.0 * np.pi * a.bandwidth_hz))
+    tau = None if a.bandwidth_hz is None else scale.time_constant_from_bandwidth(a.bandwidth_hz)
     s = 2 * dof
     q = pa.shape[0]
     size = s + q + (1 if tau is not None else 0)

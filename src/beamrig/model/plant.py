@@ -263,11 +263,11 @@ class NonIdealPlant(StateViews):
         self.matrices, self._rot, _ = plant_matrices(cfg)
         self.x = self.matrices.x
         self._eta = scale.time_from_si(p.damping.kelvin_voigt)
-        self._cv = p.friction.viscous_Ns_per_m * scale.length_m / (scale.force_n * scale.time_s)
+        self._cv = scale.damping_from_si(p.friction.viscous_Ns_per_m)
         self._fc = scale.force_from_si(p.friction.coulomb_N)
         self._vs = scale.velocity_from_si(p.friction.regularisation_m_per_s)
         a = p.actuator
-        tau = None if a.bandwidth_hz is None else scale.time_from_si(1.0 / (2.0 * np.pi * a.bandwidth_hz))
+        tau = None if a.bandwidth_hz is None else scale.time_constant_from_bandwidth(a.bandwidth_hz)
         self.actuator = Drive(self.dt, tau, scale.time_from_si(a.delay_s),
                               scale.force_from_si(a.force_resolution))
         self._idle = Drive(self.dt, None, 0.0, 0.0).state  # a clamped base and the implicit law

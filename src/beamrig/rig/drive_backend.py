@@ -20,6 +20,7 @@ drives a CiA 402 drive in cyclic synchronous torque mode (:mod:`beamrig.cia402`)
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 
 from ..drives import drive_kind, load
 from ..protocol import frames as F
@@ -32,8 +33,10 @@ __all__ = ["BeamrigDrive", "Cia402Drive", "DriveBackend", "drive_filters", "make
 _ENABLED, _DISABLED, _FAULT = F.DriveState.ENABLED, F.DriveState.DISABLED, F.DriveState.FAULT
 
 
-class DriveBackend:
-    """The interface (and the native defaults) of a drive backend."""
+class DriveBackend(ABC):
+    """The interface (and the native defaults) of a drive backend: a backend implements
+    :meth:`command` and :meth:`request` at least (an abstract base: one that does not
+    cannot be built)."""
 
     ids: frozenset[int] = frozenset()  #: frames :meth:`dispatch` takes (beyond the native table)
     #: frames only the master sends to the drive (beyond beamrig's SYNC): one it did not
@@ -57,6 +60,7 @@ class DriveBackend:
 
     def sync(self, cycle: int) -> None:
         """Start of a cycle, before beamrig's SYNC."""
+        return None  # a hook: the native drive has no SYNC of its own
 
     def heartbeat(self) -> None:
         """The controller's heartbeat (every HEARTBEAT_PERIOD_S): beamrig's own, 3 bytes
@@ -64,11 +68,13 @@ class DriveBackend:
         encoder = self.node.encoder
         self.node._send(encoder.heartbeat_id, encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
 
+    @abstractmethod
     def command(self, force_n: float, cycle: int) -> None:
-        raise NotImplementedError
+        """Send the cycle's force (N)."""
 
+    @abstractmethod
     def request(self, request: F.DriveRequest) -> None:
-        raise NotImplementedError
+        """ENABLE or DISABLE (the drive confirms with its state)."""
 
     def safe_stop(self, cycle: int) -> None:
         """Zero force and disable, each send on its own (the loop's guard calls this)."""
@@ -84,12 +90,14 @@ class DriveBackend:
 
     def finish(self) -> None:
         """After the last cycle (the drive is stopped): leave the drive tidy; never raises."""
+        return None  # a hook: nothing to tidy for the native drive
 
     def summary(self) -> DriveSummary:
         return DriveSummary()
 
     def close(self) -> None:
-        pass
+        """Release what :meth:`start` opened."""
+        return None  # a hook: the native drive opens nothing
 
 
 class BeamrigDrive(DriveBackend):

@@ -153,7 +153,7 @@ class Cia402PlantNode(PlantNode):
         sw, sp, _ = self.noise
         if sw or sp:
             dw, dp, _ = self._rng.normal(size=3)
-            w0 += sw * dw / s.length_m
+            w0 += s.length_from_si(sw * dw)
             phi0 += sp * dp
         self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(s.length_to_si(w0), phi0, cycle))
         if self.send_tip_rate:

@@ -239,9 +239,9 @@ class PlantNode(BusNode):
         sw, sp, sb = self.noise
         if sw or sp or sb:
             dw, dp, db = self._rng.normal(size=3)
-            w0 += sw * dw / s.length_m
+            w0 += s.length_from_si(sw * dw)
             phi0 += sp * dp
-            base += sb * db / s.length_m
+            base += s.length_from_si(sb * db)
         self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(
             s.length_to_si(w0), phi0, cycle))
         if self.send_tip_rate:

@@ -32,6 +32,7 @@ from .rig_processes import STARTUP_TIMEOUT_S, _beamrig, _env, _finished, _Lines
 REPO = Path(__file__).resolve().parents[2]
 BUILD_SCRIPT = REPO / "tools" / "build-canopennode-drive"
 NODE_ID = 16
+RT_PRIORITY = 80  #: CANopenLinux ``-p``: its RT thread (CAN receive, SYNC/PDO, the application)
 _NO_STACK, _NO_TOOLS = 3, 4  #: tools/build-canopennode-drive's exit codes
 
 
@@ -90,7 +91,10 @@ class Drive:
 
     def __init__(self, binary: Path, iface: str, log: Path, options: tuple[str, ...] = ()) -> None:
         self.log = log
-        self.process = subprocess.Popen([str(binary), "--log", str(log), *options, iface, "-i", str(NODE_ID)],
+        # root (the guest, a bench PC): the stack's RT thread at SCHED_FIFO, as a drive's firmware
+        priority = ("-p", str(RT_PRIORITY)) if os.geteuid() == 0 else ()
+        self.process = subprocess.Popen([str(binary), "--log", str(log), *options, iface, "-i", str(NODE_ID),
+                                         *priority],
                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.PIPE, text=True)
         self._stderr = _Lines(self.process.stderr)

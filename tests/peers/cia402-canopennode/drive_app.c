@@ -9,8 +9,8 @@
  *   in 0x6064 / 0x606C; a rotary motor on a screw turns its torque into F = T*2*pi*gear/lead.
  *   The carriage steps one 0x1006 period at each SYNC (the drive's cycle is the bus's, as a
  *   CST drive interpolates on SYNC), so a controller that runs slower than real time on a
- *   loaded host still sees the dynamics of its nominal rate; without SYNC for two periods
- *   (the master gone) it moves on the clock;
+ *   loaded host still sees the dynamics of its nominal rate; without SYNC for 0.5 s (and
+ *   two periods: the master gone) it moves on the clock;
  * - supervision and the 0x6007 reaction (0 none, 1 fault, 2 disable voltage, 3 quick stop):
  *   the RPDO deadline of 0x1400 sub 5 (event timer, ms: RPDO1 silent that long while
  *   OPERATIONAL, checked here against the clock -- CANopenNode checks a synchronous RPDO's
@@ -159,11 +159,19 @@ sync_period_s(void) {
     return (double)OD_PERSIST_COMM.x1006_communicationCyclePeriod * 1e-6;
 }
 
-/* On the clock, only while no SYNC paces the carriage (none yet, or none for two periods). */
+/* SYNCs further apart than this (and two periods) do not pace the carriage: the master is gone */
+#define PACE_TIMEOUT_S 0.5
+
+static int
+paced_at(double t) {
+    double period = sync_period_s(), limit = 2.0 * period > PACE_TIMEOUT_S ? 2.0 * period : PACE_TIMEOUT_S;
+    return period > 0.0 && d.t_last_sync > 0.0 && t - d.t_last_sync <= limit;
+}
+
+/* On the clock, only while no SYNC paces the carriage (none yet, or none for PACE_TIMEOUT_S). */
 static void
 advance_model(double t) {
-    double period = sync_period_s();
-    int paced = period > 0.0 && d.t_last_sync > 0.0 && t - d.t_last_sync <= 2.0 * period;
+    int paced = paced_at(t);
     if (!paced) {
         step_model(t - d.t_model);
     }
@@ -177,11 +185,8 @@ sync_received(void* object) {
     (void)object;
     double t = now_s(), period = sync_period_s();
     CO_LOCK_OD(d.co->CANmodule);
-    if (period > 0.0) {
-        if (d.t_last_sync <= 0.0 || t - d.t_last_sync > 2.0 * period) {
-            advance_model(t); /* the clock up to this first paced SYNC */
-        }
-        step_model(period);
+    if (period > 0.0 && paced_at(t)) {
+        step_model(period); /* one cycle of the bus, however late the SYNC */
         d.t_model = t;
     } else {
         advance_model(t);

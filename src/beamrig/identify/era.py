@@ -14,8 +14,9 @@ the tip displacement's periodogram (:func:`peaks`).
 
 **Refinement and uncertainty** (:func:`refine`).  ERA's poles start a nonlinear least-squares
 fit of the decay itself, y_p(t) = Σ_k e^{−σ_k t}(a_pk cos ω_k t + b_pk sin ω_k t) + c_p on the
-full-rate samples (no decimation filter in the way; variable projection: the amplitudes are
-solved linearly for each (σ, ω), a few Gauss–Newton steps with Kaufman's Jacobian;
+samples ERA used (decimated by a zero-phase FIR filter, which keeps the poles; variable
+projection: the amplitudes are solved linearly for each (σ, ω), a few Gauss–Newton steps with
+Kaufman's Jacobian;
 ERA's other lightly damped poles are fitted along, so that they do not bias the modes),
 the maximum-likelihood estimate for white sensor noise.  Its 1-σ uncertainties are the
 Gauss–Newton covariance (JᵀWJ)⁻¹ of (σ_k, ω_k) with, for mode k, each output weighted by
@@ -118,7 +119,6 @@ def _free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     y = np.asarray(y, float)
     y = (y - y.mean(axis=1, keepdims=True))
     y /= np.maximum(y.std(axis=1, keepdims=True), 1e-300)  # w and φ on one footing
-    full, dt_full = y, dt
     targets, resolution = peaks(y, dt, count)
     q = max(1, int(1.0 / (dt * SAMPLES_PER_PERIOD * targets[-1])))
     if q > 1:  # zero-phase FIR filter: decay rates below the cut-off are kept
@@ -135,7 +135,7 @@ def _free_decay_modes(y: np.ndarray, dt: float, count: int) -> list[Mode]:
     poles = [(f, z) for f, z in _matched(lam, targets, resolution) if np.isfinite(f)]
     if not poles:
         raise BeamrigError("no stable mode found in the free decay")
-    return refine(full, dt_full, poles, _nuisance(lam, poles))[:len(poles)]
+    return refine(y, dt, poles, _nuisance(lam, poles))[:len(poles)]
 
 
 def _nuisance(lam: np.ndarray, poles: list[tuple[float, float]]) -> list[tuple[float, float]]:

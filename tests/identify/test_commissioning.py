@@ -106,8 +106,9 @@ def test_a_segment_chosen_over_the_plateau_is_reported_and_a_held_one_is_an_erro
     s = identify(path, tip_mass_kg=TIP_KG, start_s=2.0, end_s=7.0).summary()
     assert s["segment"]["start"] == pytest.approx(2.0) and s["segment"]["end"] == pytest.approx(7.0)
     assert _within(s["modes"][0]["hz"], truth["hz"][0], 0.001)
-    with pytest.raises(BeamrigError, match="--start 9"):
-        identify(path, start_s=9.0)
+    for bad in (9.0, -1.0, float("nan")):
+        with pytest.raises(BeamrigError, match="--start .* outside the record"):
+            identify(path, start_s=bad)
 
 
 def test_a_tip_held_to_the_end_and_a_beam_at_rest_are_not_free_decays(tmp_path):

@@ -24,6 +24,7 @@ is an error naming what was found.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -139,8 +140,8 @@ def choose(rel: np.ndarray, raw: list[np.ndarray], dt: float, *, first: int = 0,
 
 
 def _index(s: float, dt: float, n: int, flag: str) -> int:
-    k = round(s / dt)
-    if not (0 <= k < n) or s != s:
+    k = round(s / dt) if math.isfinite(s) else -1
+    if not 0 <= k < n:
         raise BeamrigError(f"{flag} {s:g} s: outside the record (0–{(n - 1) * dt:.3f} s of RUNNING cycles)")
     return k
 

@@ -30,8 +30,15 @@ import numpy as np
 from ..errors import BeamrigError, LogFormatError
 from ..rig.phase import Phase
 from .era import Mode, free_decay_modes
-from .fit import (DETERMINED, EULER_BERNOULLI_RATIO, BeamFit, MassFit, fit_base_mass, fit_eps_time,
-                  frf_bands)
+from .fit import (
+    DETERMINED,
+    EULER_BERNOULLI_RATIO,
+    BeamFit,
+    MassFit,
+    fit_base_mass,
+    fit_eps_time,
+    frf_bands,
+)
 from .segment import Segment, choose
 
 DEFAULT_MODES = 4  #: modes sought in the free decay
@@ -197,9 +204,8 @@ class Identification:
             else:
                 lines.append(f"  # base_mass: not determined ({params['base_mass'].why}); left out")
         if self.tip_mass_kg:
-            lines += ["plant:  # the simulated plant's beam (sim.scheme: energy); the controller's "
-                      "model has no tip mass",
-                      f"  tip_mass_kg: {self.tip_mass_kg:.9g}"]
+            note = "the simulated plant's beam (sim.scheme: energy); the controller's model has no tip mass"
+            lines += [f"plant:  # {note}", f"  tip_mass_kg: {self.tip_mass_kg:.9g}"]
         return "\n".join(lines) + "\n"
 
 

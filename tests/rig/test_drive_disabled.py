@@ -16,7 +16,7 @@ def _after_running(node, action, cycles: int = 25):
     def watch():
         t_end = time.monotonic() + 60
         while time.monotonic() < t_end:
-            if node.status.phase.name == "RUNNING" and node._cycle - node._run_start_cycle >= cycles:
+            if node.status.phase.name == "RUNNING" and node._cycle - node.run_start_cycle >= cycles:
                 action()
                 return
             time.sleep(0.002)

@@ -23,7 +23,7 @@ def _two_controllers(cfg, plant_mode: str, *, duration_s: float = 3.0, plant_cfg
         summaries: list[dict | None] = [None, None]
 
         def run(i):
-            summaries[i] = nodes[i].run()
+            summaries[i] = nodes[i].run().to_json()
 
         threads = [threading.Thread(target=plant.run, daemon=True)]
         threads += [threading.Thread(target=run, args=(i,), daemon=True) for i in (0, 1)]

@@ -21,12 +21,15 @@ from __future__ import annotations
 
 import math
 
+from ..drives import drive_kind, load
 from ..protocol import frames as F
 from ..protocol.bus import filters_for
+from .intake import BASE, STATUS
+from .summary import Cia402DriveSummary, DriveSummary
 
-__all__ = ["BeamrigDrive", "Cia402Drive", "DriveBackend", "drive_filters", "make_drive", "STATUS", "BASE"]
+__all__ = ["BeamrigDrive", "Cia402Drive", "DriveBackend", "drive_filters", "make_drive", "master_ids",
+           "STATUS", "BASE"]
 
-BASE, STATUS = 2, 4  #: the controller's cycle-frame bits (``_BASE``, ``_STATUS``)
 _ENABLED, _DISABLED, _FAULT = F.DriveState.ENABLED, F.DriveState.DISABLED, F.DriveState.FAULT
 
 
@@ -34,10 +37,7 @@ class DriveBackend:
     """The interface (and the native defaults) of a drive backend."""
 
     ids: frozenset[int] = frozenset()  #: frames :meth:`dispatch` takes (beyond the native table)
-    #: frames only the master sends to the drive (beyond beamrig's SYNC): one it did not
-    #: send is a second master's (rig/masters.py)
-    master_ids: frozenset[int] = frozenset((F.FORCE_COMMAND.can_id, F.DRIVE_CONTROL.can_id))
-    state: F.DriveState | int = -1  #: -1: nothing heard yet
+    state: F.DriveState | None = None  #: None: nothing heard yet
     fault: F.FaultCode = F.FaultCode.NONE
     armed: bool = False
     base_m: float = 0.0
@@ -50,7 +50,7 @@ class DriveBackend:
         """Configure the drive before the loop; return report lines."""
         return []
 
-    def dispatch(self, can_id: int, data: bytes, timestamp: float) -> int:
+    def dispatch(self, can_id: int, data: bytes | bytearray, timestamp: float) -> int:
         return 0
 
     def sync(self, cycle: int) -> None:
@@ -74,11 +74,22 @@ class DriveBackend:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""
 
-    def summary(self) -> dict:
-        return {}
+    def summary(self) -> DriveSummary:
+        return DriveSummary()
 
     def close(self) -> None:
         pass
+
+
+    @staticmethod
+    def master_frame_ids(cfg) -> frozenset[int]:
+        """The frames only the master sends to this drive (beyond beamrig's SYNC): one the
+        controller did not send is a second master's (rig/masters.py)."""
+        return frozenset((F.FORCE_COMMAND.can_id, F.DRIVE_CONTROL.can_id))
+
+    @property
+    def master_ids(self) -> frozenset[int]:
+        return self.master_frame_ids(self.node.cfg)
 
 
 class BeamrigDrive(DriveBackend):
@@ -130,8 +141,6 @@ class Cia402Drive(DriveBackend):
         self._tpdo1, self._tpdo2, self._rpdo1 = ids["TPDO1"], ids["TPDO2"], ids["RPDO1"]
         self._emcy, self._heartbeat = ids["EMCY"], ids["HEARTBEAT"]
         self.ids = frozenset((self._tpdo1, self._tpdo2, self._emcy, self._heartbeat, ids["SDO_TX"]))
-        # RPDO1 (controlword, force); not the CANopen SYNC: its empty payload is everyone's
-        self.master_ids = frozenset((self._rpdo1,))
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
@@ -151,6 +160,13 @@ class Cia402Drive(DriveBackend):
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
         self.limited_commands = 0  #: commands beyond 0x6072 (saturated by the drive)
         self.emcy_count = 0
+
+    @staticmethod
+    def master_frame_ids(cfg) -> frozenset[int]:
+        """RPDO1 (controlword, force); not the CANopen SYNC: its empty payload is everyone's."""
+        from ..cia402 import objects as O
+
+        return frozenset((O.drive_ids(cfg.rig.cia402.node_id)["RPDO1"],))
 
     def start(self) -> list[str]:
         from ..cia402.master import Master
@@ -213,7 +229,7 @@ class Cia402Drive(DriveBackend):
 
     # ------------------------------------------------------------------ per cycle
 
-    def dispatch(self, can_id: int, data: bytes, timestamp: float) -> int:
+    def dispatch(self, can_id: int, data: bytes | bytearray, timestamp: float) -> int:
         if can_id == self._tpdo1:
             if len(data) != 8:
                 self.node.counters.frames_bad += 1
@@ -269,12 +285,12 @@ class Cia402Drive(DriveBackend):
         return (f" ({what}; a fault reset is a person's decision: beamrig control --clear-fault, "
                 "once the cause is gone)")
 
-    def summary(self) -> dict:
-        return {"drive": "cia402", "cia402_state": getattr(self.state402, "name", None),
-                "cia402_rated_force_N": self.rated_n,
-                "cia402_quantisation_step_N": self.rated_n / 1000.0,
-                "cia402_quantisation_max_N": float(self.quantisation_max_n),
-                "cia402_limited_commands": self.limited_commands, "cia402_emcy": self.emcy_count}
+    def summary(self) -> Cia402DriveSummary:
+        return Cia402DriveSummary(
+            drive="cia402", cia402_state=None if self.state402 is None else self.state402.name,
+            cia402_rated_force_N=self.rated_n, cia402_quantisation_step_N=self.rated_n / 1000.0,
+            cia402_quantisation_max_N=float(self.quantisation_max_n),
+            cia402_limited_commands=self.limited_commands, cia402_emcy=self.emcy_count)
 
     def close(self) -> None:
         if self.master is not None:
@@ -282,26 +298,26 @@ class Cia402Drive(DriveBackend):
 
 
 def make_drive(node, clear_fault: bool = False) -> DriveBackend:
-    """The backend ``rig.drive`` names, for controller ``node``."""
-    if node.cfg.rig.drive == "cia402":
-        return Cia402Drive(node, clear_fault)
-    return BeamrigDrive(node, clear_fault)
+    """The backend ``rig.drive`` names (``beamrig/drives.py``'s table), for controller ``node``."""
+    backend: DriveBackend = load(drive_kind(node.cfg.rig.drive).backend)(node, clear_fault)
+    return backend
 
 
 def master_ids(cfg) -> frozenset[int]:
     """The IDs only a master sends (beamrig's SYNC and the drive's command frames): a
     controller receives them to see a second master's."""
-    if cfg.rig.drive != "cia402":
-        return frozenset((F.SYNC.can_id,)) | DriveBackend.master_ids
-    from ..cia402 import objects as O
-
-    return frozenset((F.SYNC.can_id, O.drive_ids(cfg.rig.cia402.node_id)["RPDO1"]))
+    backend = load(drive_kind(cfg.rig.drive).backend)
+    return frozenset((F.SYNC.can_id,)) | backend.master_frame_ids(cfg)
 
 
 def drive_filters(cfg) -> list:
     """Bus receive filters for the drive backend's own frames (none for the native drive)."""
-    if cfg.rig.drive != "cia402":
-        return []
+    reference = drive_kind(cfg.rig.drive).controller_filters
+    return [] if reference is None else list(load(reference)(cfg))
+
+
+def cia402_filters(cfg) -> list:
+    """The controller's receive filters for a CiA 402 drive's TPDOs, EMCY, heartbeat and SDO replies."""
     from ..cia402 import objects as O
 
     ids = O.drive_ids(cfg.rig.cia402.node_id)

@@ -37,6 +37,7 @@ ADOPT_AFTER = 5  #: consecutive frames of a new stream, none of the old: a resta
 #: master (one stray frame is not; a master sends several every cycle)
 FOREIGN_CYCLES = 3
 OWN_DEPTH = 4  #: frames remembered per ID (an echo may come a few cycles late)
+_WINDOW_MASK = (1 << WINDOW) - 1
 
 
 class Seen(Enum):
@@ -52,7 +53,8 @@ class StreamWatch:
         self.last: int | None = None  #: the followed stream's last counter
         self._other: int | None = None
         self._other_run = 0
-        self._recent: deque[bool] = deque(maxlen=WINDOW)  #: True: foreign
+        self._recent = 0  #: one bit per frame of the window, 1: foreign, the newest lowest
+        self._count = 0  #: frames in the window so far (up to WINDOW)
         self.second = False  #: a second stream interleaves with the followed one (now)
         self.foreign = 0  #: frames not of the followed stream
 
@@ -73,16 +75,19 @@ class StreamWatch:
         consecutive = self._other is not None and (counter - self._other) % self._modulus == 1
         self._other_run = self._other_run + 1 if consecutive else 1
         self._other = counter
-        if self._other_run >= ADOPT_AFTER and not any(not f for f in list(self._recent)[-ADOPT_AFTER + 1:]):
+        last = (1 << (ADOPT_AFTER - 1)) - 1  # the frames before this one, up to ADOPT_AFTER - 1
+        if self._other_run >= ADOPT_AFTER and self._recent & last == last:
             self.last, self._other_run = counter, 0  # the old stream stopped: a restart
-            self._recent.clear()
+            self._recent = self._count = 0
             return Seen.OURS
         return self._seen(True)
 
     def _seen(self, foreign: bool) -> Seen:
-        self._recent.append(foreign)
-        items = list(self._recent)
-        self.second = sum(a != b for a, b in zip(items, items[1:])) >= SWITCHES
+        recent = self._recent = ((self._recent << 1) | foreign) & _WINDOW_MASK
+        self._count = count = min(self._count + 1, WINDOW)
+        # changes between neighbouring frames of the window: the bits that differ from the next
+        pairs = (1 << (count - 1)) - 1
+        self.second = ((recent ^ (recent >> 1)) & pairs).bit_count() >= SWITCHES
         return Seen.FOREIGN if foreign else Seen.OURS
 
 
@@ -92,45 +97,56 @@ class OwnFrames:
     master's identical frame (two controllers started together send the same cycles)."""
 
     def __init__(self, ids, echoes: int = 0) -> None:
-        self._sent: dict[int, deque[list]] = {i: deque(maxlen=OWN_DEPTH) for i in ids}
-        self.ids = frozenset(self._sent)
+        #: per ID: payload → copies received, and the payloads in the order sent (the oldest goes)
+        self._copies: dict[int, dict[bytes, int]] = {i: {} for i in ids}
+        self._order: dict[int, deque[bytes]] = {i: deque() for i in ids}
+        self.ids = frozenset(self._copies)
         self.echoes = echoes
 
     def sent(self, can_id: int, data) -> None:
-        recent = self._sent.get(can_id)
-        if recent is not None:
-            recent.append([bytes(data), 0])
+        copies = self._copies.get(can_id)
+        if copies is None:
+            return
+        payload = bytes(data)
+        order = self._order[can_id]
+        if payload not in copies:
+            order.append(payload)
+            if len(order) > OWN_DEPTH:
+                del copies[order.popleft()]
+        copies[payload] = 0
 
     def foreign(self, can_id: int, data) -> bool:
         """Whether a received frame on one of :attr:`ids` is not (only) this master's."""
+        copies = self._copies[can_id]
         payload = bytes(data)
-        for entry in self._sent[can_id]:
-            if entry[0] == payload:
-                entry[1] += 1
-                return entry[1] > self.echoes
-        return True
+        seen = copies.get(payload)
+        if seen is None:
+            return True
+        copies[payload] = seen + 1
+        return seen >= self.echoes
 
 
 class ForeignCycles:
     """Cycles with a foreign master frame among the last :data:`WINDOW`."""
 
     def __init__(self) -> None:
-        self._recent: deque[bool] = deque(maxlen=WINDOW)
-        self._this_cycle = False
+        self._bits = 0  #: one bit per cycle of the window, the newest lowest (per cycle: no allocation)
+        self._this_cycle = 0
         self.frames = 0  #: foreign master frames seen in all
         self.last_id: int | None = None
 
     def frame(self, can_id: int) -> None:
-        self._this_cycle = True
+        self._this_cycle = 1
         self.frames += 1
         self.last_id = can_id
 
     def end_cycle(self) -> bool:
         """Close the cycle; True when a second master is established."""
-        self._recent.append(self._this_cycle)
-        self._this_cycle = False
-        return sum(self._recent) >= FOREIGN_CYCLES
+        bits = self._bits = ((self._bits << 1) | self._this_cycle) & _WINDOW_MASK
+        self._this_cycle = 0
+        return bits != 0 and bits.bit_count() >= FOREIGN_CYCLES
 
     @property
     def cycles(self) -> int:
-        return sum(self._recent)
+        """Cycles of the window with a foreign master frame."""
+        return self._bits.bit_count()

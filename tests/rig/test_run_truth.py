@@ -168,3 +168,30 @@ def test_control_prints_its_summary_and_exits_1_when_its_log_writer_dies(tmp_pat
     assert "killed by SIGKILL" in summary["log_failure"]
     assert summary["result"] == "degraded" and any("log failed" in r for r in summary["degraded_reasons"])
     assert any("LOG_FAILED" in line for line in summary["events"])
+
+
+def test_ctrl_c_during_the_figures_interrupts_them_and_the_summary_says_so(monkeypatch, tmp_path):
+    """Ctrl-C during the figures was ignored (the loop's safe-stop handler swallowed it)."""
+    import beamrig.log.reader
+    import beamrig.plots
+    from beamrig.cli.demo import _outputs
+    from beamrig.rig.session import StopRequest
+
+    def interrupted(contents, outdir):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(beamrig.log.reader, "read_log", lambda path: object())
+    monkeypatch.setattr(beamrig.plots, "plot_run", interrupted)
+    summary = {"log_failure": None, "running_cycles": 100}
+    _outputs(summary, tmp_path / "demo.mcap", tmp_path / "figs", False, StopRequest(interrupt=True))
+    assert "interrupted" in summary["figures"] and "interrupted" in summary["report"]
+    assert summary["figure_files"] == []
+
+
+def test_a_demo_whose_log_failed_writes_no_figures_from_a_fragment(tmp_path):
+    from beamrig.cli.demo import _outputs
+    from beamrig.rig.session import StopRequest
+
+    summary = {"log_failure": "log write failed: No space left on device", "running_cycles": 100}
+    _outputs(summary, tmp_path / "demo.mcap", tmp_path / "figs", False, StopRequest())
+    assert summary["figures"] == "not written: the log failed" and summary["figure_files"] == []

@@ -11,6 +11,7 @@ LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, dupli
 
 class _Drive:
     ids = frozenset()
+    master_ids = frozenset()
     state = None
     fault = F.FaultCode.NONE
     armed = False

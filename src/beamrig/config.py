@@ -233,6 +233,15 @@ class Cia402Config:
 
 
 @dataclass(frozen=True)
+class TuningConfig:
+    """``control --live … --allow-tuning``: the law's gains a Foxglove client may set, each
+    within [min, max] (model units); a gain without bounds is not tunable."""
+
+    c0: tuple[float, float] | None = None  #: [min, max] of control.c0 (the spring gain)
+    c1: tuple[float, float] | None = None  #: [min, max] of control.c1 (the damper gain)
+
+
+@dataclass(frozen=True)
 class RigConfig:
     """The live loop (``beamrig control``/``plant``/``demo``); all optional."""
 
@@ -265,6 +274,8 @@ class RigConfig:
     #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``)
     drive: Literal["beamrig", "cia402"] = "beamrig"
     cia402: Cia402Config | None = None  #: with ``drive: cia402`` (default settings if absent)
+    #: live tuning bounds (``--allow-tuning``): ``rig.tuning.c0: [min, max]``
+    tuning: TuningConfig = field(default_factory=TuningConfig)
 
     def __post_init__(self) -> None:
         if self.drive == "cia402" and self.cia402 is None:
@@ -424,6 +435,12 @@ def _validate(cfg: Config) -> None:
                           f"{cfg.nodes} nodes = {values:.3g} values per history, more than "
                           f"{MAX_HISTORY:.3g}: shorten time.duration or coarsen grid.dx")
     _validate_plant(cfg)
+    for gain in ("c0", "c1"):
+        bounds = getattr(cfg.rig.tuning, gain)
+        value = getattr(cfg.control, gain)
+        if bounds is not None and not (bounds[0] > 0 and bounds[0] <= value <= bounds[1]):
+            raise ConfigError(f"rig.tuning.{gain}: [{bounds[0]:g}, {bounds[1]:g}] must be > 0 and "
+                              f"hold control.{gain} = {value:g}")
     shape = abs(cfg.initial.shape_amplitude) * max(1.0, cfg.observer.initial_scale)
     if not math.isfinite(shape):
         raise ConfigError("initial.shape_amplitude: times observer.initial_scale "
@@ -441,6 +458,13 @@ def _build(tp: Any, value: Any, key: str) -> Any:
                 return None
             raise ConfigError(f"{key}: must not be empty")
         return _build(options[0], value, key)
+    if origin is tuple:  # [min, max] bounds: two finite numbers, min <= max
+        if not isinstance(value, (list, tuple)) or len(value) != len(get_args(tp)):
+            raise ConfigError(f"{key}: must be a list [min, max], got {quote(value)}")
+        items = tuple(_build(t, v, key) for t, v in zip(get_args(tp), value))
+        if items[0] > items[1]:
+            raise ConfigError(f"{key}: min {items[0]} exceeds max {items[1]}")
+        return items
     if origin is Literal:
         choices = get_args(tp)
         if value not in choices:

@@ -78,6 +78,8 @@ _FIELD_LINE = re.compile(r"^\s+(\w+)\s*:")
 
 def unit(key: str, tp: Any) -> str | None:
     """The unit of dotted ``key`` (None: not a quantity — a flag, a choice, an index)."""
+    if key.startswith("rig.tuning."):
+        return "model"
     if tp not in (int, float):
         return None
     if key in UNITS:
@@ -143,6 +145,9 @@ def _type_schema(tp: Any, key: str) -> dict[str, Any]:
         if len(options) < len(get_args(tp)):
             return {"anyOf": [inner, {"type": "null"}]}
         return inner
+    if origin is tuple:
+        items = [_type_schema(t, key) for t in get_args(tp)]
+        return {"type": "array", "prefixItems": items, "minItems": len(items), "maxItems": len(items)}
     if origin is Literal:
         return {"enum": list(get_args(tp))}
     if dataclasses.is_dataclass(tp):

@@ -86,6 +86,17 @@ class PassivityLaw:
     def flags(self) -> int:
         return int(self.state[FLAGS])
 
+    def set_gains(self, c0: float | None = None, c1: float | None = None) -> None:
+        """New spring/damper gains for the next call (between calls, never inside one)."""
+        if c0 is not None:
+            self.state[C0] = c0
+        if c1 is not None:
+            self.state[C1] = c1
+
+    def gain(self, name: str) -> float:
+        """``c0`` or ``c1`` as the law uses it now."""
+        return float(self.state[{"c0": C0, "c1": C1}[name]])
+
     def reset(self, last: float = 0.0) -> None:
         self.state[LAST] = last
         self.state[FLAGS] = 0

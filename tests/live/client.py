@@ -23,6 +23,7 @@ class Received:
     server_info: dict | None = None
     channels: dict[str, dict] = field(default_factory=dict)  #: topic → advertised channel
     messages: dict[str, list[tuple[int, bytes]]] = field(default_factory=dict)  #: topic → (log time, payload)
+    ops: list[dict] = field(default_factory=list)  #: every other JSON op (parameterValues, status …)
 
 
 def connect(url: str, timeout_s: float = 30.0):
@@ -57,6 +58,17 @@ def publish(ws, channel_id: int, topic: str, message: dict) -> None:
     ws.send(struct.pack("<BI", 0x01, channel_id) + json.dumps(message).encode())
 
 
+def parameters(ws, got: Received, op: dict, timeout_s: float = 30.0) -> list[dict]:
+    """Send a ``getParameters``/``setParameters`` op (with an ``id``), return the server's
+    ``parameterValues`` answer to it (as Foxglove's parameter panel does)."""
+    ws.send(json.dumps(op))
+    receive(ws, got, lambda g: any(m.get("op") == "parameterValues" and m.get("id") == op["id"]
+                                   for m in g.ops), timeout_s=timeout_s)
+    answers = [m for m in got.ops if m.get("op") == "parameterValues" and m.get("id") == op["id"]]
+    assert answers, f"no parameterValues for {op}"
+    return answers[-1]["parameters"]
+
+
 def receive(ws, got: Received, until, timeout_s: float = 60.0) -> None:
     """Collect messages until ``until(got)`` is true or the server closes."""
     from websockets.exceptions import ConnectionClosed
@@ -78,6 +90,8 @@ def _handle(data, got: Received, subscriptions: dict[int, str]) -> None:
         elif msg.get("op") == "advertise":
             for ch in msg["channels"]:
                 got.channels[ch["topic"]] = ch
+        else:
+            got.ops.append(msg)
         return
     if data[0] == 0x01:
         _, sub, log_time = _MESSAGE.unpack_from(data)

@@ -8,7 +8,7 @@ import sys
 from ..units import Scaling
 from ..errors import BeamrigError
 from .common import print_json, warn_under_resolved
-from .live_view import add_live_view_argument, live_address
+from .live_view import add_live_view_argument, add_tuning_argument, live_address
 from .live import (StopRequest, add_drive_argument, add_live_arguments, bus_options, drive_sets,
                    log_path, run_in_thread, stop_on_signals, wait_with_status)
 
@@ -23,6 +23,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
     add_live_view_argument(parser)
+    add_tuning_argument(parser)
     parser.add_argument("--excite", metavar="SPEC", default=None,
                         help="identification run, the law off: 'hold' (tap test: the base held) or "
                              "'chirp:F0:F1:T:AMP' (Hz, Hz, s, N: a base-force chirp, then the hold)")
@@ -74,7 +75,7 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
                 try:
                     thread, box = run_in_thread(node.run, "control-loop")
                     wait_with_status(thread, lambda: _status_line(node),
-                                     tick=_operator_tick(log, request, announce, stopped_by))
+                                     tick=_operator_tick(log, node, request, announce, stopped_by))
                 finally:
                     request.detach(node.stop)
         finally:
@@ -96,15 +97,19 @@ def run_controller(cfg, bus_spec: str, *, rate, duration, log_file, announce=pri
     return summary
 
 
-def _operator_tick(log, request, announce, stopped_by: list[str]):
-    """The live view's granted stop (``/operator/stop``), taken like Ctrl-C: ``request()``."""
+def _operator_tick(log, node, request, announce, stopped_by: list[str]):
+    """The live view's granted requests: a stop (``/operator/stop``) taken like Ctrl-C,
+    ``request()``; a parameter handed to the loop for its next cycle boundary."""
     if log is None:
         return None
 
     def tick() -> None:
         for note in log.operator_requests():
             kind, _, who = note.partition(" ")
-            if kind == "stop" and not stopped_by:
+            if kind == "tune":
+                name, value, who = who.split(" ", 2)
+                node.request_tuning(name, float(value), who)
+            elif kind == "stop" and not stopped_by:
                 stopped_by.append(who)
                 announce(f"control: stop requested from the live view by {who}")
                 request()
@@ -154,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
             refuse_existing(log_file, args.force)
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
-        live = live_address(args, operator=True)
+        live = live_address(args, operator=True, cfg=cfg)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,
                                  log_file=log_file, announce=announce,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .common import add_set_argument, positive, print_json
 from .control import judge_run, print_summary, run_controller
-from .live_view import add_live_view_argument, live_address
+from .live_view import add_live_view_argument, add_tuning_argument, live_address
 from .live import (DEFAULT_RIG_CONFIG, StopRequest, add_drive_argument, drive_sets, fresh_log_name,
                    stop_on_signals)
 
@@ -50,6 +50,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_live_view_argument(parser)
+    add_tuning_argument(parser)
     parser.set_defaults(func=run)
 
 
@@ -165,7 +166,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     log_file = Path(args.log) if args.log else fresh_log_name(Path("runs"), "demo")
     refuse_existing(log_file, args.force)  # before the plant starts, not after
     refuse_busy(log_file)  # --force replaces a finished log, never one another run writes
-    live = live_address(args, operator=True)  # a busy port, too
+    live = live_address(args, operator=True, cfg=cfg)  # a busy port, too
     figures = Path(args.figures) if args.figures else log_file.with_suffix("")
     for directory, what in ((log_file.parent, "log"), (figures, "figures"),
                             (report_path(log_file).parent, "report")):

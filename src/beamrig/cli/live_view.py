@@ -36,6 +36,15 @@ def add_live_view_argument(parser: argparse.ArgumentParser) -> None:
              f"{TOKEN_TOPIC} before its {STOP_TOPIC} is obeyed (needed on a non-loopback --live)")
 
 
+def add_tuning_argument(parser: argparse.ArgumentParser) -> None:
+    """``--allow-tuning`` (control, demo): the gains bounded by ``rig.tuning`` become
+    writable Foxglove parameters."""
+    parser.add_argument(
+        "--allow-tuning", action="store_true",
+        help="with --live: a Foxglove client may set control.c0/c1 within rig.tuning's "
+             "[min, max], applied at a cycle boundary and logged (off loopback: needs --live-token)")
+
+
 def _token(path: str) -> str:
     try:
         token = Path(path).read_text(encoding="utf-8").strip()
@@ -46,18 +55,20 @@ def _token(path: str) -> str:
     return token
 
 
-def live_address(args: argparse.Namespace, operator: bool = False) -> LiveAddress | None:
+def live_address(args: argparse.Namespace, operator: bool = False, cfg=None) -> LiveAddress | None:
     """The checked ``--live`` address (a busy port is an error now, not mid-run), announced;
     ``operator``: a run a client may stop (``/operator/stop``, see :mod:`beamrig.log.operator`)."""
     if args.live is None:
-        if getattr(args, "live_token", None):
-            raise LiveViewError("--live-token needs --live [HOST:]PORT")
+        for flag, given in (("--live-token", getattr(args, "live_token", None)),
+                            ("--allow-tuning", getattr(args, "allow_tuning", False))):
+            if given:
+                raise LiveViewError(f"{flag} needs --live [HOST:]PORT")
         return None
     if getattr(args, "live_token", None) and not operator:
         raise LiveViewError("--live-token: only control and demo runs take operator requests")
     address = resolve(args.live)
     if operator:
-        address = dataclasses.replace(address, operator=_operator_access(address, args))
+        address = dataclasses.replace(address, operator=_operator_access(address, args, cfg))
     if not address.loopback:
         print(f"warning: --live {address.host}:{address.port}: the Foxglove WebSocket protocol has "
               "no authentication: anyone who can reach this port sees the run", file=sys.stderr)
@@ -73,11 +84,30 @@ def live_address(args: argparse.Namespace, operator: bool = False) -> LiveAddres
     return address
 
 
-def _operator_access(address: LiveAddress, args: argparse.Namespace) -> OperatorAccess:
-    """Loopback: any client may stop; elsewhere only with ``--live-token`` (no authentication)."""
+def _tuning(address: LiveAddress, cfg, token: str | None) -> tuple:
+    """(name, min, max, value) of each gain ``rig.tuning`` bounds, for ``--allow-tuning``."""
+    if token is None and not address.loopback:
+        raise LiveViewError(f"--allow-tuning on {address.host}:{address.port} needs --live-token FILE "
+                            "(the Foxglove protocol has no authentication)")
+    bounds = cfg.rig.tuning
+    tuning = tuple((f"control.{g}", *getattr(bounds, g), getattr(cfg.control, g))
+                   for g in ("c0", "c1") if getattr(bounds, g) is not None)
+    if not tuning:
+        raise LiveViewError("--allow-tuning: the config bounds no gain (set rig.tuning.c0 or "
+                            "rig.tuning.c1 to [min, max])")
+    return tuning
+
+
+def _operator_access(address: LiveAddress, args: argparse.Namespace, cfg) -> OperatorAccess:
+    """Loopback: any client may stop; elsewhere only with ``--live-token`` (no authentication).
+    ``--allow-tuning``: the bounded gains are writable parameters."""
     token = _token(args.live_token) if getattr(args, "live_token", None) else None
+    tuning = _tuning(address, cfg, token) if getattr(args, "allow_tuning", False) else ()
+    if tuning:
+        print("live view: tunable " + ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, lo, hi, _ in tuning),
+              file=sys.stderr)
     if token is None and not address.loopback:
         print(f"warning: --live {address.host}:{address.port}: {STOP_TOPIC} is not offered "
               "(the stop from the screen needs --live-token FILE off this host)", file=sys.stderr)
         return OperatorAccess(stop=False)
-    return OperatorAccess(stop=True, token=token)
+    return OperatorAccess(stop=True, token=token, tuning=tuning)

@@ -191,6 +191,20 @@ def _listener(config_wanted: threading.Event, subscribed: threading.Event,
             if gate is not None:
                 gate.message(client.id, client_channel_id, bytes(data))
 
+        def on_get_parameters(self, client, param_names, request_id=None):
+            import foxglove
+
+            values = gate.get_parameters(list(param_names)) if gate is not None else []
+            return [foxglove.Parameter(n, value=v) for n, v in values]
+
+        def on_set_parameters(self, client, parameters, request_id=None):
+            import foxglove
+
+            if gate is None:
+                return []
+            values = gate.set_parameters(client.id, [(p.name, p.get_value()) for p in parameters])
+            return [foxglove.Parameter(n, value=v) for n, v in values]
+
     return Listener()
 
 
@@ -224,16 +238,21 @@ class LiveServer:
         self.forwarded = 0  #: messages handed to the server
         _quiet_sdk_logs()  # a client that sends garbage must not flood the console
         self._context = foxglove.Context()  # our channels only, never the SDK's global one
-        #: receives the operator gate's decisions (kind, who, message); set by :class:`LiveTee`
-        self.on_operator: Callable[[str, str, str], None] = lambda kind, who, message: None
+        #: receives the operator gate's decisions (kind, who, message); set by :class:`LiveTee`.
+        #: Until then (a client may connect while the file's head is written) they wait here.
+        self.early_decisions: list[tuple[str, str, str]] = []
+        self.on_operator: Callable[[str, str, str], None] = \
+            lambda *decision: self.early_decisions.append(decision)
         access = address.operator
         gate = None
         options = {}
-        if access is not None and access.stop:
+        if access is not None and (access.stop or access.tuning):
             gate = OperatorGate(access, lambda: self.port,
                                 lambda *decision: self.on_operator(*decision))
-            options = {"capabilities": [foxglove.Capability.ClientPublish],
-                       "supported_encodings": ["json"]}
+            capabilities = [foxglove.Capability.ClientPublish]  # the token (and the stop)
+            if access.tuning:
+                capabilities.append(foxglove.Capability.Parameters)
+            options = {"capabilities": capabilities, "supported_encodings": ["json"]}
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
@@ -345,6 +364,8 @@ class LiveTee:
         self._lock = threading.Lock()
         self._finished = False
         live.on_operator = self.operator
+        while live.early_decisions:  # made before the file was open: logged (and passed on) now
+            self.operator(*live.early_decisions.pop(0))
 
     def write_batch(self, batch: bytes) -> None:
         with self._lock:
@@ -361,14 +382,16 @@ class LiveTee:
 
     def operator(self, kind: str, who: str, message: str) -> None:
         """Log an operator decision; pass a granted stop on to the controller."""
-        name = {"stop": "OPERATOR_STOP", "refused": "OPERATOR_REFUSED"}.get(kind, "OPERATOR_TOKEN")
-        level = "info" if kind == "stop" or message == "token accepted" else "warning"
+        name = {"stop": "OPERATOR_STOP", "refused": "OPERATOR_REFUSED",
+                "tune": "TUNE_REQUEST"}.get(kind, "OPERATOR_TOKEN")
+        level = "info" if kind in ("stop", "tune") or message == "token accepted" else "warning"
         with self._lock:
             if not self._finished:
                 self.sink.event(level, name, f"{message}: {who}")
-        if kind == "stop" and self._notify is not None:
+        if kind in ("stop", "tune") and self._notify is not None:
+            note = f"stop {who}" if kind == "stop" else f"tune {message} {who}"
             try:
-                self._notify.send_bytes(f"stop {who}".encode())
+                self._notify.send_bytes(note.encode())
             except OSError:
                 pass  # the controller's process is gone: nothing left to stop
 

@@ -38,6 +38,8 @@ class OperatorAccess:
 
     stop: bool = False  #: ``/operator/stop`` is offered
     token: str | None = None  #: a client must present this first (None: none needed)
+    #: writable Foxglove parameters (``--allow-tuning``): (name, min, max, value at start)
+    tuning: tuple[tuple[str, float, float, float], ...] = ()
 
 
 def connected_peers(port: int, proc: str | Path = "/proc/net") -> list[str]:
@@ -68,10 +70,11 @@ def connected_peers(port: int, proc: str | Path = "/proc/net") -> list[str]:
 
 
 class OperatorGate:
-    """The server side of the operator channels (called on the SDK's threads).
+    """The server side of the operator channels and parameters (called on the SDK's threads).
 
-    ``report(kind, who, message)`` receives every decision: ``kind`` is ``stop``
-    (granted), ``refused`` or ``token``; ``who`` names the client (id and peers).
+    ``report(kind, who, message)`` receives every decision: ``kind`` is ``stop`` or
+    ``tune`` (granted; ``tune``'s message is ``NAME VALUE``), ``refused`` or ``token``;
+    ``who`` names the client (id and peers).
     """
 
     def __init__(self, access: OperatorAccess, port: Callable[[], int],
@@ -82,6 +85,8 @@ class OperatorGate:
         self._lock = threading.Lock()  # SDK threads only: the loop is in another process
         self._topics: dict[tuple[int, int], str] = {}  # (client id, client channel id) → topic
         self._authorised: set[int] = set()
+        self._bounds = {name: (lo, hi) for name, lo, hi, _ in access.tuning}
+        self.values = {name: value for name, _, _, value in access.tuning}  #: as last granted
 
     def who(self, client_id: int) -> str:
         peers = connected_peers(self._port())
@@ -115,6 +120,33 @@ class OperatorGate:
             with self._lock:
                 self._authorised.add(client_id)
         self._report("token", self.who(client_id), "token accepted" if ok else "wrong token")
+
+    def get_parameters(self, names: list[str]) -> list[tuple[str, float]]:
+        """The tunable parameters' current values (all of them for an empty ``names``)."""
+        with self._lock:
+            return [(n, v) for n, v in self.values.items() if not names or n in names]
+
+    def set_parameters(self, client_id: int, requested: list[tuple[str, object]]) -> list[tuple[str, float]]:
+        """Grant each request that names a tunable parameter, holds a finite number within
+        its bounds and comes from an allowed client; report each; the values afterwards."""
+        for name, value in requested:
+            with self._lock:
+                allowed = self.access.token is None or client_id in self._authorised
+            bounds = self._bounds.get(name)
+            number = value if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+            if bounds is None:
+                reason = "not a tunable parameter (rig.tuning bounds it)"
+            elif not allowed:
+                reason = "no valid token presented"
+            elif number is None or not bounds[0] <= float(number) <= bounds[1]:
+                reason = f"{value!r} is outside [{bounds[0]:g}, {bounds[1]:g}]"
+            else:
+                with self._lock:
+                    self.values[name] = float(number)
+                self._report("tune", self.who(client_id), f"{name} {float(number)!r}")
+                continue
+            self._report("refused", self.who(client_id), f"set {name} = {value!r} refused: {reason}")
+        return self.get_parameters([n for n, _ in requested])
 
     def _stop(self, client_id: int) -> None:
         with self._lock:

@@ -186,8 +186,10 @@ def replay(log: str | Path | LogContents, *, override: dict[str, Any] | str | Pa
         cfg = rig_config(cfg, rate)
     compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir, energy_every=1)
 
+    tuning = _tuning(contents, changed)
+
     t0 = time.perf_counter()
-    replayed = _recompute(compute, steps)
+    replayed = _recompute(compute, steps, tuning)
     replay_s = time.perf_counter() - t0
 
     missing = int(np.sum(np.maximum(np.diff(steps["cycle"].astype(np.int64)) - 1, 0)))
@@ -231,8 +233,23 @@ def _logged_norms(contents: LogContents) -> np.ndarray | None:
         return np.sqrt(np.array([row.dot(row) for row in contents.shapes.data]))
 
 
-def _recompute(compute, steps: np.ndarray) -> Trace:
-    """The hot loop: one ControlStep call per logged step, on Python floats.
+def _tuning(contents: LogContents, changed: dict) -> dict[int, list[tuple[str, float]]]:
+    """The run's live gain changes (``TUNED`` events) by cycle: applied before that cycle's
+    step, as the loop did.  A what-if that sets the same key keeps its value throughout."""
+    from ..rig.tuning import EVENT, TUNABLE, parse_tuned
+
+    out: dict[int, list[tuple[str, float]]] = {}
+    for e in contents.events:
+        if e.name == EVENT:
+            key, value, cycle = parse_tuned(e.message)
+            if key not in changed:
+                out.setdefault(cycle, []).append((TUNABLE[key], value))
+    return out
+
+
+def _recompute(compute, steps: np.ndarray, tuning: dict[int, list[tuple[str, float]]] | None = None) -> Trace:
+    """The hot loop: one ControlStep call per logged step, on Python floats; the logged
+    live gain changes (``tuning``: cycle → (gain, value)) applied before their cycle.
 
     V̂ is recomputed every step (the live loop may refresh it less often: it does
     not feed the law, and the logged value is the last refresh).
@@ -247,7 +264,12 @@ def _recompute(compute, steps: np.ndarray) -> Trace:
     norm2: list[float] = []
     shape = compute.observer.shape  # a view the observer updates in place
     dot = shape.dot  # bound: half the cost of ``shape @ shape`` on 41 nodes
-    for w0, phi0, base, wt, active in inputs:
+    pending = sorted((tuning or {}).items())
+    cycles = steps["cycle"].tolist() if pending else ()
+    for k, (w0, phi0, base, wt, active) in enumerate(inputs):
+        while pending and cycles[k] >= pending[0][0]:  # a change before a dropped step too
+            for gain, value in pending.pop(0)[1]:
+                compute.law.set_gains(**{gain: value})
         u_n.append(compute(w0, phi0, base, wt, active))
         v_hat.append(compute.v_hat)
         w_hat_1.append(compute.position)

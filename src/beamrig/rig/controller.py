@@ -31,6 +31,7 @@ in the constructor, codecs are built there, and logging goes through
 
 from __future__ import annotations
 
+import collections
 import math
 import threading
 import time
@@ -57,6 +58,7 @@ from .node import BusNode
 from .phase import Phase
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import LOCKSTEP_STALL_S
+from .tuning import TUNABLE, tuned_message
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
            "ENABLE_TIMEOUT_S", "STOP_CYCLES", "DUPLICATE_WARN_CYCLES", "DUPLICATE_NODE_CYCLES"]
@@ -206,6 +208,10 @@ class ControllerNode(BusNode):
         self._duplicate_cycles = 0
         #: ``--excite`` (an ExcitationSpec): rig/excitation.py's command replaces the law's
         self.excitation = None if excitation is None else Excitation(self.cfg, excitation)
+        #: live tuning (``--allow-tuning``): (gain, value, client) queued by the command's
+        #: main thread, applied by the loop at its next cycle boundary (deque: no lock)
+        self._tuning_requests: collections.deque = collections.deque()
+        self.tuned: list[dict] = []  #: the changes applied: key, old, new, cycle, client
 
     # ------------------------------------------------------------------ events
 
@@ -223,6 +229,24 @@ class ControllerNode(BusNode):
     def stop(self) -> None:
         """Request a safe stop (zero force, disable); safe to call from any thread."""
         self._stop.set()
+
+    def request_tuning(self, key: str, value: float, client: str = "") -> None:
+        """Set ``control.c0``/``control.c1`` at the next cycle boundary (any thread; the
+        bounds were checked by the live view: ``rig.tuning``)."""
+        if key not in TUNABLE:
+            raise ConfigError(f"{key}: not tunable live (tunable: {', '.join(TUNABLE)})")
+        self._tuning_requests.append((key, value, client))
+
+    def _apply_tuning(self, cycle: int) -> None:
+        """Between two numba steps: the queued gains, each a ``TUNED`` log event that
+        replay applies at the same cycle (the event log's rate limit is bypassed)."""
+        while self._tuning_requests:
+            key, value, client = self._tuning_requests.popleft()
+            gain = TUNABLE[key]
+            old = self.compute.law.gain(gain)
+            self.compute.law.set_gains(**{gain: value})
+            self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
+            self._log_event("info", "TUNED", tuned_message(key, old, value, cycle, client))
 
     # ------------------------------------------------------------------ bus I/O
 
@@ -460,6 +484,8 @@ class ControllerNode(BusNode):
         """One cycle; False once the run is DONE."""
         deadline, late_ns = self.timer.wait()
         cycle = self._cycle + 1
+        if self._tuning_requests:
+            self._apply_tuning(cycle)
         self._drain()  # before SYNC: whatever is queued answers an earlier one
         self._cycle = cycle
         self.drive.sync(cycle)  # CiA 402: CANopen SYNC first, so the plant steps before the tip samples
@@ -666,6 +692,7 @@ class ControllerNode(BusNode):
             "final_v_hat": self.status.v_hat,
             "event_counts": self.eventlog.counts(),
             "realtime": self.realtime_report,
+            "tuned": list(self.tuned),
         }
         out.update(self.stats.summary())
         out.update(self.drive.summary())

@@ -26,7 +26,8 @@ def test_info_json(written_log, capsys):
 
 def test_info_table_on_a_truncated_log(written_log, tmp_path, capsys):
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(written_log.path.read_bytes()[:2000])
+    data = written_log.path.read_bytes()
+    cut.write_bytes(data[:len(data) // 2])  # past the head (schemas, channels: the config's schema is ~20 kB)
     assert main(["log", "info", str(cut)]) == 0
     out = capsys.readouterr().out
     assert "closed cleanly    no — truncated" in out and "/step" in out

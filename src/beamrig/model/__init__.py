@@ -5,4 +5,4 @@ public names in ``__all__``.
 """
 
 __all__ = ["actuator", "beam", "energy_scheme", "fem", "modes", "paper_scheme", "plant", "resolution",
-           "sensors", "simulation", "tuning"]
+           "sampled", "sensors", "simulation", "tuning"]

@@ -8,9 +8,10 @@ CiA 402), :mod:`.excitation` the identification runs (``control --excite``), :mo
 the plant's fault injection,
 :mod:`.lifeline` ties a child plant to its parent, :mod:`.sync_clock` the lockstep run's
 time (host stalls ride through), :mod:`.cycle_stats` the timing
-record and :mod:`.loop_config` the config at the loop's rate.  Each module declares
+record, :mod:`.tuning` the live gain changes (``--allow-tuning``) and :mod:`.loop_config`
+the config at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults", "lifeline",
-           "loop_config", "node", "phase", "plant_node", "scheduler", "sync_clock"]
+           "loop_config", "masters", "node", "phase", "plant_node", "scheduler", "sync_clock", "tuning", "verdict"]

@@ -12,6 +12,8 @@ import re
 
 from ..errors import LogFormatError
 
+__all__ = ["EVENT", "TUNABLE", "parse_tuned", "tuned_message"]
+
 #: Tunable config key → the law's gain (``PassivityLaw.set_gains``).
 TUNABLE = {"control.c0": "c0", "control.c1": "c1"}
 EVENT = "TUNED"

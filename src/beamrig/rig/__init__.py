@@ -12,10 +12,11 @@ the plant's fault injection,
 :mod:`.lifeline` ties a child plant to its parent, :mod:`.masters` one master per bus,
 :mod:`.verdict` a run's ok or degraded, :mod:`.sync_clock` the lockstep run's
 time (host stalls ride through), :mod:`.cycle_stats` the timing
-record and :mod:`.loop_config` the config at the loop's rate.  Each module declares
+record, :mod:`.tuning` the live gain changes (``--allow-tuning``) and :mod:`.loop_config`
+the config at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
            "intake", "lifeline", "loop_config", "masters", "node", "phase", "plant_node", "recorder", "scheduler",
-           "sequencer", "session", "summary", "supervisor", "sync_clock", "verdict"]
+           "sequencer", "session", "summary", "supervisor", "sync_clock", "tuning", "verdict"]

@@ -113,15 +113,20 @@ def _join(thread: threading.Thread, node: Any, tick: Tick = None) -> None:
             node.stop()
 
 
-def _operator_tick(log: Any, request: "StopRequest", announce: Announce, stopped_by: list[str]) -> Tick:
-    """The live view's granted stop (``/operator/stop``), taken like Ctrl-C: ``request()``."""
+def _operator_tick(log: Any, node: Any, request: "StopRequest", announce: Announce,
+                   stopped_by: list[str]) -> Tick:
+    """The live view's granted requests: a stop (``/operator/stop``) taken like Ctrl-C,
+    ``request()``; a parameter handed to the loop for its next cycle boundary."""
     if log is None:
         return None
 
     def tick() -> None:
         for note in log.operator_requests():
             kind, _, who = note.partition(" ")
-            if kind == "stop" and not stopped_by:
+            if kind == "tune":
+                name, value, who = who.split(" ", 2)
+                node.request_tuning(name, float(value), who)
+            elif kind == "stop" and not stopped_by:
                 stopped_by.append(who)
                 announce(f"control: stop requested from the live view by {who}")
                 request()
@@ -215,7 +220,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
             request.attach(node.stop)
             try:
                 thread, box = run_in_thread(node.run, "control-loop")
-                watch(thread, node, _operator_tick(log, request, announce, stopped_by))
+                watch(thread, node, _operator_tick(log, node, request, announce, stopped_by))
             finally:
                 request.detach(node.stop)
         finally:

@@ -8,7 +8,7 @@ name is its key, so renaming a field is a breaking change.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 __all__ = ["Cia402DriveSummary", "ControllerSummary", "DriveSummary", "JsonSummary", "TimingSummary"]
@@ -97,6 +97,8 @@ class ControllerSummary(JsonSummary):
     realtime: list[str]
     timing: TimingSummary
     drive: DriveSummary
+    #: live tuning's applied changes: key, old, new, cycle, client (``--allow-tuning``)
+    tuned: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:

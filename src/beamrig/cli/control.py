@@ -8,7 +8,7 @@ import sys
 from ..errors import BeamrigError
 from ..rig.session import StopRequest
 from .common import print_json
-from .live_view import add_live_view_argument, live_address
+from .live_view import add_live_view_argument, add_tuning_argument, live_address
 from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, log_path,
                    stop_on_signals, watch_with_status)
 
@@ -23,6 +23,7 @@ def add_subparser(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
     add_live_view_argument(parser)
+    add_tuning_argument(parser)
     parser.add_argument("--excite", metavar="SPEC", default=None,
                         help="identification run, the law off: 'hold' (tap test: the base held) or "
                              "'chirp:F0:F1:T:AMP' (Hz, Hz, s, N: a base-force chirp, then the hold)")
@@ -62,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
             check_writable(log_file.parent, "log")
         elif args.live is not None:  # the live view is served by the log's writer process
             raise BeamrigError("--live needs --log FILE|DIR (the log's writer process serves it)")
-        live = live_address(args, operator=True)
+        live = live_address(args, operator=True, cfg=cfg)
         announce = (lambda text: print(text, file=sys.stderr)) if args.json else print
         from ..rig.session import run_controller
         summary = run_controller(cfg, args.bus, rate=args.rate, duration=args.duration,

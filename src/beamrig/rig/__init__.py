@@ -9,12 +9,14 @@ cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.even
 the rate-limited event log, :mod:`.drive_backend` the controller's drive seam (native or
 CiA 402), :mod:`.excitation` the identification runs (``control --excite``), :mod:`.faults`
 the plant's fault injection,
-:mod:`.lifeline` ties a child plant to its parent, :mod:`.sync_clock` the lockstep run's
+:mod:`.lifeline` ties a child plant to its parent, :mod:`.masters` one master per bus,
+:mod:`.verdict` a run's ok or degraded, :mod:`.sync_clock` the lockstep run's
 time (host stalls ride through), :mod:`.cycle_stats` the timing
-record and :mod:`.loop_config` the config at the loop's rate.  Each module declares
+record, :mod:`.tuning` the live gain changes (``--allow-tuning``) and :mod:`.loop_config`
+the config at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
            "intake", "lifeline", "loop_config", "masters", "node", "phase", "plant_node", "recorder", "scheduler",
-           "sequencer", "session", "summary", "supervisor", "sync_clock", "verdict"]
+           "sequencer", "session", "summary", "supervisor", "sync_clock", "tuning", "verdict"]

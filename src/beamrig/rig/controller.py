@@ -24,6 +24,7 @@ hand-off.
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 from typing import Any
@@ -50,6 +51,7 @@ from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
 from .supervisor import CycleState, Limits, Supervisor
+from .tuning import TUNABLE, tuned_message
 
 __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller_log",
            "ENABLE_TIMEOUT_S", "ENABLE_MIN_CYCLES", "STOP_CYCLES", "DUPLICATE_WARN_CYCLES",
@@ -134,6 +136,10 @@ class ControllerNode(BusNode):
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
         #: ``--excite`` (an ExcitationSpec): rig/excitation.py's command replaces the law's
         self.excitation = None if excitation is None else Excitation(cfg, excitation, self.scale)
+        #: live tuning (``--allow-tuning``): (gain, value, client) queued by the command's
+        #: main thread, applied by the loop at its next cycle boundary (deque: no lock)
+        self._tuning_requests: collections.deque[tuple[str, float, str]] = collections.deque()
+        self.tuned: list[dict[str, Any]] = []  #: the changes applied: key, old, new, cycle, client
 
     @property
     def log(self) -> Any:
@@ -175,6 +181,24 @@ class ControllerNode(BusNode):
     def stop(self) -> None:
         """Request a safe stop (zero force, disable); safe to call from any thread."""
         self._stop.set()
+
+    def request_tuning(self, key: str, value: float, client: str = "") -> None:
+        """Set ``control.c0``/``control.c1`` at the next cycle boundary (any thread; the
+        bounds were checked by the live view: ``rig.tuning``)."""
+        if key not in TUNABLE:
+            raise ConfigError(f"{key}: not tunable live (tunable: {', '.join(TUNABLE)})")
+        self._tuning_requests.append((key, value, client))
+
+    def _apply_tuning(self, cycle: int) -> None:
+        """Between two numba steps: the queued gains, each a ``TUNED`` log event that
+        replay applies at the same cycle (the event log's rate limit is bypassed)."""
+        while self._tuning_requests:
+            key, value, client = self._tuning_requests.popleft()
+            gain = TUNABLE[key]
+            old = self.compute.law.gain(gain)
+            self.compute.law.set_gains(**{gain: value})
+            self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
+            self._log_event("info", "TUNED", tuned_message(key, old, value, cycle, client))
 
     def _sent(self, msg: can.Message) -> None:
         self._own.sent(msg.arbitration_id, msg.data)
@@ -226,6 +250,8 @@ class ControllerNode(BusNode):
         """One cycle; False once the run is DONE."""
         deadline, late_ns = self.timer.wait()
         cycle = self._cycle + 1
+        if self._tuning_requests:  # live tuning: between two numba steps, never inside one
+            self._apply_tuning(cycle)
         intake, compute, state = self.intake, self.compute, self.state
         intake.drain()  # before SYNC: whatever is queued answers an earlier one
         self._cycle = intake.cycle = cycle
@@ -321,7 +347,8 @@ class ControllerNode(BusNode):
             fault=None if self.fault is None else self.fault.name,
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
-            realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary())
+            realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
+            tuned=list(self.tuned))
 
 
 def _echoes(bus: can.BusABC) -> int:

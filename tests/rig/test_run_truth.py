@@ -139,17 +139,20 @@ def test_control_prints_its_summary_and_exits_1_when_its_log_writer_dies(tmp_pat
     from beamrig.cli.main import main
     from tests.rig.live import RIG_CONFIG
 
+    bus, log = unique_bus(), tmp_path / "run.mcap"
+
     def kill_the_writer():
+        """Once the writer has started (it has written the file's head: its start-up alone can
+        take seconds on a loaded host) and the loop has logged for a while."""
         t_end = time.monotonic() + 60
         while time.monotonic() < t_end:
             writers = [p for p in multiprocessing.active_children() if p.name == "beamrig-log-writer"]
-            if writers:
-                time.sleep(1.5)
+            if writers and log.exists() and log.stat().st_size > 0:
+                time.sleep(1.0)
                 os.kill(writers[0].pid, signal.SIGKILL)
                 return
             time.sleep(0.05)
 
-    bus, log = unique_bus(), tmp_path / "run.mcap"
     with open_bus(bus) as plant_bus:
         plant = PlantNode(rig_cfg(), plant_bus)
         threads = [threading.Thread(target=plant.run, daemon=True),

@@ -37,8 +37,12 @@ pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 RATE_HZ = 50.0  #: the slowest the shipped grid allows (time.dt ≤ 0.025); the guest needs ≈ 50 ms a cycle under load
 PERIOD_S = 1.0 / RATE_HZ
 RUN_S = 3.0
-#: commands that move the carriage (the law sees a beam at rest): a base-force chirp
-EXCITE = ("--excite", "chirp:1:4:2.5:2")
+#: commands that move the carriage (the law sees a beam at rest): a base-force chirp of
+#: 0.2 N (10 per mille of the drive's 20 N), 2-5 Hz: millimetres on the 0.58 kg carriage
+EXCITE = ("--excite", "chirp:2:5:2.5:0.2")
+#: the drive's own travel limit: a killed controller leaves the last force applied until the
+#: deadline (COMMAND_TIMEOUT_MS), which must not end in the drive's travel fault first
+DRIVE_OPTIONS = ("--travel-m", "1.0")
 CONTROL_TIMEOUT_S = 300.0
 #: scheduling slack of a reaction in the guest: the drive's 250 us RT tick, the guest's timer
 REACTION_SLACK_MS = 15.0
@@ -65,7 +69,7 @@ def rig(drive_binary, can_interface, tmp_path):
     """The drive and the tip sensor on the bus, the bus monitor recording."""
     monitor = BusMonitor(can_interface, (IDS["RPDO1"], IDS["EMCY"], IDS["HEARTBEAT"], IDS["TPDO1"],
                                          O.HEARTBEAT_BASE + O.CONTROLLER_NODE, O.SYNC_ID, *SDO_IDS))
-    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log")
+    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log", DRIVE_OPTIONS)
     try:
         drive.wait_running()
         with TipSensor(can_interface) as tip:

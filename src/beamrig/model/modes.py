@@ -19,7 +19,7 @@ import numpy as np
 from ..units import frequency_to_hz
 from .fem import assemble
 
-__all__ = ["clamped_frequencies", "closed_loop_eigenvalues", "DECAY_FRACTION",
+__all__ = ["clamped_frequencies", "closed_loop_eigenvalues", "closed_loop_matrix", "DECAY_FRACTION",
            "CONVERGENCE_TOLERANCE", "mode_list", "decay_rates", "damping_ratios", "decay_times",
            "refined_nodes", "converged", "describe", "PADE_ORDER", "pade", "plant_system",
            "plant_eigenvalues", "plant_clamped_frequencies", "spectral_abscissa"]
@@ -36,9 +36,9 @@ def clamped_frequencies(eps: float, base_mass: float, nodes: int) -> np.ndarray:
     return np.sqrt(np.clip(omega2, 0.0, None))
 
 
-def closed_loop_eigenvalues(eps: float, base_mass: float, nodes: int, c0: float,
-                            c1: float) -> np.ndarray:
-    """Eigenvalues of the closed loop, sorted by |Im| then Re; conjugate pairs kept."""
+def closed_loop_matrix(eps: float, base_mass: float, nodes: int, c0: float, c1: float) -> np.ndarray:
+    """The closed loop's first-order system matrix A (state: the node displacements, then
+    their velocities): the base spring c0 and damper c1 on the last node."""
     mats = assemble(eps, base_mass, nodes)
     n = nodes
     k = mats.stiffness.copy()
@@ -46,8 +46,13 @@ def closed_loop_eigenvalues(eps: float, base_mass: float, nodes: int, c0: float,
     d = np.zeros((n, n))
     d[-1, -1] = c1
     minv = np.linalg.inv(mats.mass)
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ d]])
-    lam = np.linalg.eigvals(a)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ d]])
+
+
+def closed_loop_eigenvalues(eps: float, base_mass: float, nodes: int, c0: float,
+                            c1: float) -> np.ndarray:
+    """Eigenvalues of the closed loop, sorted by |Im| then Re; conjugate pairs kept."""
+    lam = np.linalg.eigvals(closed_loop_matrix(eps, base_mass, nodes, c0, c1))
     return lam[np.lexsort((lam.real, np.abs(lam.imag)))]
 
 

@@ -23,7 +23,7 @@ from scipy.linalg import expm
 from scipy.optimize import linear_sum_assignment
 
 from .fem import assemble
-from .modes import clamped_frequencies, closed_loop_eigenvalues
+from .modes import clamped_frequencies, closed_loop_eigenvalues, closed_loop_matrix
 
 __all__ = ["SampledLoop", "above_nyquist", "base_mode_index"]
 
@@ -101,18 +101,12 @@ def base_mode_index(eps: float, base_mass: float, nodes: int, c0: float, c1: flo
                     modes: np.ndarray) -> int:
     """Which of ``modes`` (closed-loop eigenvalues, Im ≥ 0) is the base's own mode: the one
     whose eigenvector puts the largest share of its kinetic energy into the base mass."""
-    mats = assemble(eps, base_mass, nodes)
     n = nodes
-    k = mats.stiffness.copy()
-    k[-1, -1] += c0
-    d = np.zeros((n, n))
-    d[-1, -1] = c1
-    minv = np.linalg.inv(mats.mass)
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ d]])
-    lam, vec = np.linalg.eig(a)
+    mass = assemble(eps, base_mass, nodes).mass
+    lam, vec = np.linalg.eig(closed_loop_matrix(eps, base_mass, nodes, c0, c1))
     shares = []
     for mode in modes:
         v = vec[:, int(np.argmin(np.abs(lam - mode)))][:n]
-        total = float(np.real(np.conj(v) @ mats.mass @ v))
+        total = float(np.real(np.conj(v) @ mass @ v))
         shares.append(base_mass * abs(v[-1]) ** 2 / total if total > 0 else 0.0)
     return int(np.argmax(shares))

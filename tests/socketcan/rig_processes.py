@@ -47,7 +47,8 @@ class Finished:
 
     def describe(self) -> str:
         summary = self.summary or {}
-        brief = {key: summary[key] for key in ("fault", "fault_message", "events", "cycles",
+        brief = {key: summary[key] for key in ("fault", "fault_message", "result", "degraded_reasons",
+                                               "events", "cycles",
                                                "missed_cycles", "frames_lost", "frames_bad",
                                                "drive_state", "drive_fault") if key in summary}
         return f"exit {self.returncode} {brief}\n--- stderr ---\n{self.stderr[-4000:]}"
@@ -136,6 +137,23 @@ class PlantProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def assert_no_fault_but_timing(finished: "Finished") -> dict:
+    """The run ended without a fault, and its verdict is ``ok`` or degraded by timing alone.
+
+    The guest runs under TCG: ``beamrig control`` takes ≈ 50 ms a cycle at 50 Hz there, so
+    it misses and overruns cycles (a lockstep run loses no frame for it: what these tests
+    check).  The verdict says so (``degraded``, exit 1, rig/verdict.py); any other reason —
+    a fault, a failed log, a plant whose energy grew — is a failure here."""
+    summary = finished.summary
+    assert summary is not None, finished.describe()
+    assert summary["fault"] is None, finished.describe()
+    others = [r for r in summary.get("degraded_reasons", [])
+              if not (r.startswith("missed ") or " cycles overran " in r)]
+    assert not others, finished.describe()
+    assert finished.returncode == (0 if summary.get("result") == "ok" else 1), finished.describe()
+    return summary
 
 
 class ControlProcess:

@@ -14,7 +14,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from .rig_processes import LOOP_LINE, STARTUP_TIMEOUT_S, PlantProcess, _beamrig, _env, _finished, _Lines
+from .rig_processes import (LOOP_LINE, STARTUP_TIMEOUT_S, PlantProcess, _beamrig, _env, _finished, _Lines,
+                            assert_no_fault_but_timing)
 
 pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 
@@ -58,9 +59,7 @@ def test_cia402_lockstep_run_over_socketcan(cia402_run):
     from beamrig.log.reader import read_log
 
     control, plant, log = cia402_run
-    assert control.returncode == 0 and control.summary is not None, control.describe()
-    summary = control.summary
-    assert summary["fault"] is None, summary["events"]
+    summary = assert_no_fault_but_timing(control)
     assert summary["drive"] == "cia402" and summary["frames_lost"] == 0
     assert any("DRIVE" in e and "OPERATIONAL" in e for e in summary["events"])
     assert 0.0 < summary["cia402_quantisation_max_N"] <= summary["cia402_quantisation_step_N"] / 2 + 1e-12

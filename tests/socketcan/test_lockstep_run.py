@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .rig_processes import Finished, raw_bus, started_rig, wait_until_enabled
+from .rig_processes import Finished, assert_no_fault_but_timing, raw_bus, started_rig, wait_until_enabled
 
 pytestmark = [pytest.mark.socketcan, pytest.mark.slow]
 
@@ -80,9 +80,7 @@ def _summary(finished: Finished) -> dict:
 
 
 def test_run_completes_without_fault(lockstep_run):
-    control = _summary(lockstep_run.control)
-    assert lockstep_run.control.returncode == 0, lockstep_run.control.describe()
-    assert control["fault"] is None, control["events"]
+    control = assert_no_fault_but_timing(lockstep_run.control)
     assert any("ENABLED" in e for e in control["events"]) and any("DONE" in e for e in control["events"])
     plant = _summary(lockstep_run.plant)
     assert lockstep_run.plant.returncode == 0, lockstep_run.plant.describe()

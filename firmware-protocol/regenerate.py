@@ -189,9 +189,11 @@ def vectors() -> dict:
     case("wrong dlc", [(F.FORCE_COMMAND.can_id, command[1][:7], "7 bytes"),
                        (F.SYNC.can_id, ctl.encode_sync(3, 1000) + b"\x00", "7-byte SYNC")])
     case("unknown id", [(0x555, bytes(8), "not ours"), (0x704, bytes(3), "heartbeat of an unassigned node")])
-    case("drive status", [(F.DRIVE_STATUS.can_id, drive.encode_drive_status(F.DriveState.DISABLED, F.FaultCode.NONE, 0.0, armed=True), ""),
-                          (F.DRIVE_STATUS.can_id, drive.encode_drive_status(F.DriveState.ENABLED, F.FaultCode.NONE, 12.5, limited=True), ""),
-                          (F.DRIVE_STATUS.can_id, drive.encode_drive_status(F.DriveState.FAULT, F.FaultCode.COMMAND_TIMEOUT, 0.0), "")])
+    status = drive.encode_drive_status
+    case("drive status", [
+        (F.DRIVE_STATUS.can_id, status(F.DriveState.DISABLED, F.FaultCode.NONE, 0.0, armed=True), ""),
+        (F.DRIVE_STATUS.can_id, status(F.DriveState.ENABLED, F.FaultCode.NONE, 12.5, limited=True), ""),
+        (F.DRIVE_STATUS.can_id, status(F.DriveState.FAULT, F.FaultCode.COMMAND_TIMEOUT, 0.0), "")])
     case("drive control", [(F.DRIVE_CONTROL.can_id, ctl.encode_drive_control(r), "") for r in F.DriveRequest])
     case("estop", [(F.ESTOP.can_id, ctl.encode_estop(), ""),
                    (F.ESTOP.can_id, b"\x02", "1 byte: still stops, reported WRONG_DLC")])

@@ -43,6 +43,11 @@ def test_protocol_imports_only_errors():
     assert _imports("protocol") <= {"errors"}
 
 
+def test_rig_reaches_the_cia402_backend_only_through_the_drive_table():
+    """docs/architecture.md: ``rig/`` imports nothing of ``cia402/`` (drives.py names it)."""
+    assert "cia402" not in _imports("rig")
+
+
 def test_plots_imports_model_only_inside_a_function_and_runs_nothing():
     assert GRAPH["plots"].get("model", True)
     text = (SRC / "plots.py").read_text()

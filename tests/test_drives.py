@@ -13,7 +13,7 @@ from beamrig.drives import DRIVE_KINDS, DRIVE_NAMES
 def test_every_reference_of_every_drive_loads(name):
     kind = DRIVE_KINDS[name]
     assert kind.name == name
-    for reference in (kind.backend, kind.plant_node, kind.controller_filters, kind.plant_filters):
+    for reference in (kind.backend, kind.plant_node, kind.controller_filters, kind.plant_filters, kind.master_ids):
         if reference is not None:
             assert callable(drives.load(reference)), reference
 
@@ -59,6 +59,16 @@ def test_the_native_drive_needs_no_filters_and_cia402_its_own():
 
     assert drive_filters(native) == [] and len(drive_filters(cia402)) >= 1
     assert not DRIVE_KINDS["beamrig"].needs_every_id and DRIVE_KINDS["cia402"].needs_every_id
+
+
+def test_the_master_ids_come_from_the_table():
+    from beamrig.protocol import frames as F
+    from beamrig.rig.drive_backend import master_ids
+
+    native, cia402 = config.load("embedded:paper-observer"), config.load("embedded:paper-observer",
+                                                                       ["rig.drive=cia402"])
+    assert master_ids(native) == {F.SYNC.can_id, F.FORCE_COMMAND.can_id, F.DRIVE_CONTROL.can_id}
+    assert master_ids(cia402) == {F.SYNC.can_id, 0x200 + cia402.rig.cia402.node_id}  # RPDO1
 
 
 def test_a_backend_without_command_and_request_cannot_be_built():

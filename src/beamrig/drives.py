@@ -7,6 +7,8 @@ free of canopen and numba):
 * ``backend``: the controller's drive seam (:class:`~beamrig.rig.drive_backend.DriveBackend`);
 * ``controller_filters`` / ``plant_filters``: ``f(cfg)`` → the extra receive filters of
   the controller's and the simulated plant's bus for the drive's own frames (None: none);
+* ``master_ids``: ``f(cfg)`` → the drive's frames only a master sends (a second
+  master's show up there; None: the native FORCE_COMMAND and DRIVE_CONTROL);
 * ``plant_node``: the simulated plant node with this drive (``beamrig plant``, ``demo``);
 * ``config_block``: the ``rig.`` block its settings live in (None: none).
 
@@ -34,6 +36,7 @@ class DriveKind:
     plant_node: str
     controller_filters: str | None = None
     plant_filters: str | None = None
+    master_ids: str | None = None
     config_block: str | None = None
 
     @property
@@ -49,10 +52,11 @@ DRIVE_KINDS: dict[str, DriveKind] = {
         plant_node="beamrig.rig.plant_node:PlantNode"),
     "cia402": DriveKind(
         "cia402", "CANopen CiA 402, cyclic synchronous torque",
-        backend="beamrig.rig.drive_backend:Cia402Drive",
+        backend="beamrig.cia402.drive:Cia402Drive",
         plant_node="beamrig.cia402.plant:Cia402PlantNode",
-        controller_filters="beamrig.rig.drive_backend:cia402_filters",
+        controller_filters="beamrig.cia402.drive:cia402_filters",
         plant_filters="beamrig.cia402.plant:plant_filters",
+        master_ids="beamrig.cia402.drive:master_ids",
         config_block="rig.cia402"),
 }
 DRIVE_NAMES: tuple[str, ...] = tuple(DRIVE_KINDS)

@@ -77,8 +77,15 @@ class BusNode:
     def _sent(self, msg: can.Message) -> None:
         """Called after each successful send (the controller logs the frame)."""
 
+    def send(self, can_id: int, data: bytes) -> bool:
+        """Send one classic frame; a failure is counted and reported, never raised.
+
+        The public door for the drive backends (:mod:`.drive_backend`); it goes through
+        the node's own :meth:`_send`, so whatever wraps that (a recorder, a test) sees
+        every frame."""
+        return self._send(can_id, data)
+
     def _send(self, can_id: int, data: bytes) -> bool:
-        """Send one classic frame; a failure is counted and reported, never raised."""
         msg = frame_message(can_id, data)
         try:
             self._transmit(msg)

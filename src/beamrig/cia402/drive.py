@@ -64,7 +64,9 @@ class Cia402Drive(DriveBackend):
         self._cycle = 0
         self._emcy_fault = F.FaultCode.DRIVE_FAULT
         self._emcy_while_enabled = False  #: an EMCY fault came since OPERATION ENABLED
-        self._last_emcy = 0  #: the last EMCY error code (or 0x603F at start-up)
+        #: the open fault episode's EMCY codes, the first (the cause) first: the drive's
+        #: own consequences (a SYNC or RPDO timeout once the loop stopped) come after it
+        self._episode: list[int] = []
         self.quantisation_max_n = 0.0  #: largest |U − applied| from the 0.1 % steps (unsaturated)
         self.limited_commands = 0  #: commands beyond 0x6072 (saturated by the drive)
         self.emcy_count = 0
@@ -79,19 +81,22 @@ class Cia402Drive(DriveBackend):
         self.master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
         if setup.state is S.State.FAULT:
-            self._emcy_fault, self._last_emcy = self._fault_of(setup.fault_code), setup.fault_code
+            self._open_episode(setup.fault_code)
         return [f"CiA 402 drive {self.settings.node_id}: {line}" for line in setup.lines]
 
     # ------------------------------------------------------------------ state
 
     def _set_state(self, state) -> None:
+        entered = state is not self.state402
         self.state402 = state
         if self._heartbeat_lost:
             self.state, self.fault = _FAULT, F.FaultCode.HEARTBEAT_LOST  # until the run ends
         elif state is S.State.OPERATION_ENABLED:
             self.state = _ENABLED
             self._was_enabled = True
-            self._emcy_while_enabled = False
+            if entered:  # an enabled drive has no fault: what came before is no cause of the next
+                self._emcy_while_enabled = False
+                self._episode = []
         elif self._was_enabled and self._target is S.State.OPERATION_ENABLED:
             # the drive left OPERATION ENABLED by itself (its 0x6007 reaction, a quick stop
             # input, …): a fault for the loop, which did not ask for it, at once (the
@@ -114,13 +119,29 @@ class Cia402Drive(DriveBackend):
                 O.EMCY_ESTOP: F.FaultCode.EMERGENCY_STOP, O.EMCY_INTERNAL: F.FaultCode.INTERNAL,
                 O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH}.get(code, F.FaultCode.DRIVE_FAULT)
 
+    def _open_episode(self, code: int) -> None:
+        self._episode = [code]
+        self._emcy_fault = self._fault_of(code)
+
     def _on_emcy(self, error) -> None:
-        """canopen's decoded EMCY (code, register): an event; a fault names the drive's state."""
+        """canopen's decoded EMCY (code, register): always an event; the first code of a
+        fault episode names the fault.
+
+        An episode opens with an EMCY whose code is not 0 and closes when the drive
+        reports no error left (CiA 301: code 0x0000 with error register 0; CANopenNode
+        sends code 0 on each error it clears, with the register of those left), or with
+        a fault reset at start-up (``--clear-fault``).  Later codes of the episode are
+        kept beside the first, never over it: after a fault the drive's SYNC timeout
+        (0x8100) or RPDO deadline (0x8250) follow, and the cause must not be lost."""
         self.emcy_count += 1
         if error.code:
-            self._emcy_fault = self._fault_of(error.code)
-            self._emcy_while_enabled = self._was_enabled
-            self._last_emcy = error.code
+            if self._episode:
+                self._episode.append(error.code)
+            else:
+                self._open_episode(error.code)
+            self._emcy_while_enabled = self._emcy_while_enabled or self._was_enabled
+        elif error.register == 0:
+            self._episode = []
         self.node.event("warning" if error.code else "info", "EMCY",
                         f"CiA 402 drive {self.settings.node_id}: 0x{error.code:04X} "
                         f"{O.EMCY_DESCRIPTIONS.get(error.code, error.get_desc())} "
@@ -186,8 +207,10 @@ class Cia402Drive(DriveBackend):
             self._target = S.State.SWITCH_ON_DISABLED
 
     def fault_detail(self) -> str:
-        code = self._last_emcy
+        code, *later = self._episode or [0]
         what = f"0x603F 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}".rstrip() if code else "no EMCY"
+        if later:
+            what += "; then EMCY " + ", ".join(f"0x{c:04X}" for c in later)
         return (f" ({what}; a fault reset is a person's decision: beamrig control --clear-fault, "
                 "once the cause is gone)")
 

@@ -25,8 +25,6 @@ from __future__ import annotations
 
 
 import numpy as np
-from scipy.linalg import eigh
-from scipy.optimize import brentq
 
 from ..config import Config
 from ..errors import NumericsError
@@ -48,6 +46,8 @@ def frequency_ratio(omega_dt: np.ndarray | float) -> np.ndarray | float:
 
 def omega_dt_bound(tolerance: float = PHASE_TOLERANCE) -> float:
     """The ωΔt at which the midpoint rule's frequency error reaches ``tolerance``."""
+    from scipy.optimize import brentq  # here: the controller's start-up checks need no scipy
+
     return float(brentq(lambda x: 1.0 - float(frequency_ratio(x)) - tolerance, 1e-6, 1e3))
 
 
@@ -57,6 +57,8 @@ def undamped_frequencies(cfg: Config, base: str | None = None) -> np.ndarray:
     ``controlled`` adds the law's spring c0 at the base; ``free`` has a rigid-body
     mode at 0; ``clamped`` removes the base node.
     """
+    from scipy.linalg import eigh
+
     base = base or cfg.sim.base
     mats = assemble(cfg.model.eps, cfg.model.base_mass, cfg.nodes)
     k, m = mats.stiffness.copy(), mats.mass

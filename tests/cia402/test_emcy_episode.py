@@ -3,7 +3,8 @@
 After a fault a CANopen drive sends more EMCYs of its own (CANopenNode: 0x8100 when the
 SYNCs stop, 0x8250 at the RPDO deadline): they are events, never the cause.  An episode
 closes when the drive reports no error left (code 0x0000, error register 0) or when it is
-enabled again.
+enabled again.  A bus warning (0x8100: CANopenNode's SYNC timeout, which a slow master
+raises every cycle) open when the fault comes does not name it either.
 """
 
 import pytest
@@ -51,7 +52,7 @@ def test_a_later_emcy_does_not_replace_the_fault_s_cause():
     summary, emcys = _run(_fault_after([], [(COMMS, 0x11)]))
     message = summary["fault_message"]
     assert summary["fault"] == "DRIVE_FAULT" and "FAULT TRAVEL_LIMIT" in message, message
-    assert "0x603F 0x7300" in message and "then EMCY 0x8100" in message
+    assert "0x603F 0x7300" in message and "with EMCY 0x8100" in message
     # the cause is an event; the EMCY after it within the event log's repeat window only counted
     # (rig/events.py: a flood costs a counter), and named in the fault message above
     assert any("0x7300" in m for m in emcys) and summary["cia402_emcy"] == 2
@@ -65,3 +66,23 @@ def test_an_episode_closes_and_the_next_fault_is_named_by_its_own_code(closed_by
     message = summary["fault_message"]
     assert summary["fault"] == "DRIVE_FAULT" and "FAULT TRAVEL_LIMIT" in message, message
     assert "0x603F 0x7300" in message and "0x8100" not in message
+
+
+def test_a_bus_warning_open_when_the_fault_comes_does_not_name_it():
+    def before(node, plant):
+        sim, sync = plant.sim, plant.sim.on_sync
+        enabled = [0]
+
+        def faulting_sync(*args):
+            if sim.state.name == "OPERATION_ENABLED":
+                enabled[0] += 1
+                if enabled[0] == ENABLED_FOR:
+                    sim.node.emcy.send(COMMS, 0x11)  # the SYNC timeout, then the fault
+                    sim.fault(O.EMCY_TRAVEL, "travel limit (test)")
+            sync(*args)
+
+        sim.on_sync = faulting_sync
+
+    summary, _ = _run(before)
+    message = summary["fault_message"]
+    assert "FAULT TRAVEL_LIMIT" in message and "0x603F 0x7300" in message and "with EMCY 0x8100" in message

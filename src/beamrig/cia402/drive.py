@@ -123,6 +123,11 @@ class Cia402Drive(DriveBackend):
         self._episode = [code]
         self._emcy_fault = self._fault_of(code)
 
+    def _cause(self) -> int:
+        """The episode's cause: its first code that is not a bus warning, else its first (0: none)."""
+        episode = self._episode
+        return next((c for c in episode if c not in O.EMCY_BUS_WARNINGS), episode[0] if episode else 0)
+
     def _on_emcy(self, error) -> None:
         """canopen's decoded EMCY (code, register): always an event; the first code of a
         fault episode names the fault.
@@ -132,11 +137,14 @@ class Cia402Drive(DriveBackend):
         sends code 0 on each error it clears, with the register of those left), or with
         a fault reset at start-up (``--clear-fault``).  Later codes of the episode are
         kept beside the first, never over it: after a fault the drive's SYNC timeout
-        (0x8100) or RPDO deadline (0x8250) follow, and the cause must not be lost."""
+        (0x8100) or RPDO deadline (0x8250) follow, and the cause must not be lost.  A
+        bus warning (:data:`~beamrig.cia402.objects.EMCY_BUS_WARNINGS`: a slow master's
+        SYNC timeout, open when the fault came) names the fault only if nothing else does."""
         self.emcy_count += 1
         if error.code:
             if self._episode:
                 self._episode.append(error.code)
+                self._emcy_fault = self._fault_of(self._cause())
             else:
                 self._open_episode(error.code)
             self._emcy_while_enabled = self._emcy_while_enabled or self._was_enabled
@@ -207,10 +215,13 @@ class Cia402Drive(DriveBackend):
             self._target = S.State.SWITCH_ON_DISABLED
 
     def fault_detail(self) -> str:
-        code, *later = self._episode or [0]
+        code = self._cause()
         what = f"0x603F 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}".rstrip() if code else "no EMCY"
-        if later:
-            what += "; then EMCY " + ", ".join(f"0x{c:04X}" for c in later)
+        others = list(self._episode)
+        if code:
+            others.remove(code)
+        if others:
+            what += "; with EMCY " + ", ".join(f"0x{c:04X}" for c in others)
         return (f" ({what}; a fault reset is a person's decision: beamrig control --clear-fault, "
                 "once the cause is gone)")
 

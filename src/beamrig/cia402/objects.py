@@ -88,12 +88,18 @@ EMCY_INTERNAL = 0x6100  #: internal software
 EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
 EMCY_RPDO_TIMEOUT = 0x8250  #: RPDO timeout: the deadline (0x1400 sub 5) passed (CANopenNode's code)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
+#: CiA 301 communication EMCYs a drive raises because the bus is troubled or the master's
+#: frames stopped (CANopenNode: 0x8100 on a SYNC timeout, 1.5 x 0x1006): they name a
+#: fault only when nothing else does (the heartbeat 0x8130 and RPDO timeout 0x8250 are
+#: the drive's 0x6007 reactions, causes in their own right)
+EMCY_BUS_WARNINGS = frozenset((0x8100, 0x8110, 0x8120, 0x8140))
 EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbeat error",
                      EMCY_RPDO_TIMEOUT: "RPDO timeout",
                      EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
                      EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current",
                      0x3210: "DC link over-voltage",
-                     0x4310: "drive over-temperature", 0x5441: "safe torque off", 0xFF00: "device specific"}
+                     0x4310: "drive over-temperature", 0x8100: "communication", 0x5441: "safe torque off",
+                     0xFF00: "device specific"}
 
 
 #: 0x6402 motor types (CiA 402): codes 0x0001–0x7FFF name rotating-machine technologies;

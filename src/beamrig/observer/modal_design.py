@@ -52,7 +52,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import ConfigError, NumericsError
 from ..model.fem import assemble
@@ -100,6 +99,14 @@ def default_mode_count(omega: np.ndarray, dt: float) -> int:
     return int(np.count_nonzero(omega * dt < NYQUIST_FRACTION * math.pi))
 
 
+def _linalg():
+    """scipy.linalg, imported on first use: a controller with the backstepping observer
+    imports this module but needs none of it (scipy.linalg costs ≈ 20 s in the QEMU guest)."""
+    import scipy.linalg
+
+    return scipy.linalg
+
+
 def modal_model(eps: float, nodes: int, dt: float, modes: int | None = None) -> ModalModel:
     """Reduced model with ``modes`` modes (default: those below the Nyquist fraction).
 
@@ -111,7 +118,7 @@ def modal_model(eps: float, nodes: int, dt: float, modes: int | None = None) -> 
     mats = assemble(eps, 0.0, nodes)  # the base mass does not enter the rows I
     m_ii, m_ib = mats.mass[:-1, :-1], mats.mass[:-1, -1]
     k_ii, k_ib = mats.stiffness[:-1, :-1], mats.stiffness[:-1, -1]
-    omega2, phi = scipy.linalg.eigh(k_ii, m_ii)
+    omega2, phi = _linalg().eigh(k_ii, m_ii)
     omega = np.sqrt(np.clip(omega2, 0.0, None))
     nyquist = math.pi / dt
     if modes is None:
@@ -152,7 +159,7 @@ def discretise(model: ModalModel, dt: float) -> tuple[np.ndarray, np.ndarray, np
     big *= dt
     # inputs: W (column n) and the ramp r = W_{k+1} − W_k (column n+1), W(τ) = W_k + r τ/Δt
     big[n, n + 1] = 1.0
-    e = scipy.linalg.expm(big)
+    e = _linalg().expm(big)
     a, hold, ramp = e[:n, :n], e[:n, n], e[:n, n + 1]
     return a, hold - ramp, ramp
 
@@ -168,7 +175,7 @@ def process_covariance(model: ModalModel, dt: float, sigma: float) -> np.ndarray
     gq = np.zeros((n, n))
     gq[k:, k:] = model.eps * sigma**2 * np.eye(k)
     big = np.block([[-a, gq], [np.zeros((n, n)), a.T]]) * dt
-    e = scipy.linalg.expm(big)
+    e = _linalg().expm(big)
     q = e[n:, n:].T @ e[:n, n:]
     return 0.5 * (q + q.T)
 
@@ -234,7 +241,7 @@ def _solve_dare(a: np.ndarray, c: np.ndarray, q: np.ndarray, r: np.ndarray,
     q_b = q * np.outer(t, t) / scale
     r_b = r / scale
     try:
-        p_b = scipy.linalg.solve_discrete_are(a_b.T, c_b.T, q_b, r_b)
+        p_b = _linalg().solve_discrete_are(a_b.T, c_b.T, q_b, r_b)
     except (ValueError, np.linalg.LinAlgError):
         p_b = None
     if p_b is None or _riccati_residual(a_b, c_b, q_b, r_b, p_b) > 1e-8:

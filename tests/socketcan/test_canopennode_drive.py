@@ -13,15 +13,18 @@ loop.  What must hold (issue 21):
 * a SIGKILLed controller makes the drive leave OPERATION ENABLED within the RPDO deadline
   the master configured (0x1400 sub 5: max(5 T, 5 ms) by default), measured on the bus from
   the last RPDO1 to the drive's EMCY, and its heartbeat consumer (0x1016) fires as well;
-* a lost drive heartbeat ends the run.
+* a lost drive heartbeat ends the run;
+* a rotary motor (0x6402) is refused without ``rig.cia402.feed_m_per_rev`` and runs with it.
 
 The measured reaction times are printed (``pytest -rP`` shows them).
 
 Cost in the QEMU guest (TCG, loaded host): each ``beamrig control`` spends about a minute
 importing and loading its compiled kernels before its first SDO, so the checks share
 controller runs where the issue's checks allow (the fault run, then the ``--clear-fault``
-run that is also the tracked run with its start-up and stop), and one tip sensor serves the
-module.
+run that is also the tracked run with its start-up and stop; the rotary run that ends by
+the lost drive heartbeat), a refusal at start-up is checked with the start-up alone
+(:mod:`.cia402_startup`), the 1 kHz kills share one start-up (:mod:`.bcm_master`), and one
+tip sensor serves the module.
 """
 
 from __future__ import annotations
@@ -213,22 +216,6 @@ def test_sigkilled_controller_drive_leaves_operation_enabled_within_the_rpdo_dea
           f"(last RPDO1 -> EMCY 0x8130 {(emcy_heartbeat - last_command) * 1e3:.1f} ms)")
 
 
-def test_lost_drive_heartbeat_ends_the_run(rig, can_interface, tmp_path):
-    drive, _tip, monitor = rig
-    with _control(can_interface, tmp_path, None, 60.0) as control:
-        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
-        assert enabled is not None, control.stderr()
-        drive.wait_for(lambda e: False, 0.5)
-        drive.silence_heartbeat()
-        result = control.wait(CONTROL_TIMEOUT_S)
-    explain = _explain(result, drive, monitor)
-    assert result.returncode == 1 and result.summary is not None, explain
-    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
-    assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain
-    silent_at = monitor.last(IDS["HEARTBEAT"])
-    assert silent_at is not None and np.isfinite(silent_at), explain
-
-
 KILLS_AT_1KHZ = 8  #: attempts; a guest stall before the kill spoils one, not the measurement
 #: the issue's target for the reaction at 1 kHz (the default deadline max(5 T, 5 ms) = 5 ms + detection)
 TARGET_1KHZ_MS = 10.0
@@ -305,7 +292,7 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
 @pytest.fixture
 def rotary_rig(drive_binary, tip_sensor, can_interface, tmp_path):
     """The drive as a rotary motor on a 10 mm screw (0x6402 0x000A, 0x6076 200 mNm)."""
-    monitor = BusMonitor(can_interface, SDO_IDS)
+    monitor = BusMonitor(can_interface, (*SDO_IDS, IDS["HEARTBEAT"]))
     drive = Drive(drive_binary, can_interface, tmp_path / "drive.log",
                   ("--motor", "rotary", "--feed-m-per-rev", "0.01", "--rated", "200"))
     try:
@@ -316,19 +303,33 @@ def rotary_rig(drive_binary, tip_sensor, can_interface, tmp_path):
         monitor.stop()
 
 
-def test_rotary_motor_is_refused_without_the_feed_and_runs_with_it(rotary_rig, can_interface, tmp_path):
+def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_heartbeat_ends_it(
+        rotary_rig, can_interface, tmp_path):
+    """The rotary drive: beamrig's start-up (alone, :mod:`.cia402_startup`: no loop to reach)
+    refuses it without ``feed_m_per_rev``, naming 0x6402 and the key; ``beamrig control`` with
+    the feed converts 0x6076 and runs — until the drive's heartbeat stops (SIGUSR2, its PDOs
+    go on), which ends the run with HEARTBEAT_LOST (one controller start-up for two checks)."""
+    import subprocess
+    import sys
+
+    from .canopennode_drive import REPO
+    from .rig_processes import _env
+
     drive, monitor = rotary_rig
-    with _control(can_interface, tmp_path, None, RUN_S) as control:
+    refused = subprocess.run([sys.executable, "-m", "tests.socketcan.cia402_startup", can_interface],
+                             capture_output=True, text=True, env=_env(), cwd=REPO, timeout=CONTROL_TIMEOUT_S)
+    assert refused.returncode == 1 and "cia402-startup: refused:" in refused.stderr, refused.stderr[-3000:]
+    assert "0x6402" in refused.stderr and "feed_m_per_rev" in refused.stderr, refused.stderr[-3000:]
+    assert not any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events())
+    with _control(can_interface, tmp_path, None, 60.0, "--set", "rig.cia402.feed_m_per_rev=0.01") as control:
+        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
+        assert enabled is not None, control.stderr()
+        drive.wait_for(lambda e: False, 0.5)
+        drive.silence_heartbeat()
         result = control.wait(CONTROL_TIMEOUT_S)
     explain = _explain(result, drive, monitor)
     assert result.returncode == 1 and result.summary is not None, explain
-    message = result.summary["fault_message"]
-    assert "0x6402" in message and "feed_m_per_rev" in message, explain
-    assert not any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain
-    with _control(can_interface, tmp_path, None, RUN_S, "--set", "rig.cia402.feed_m_per_rev=0.01") as control:
-        result = control.wait(CONTROL_TIMEOUT_S)
-    explain = _explain(result, drive, monitor)
-    assert_no_fault_but_timing(result)
     # 200 mNm on a 10 mm lead: 0.2 N m * 2 pi / 0.01 m = 125.66 N rated force
     assert result.summary["cia402_rated_force_N"] == pytest.approx(0.2 * 2 * np.pi / 0.01, rel=1e-6), explain
-    assert any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain
+    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
+    assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain

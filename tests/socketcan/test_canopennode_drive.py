@@ -113,24 +113,35 @@ def _explain(control, drive, monitor) -> str:
             f"--- drive events ---\n" + "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in drive.events()))
 
 
-def _tracked_cycles(frames) -> tuple[int, int, int]:
+def _tracked_cycles(frames) -> tuple[int, int, int, int]:
     """From the bus, in the order it carried them: (TPDO1s in OPERATION ENABLED answering an
-    enable-operation RPDO1, of them with a command ≠ 0, the largest |0x6077 − the 0x6071 of the
-    RPDO1 sent before the SYNC the TPDO1 answers|)."""
-    command = sent = None  # the RPDO1 before the last SYNC; the last RPDO1 sent
-    tracked = moving = worst = 0
+    enable-operation RPDO1, of them with a command ≠ 0, the largest |0x6077 − the 0x6071 the
+    drive latched at the SYNC the TPDO1 answers|, TPDO1s that came after more than one SYNC).
+
+    The drive latches the last RPDO1 at each SYNC and answers with one TPDO1.  A TPDO1 late
+    behind a second SYNC (the guest stalled the drive, the lockstep controller's collect
+    window closed) may answer either SYNC: the bus cannot tell, so it is held to the closer
+    of their commands and counted as ambiguous."""
+    sent = None  #: the last RPDO1 sent
+    unanswered: list = []  #: the RPDO1 latched at each SYNC since the last TPDO1
+    tracked = moving = worst = ambiguous = 0
     for _, can_id, data in frames:
         if can_id == IDS["RPDO1"] and len(data) == P.RPDO1_STRUCT.size:
             sent = P.RPDO1_STRUCT.unpack(data)
         elif can_id == O.SYNC_ID:
-            command, sent = sent, None
-        elif can_id == IDS["TPDO1"] and command is not None and len(data) == P.TPDO1_STRUCT.size:
+            unanswered.append(sent)
+            sent = None
+        elif can_id == IDS["TPDO1"] and len(data) == P.TPDO1_STRUCT.size:
+            candidates = [c for c in unanswered if c is not None and c[0] & 0x0F == 0x0F]
             statusword, applied, _ = P.unpack_tpdo1(data)
-            if decode_statusword(statusword) is State.OPERATION_ENABLED and command[0] & 0x0F == 0x0F:
+            if candidates and len(candidates) == len(unanswered) \
+                    and decode_statusword(statusword) is State.OPERATION_ENABLED:
                 tracked += 1
-                moving += command[1] != 0
-                worst = max(worst, abs(applied - command[1]))
-    return tracked, moving, worst
+                ambiguous += len(unanswered) > 1
+                moving += any(c[1] != 0 for c in candidates)
+                worst = max(worst, min(abs(applied - c[1]) for c in candidates))
+            unanswered = []
+    return tracked, moving, worst, ambiguous
 
 
 def test_fault_clear_fault_then_a_tracked_run_and_its_stop(rig, can_interface, tmp_path):
@@ -163,8 +174,11 @@ def test_fault_clear_fault_then_a_tracked_run_and_its_stop(rig, can_interface, t
     assert not refused, explain
     assert any("DRIVE" in e and "OPERATIONAL" in e for e in summary["events"]), explain
     assert sum(1 for e in drive.events() if drive.entered("OPERATION_ENABLED")(e)) >= 2, explain
-    tracked, moving, worst = _tracked_cycles(frames)
+    tracked, moving, worst, ambiguous = _tracked_cycles(frames)
+    print(f"\ntracked: {tracked} TPDO1s in OPERATION ENABLED ({moving} with a command, {ambiguous} behind a "
+          f"second SYNC), worst |0x6077 - 0x6071| {worst} per mille")
     assert tracked >= 2.0 * RATE_HZ and moving >= RATE_HZ, (tracked, moving, explain)
+    assert ambiguous <= tracked // 4, (tracked, ambiguous, explain)
     assert worst <= 1, f"0x6077 differs from the 0x6071 it answers by {worst} per mille\n{explain}"
     # the end: quick stop from OPERATION ENABLED, then SWITCH ON DISABLED once it stands still
     left = [e.transition for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"]

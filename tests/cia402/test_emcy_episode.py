@@ -2,9 +2,11 @@
 
 After a fault a CANopen drive sends more EMCYs of its own (CANopenNode: 0x8100 when the
 SYNCs stop, 0x8250 at the RPDO deadline): they are events, never the cause.  An episode
-closes when the drive reports no error left (code 0x0000, error register 0) or when it is
-enabled again.  A bus warning (0x8100: CANopenNode's SYNC timeout, which a slow master
-raises every cycle) open when the fault comes does not name it either.
+lasts until the drive is enabled again.  A bus warning (0x8100: CANopenNode's SYNC timeout,
+which a slow master raises every cycle) does not name a fault that comes while it is open,
+and leaves the episode when the drive reports no error left (code 0x0000, register 0); a
+fault code does not (CANopenNode's default error register leaves the application's errors
+out, so its "no error left" can come while the fault stands).
 """
 
 import pytest
@@ -79,10 +81,19 @@ def test_a_bus_warning_open_when_the_fault_comes_does_not_name_it():
                 if enabled[0] == ENABLED_FOR:
                     sim.node.emcy.send(COMMS, 0x11)  # the SYNC timeout, then the fault
                     sim.fault(O.EMCY_TRAVEL, "travel limit (test)")
+                    sim.node.emcy.send(0x0000, 0x00)  # the timeout cleared, the register says nothing
             sync(*args)
 
         sim.on_sync = faulting_sync
 
     summary, _ = _run(before)
     message = summary["fault_message"]
-    assert "FAULT TRAVEL_LIMIT" in message and "0x603F 0x7300" in message and "with EMCY 0x8100" in message
+    assert "FAULT TRAVEL_LIMIT" in message and "0x603F 0x7300" in message and "0x8100" not in message
+
+
+def test_a_no_error_left_emcy_after_the_fault_does_not_erase_its_cause():
+    # the order the CANopenNode drive sent in the guest: SYNC timeout, the fault, then the late
+    # SYNC clears the timeout with code 0 and a register of 0 (its fault bit is not in it)
+    summary, _ = _run(_fault_after([], [(0x0000, 0x00)]))
+    message = summary["fault_message"]
+    assert "FAULT TRAVEL_LIMIT" in message and "0x603F 0x7300" in message, message

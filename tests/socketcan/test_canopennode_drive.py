@@ -55,7 +55,9 @@ EXCITE = ("--excite", "chirp:2:5:2.5:0.2")
 DRIVE_OPTIONS = ("--travel-m", "1.0")
 CONTROL_TIMEOUT_S = 300.0
 #: scheduling slack of a reaction in the guest: the drive's 250 us RT tick, the guest's timer
-REACTION_SLACK_MS = 15.0
+#: and its vCPUs on a loaded host (measured: 8.9 ms on the deadline path, 16.9 ms on the
+#: heartbeat path at load average 10-12)
+REACTION_SLACK_MS = 50.0
 #: the default RPDO deadline (issue 21, item 4): max(5 T, 5 ms)
 DEFAULT_DEADLINE_MS = max(5 * PERIOD_S, 5e-3) * 1e3
 #: ``beamrig control`` in the guest under TCG on a loaded host: ≈ 50 ms a cycle, gaps of
@@ -345,5 +347,6 @@ def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_h
     assert result.returncode == 1 and result.summary is not None, explain
     # 200 mNm on a 10 mm lead: 0.2 N m * 2 pi / 0.01 m = 125.66 N rated force
     assert result.summary["cia402_rated_force_N"] == pytest.approx(0.2 * 2 * np.pi / 0.01, rel=1e-6), explain
-    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
+    assert result.summary["fault"] == "DRIVE_FAULT", explain
+    assert "FAULT HEARTBEAT_LOST (no heartbeat from drive 16" in result.summary["fault_message"], explain
     assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain

@@ -132,14 +132,17 @@ class Cia402Drive(DriveBackend):
         """canopen's decoded EMCY (code, register): always an event; the first code of a
         fault episode names the fault.
 
-        An episode opens with an EMCY whose code is not 0 and closes when the drive
-        reports no error left (CiA 301: code 0x0000 with error register 0; CANopenNode
-        sends code 0 on each error it clears, with the register of those left), or with
-        a fault reset at start-up (``--clear-fault``).  Later codes of the episode are
-        kept beside the first, never over it: after a fault the drive's SYNC timeout
-        (0x8100) or RPDO deadline (0x8250) follow, and the cause must not be lost.  A
-        bus warning (:data:`~beamrig.cia402.objects.EMCY_BUS_WARNINGS`: a slow master's
-        SYNC timeout, open when the fault came) names the fault only if nothing else does."""
+        An episode opens with an EMCY whose code is not 0 and lasts until the drive enters
+        OPERATION ENABLED again (an enabled drive has no fault) or a fault reset at
+        start-up (``--clear-fault``).  Later codes are kept beside the first, never over
+        it: after a fault the drive's SYNC timeout (0x8100) or RPDO deadline (0x8250)
+        follow, and the cause must not be lost.  A bus warning
+        (:data:`~beamrig.cia402.objects.EMCY_BUS_WARNINGS`: a slow master's SYNC timeout,
+        open when the fault came) names the fault only if nothing else does, and leaves
+        the episode when the drive reports no error left (CiA 301: code 0x0000, error
+        register 0).  A fault code does not: a CiA 402 fault lasts until a fault reset,
+        and whether the register still shows it varies (CANopenNode's leaves the
+        application's error bits out of it by default)."""
         self.emcy_count += 1
         if error.code:
             if self._episode:
@@ -148,8 +151,10 @@ class Cia402Drive(DriveBackend):
             else:
                 self._open_episode(error.code)
             self._emcy_while_enabled = self._emcy_while_enabled or self._was_enabled
-        elif error.register == 0:
-            self._episode = []
+        elif error.register == 0 and self._episode:
+            self._episode = [c for c in self._episode if c not in O.EMCY_BUS_WARNINGS]
+            if self._episode:
+                self._emcy_fault = self._fault_of(self._cause())
         self.node.event("warning" if error.code else "info", "EMCY",
                         f"CiA 402 drive {self.settings.node_id}: 0x{error.code:04X} "
                         f"{O.EMCY_DESCRIPTIONS.get(error.code, error.get_desc())} "
@@ -215,6 +220,9 @@ class Cia402Drive(DriveBackend):
             self._target = S.State.SWITCH_ON_DISABLED
 
     def fault_detail(self) -> str:
+        if self._heartbeat_lost:  # the controller's own finding: no EMCY names it
+            return (f" (no heartbeat from drive {self.settings.node_id} on 0x{self._heartbeat:03X} for "
+                    f"rig.cia402.heartbeat_ms {self.settings.heartbeat_ms} ms of cycles)")
         code = self._cause()
         what = f"0x603F 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}".rstrip() if code else "no EMCY"
         others = list(self._episode)

@@ -12,13 +12,15 @@ child's socket and so ends the cyclic jobs at once: from the drive's side, a con
 died.  One start-up (imports and SDO: tens of seconds in the guest) serves every attempt.
 
 usage: python -m tests.socketcan.bcm_master IFACE [ATTEMPTS]
-On stderr, per attempt: ``bcm-master: killed K WALL MONO`` (time.time() and time.monotonic()
-at the SIGKILL, the drive's event clock being CLOCK_MONOTONIC too), then ``bcm-master: done``.
+On stderr, per attempt: ``bcm-master: killed K WALL MONO START`` (time.time() and
+time.monotonic() at the SIGKILL, the drive's event clock being CLOCK_MONOTONIC too; START:
+the attempt's fork), then ``bcm-master: done``.
 """
 
 from __future__ import annotations
 
 import os
+import select
 import signal
 import sys
 import time
@@ -39,6 +41,7 @@ PERIOD_US = 1000
 FORCE_LIMIT_N = 20.0
 STEP_S = 0.1  #: each enable command this long (100 cycles)
 ENABLED_S = 0.5  #: commands in OPERATION ENABLED before the kill
+ENABLE_TIMEOUT_S = 30.0  #: the child's enable sequence, at most
 #: after the kill: the RPDO deadline (5 ms), the quick stop and the heartbeat consumer
 #: (heartbeat_ms, default 250 ms) all done before the next attempt
 AFTER_KILL_S = 1.0
@@ -52,8 +55,9 @@ def _say(line: str) -> None:
     print(f"bcm-master: {line}", file=sys.stderr, flush=True)
 
 
-def _controller(iface: str, rpdo1: int) -> None:
-    """The child: the cycle's frames as kernel jobs, the enable sequence, then wait to die."""
+def _controller(iface: str, rpdo1: int, ready: int) -> None:
+    """The child: the cycle's frames as kernel jobs, the enable sequence, a byte on the
+    ``ready`` pipe, then wait to die."""
     with open_bus(iface, filters=None) as bus:
         command = _frame(rpdo1, P.pack_rpdo1(CW_SHUTDOWN, 0))
         jobs = [bus.send_periodic(_frame(O.SYNC_ID, b""), PERIOD_US * 1e-6),
@@ -64,6 +68,7 @@ def _controller(iface: str, rpdo1: int) -> None:
         for controlword in (CW_SHUTDOWN, CW_SWITCH_ON, CW_ENABLE_OPERATION):
             jobs[1].modify_data(_frame(rpdo1, P.pack_rpdo1(controlword, 0)))
             time.sleep(STEP_S)
+        os.write(ready, b"e")
         while True:
             time.sleep(1.0)
 
@@ -77,17 +82,24 @@ def main(iface: str, attempts: int) -> int:
         master.close()
     _say("; ".join(setup.lines))
     for attempt in range(attempts):
+        started = time.monotonic()
+        ready_r, ready_w = os.pipe()
         child = os.fork()
         if child == 0:  # no thread runs in the parent: the start-up's bus is closed
             try:
-                _controller(iface, rpdo1)
+                os.close(ready_r)
+                _controller(iface, rpdo1, ready_w)
             finally:
                 os._exit(0)
-        time.sleep(3 * STEP_S + ENABLED_S)
+        os.close(ready_w)
+        # the enable sequence sent (a loaded guest may take seconds to run the child)
+        select.select([ready_r], [], [], ENABLE_TIMEOUT_S)
+        os.close(ready_r)
+        time.sleep(ENABLED_S)
         wall, mono = time.time(), time.monotonic()
         os.kill(child, signal.SIGKILL)
         os.waitpid(child, 0)
-        _say(f"killed {attempt} {wall:.6f} {mono:.6f}")
+        _say(f"killed {attempt} {wall:.6f} {mono:.6f} {started:.6f}")
         time.sleep(AFTER_KILL_S)
     _say("done")
     return 0

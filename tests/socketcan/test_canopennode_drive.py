@@ -264,13 +264,12 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
     output = "".join(lines.lines)
     _show_startup(monitor, "1 ms cycle")
     assert done, output[-3000:]
-    kills = [tuple(map(float, line.split()[3:5])) for line in lines.lines if line.startswith(KILLED)]
+    kills = [tuple(map(float, line.split()[3:6])) for line in lines.lines if line.startswith(KILLED)]
     assert len(kills) == KILLS_AT_1KHZ, output[-3000:]
     events = drive.events()
     explain = output[-2000:] + "\n" + "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in events)
     deadline_ms, heartbeat_ms, hb_after_command_ms, disturbed = [], [], [], []
-    for k, (killed_wall, killed_mono) in enumerate(kills):
-        started = killed_mono - 1.0  # the attempt's enable sequence and its 0.5 s enabled
+    for k, (killed_wall, killed_mono, started) in enumerate(kills):
         enabled = [e for e in events if started < e.t < killed_mono and drive.entered("OPERATION_ENABLED")(e)]
         early = [e for e in events if e.kind in ("RPDO_DEADLINE", "HEARTBEAT_LOST")
                  and (enabled[0].t if enabled else started) < e.t < killed_mono]

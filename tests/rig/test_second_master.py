@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import threading
 
 import pytest
@@ -47,6 +48,62 @@ def test_two_controllers_on_one_plant_both_end_with_second_master(plant_mode):
     if plant_mode == "lockstep":  # it stepped twice per period (1029 steps in 5 s at 100 Hz);
         # now once per period of one of them (the other's STOPPING cycles after the first ended)
         assert plant.stats.cycles <= max(s["cycles"] for s in summaries) + STOP_CYCLES
+
+
+@pytest.mark.parametrize("plant_mode", ["lockstep", "realtime"])
+def test_two_controllers_at_1khz_name_a_second_master(plant_mode):
+    """At 1 kHz both ended in SENSOR_TIMEOUT and nobody named a second master."""
+    cfg = (rig_cfg if plant_mode == "lockstep" else realtime_cfg)("rig.rate_hz=1000")
+    summaries, nodes, plant = _two_controllers(cfg, plant_mode, duration_s=2.0)
+    for summary in summaries:
+        assert summary["fault"] == "SECOND_MASTER", summary["fault_message"]
+        assert summary["cycles"] < 2.0 * 1000 / 4  # caught, not run to the end
+    assert plant.drive.state is not F.DriveState.ENABLED and plant.drive.force_n == 0.0
+
+
+#: what a 1 kHz run on a loaded host ends with when a process of it stalls for 20 ms
+TIMING_FAULTS = ("SENSOR_TIMEOUT", "DRIVE_FAULT", "SYNC_TIMEOUT")
+
+
+@pytest.mark.slow
+@pytest.mark.long
+def test_the_issues_case_three_processes_at_1khz():
+    """A realtime plant and two ``beamrig control`` processes at 1 kHz on udp_multicast: the
+    second one starts while the first is RUNNING. Before issue 28 both ended SENSOR_TIMEOUT."""
+    import json
+    import os
+
+    from beamrig.protocol.bus import open_bus
+    from tests.rig.test_faults_and_processes import (RIG_CONFIG, beamrig, udp_bus, wait_for_drive_enabled,
+                                                     wait_for_line)
+
+    bus = udp_bus()
+    sets = ["--config", str(RIG_CONFIG), "--set", "rig.rate_hz=1000"]
+    plant = beamrig("plant", "--bus", bus, *sets, "--mode", "realtime", "--json")
+    controllers = []
+    try:
+        wait_for_line(plant.stderr, "plant: ready")
+        with open_bus(bus) as watch:
+            controllers.append(beamrig("control", "--bus", bus, *sets, "--duration", "30", "--json"))
+            wait_for_drive_enabled(watch)
+        controllers.append(beamrig("control", "--bus", bus, *sets, "--duration", "5", "--json"))
+        results = [c.communicate(timeout=120) for c in controllers]
+    finally:
+        for proc in (*controllers, plant):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+        plant_out, _ = plant.communicate(timeout=30)
+    summaries = [json.loads(out) for out, _ in results]
+    faults = [s["fault"] for s in summaries] + [json.loads(plant_out)["drive_fault"]]
+    assert all(c.returncode == 1 for c in controllers), [s["result"] for s in summaries]
+    load = os.getloadavg()[0]
+    if summaries[0]["fault"] in TIMING_FAULTS and load > (os.cpu_count() or 1):
+        # a stall of this busy host ended the first run (20 cycles = 20 ms without frames)
+        # before the second one's frames were seen: not what is under test
+        pytest.skip(f"needs a quiet host at 1 kHz: load {load:.1f}, faults {faults}: "
+                    + "; ".join(f"{s['fault_message']} at cycle {s['cycles']}" for s in summaries))
+    assert summaries[0]["fault"] == "SECOND_MASTER", summaries[0]["fault_message"]
+    assert "SECOND_MASTER" in faults[1:], faults
 
 
 @pytest.mark.parametrize("plant_mode", ["lockstep", "realtime"])

@@ -15,6 +15,7 @@ import pytest
 from beamrig.protocol import frames as F
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import open_controller_log
+from beamrig.rig.faults import FaultPlan
 from beamrig.rig.plant_node import PlantNode
 from tests.conftest import CONFIGS
 from tests.rig.live import realtime_cfg, rig_cfg, run_pair, unique_bus
@@ -198,3 +199,14 @@ def test_a_demo_whose_log_failed_writes_no_figures_from_a_fragment(tmp_path):
     summary = {"log_failure": "log write failed: No space left on device", "running_cycles": 100}
     _outputs(summary, tmp_path / "demo.mcap", tmp_path / "figs", False, StopRequest())
     assert summary["figures"] == "not written: the log failed" and summary["figure_files"] == []
+
+
+def test_the_console_summary_shows_the_e2e_losses(capsys):
+    """``e2e_lost`` was in the JSON only: a run that lost thousands of frames read as clean."""
+    from beamrig.cli.control import print_summary
+
+    summary, _, _ = run_pair(rig_cfg(), duration_s=2.0, plant_kwargs={"faults": FaultPlan(drop=0.05, seed=3)})
+    assert summary["e2e_lost"] > 0
+    print_summary({**summary, "events": []})  # the session adds the event lines
+    out = capsys.readouterr().out
+    assert f"E2E counters lost {summary['e2e_lost']} repeated {summary['e2e_repeated']}" in out

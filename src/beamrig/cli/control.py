@@ -82,7 +82,10 @@ def print_summary(summary: dict) -> None:
     for line in summary["events"]:
         print(line)
     print(f"cycles {summary['cycles']}, missed {summary['missed_cycles']}, overruns {summary['overruns']}, "
-          f"frames ok {summary['frames_ok']} lost {summary['frames_lost']} bad {summary['frames_bad']}")
+          f"frames ok {summary['frames_ok']} lost {summary['frames_lost']} bad {summary['frames_bad']}; "
+          f"E2E counters lost {summary['e2e_lost']} repeated {summary['e2e_repeated']}"
+          + (f"; frames of another master {summary['foreign_master_frames']}"
+             if summary.get("foreign_master_frames") else ""))
     print(f"lateness p50/p99/p99.9/max {summary['lateness_p50_us']:.1f}/{summary['lateness_p99_us']:.1f}/"
           f"{summary['lateness_p999_us']:.1f}/{summary['lateness_max_us']:.1f} us; "
           f"sensor-to-command p50/p99 {summary['latency_p50_us']:.1f}/{summary['latency_p99_us']:.1f} us; "

@@ -52,3 +52,25 @@ def test_a_demo_far_above_what_the_host_can_run_is_degraded(tmp_path):
     summary = json.loads(run.stdout)
     assert summary["fault"] is None and summary["result"] == "degraded"
     assert any("overran" in r or "missed" in r for r in summary["degraded_reasons"])
+
+
+def _simulate(*sets: str) -> subprocess.CompletedProcess:
+    args = [a for s in sets for a in ("--set", s)]
+    return subprocess.run([sys.executable, "-m", "beamrig", "simulate", "embedded:paper", *args, "--json"],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_an_offline_simulation_whose_energy_grew_is_degraded():
+    """``simulate`` said nothing when the law did not damp: the paper scheme gains energy faster
+    than gains of 0.001 take it out (0.01169 -> 0.01212 in 10 s)."""
+    weak = _simulate("control.c0=0.001", "control.c1=0.001")
+    assert weak.returncode == 1, weak.stderr
+    summary = json.loads(weak.stdout)
+    assert summary["result"] == "degraded"
+    assert summary["degraded_reasons"][0].startswith("the plant's energy grew")
+    assert summary["energy_final"] > summary["energy_initial"]
+    damped = _simulate()
+    assert damped.returncode == 0 and json.loads(damped.stdout)["result"] == "ok"
+    # open loop is not the law's to damp (the paper scheme gains energy there by itself)
+    free = _simulate("sim.base=free")
+    assert free.returncode == 0 and json.loads(free.stdout)["result"] == "ok"

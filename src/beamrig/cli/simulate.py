@@ -39,10 +39,14 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from ..offline import plot_configured
         summary["figures"] = [str(p) for p in plot_configured(result, args.plot)]
+    from ..rig.verdict import judge
+    verdict = judge(summary, cfg.rig.max_missed_fraction)  # offline: the energy rule decides
+    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
     if args.json:
         print_json(summary)
     else:
-        print_table({k: v for k, v in summary.items() if k != "figures"})
+        print_table({k: v for k, v in summary.items() if k not in ("figures", "result", "degraded_reasons")})
         if args.plot:
             print(f"figures written to {args.plot}/")
-    return 0
+        print(verdict.line())
+    return verdict.exit_status

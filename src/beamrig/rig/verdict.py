@@ -3,7 +3,7 @@
 A fault is not the only way a run fails: a loop that missed or overran more than
 ``rig.max_missed_fraction`` of its cycles did not run at its rate, a plant whose
 energy grew was not damped, a log that failed lost the run's record.  Each rule below
-reads the run's summary (the dict ``beamrig control``/``demo`` print) and returns a
+reads the run's summary (the dict ``beamrig control``/``demo``/``simulate`` print) and returns a
 reason, or None; rules are registered with :func:`rule`, so a new way to fail is one
 function, not another branch.
 """
@@ -87,7 +87,10 @@ def _overruns(summary, limit):
 
 @rule
 def _energy(summary, _limit):
-    plant = summary.get("plant") or {}
+    # a live run's simulated plant ("plant"), or the offline simulation itself (its summary);
+    # an open-loop simulation (sim.base free or clamped) is not the law's to damp: the paper's
+    # scheme itself gains 3-6 % of energy there (docs/model-and-observer.md)
+    plant = summary.get("plant") or (summary if summary.get("base") == "controlled" else {})
     start, end = plant.get("energy_initial"), plant.get("energy_final")
     if start is None or end is None:
         return None  # no plant known (a bench run): nothing to judge

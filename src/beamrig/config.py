@@ -236,11 +236,14 @@ class Cia402Config:
 
 @dataclass(frozen=True)
 class TuningConfig:
-    """``control --live … --allow-tuning``: the law's gains a Foxglove client may set, each
-    within [min, max] (model units); a gain without bounds is not tunable."""
+    """``control --live … --allow-tuning``: what a Foxglove client may set, each within
+    [min, max]; a parameter without bounds is not tunable (``rig/tuning.py``)."""
 
-    c0: tuple[float, float] | None = None  #: [min, max] of control.c0 (the spring gain)
-    c1: tuple[float, float] | None = None  #: [min, max] of control.c1 (the damper gain)
+    c0: tuple[float, float] | None = None  #: [min, max] of control.c0 (the spring gain, model units)
+    c1: tuple[float, float] | None = None  #: [min, max] of control.c1 (the damper gain, model units)
+    c0_tilde: tuple[float, float] | None = None  #: [min, max] of observer.c0_tilde (backstepping observer)
+    #: [min, max] of the chirp's amplitude in N (``control --excite chirp:…``)
+    excite_amplitude_N: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -437,12 +440,15 @@ def _validate(cfg: Config) -> None:
                           f"{cfg.nodes} nodes = {values:.3g} values per history, more than "
                           f"{MAX_HISTORY:.3g}: shorten time.duration or coarsen grid.dx")
     _validate_plant(cfg)
-    for gain in ("c0", "c1"):
-        bounds = getattr(cfg.rig.tuning, gain)
-        value = getattr(cfg.control, gain)
+    for bound, value in (("c0", cfg.control.c0), ("c1", cfg.control.c1), ("c0_tilde", cfg.observer.c0_tilde)):
+        bounds = getattr(cfg.rig.tuning, bound)
+        key = "observer.c0_tilde" if bound == "c0_tilde" else f"control.{bound}"
         if bounds is not None and not (bounds[0] > 0 and bounds[0] <= value <= bounds[1]):
-            raise ConfigError(f"rig.tuning.{gain}: [{bounds[0]:g}, {bounds[1]:g}] must be > 0 and "
-                              f"hold control.{gain} = {value:g}")
+            raise ConfigError(f"rig.tuning.{bound}: [{bounds[0]:g}, {bounds[1]:g}] must be > 0 and "
+                              f"hold {key} = {value:g}")
+    amplitude = cfg.rig.tuning.excite_amplitude_N
+    if amplitude is not None and not amplitude[0] >= 0:  # the excitation saturates at the force limit
+        raise ConfigError(f"rig.tuning.excite_amplitude_N: [{amplitude[0]:g}, {amplitude[1]:g}] must be >= 0")
     shape = abs(cfg.initial.shape_amplitude) * max(1.0, cfg.observer.initial_scale)
     if not math.isfinite(shape):
         raise ConfigError("initial.shape_amplitude: times observer.initial_scale "

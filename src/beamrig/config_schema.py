@@ -78,6 +78,8 @@ _FIELD_LINE = re.compile(r"^\s+(\w+)\s*:")
 
 def unit(key: str, tp: Any) -> str | None:
     """The unit of dotted ``key`` (None: not a quantity — a flag, a choice, an index)."""
+    if key == "rig.tuning.excite_amplitude_N":
+        return "N"
     if key.startswith("rig.tuning."):
         return "model"
     if tp not in (int, float):

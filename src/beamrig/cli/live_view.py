@@ -41,8 +41,9 @@ def add_tuning_argument(parser: argparse.ArgumentParser) -> None:
     writable Foxglove parameters."""
     parser.add_argument(
         "--allow-tuning", action="store_true",
-        help="with --live: a Foxglove client may set control.c0/c1 within rig.tuning's "
-             "[min, max], applied at a cycle boundary and logged (off loopback: needs --live-token)")
+        help="with --live: a Foxglove client may set control.c0/c1, observer.c0_tilde and "
+             "(control --excite chirp) excite.amplitude_N within rig.tuning's [min, max], applied "
+             "at a cycle boundary and logged (off loopback: needs --live-token)")
 
 
 def _token(path: str) -> str:
@@ -84,17 +85,18 @@ def live_address(args: argparse.Namespace, operator: bool = False, cfg=None) -> 
     return address
 
 
-def _tuning(address: LiveAddress, cfg, token: str | None) -> tuple:
-    """(name, min, max, value) of each gain ``rig.tuning`` bounds, for ``--allow-tuning``."""
+def _tuning(address: LiveAddress, cfg, token: str | None, excite: str | None) -> tuple:
+    """(name, min, max, value) of each parameter ``rig.tuning`` bounds, for ``--allow-tuning``."""
+    from ..rig.excitation import ExcitationSpec
+    from ..rig.tuning import offered
+
     if token is None and not address.loopback:
         raise LiveViewError(f"--allow-tuning on {address.host}:{address.port} needs --live-token FILE "
                             "(the Foxglove protocol has no authentication)")
-    bounds = cfg.rig.tuning
-    tuning = tuple((f"control.{g}", *getattr(bounds, g), getattr(cfg.control, g))
-                   for g in ("c0", "c1") if getattr(bounds, g) is not None)
+    tuning = offered(cfg, None if excite is None else ExcitationSpec.parse(excite))
     if not tuning:
-        raise LiveViewError("--allow-tuning: the config bounds no gain (set rig.tuning.c0 or "
-                            "rig.tuning.c1 to [min, max])")
+        raise LiveViewError("--allow-tuning: the config bounds no gain (set rig.tuning.c0, c1, "
+                            "c0_tilde or excite_amplitude_N to [min, max])")
     return tuning
 
 
@@ -102,7 +104,8 @@ def _operator_access(address: LiveAddress, args: argparse.Namespace, cfg) -> Ope
     """Loopback: any client may stop; elsewhere only with ``--live-token`` (no authentication).
     ``--allow-tuning``: the bounded gains are writable parameters."""
     token = _token(args.live_token) if getattr(args, "live_token", None) else None
-    tuning = _tuning(address, cfg, token) if getattr(args, "allow_tuning", False) else ()
+    tuning = (_tuning(address, cfg, token, getattr(args, "excite", None))
+              if getattr(args, "allow_tuning", False) else ())
     if tuning:
         print("live view: tunable " + ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, lo, hi, _ in tuning),
               file=sys.stderr)

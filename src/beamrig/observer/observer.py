@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..stability import cfl_bound, within_cfl
 from .kernel import Kernel, solve_kernel
-from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, observer_step_kernel, allocate
+from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, observer_step_kernel, allocate, set_boundary_gain
 from .outputs import EstimateOutputs
 
 Variant = Literal["complete", "paper"]
@@ -136,6 +136,15 @@ class Observer(EstimateOutputs):
             levels[PREV] = shape
             levels[NEXT] = 0.0
         self._scalars[MEAS_W0:PRIMED + 1] = 0.0
+
+    def set_c0_tilde(self, c0_tilde: float) -> None:
+        """A new boundary gain c̃0 for the next step (live tuning: between steps, never
+        inside one); the state ŵ is kept."""
+        if not c0_tilde > 0:
+            raise ConfigError(f"observer.c0_tilde: must be > 0, got {c0_tilde}")
+        self.c0_tilde = float(c0_tilde)
+        set_boundary_gain(self._grid, self._scalars, self.kernel.p_x0, self.c0_tilde, eps=self.eps,
+                          complete=self.variant == "complete")
 
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next level (see the module notes) and advance.

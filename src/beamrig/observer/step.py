@@ -105,8 +105,6 @@ def allocate(x: np.ndarray, p_x0: np.ndarray, py_x0: np.ndarray, p00: float, *,
     grid[COSH] = s * b * b * np.cosh(b * x)
     grid[SINH] = s * b * np.sinh(b * x)
     grid[GAIN_W] = s * py_x0
-    grid[GAIN_WT] = s * c0_tilde * p_x0 if complete else 0.0
-    gamma = c0_tilde * dx / dt
     scalars = np.zeros(SCALARS)
     scalars[Q] = q
     scalars[CENTRE] = 2.0 - 2.0 * q + s * b * b
@@ -116,6 +114,18 @@ def allocate(x: np.ndarray, p_x0: np.ndarray, py_x0: np.ndarray, p00: float, *,
     scalars[DT] = dt
     scalars[DX] = dx
     scalars[P00] = p00
-    scalars[GAMMA] = gamma
-    scalars[TIP_DENOM] = 1.0 - dx * p00 + gamma
+    set_boundary_gain(grid, scalars, p_x0, c0_tilde, eps=eps, complete=complete)
     return grid, scalars
+
+
+def set_boundary_gain(grid: np.ndarray, scalars: np.ndarray, p_x0: np.ndarray, c0_tilde: float, *,
+                      eps: float, complete: bool) -> None:
+    """Write c̃0's terms (the w_t(0) injection and the tip row) into allocated arrays: at
+    start-up and for live tuning between two steps, so a tuned observer equals one built
+    with that c̃0 from the start."""
+    dt, dx = scalars[DT], scalars[DX]
+    s = dt * dt / eps
+    grid[GAIN_WT] = s * c0_tilde * p_x0 if complete else 0.0
+    gamma = c0_tilde * dx / dt
+    scalars[GAMMA] = gamma
+    scalars[TIP_DENOM] = 1.0 - dx * scalars[P00] + gamma

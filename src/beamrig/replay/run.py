@@ -234,23 +234,32 @@ def _logged_norms(contents: LogContents) -> np.ndarray | None:
         return np.sqrt(np.array([row.dot(row) for row in contents.shapes.data]))
 
 
-def _tuning(contents: LogContents, changed: dict) -> dict[int, list[tuple[str, float]]]:
-    """The run's live gain changes (``TUNED`` events) by cycle: applied before that cycle's
-    step, as the loop did.  A what-if that sets the same key keeps its value throughout."""
+def _tuning(contents: LogContents, changed: dict) -> dict[int, list[tuple[Any, float]]]:
+    """The run's live changes (``TUNED`` events) by cycle: applied before that cycle's
+    step, as the loop did.  A what-if that sets the same key keeps its value throughout;
+    a parameter replay does not recompute (the chirp's amplitude) is left out."""
     from ..rig.tuning import EVENT, TUNABLE, parse_tuned
 
-    out: dict[int, list[tuple[str, float]]] = {}
+    out: dict[int, list[tuple[Any, float]]] = {}
     for e in contents.events:
         if e.name == EVENT:
             key, value, cycle = parse_tuned(e.message)
-            if key not in changed:
+            if key not in changed and TUNABLE[key].replayed:
                 out.setdefault(cycle, []).append((TUNABLE[key], value))
     return out
 
 
-def _recompute(compute, steps: np.ndarray, tuning: dict[int, list[tuple[str, float]]] | None = None) -> Trace:
+@dataclass
+class _Target:
+    """What a logged change acts on in replay: the recomputation, no excitation."""
+
+    compute: Any
+    excitation: Any = None
+
+
+def _recompute(compute, steps: np.ndarray, tuning: dict[int, list[tuple[Any, float]]] | None = None) -> Trace:
     """The hot loop: one ControlStep call per logged step, on Python floats; the logged
-    live gain changes (``tuning``: cycle → (gain, value)) applied before their cycle.
+    live changes (``tuning``: cycle → (Tunable, value)) applied before their cycle.
 
     V̂ is recomputed every step (the live loop may refresh it less often: it does
     not feed the law, and the logged value is the last refresh).
@@ -265,12 +274,13 @@ def _recompute(compute, steps: np.ndarray, tuning: dict[int, list[tuple[str, flo
     norm2: list[float] = []
     shape = compute.observer.shape  # a view the observer updates in place
     dot = shape.dot  # bound: half the cost of ``shape @ shape`` on 41 nodes
-    pending = sorted((tuning or {}).items())
+    pending = sorted((tuning or {}).items(), key=lambda item: item[0])
+    target = _Target(compute)
     cycles = steps["cycle"].tolist() if pending else ()
     for k, (w0, phi0, base, wt, active) in enumerate(inputs):
         while pending and cycles[k] >= pending[0][0]:  # a change before a dropped step too
-            for gain, value in pending.pop(0)[1]:
-                compute.law.set_gains(**{gain: value})
+            for tunable, value in pending.pop(0)[1]:
+                tunable.set(target, value)
         u_n.append(compute(w0, phi0, base, wt, active))
         v_hat.append(compute.v_hat)
         w_hat_1.append(compute.position)

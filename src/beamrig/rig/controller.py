@@ -183,8 +183,9 @@ class ControllerNode(BusNode):
         self._stop.set()
 
     def request_tuning(self, key: str, value: float, client: str = "") -> None:
-        """Set ``control.c0``/``control.c1`` at the next cycle boundary (any thread; the
-        bounds were checked by the live view: ``rig.tuning``)."""
+        """Set a tunable parameter (``rig/tuning.py``: the gains, c̃0, the chirp's amplitude)
+        at the next cycle boundary (any thread; the bounds were checked by the live view:
+        ``rig.tuning``)."""
         if key not in TUNABLE:
             raise ConfigError(f"{key}: not tunable live (tunable: {', '.join(TUNABLE)})")
         self._tuning_requests.append((key, value, client))
@@ -194,9 +195,13 @@ class ControllerNode(BusNode):
         replay applies at the same cycle (the event log's rate limit is bypassed)."""
         while self._tuning_requests:
             key, value, client = self._tuning_requests.popleft()
-            gain = TUNABLE[key]
-            old = self.compute.law.gain(gain)
-            self.compute.law.set_gains(**{gain: value})
+            tunable = TUNABLE[key]
+            old = tunable.get(self)
+            try:
+                tunable.set(self, value)
+            except ConfigError as exc:  # e.g. c̃0 of the modal observer (observer.kind: auto)
+                self.event("warning", "TUNE_REFUSED", f"{key} = {value!r} at cycle {cycle}: {exc}")
+                continue
             self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
             self._log_event("info", "TUNED", tuned_message(key, old, value, cycle, client))
 

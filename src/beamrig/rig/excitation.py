@@ -172,6 +172,7 @@ class Excitation:
         self.period_s = 1.0 / cfg.rig.rate_hz
         self.limit_n = scale.force_to_si(cfg.control.force_limit)
         self.chirp_cycles = round(spec.duration_s / self.period_s) if spec.kind == "chirp" else 0
+        self.amplitude_n = spec.amplitude_n  #: the chirp's, live-tunable (rig/tuning.py)
         self._ref = self._last = math.nan
 
     def metadata(self) -> dict[str, str]:
@@ -192,7 +193,7 @@ class Excitation:
             t = k * self.period_s
             phase = 2.0 * math.pi * (spec.f0_hz * t
                                      + 0.5 * (spec.f1_hz - spec.f0_hz) * t * t / spec.duration_s)
-            u = (spec.amplitude_n * math.sin(phase)
+            u = (self.amplitude_n * math.sin(phase)
                  - g.centre_n_per_m * (base_m - self._ref) - g.centre_ns_per_m * velocity)
         else:
             if k == self.chirp_cycles and k > 0:

@@ -108,18 +108,18 @@ def run_demo(cfg: Config | str = "embedded:paper-observer", *, log: str | Path,
         The run's summary (the ``--json`` keys of ``beamrig demo``: ``cycles``,
         ``missed_cycles``, ``fault``, ``result``, ``log``, ``plant`` …).
     """
-    from .cli.control import judge_run
-    from .cli.demo import run_in_process
+    from .rig.session import run_demo_in_process
+    from .rig.verdict import judge_into
     from .units import Scaling
 
     cfg = load_config(cfg) if not isinstance(cfg, Config) else cfg
     cfg = _config.replaced(cfg, {"sim.scheme": "energy", "rig.lockstep": True})
     if duration_s is None:
         duration_s = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
-    summary, plant = run_in_process(cfg, rate_hz, duration_s, Path(log), overwrite=overwrite,
-                                    announce=(lambda text: None) if quiet else print)
+    summary, plant = run_demo_in_process(cfg, rate_hz, duration_s, Path(log), overwrite=overwrite,
+                                         announce=(lambda text: None) if quiet else print)
     summary["plant"] = plant
-    judge_run(summary, cfg)
+    judge_into(summary, cfg.rig.max_missed_fraction)
     return summary
 
 

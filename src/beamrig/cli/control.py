@@ -39,11 +39,9 @@ def add_subparser(subparsers) -> None:
 
 def judge_run(summary: dict, cfg):
     """Set the summary's ``result`` (``ok``/``degraded``) and ``degraded_reasons``."""
-    from ..rig.verdict import judge
+    from ..rig.verdict import judge_into
 
-    verdict = judge(summary, cfg.rig.max_missed_fraction)
-    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
-    return verdict
+    return judge_into(summary, cfg.rig.max_missed_fraction)
 
 
 def run(args: argparse.Namespace) -> int:

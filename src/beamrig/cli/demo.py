@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import random
 import sys
-import time
 from pathlib import Path
 
 from ..rig.session import StopRequest
@@ -88,16 +87,12 @@ def demo_rate(args, cfg_path: str, sets: list[str]) -> tuple[float, str]:
 def run_in_process(cfg, rate: float, duration: float, log_file, *, mode: str = "lockstep",
                    announce=print, overwrite: bool = False, stop: StopRequest | None = None,
                    live=None) -> tuple[dict, dict]:
-    """The controller against a plant thread on a private virtual bus (``demo --in-process``,
-    :func:`beamrig.api.run_demo`); returns the controller's and the plant's summaries."""
-    from ..rig.session import PlantThread, run_controller
+    """``demo --in-process``: :func:`beamrig.rig.session.run_demo_in_process` with the
+    console's status line."""
+    from ..rig.session import run_demo_in_process
 
-    bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
-    with PlantThread(cfg, bus, rate_hz=rate, mode=mode) as plant:
-        summary = run_controller(cfg, bus, rate=rate, duration=duration, log_file=log_file,
-                                 announce=announce, overwrite=overwrite, stop=stop, live=live,
-                                 watch=watch_with_status).to_json()
-    return summary, plant.summary
+    return run_demo_in_process(cfg, rate, duration, log_file, mode=mode, announce=announce,
+                               overwrite=overwrite, stop=stop, live=live, watch=watch_with_status)
 
 
 def _run(args: argparse.Namespace, request: StopRequest) -> int:

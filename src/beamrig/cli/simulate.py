@@ -39,9 +39,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from ..offline import plot_configured
         summary["figures"] = [str(p) for p in plot_configured(result, args.plot)]
-    from ..rig.verdict import judge
-    verdict = judge(summary, cfg.rig.max_missed_fraction)  # offline: the energy rule decides
-    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
+    from ..rig.verdict import judge_into
+    verdict = judge_into(summary, cfg.rig.max_missed_fraction)  # offline: the energy rule decides
     if args.json:
         print_json(summary)
     else:

@@ -32,7 +32,7 @@ from typing import Any, Callable
 from .summary import ControllerSummary
 
 __all__ = ["PlantProcess", "PlantThread", "SessionSummary", "StopRequest", "run_controller",
-           "run_in_thread"]
+           "run_demo_in_process", "run_in_thread"]
 
 Announce = Callable[[str], None]
 
@@ -235,6 +235,22 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                           log_dropped=None if log is None else log.dropped,
                           log_failure=None if log is None else (run.log_failure or log.failure or close_error),
                           stopped_by=stopped_by[0] if stopped_by else None)
+
+
+def run_demo_in_process(cfg: Any, rate: float, duration: float, log_file: Any, *, mode: str = "lockstep",
+                        announce: Announce = _silent, overwrite: bool = False,
+                        stop: "StopRequest | None" = None, live: Any = None,
+                        watch: "Watch" = _join) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The controller against a plant thread on a private virtual bus (``demo --in-process``,
+    :func:`beamrig.api.run_demo`); the controller's (JSON) and the plant's summaries."""
+    import random
+
+    bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
+    with PlantThread(cfg, bus, rate_hz=rate, mode=mode) as plant:
+        summary = run_controller(cfg, bus, rate=rate, duration=duration, log_file=log_file,
+                                 announce=announce, overwrite=overwrite, stop=stop, live=live,
+                                 watch=watch).to_json()
+    return summary, plant.summary
 
 
 class PlantThread:

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Verdict", "judge", "rule", "ENERGY_GROWTH_TOLERANCE"]
+__all__ = ["Verdict", "judge", "judge_into", "rule", "ENERGY_GROWTH_TOLERANCE"]
 
 #: The plant's energy may end this much (relative) above its start and still count as
 #: not grown: rounding, and a run too short for the law to act, are not a failure.
@@ -57,6 +57,14 @@ class Verdict:
 def judge(summary: Mapping[str, Any], max_missed_fraction: float) -> Verdict:
     """Apply every registered rule to a run's summary."""
     return Verdict(tuple(r for fn in _RULES if (r := fn(summary, max_missed_fraction))))
+
+
+def judge_into(summary: dict[str, Any], max_missed_fraction: float) -> Verdict:
+    """:func:`judge`, and set the summary's ``result`` (``ok``/``degraded``) and
+    ``degraded_reasons`` (the JSON keys of ``control``, ``demo`` and ``simulate``)."""
+    verdict = judge(summary, max_missed_fraction)
+    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
+    return verdict
 
 
 @rule

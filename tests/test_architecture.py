@@ -90,6 +90,14 @@ def test_no_module_imports_a_private_name_of_another():
     assert found == []
 
 
+def test_no_module_subclasses_the_plant_node():
+    """A stage drive is composed (``rig/plant_drive.PlantDrive``), never an override of PlantNode."""
+    found = [f"{path.relative_to(SRC)}:{node.name}" for path in sorted(SRC.rglob("*.py"))
+             for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.ClassDef)
+             and any(getattr(base, "id", getattr(base, "attr", None)) == "PlantNode" for base in node.bases)]
+    assert found == []
+
+
 #: how each bullet of "Rules the graph keeps" starts → the tests above that check it
 RULE_TESTS = {
     "`log/`": [test_log_imports_only_errors_and_lazily_the_version],
@@ -99,6 +107,7 @@ RULE_TESTS = {
     "`cli/`": [test_only_the_cli_prints, test_the_cli_imports_the_heavy_packages_only_inside_run],
     "numba kernels": [test_no_module_imports_a_private_name_of_another],
     "`control.py`": [test_the_leaf_modules_import_nothing_of_beamrig],
+    "`PlantNode`": [test_no_module_subclasses_the_plant_node],
 }
 
 

@@ -7,13 +7,14 @@ import pytest
 
 from beamrig import config, drives
 from beamrig.drives import DRIVE_KINDS, DRIVE_NAMES
+from beamrig.protocol import frames as F
 
 
 @pytest.mark.parametrize("name", DRIVE_NAMES)
 def test_every_reference_of_every_drive_loads(name):
     kind = DRIVE_KINDS[name]
     assert kind.name == name
-    for reference in (kind.backend, kind.plant_node, kind.controller_filters, kind.plant_filters):
+    for reference in (kind.backend, kind.plant_drive, kind.controller_filters, kind.plant_filters):
         if reference is not None:
             assert callable(drives.load(reference)), reference
 
@@ -39,7 +40,8 @@ def test_the_controller_backend_and_filters_come_from_the_table(monkeypatch):
             made.append((node, clear_fault))
 
     monkeypatch.setitem(DRIVE_KINDS, "beamrig", drives.DriveKind(
-        "beamrig", "a test double", backend=f"{__name__}:_FAKE", plant_node="beamrig.rig.plant_node:PlantNode",
+        "beamrig", "a test double", backend=f"{__name__}:_FAKE",
+        plant_drive="beamrig.rig.native_drive:NativePlantDrive",
         controller_filters=f"{__name__}:_fake_filters"))
     monkeypatch.setitem(globals(), "_FAKE", Fake)
     cfg = config.load("embedded:paper-observer")
@@ -70,3 +72,20 @@ def test_a_backend_without_command_and_request_cannot_be_built():
 
     with pytest.raises(TypeError, match="request"):
         Incomplete(node=None)
+
+
+@pytest.mark.parametrize("name", DRIVE_NAMES)
+def test_the_plant_node_composes_the_drive_of_the_table_behind_its_protocol(name):
+    """Each drive's plant side is a PlantDrive built by its row; the node is the one PlantHost."""
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.plant_drive import PlantDrive, PlantHost
+    from beamrig.rig.plant_node import PlantNode
+    from tests.rig.live import rig_cfg, unique_bus
+
+    with open_bus(unique_bus(), filters=None) as bus:
+        node = PlantNode(rig_cfg(f"rig.drive={name}"), bus)
+    assert isinstance(node, PlantHost) and isinstance(node.drive, PlantDrive)
+    assert type(node.drive) is drives.load(DRIVE_KINDS[name].plant_drive)
+    assert node.drive.own_ids <= node._consumed  # its own frames pass the node's intake
+    assert node.drive.state is F.DriveState.DISABLED and node.drive.force_n == 0.0
+

@@ -7,7 +7,8 @@ free of canopen and numba):
 * ``backend``: the controller's drive seam (:class:`~beamrig.rig.drive_backend.DriveBackend`);
 * ``controller_filters`` / ``plant_filters``: ``f(cfg)`` → the extra receive filters of
   the controller's and the simulated plant's bus for the drive's own frames (None: none);
-* ``plant_node``: the simulated plant node with this drive (``beamrig plant``, ``demo``);
+* ``plant_drive``: the simulated drive of the plant node, ``f(node)`` →
+  :class:`~beamrig.rig.plant_drive.PlantDrive` (``beamrig plant``, ``demo``);
 * ``config_block``: the ``rig.`` block its settings live in (None: none).
 
 ``rig.drive``'s choices (config and ``--drive``) are this table's keys.  A new drive is
@@ -31,7 +32,7 @@ class DriveKind:
     name: str
     help: str  #: for ``--drive``'s help
     backend: str
-    plant_node: str
+    plant_drive: str
     controller_filters: str | None = None
     plant_filters: str | None = None
     config_block: str | None = None
@@ -46,11 +47,11 @@ DRIVE_KINDS: dict[str, DriveKind] = {
     "beamrig": DriveKind(
         "beamrig", "native frames (firmware-protocol/PROTOCOL.md)",
         backend="beamrig.rig.drive_backend:BeamrigDrive",
-        plant_node="beamrig.rig.plant_node:PlantNode"),
+        plant_drive="beamrig.rig.native_drive:NativePlantDrive"),
     "cia402": DriveKind(
         "cia402", "CANopen CiA 402, cyclic synchronous torque",
         backend="beamrig.rig.drive_backend:Cia402Drive",
-        plant_node="beamrig.cia402.plant:Cia402PlantNode",
+        plant_drive="beamrig.cia402.plant:Cia402PlantDrive",
         controller_filters="beamrig.rig.drive_backend:cia402_filters",
         plant_filters="beamrig.cia402.plant:plant_filters",
         config_block="rig.cia402"),

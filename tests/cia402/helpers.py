@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import threading
 
-from beamrig.cia402.plant import Cia402PlantNode
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import ControllerNode
 from beamrig.rig.plant_node import PlantNode
@@ -21,9 +20,8 @@ def run_loop(cfg, *, duration_s: float, armed_from: int = 0, before=None, clear_
     the plant (and its drive's boot-up) starts this long after the controller.
     """
     bus = unique_bus()
-    plant_class = Cia402PlantNode if cfg.rig.drive == "cia402" else PlantNode
     with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as controller_bus:
-        plant = plant_class(cfg, plant_bus, mode="lockstep")
+        plant = PlantNode(cfg, plant_bus, mode="lockstep")
         thread = threading.Thread(target=plant.run, daemon=True)
         # the delay counts from the loop's start: building the controller (numba caches) can
         # itself take seconds on a loaded host, which would hide the delay from the start-up

@@ -24,7 +24,7 @@ def test_a_drive_that_starts_5_s_late_is_waited_for_and_the_run_passes():
     cfg = rig_cfg("rig.drive=cia402")
     summary, node, plant, commands = run_loop(cfg, duration_s=1.0, plant_delay_s=DELAY_S)
     assert summary["fault"] is None, summary["fault_message"]
-    assert plant.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE") and commands
+    assert plant.drive.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE") and commands
     report = _drive_report(node)
     # its boot-up, or its answer to a request queued while it started (whichever it sent first)
     assert "(boot-up or heartbeat on 0x710)" in report or "(SDO answer on 0x590)" in report
@@ -38,7 +38,7 @@ def test_unanswered_sdo_requests_are_repeated_within_the_start_up_limit():
     requests = []
 
     def before(node, plant):
-        handle = plant.sim.handle
+        handle = plant.drive.sim.handle
 
         def deaf_twice(can_id, data, now):
             if can_id == sdo_rx and data[0] != 0x80:  # (the client's abort after a timeout: not counted)
@@ -47,7 +47,7 @@ def test_unanswered_sdo_requests_are_repeated_within_the_start_up_limit():
                     return
             handle(can_id, data, now)
 
-        plant.sim.handle = deaf_twice
+        plant.drive.sim.handle = deaf_twice
 
     summary, node, _, _ = run_loop(cfg, duration_s=0.5, before=before)
     assert summary["fault"] is None, summary["fault_message"]

@@ -81,5 +81,5 @@ def test_the_controller_sends_a_one_byte_heartbeat_to_a_cia402_drive():
     summary, _, plant, _ = run_loop(cfg, duration_s=0.5, before=before)
     assert summary["fault"] is None
     assert heartbeats and set(heartbeats) == {b"\x05"}  # DLC 1, NMT OPERATIONAL
-    assert plant.sim.ignored_heartbeats == 0
-    assert plant.sim._heartbeat_seen_s is not None  # the drive supervises the controller
+    assert plant.drive.sim.ignored_heartbeats == 0
+    assert plant.drive.sim._heartbeat_seen_s is not None  # the drive supervises the controller

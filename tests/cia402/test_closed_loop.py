@@ -52,14 +52,14 @@ def test_cia402_run_equals_native_within_the_quantisation(native, rated_n):
     # the plant behind the drive is the same beam: its norms agree to the same order
     n = min(len(plant.norms), len(native_plant.norms))
     assert np.max(np.abs(np.subtract(plant.norms[:n], native_plant.norms[:n]))) <= NORM_BOUND_PER_N * q
-    assert plant.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE")
+    assert plant.drive.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE")
 
 
 def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
     """The realtime plant steps on its own timer (SYNC only samples) behind the same drive."""
     import threading
 
-    from beamrig.cia402.plant import Cia402PlantNode
+    from beamrig.rig.plant_node import PlantNode
     from beamrig.protocol.bus import open_bus
     from beamrig.rig.controller import ControllerNode
     from tests.rig.live import realtime_cfg, unique_bus
@@ -67,7 +67,7 @@ def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
     cfg = realtime_cfg("rig.drive=cia402")
     bus = unique_bus()
     with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as control_bus:
-        plant = Cia402PlantNode(cfg, plant_bus, mode="realtime")
+        plant = PlantNode(cfg, plant_bus, mode="realtime")
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         summary = ControllerNode(cfg, control_bus, duration_s=1.0).run().to_json()
@@ -75,4 +75,4 @@ def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
         thread.join(5.0)
     assert summary["fault"] is None, summary["fault_message"]
     assert summary["drive"] == "cia402" and plant.stats.cycles > 0
-    assert plant.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE") and plant.sim.force_n == 0.0
+    assert plant.drive.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE") and plant.drive.sim.force_n == 0.0

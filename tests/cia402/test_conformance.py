@@ -3,7 +3,7 @@
 A third-party tool's view: ``canopen.RemoteNode`` with the shipped EDS, SDO reads and
 writes (0x1000, 0x6502, 0x6040/0x6041, 0x6060/0x6061), PDO configuration with
 ``PdoMap``, NMT commands and the heartbeat; the drive is served by
-:class:`~beamrig.cia402.plant.Cia402PlantNode` in a thread (realtime mode, wall clock).
+:class:`~beamrig.rig.plant_node.PlantNode` with the CiA 402 drive in a thread (realtime mode, wall clock).
 """
 
 import threading
@@ -15,7 +15,7 @@ from canopen.sdo import SdoAbortedError
 
 from beamrig import config
 from beamrig.cia402 import objects as O
-from beamrig.cia402.plant import Cia402PlantNode
+from beamrig.rig.plant_node import PlantNode
 from beamrig.protocol.bus import open_bus
 from tests.rig.live import RIG_CONFIG, unique_bus
 
@@ -27,7 +27,7 @@ def remote():
     cfg = config.load(RIG_CONFIG, ["rig.rate_hz=50", "rig.drive=cia402", f"rig.cia402.node_id={NODE}"])
     bus_name = unique_bus()
     with open_bus(bus_name, filters=None) as plant_bus, open_bus(bus_name, filters=None) as bus:
-        plant = Cia402PlantNode(cfg, plant_bus, mode="realtime")
+        plant = PlantNode(cfg, plant_bus, mode="realtime")
         # the master listens before the drive starts: its boot-up message comes first thing
         network = canopen.Network(bus)
         network.notifier = notifier = can.Notifier(bus, network.listeners, 0.02)
@@ -94,7 +94,7 @@ def test_sdo_pdo_and_nmt_with_canopen_master_objects(remote):
         tpdo.wait_for_reception(2.0)
     assert len(tpdo.data) == 6
     assert tpdo["Statusword"].raw & 0x6F == 0x21
-    assert tpdo["Position actual value"].raw == round(plant.sim.position_m * 1e6)
+    assert tpdo["Position actual value"].raw == round(plant.drive.sim.position_m * 1e6)
     node.nmt.state = "STOPPED"
     for _ in range(2):
         node.nmt.wait_for_heartbeat(2.0)

@@ -7,9 +7,9 @@ from tests.rig.live import rig_cfg
 
 
 def _faulted(node, plant):
-    plant.sim.start()
-    plant.sim.fault(0x2310, "over-current (test)")
-    plant.sim.table.tick()  # FAULT REACTION ACTIVE → FAULT before the master looks
+    plant.drive.sim.start()
+    plant.drive.sim.fault(0x2310, "over-current (test)")
+    plant.drive.sim.table.tick()  # FAULT REACTION ACTIVE → FAULT before the master looks
 
 
 @pytest.mark.parametrize("clear_fault", [False, True])
@@ -20,11 +20,11 @@ def test_fault_reset_only_when_asked(clear_fault):
         assert summary["fault"] == "DRIVE_FAULT"
         assert "0x2310 over-current" in summary["fault_message"]
         assert "--clear-fault" in summary["fault_message"]
-        assert plant.sim.state.name == "FAULT" and not commands
+        assert plant.drive.sim.state.name == "FAULT" and not commands
     else:
         assert summary["fault"] is None, summary["fault_message"]
         assert len(commands) >= 24  # 0.5 s at 50 Hz under control
-        assert (0, "fault reset") in plant.sim.faults
+        assert (0, "fault reset") in plant.drive.sim.faults
         assert any("fault reset" in e.message for e in node.events)
 
 

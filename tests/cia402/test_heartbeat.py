@@ -31,8 +31,8 @@ def test_heartbeat_loss_triggers_the_configured_reaction_in_time(option, heartbe
     heard, states = [], []
 
     def before(node, plant):
-        sim, send, hear, sync, poll = (plant.sim, node._send, plant.sim.controller_heartbeat,
-                                       plant.sim.on_sync, plant.sim.poll)
+        sim, send, hear, sync, poll = (plant.drive.sim, node._send, plant.drive.sim.controller_heartbeat,
+                                       plant.drive.sim.on_sync, plant.drive.sim.poll)
 
         def silent_send(can_id, data):
             running_for = node._cycle - node.run_start_cycle
@@ -60,11 +60,11 @@ def test_heartbeat_loss_triggers_the_configured_reaction_in_time(option, heartbe
     last = max(cycle for cycle in heard if cycle < reacted)  # (the stopping controller beats again)
     bound = math.ceil(heartbeat_ms * 1e-3 / period_s - 1e-9) + 1
     assert heartbeat_ms * 1e-3 / period_s <= reacted - last <= bound
-    assert any(code == O.EMCY_HEARTBEAT for code, _ in plant.sim.faults)
+    assert any(code == O.EMCY_HEARTBEAT for code, _ in plant.drive.sim.faults)
     # the controller stops: the drive is not enabled any more and the loop did not ask for it
     assert summary["fault"] in ("DRIVE_FAULT", "HEARTBEAT_LOST")
     assert "HEARTBEAT_LOST" in summary["fault_message"]
     assert summary["cycles"] < 3.0 * cfg.rig.rate_hz
     assert [state for _, state in states[enabled + 1:enabled + 1 + len(EXPECTED[option])]] == list(EXPECTED[option])
-    assert plant.sim.force_n == 0.0
+    assert plant.drive.sim.force_n == 0.0
     assert "EMCY" in summary["event_counts"]

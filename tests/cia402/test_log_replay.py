@@ -21,6 +21,6 @@ def test_cia402_log_replays_exactly(tmp_path):
     assert {O.SYNC_ID, O.RPDO1_BASE + n} <= set(contents.frames["tx"].data["id"].tolist())
     assert {O.TPDO1_BASE + n, O.TPDO2_BASE + n} <= set(contents.frames["rx"].data["id"].tolist())
     assert len(contents.steps.data) == summary["cycles"]
-    assert abs(contents.steps.data["base_w_m"][-1] - plant.sim.position_m) <= 1e-6  # 0x6064, 1 µm counts
+    assert abs(contents.steps.data["base_w_m"][-1] - plant.drive.sim.position_m) <= 1e-6  # 0x6064, 1 µm counts
     result = replay(path)
     assert result.max_abs_command_diff == 0.0 and result.consistent

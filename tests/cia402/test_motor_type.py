@@ -24,7 +24,7 @@ RATED_MNM = 8  #: 0x6076 of the rotary drive: 8 mN·m = 8e-3 · 2π · 2 / 0.005
 
 def _rotary(node, plant):
     """The simulated drive declares a rotary motor on the screw (0x6402, 0x6091, 0x6092, 0x6076)."""
-    sdo, counts_per_m = plant.sim.node.sdo, plant.sim.settings.counts_per_m
+    sdo, counts_per_m = plant.drive.sim.node.sdo, plant.drive.sim.settings.counts_per_m
     sdo[O.MOTOR_TYPE].raw = 0x000A  # sinusoidal PM brushless
     sdo[O.GEAR_RATIO][1].raw, sdo[O.GEAR_RATIO][2].raw = round(GEAR), 1
     sdo[O.FEED_CONSTANT][1].raw, sdo[O.FEED_CONSTANT][2].raw = round(FEED_M * counts_per_m), 1
@@ -41,20 +41,20 @@ def test_a_rotary_motor_converts_its_torques_through_the_screw():
 
     def before(node, plant):
         _rotary(node, plant)
-        apply = plant.sim._apply_torque
+        apply = plant.drive.sim._apply_torque
 
         def recording():
             apply()
-            applied.append(plant.sim.force_n)
+            applied.append(plant.drive.sim.force_n)
 
-        plant.sim._apply_torque = recording
+        plant.drive.sim._apply_torque = recording
 
     summary, node, plant, commands = run_loop(cfg, duration_s=1.0, before=before)
     assert summary["fault"] is None, summary["fault_message"]
     rated_n = RATED_MNM * 1e-3 * 2 * math.pi * GEAR / FEED_M
     assert summary["cia402_motor"] == "rotary"
     assert summary["cia402_rated_force_N"] == pytest.approx(rated_n, rel=1e-12)
-    assert plant.sim._rated_n() == pytest.approx(rated_n, rel=1e-12)  # both sides agree on the force
+    assert plant.drive.sim._rated_n() == pytest.approx(rated_n, rel=1e-12)  # both sides agree on the force
     report = _report(node)
     assert "0x6402 0x000A (sinusoidal PM brushless motor): rotary motor" in report
     assert "0x6091 gear 2/1, 0x6092 feed 5000/1" in report

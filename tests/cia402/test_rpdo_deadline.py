@@ -32,7 +32,7 @@ def test_the_drive_leaves_operation_enabled_within_the_deadline_after_the_comman
     received, states = [], []
 
     def before(node, plant):
-        sim, send, handle, sync = plant.sim, node._send, plant.sim.handle, plant.sim.on_sync
+        sim, send, handle, sync = plant.drive.sim, node._send, plant.drive.sim.handle, plant.drive.sim.on_sync
 
         def silent_send(can_id, data):
             running_for = node._cycle - node.run_start_cycle
@@ -60,9 +60,9 @@ def test_the_drive_leaves_operation_enabled_within_the_deadline_after_the_comman
     # the first SYNC whose clock is beyond the deadline: D < (reacted − last)·T ≤ D + T
     assert deadline_ms * 1e-3 < (reacted - last) * period_s <= deadline_ms * 1e-3 + period_s + 1e-9
     assert (reacted - last) * period_s < cfg.rig.cia402.heartbeat_ms * 1e-3  # the first line, not the heartbeat
-    codes = [code for code, _ in plant.sim.faults]
+    codes = [code for code, _ in plant.drive.sim.faults]
     assert O.EMCY_RPDO_TIMEOUT in codes and O.EMCY_HEARTBEAT not in codes
-    assert plant.sim.force_n == 0.0
+    assert plant.drive.sim.force_n == 0.0
     assert summary["fault"] == "DRIVE_FAULT"
     assert "COMMAND_TIMEOUT" in summary["fault_message"] or "0x8250" in summary["fault_message"]
     report = " ".join(e.message for e in node.eventlog.events if e.name == "DRIVE")
@@ -94,7 +94,7 @@ def test_a_drive_without_the_optional_objects_runs_and_the_report_says_so():
               (O.MOTOR_TYPE, 0): 0x06020000, (O.RPDO_COMM_BASE, O.RPDO_EVENT_TIMER): 0x06090011}
 
     def before(node, plant):
-        sim, handle = plant.sim, plant.sim.handle
+        sim, handle = plant.drive.sim, plant.drive.sim.handle
 
         def lacking(can_id, data, now):  # the drive's SDO server aborts requests for these
             request = can_id == O.SDO_RX_BASE + n and data[0] >> 5 in (1, 2)
@@ -112,4 +112,4 @@ def test_a_drive_without_the_optional_objects_runs_and_the_report_says_so():
     assert "0x605A absent (the drive's own)" in report and "0x605E absent (the drive's own)" in report
     assert "0x6402 absent: linear motor" in report
     assert "0x1400 sub 5 absent (the drive's own): NO command deadline" in report
-    assert plant.sim._deadlines == {}  # (the master could not write it)
+    assert plant.drive.sim._deadlines == {}  # (the master could not write it)

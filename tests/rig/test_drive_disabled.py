@@ -29,8 +29,8 @@ def test_a_native_drive_that_reports_disabled_while_running_is_a_drive_disabled_
     def before(node, plant):
         def disable():  # the drive drops out on its own: no FAULT, no EMCY
             marks["cycle"] = node._cycle
-            plant.drive.state = F.DriveState.DISABLED
-            plant.drive.force_n = 0.0
+            plant.drive.machine.state = F.DriveState.DISABLED
+            plant.drive.machine.force_n = 0.0
         _after_running(node, disable)
         fail = node._fail
 
@@ -48,8 +48,8 @@ def test_a_native_drive_that_reports_disabled_while_running_is_a_drive_disabled_
 
 def test_a_cia402_drive_that_leaves_operation_enabled_without_a_fault_is_drive_disabled():
     def before(node, plant):
-        _after_running(node, plant.sim.table.disable_voltage)  # a disable-voltage input: no EMCY
+        _after_running(node, plant.drive.sim.table.disable_voltage)  # a disable-voltage input: no EMCY
 
     summary, node, plant, _ = run_loop(rig_cfg("rig.drive=cia402"), duration_s=5.0, before=before)
     assert summary["fault"] == "DRIVE_DISABLED", summary["fault_message"]
-    assert plant.sim.force_n == 0.0
+    assert plant.drive.sim.force_n == 0.0

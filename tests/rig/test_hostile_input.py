@@ -73,14 +73,14 @@ def test_an_exception_in_the_loop_is_an_internal_fault_with_zero_force_and_disab
 
 def test_an_exception_in_the_plant_makes_its_drive_safe_and_stops_the_controller(monkeypatch):
     cfg = rig_cfg()
-    original = PlantNode._advance
+    original = PlantNode.step_model
 
     def advance(self):
         if self.stats.cycles > 40:
             raise RuntimeError("model broke")
         original(self)
 
-    monkeypatch.setattr(PlantNode, "_advance", advance)
+    monkeypatch.setattr(PlantNode, "step_model", advance)
     summary, node, plant = run_pair(cfg, duration_s=5.0)
     assert plant.fault == "RuntimeError: model broke"
     assert plant.drive.state == F.DriveState.FAULT and plant.drive.fault == F.FaultCode.INTERNAL

@@ -64,8 +64,8 @@ def test_the_plant_counts_the_steps_a_stall_made_it_skip():
 def test_a_plant_that_stops_with_its_drive_enabled_disables_it_and_says_so():
     with open_bus(unique_bus()) as bus:
         plant = PlantNode(rig_cfg(), bus)
-        plant.drive.state = F.DriveState.ENABLED  # a master that never sent DISABLE
-        plant.drive.force_n = 1.0
+        plant.drive.machine.state = F.DriveState.ENABLED  # a master that never sent DISABLE
+        plant.drive.machine.force_n = 1.0
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         time.sleep(0.2)

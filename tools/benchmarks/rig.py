@@ -91,12 +91,10 @@ def _cyclictest_alone(rate_hz: float, seconds: float) -> dict | None:
 def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig") -> dict:
     cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}"])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
-    node_class, filters = PlantNode, {}
-    if drive == "cia402":  # the simulated CiA 402 drive; its CANopen IDs pass no default filter
-        from beamrig.cia402.plant import Cia402PlantNode as node_class
-        filters = {"filters": None}
+    # the simulated CiA 402 drive's CANopen IDs pass no default filter
+    filters = {"filters": None} if drive == "cia402" else {}
     with open_bus(bus, **filters) as plant_bus, open_bus(bus, **filters) as control_bus:
-        plant = node_class(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
+        plant = PlantNode(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         try:

@@ -1,8 +1,10 @@
-"""The simulated plant with a CiA 402 drive: ``beamrig plant --drive cia402``.
+"""The simulated CiA 402 stage drive of the plant node: ``beamrig plant --drive cia402``.
 
-The same beam model, tip sensor and node guard as :class:`~beamrig.rig.plant_node.PlantNode`;
-the stage drive is :class:`~beamrig.cia402.sim_drive.SimulatedDrive` on CANopen instead
-of beamrig's DRIVE_STATUS / BASE_ENCODER / FORCE_COMMAND.  Per cycle:
+:class:`Cia402PlantDrive` is the :class:`~beamrig.rig.plant_drive.PlantDrive` of
+:class:`~beamrig.rig.plant_node.PlantNode` when ``rig.drive: cia402``: the same beam
+model, tip sensor and node guard; the stage drive is
+:class:`~beamrig.cia402.sim_drive.SimulatedDrive` on CANopen instead of beamrig's
+DRIVE_STATUS / BASE_ENCODER / FORCE_COMMAND.  Per cycle:
 
 * CANopen SYNC (0x080): the drive latches the RPDO (controlword, 0x6071); in lockstep
   mode the model then steps one period with the force of the previous cycle's RPDO
@@ -13,17 +15,25 @@ of beamrig's DRIVE_STATUS / BASE_ENCODER / FORCE_COMMAND.  Per cycle:
 The lockstep step is the 0x1006 period the master wrote (rebuilt before the first step,
 as the native plant adopts the SYNC's period).  ESTOP and the stage's travel limit are
 drive faults (EMCY 0xFF01, 0x7300); an internal error of the node faults it (0x6100).
+beamrig's own drive frames (FORCE_COMMAND, DRIVE_CONTROL) are not this drive's protocol
+and are ignored; the controller's heartbeat (CiA 301, 1 byte on 0x701) goes straight to
+the drive's consumer.
 """
 
 from __future__ import annotations
 
-import can
+from typing import Any
+
+from can.typechecking import CanFilter
 
 from ..protocol import frames as F
-from ..rig.plant_node import PlantNode
+from ..protocol.e2e import FrameStatus
+from ..rig.plant_drive import PlantHost
 from . import objects as O
 from .sim_drive import SimulatedDrive
 from .state import State
+
+__all__ = ["Cia402PlantDrive", "plant_filters"]
 
 _TO_NATIVE = {State.OPERATION_ENABLED: F.DriveState.ENABLED, State.FAULT: F.DriveState.FAULT,
               State.FAULT_REACTION_ACTIVE: F.DriveState.FAULT}
@@ -31,94 +41,58 @@ _EMCY_OF = {F.FaultCode.TRAVEL_LIMIT: O.EMCY_TRAVEL, F.FaultCode.INTERNAL: O.EMC
             F.FaultCode.EMERGENCY_STOP: O.EMCY_ESTOP, F.FaultCode.PERIOD_MISMATCH: O.EMCY_SYNC}
 
 
-class _DriveSeam:
-    """What :class:`PlantNode` asks of its drive, answered by the CiA 402 drive.
+def _own_ids(node_id: int) -> frozenset[int]:
+    """The CANopen frames the drive takes: NMT, SYNC, SDO, RPDO1–2 and the controller's
+    CiA 301 heartbeat (PROTOCOL.md §12: its consumer judges it, not beamrig's decoder, to
+    which a 1-byte 0x701 is WRONG_DLC)."""
+    ids = O.drive_ids(node_id)
+    return frozenset((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"],
+                      O.RPDO1_BASE + 0x100 + node_id, O.CONTROLLER_HEARTBEAT))
 
-    beamrig's own drive frames (FORCE_COMMAND, DRIVE_CONTROL) are not this drive's
-    protocol and are ignored; the controller's heartbeat (CiA 301, 1 byte) goes straight
-    to the drive's consumer.
+
+class Cia402PlantDrive:
+    """The simulated CiA 402 drive (``rig.cia402``) as the plant node's stage drive.
+
+    :attr:`sim` is the drive itself (its dictionary, state table, EMCY history).
     """
 
-    def __init__(self, sim: SimulatedDrive) -> None:
-        self.sim = sim
-        self.events: list = []  # the drive sends its own EMCY frames
-        self.fault = F.FaultCode.NONE
-        self.cycle = 0
-
-    @property
-    def force_n(self) -> float:
-        return self.sim.force_n
-
-    @force_n.setter
-    def force_n(self, value: float) -> None:
-        self.sim.force_n = value
+    def __init__(self, host: PlantHost) -> None:
+        self._host = host
+        self.sim = SimulatedDrive(host.cfg.rig.cia402, host.send)
+        self.own_ids = _own_ids(self.sim.node_id)
+        self._fault = F.FaultCode.NONE
+        self._reported = 0  #: EMCYs of ``sim.faults`` already recorded as node events
+        self._synced = False  #: lockstep: a CANopen SYNC came, so a later one steps the model
+        self._step_credit = False  #: a followed beamrig SYNC came since the last model step
 
     @property
     def state(self) -> F.DriveState:
         return _TO_NATIVE.get(self.sim.state, F.DriveState.DISABLED)
 
-    def poll(self, now: float) -> None:
-        self.sim.poll(now)
+    @property
+    def fault(self) -> F.FaultCode:
+        return self._fault
 
-    def raise_fault(self, fault: F.FaultCode, detail: int = 0) -> None:
-        if self.sim.state not in (State.FAULT, State.FAULT_REACTION_ACTIVE):
-            self.fault = fault
-        self.sim.fault(_EMCY_OF.get(fault, 0xFF00), f"{fault.name} (detail {detail})")
+    @property
+    def force_n(self) -> float:
+        return self.sim.force_n
 
-    def on_estop(self, now: float) -> None:
-        self.raise_fault(F.FaultCode.EMERGENCY_STOP)
+    def on_frame(self, kind: F.FrameKind, values: Any, status: FrameStatus, now: float) -> None:
+        if kind is F.FrameKind.ESTOP:  # beamrig's ESTOP stops every drive on the bus
+            self.raise_fault(F.FaultCode.EMERGENCY_STOP)
 
-    def on_controller_heartbeat(self, now: float, status, version: int) -> None:
-        """Not called: 0x701 goes to the drive's CiA 301 consumer (:meth:`SimulatedDrive.handle`)."""
-
-    def on_sync(self, now: float, cycle: int, period_us: int) -> None:
-        self.cycle = cycle
-
-    def on_command(self, now, status, force_n) -> None:
-        pass
-
-    def on_control(self, now, status, request) -> None:
-        pass
-
-
-class Cia402PlantNode(PlantNode):
-    """:class:`PlantNode` whose drive is the simulated CiA 402 drive (``rig.cia402``)."""
-
-    def __init__(self, cfg, bus: can.BusABC, **options) -> None:
-        super().__init__(cfg, bus, **options)
-        self.sim = SimulatedDrive(self.cfg.rig.cia402, self._send)
-        self.drive = _DriveSeam(self.sim)
-        ids = O.drive_ids(self.sim.node_id)
-        # the controller's heartbeat is CiA 301's here (PROTOCOL.md §12): the drive's consumer
-        # judges it, not beamrig's decoder (to which a 1-byte 0x701 is WRONG_DLC)
-        self._canopen = frozenset((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"],
-                                   O.RPDO1_BASE + 0x100 + self.sim.node_id, O.CONTROLLER_HEARTBEAT))
-        self._consumed = self._consumed | self._canopen
-        self._reported = 0
-        self._step_credit = False  #: a followed beamrig SYNC came since the last model step
-
-    def _handle(self, msg: can.Message, wall_s: float) -> None:
-        can_id = msg.arbitration_id
-        if can_id not in self._canopen or msg.is_error_frame:
-            return super()._handle(msg, wall_s)
-        if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
-            self.stats.frames_bad += 1
+    def on_raw(self, can_id: int, data: bytes, wall_s: float) -> None:
+        host = self._host
+        if can_id != O.SYNC_ID:
+            self.sim.handle(can_id, data, host.drive_time(wall_s))
             return
-        if can_id == O.SYNC_ID:
-            self._on_canopen_sync(self._drive_time(wall_s, self.sim.period_us * 1e-6, canopen=True))
-        else:
-            self.sim.handle(can_id, bytes(msg.data), self._drive_time(wall_s))
-
-    def _drive_time(self, wall_s: float, sync_period_s: float = 0.0, canopen: bool = False) -> float:
-        """Lockstep: the CANopen SYNC advances the drive's clock by 0x1006, beamrig's does not
-        (one cycle, one advance: the drive's heartbeat supervision counts cycles)."""
-        return super()._drive_time(wall_s, sync_period_s if canopen else 0.0)
-
-    def _on_canopen_sync(self, now: float) -> None:
+        # lockstep: the CANopen SYNC advances the drive's clock by 0x1006, beamrig's does not
+        # (one cycle, one advance: the drive's heartbeat supervision counts cycles)
+        now = host.drive_time(wall_s, self.sim.period_us * 1e-6)
         step = False
-        if self.mode == "lockstep":
+        if host.mode == "lockstep":
             period_us = self.sim.period_us
-            if period_us and period_us != self.period_us and not self._adopt_period(period_us):
+            if period_us and not host.accepts_period(period_us):
                 self.sim.on_sync(now)
                 return
             # one model step per SYNC of the master this plant follows (rig/masters.py): a
@@ -126,70 +100,54 @@ class Cia402PlantNode(PlantNode):
             step = self._synced and self._step_credit
             self._synced, self._step_credit = True, False
         self.sim.on_sync(now, lambda: self._stage(step))
-        self._check_travel()
-        self.stats.commands_ok += 1 if self.sim.table.enabled else 0
-
-    def _disable_drive(self) -> None:
-        self.sim.power_off()
+        host.check_travel()
+        if self.sim.table.enabled:
+            host.count_command(True)
 
     def _stage(self, step: bool) -> tuple[float, float]:
         """Lockstep: one period with the force the drive latched at this SYNC; then W, W_t."""
         if step:
-            self._advance()
-        with self._lock:
-            return (self.scale.length_to_si(self.plant.base_position),
-                    self.scale.velocity_to_si(self.plant.base_velocity))
+            self._host.step_model()
+        return self._host.stage_si()
 
-    def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
+    def on_sync(self, wall_s: float, cycle: int, period_us: int) -> bool:
         """beamrig SYNC: the tip sensor samples the state the CANopen SYNC stepped to."""
         self._step_credit = True  # the next CANopen SYNC steps the model
-        self.drive.cycle = cycle
-        self._sample(cycle)
+        return True
 
-    def _sample(self, cycle: int) -> None:
-        s = self.scale
-        with self._lock:
-            w0, phi0, wt0 = self.plant.tip_displacement, self.plant.tip_rotation, self.plant.tip_velocity
-        sw, sp, _ = self.noise
-        if sw or sp:
-            dw, dp, _ = self._rng.normal(size=3)
-            w0 += s.length_from_si(sw * dw)
-            phi0 += sp * dp
-        self._send(F.TIP_SENSOR.can_id, self.tip_encoder.encode_tip_sensor(s.length_to_si(w0), phi0, cycle))
-        if self.send_tip_rate:
-            self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(s.velocity_to_si(wt0), cycle))
+    def sync_reply(self, cycle: int, encoder: tuple[float, float] | None) -> None:
+        """Nothing in beamrig frames: W, W_t and the statusword travel in the TPDOs."""
 
-    def _send_status(self, cycle: int) -> None:
-        """No DRIVE_STATUS: the statusword travels in TPDO1."""
+    def heartbeat(self) -> None:
+        """Nothing: the drive's heartbeat is CANopen's (0x1017, sent by ``SimulatedDrive.poll``)."""
 
-    def _heartbeats(self, now: float) -> None:
-        """The tip sensor's beamrig heartbeat; the drive's is CANopen's (SimulatedDrive.poll)."""
-        if now < self._next_heartbeat_s:
-            return
-        self._next_heartbeat_s = now + F.HEARTBEAT_PERIOD_S
-        self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
-        if self._parent is not None and not self._parent.alive():
-            self.event("warning", "ORPHANED", f"parent process {self._parent.pid} is gone: stopping")
-            self._stop.set()
+    def poll(self, now: float) -> None:
+        self.sim.poll(now)
 
-    def _supervise(self, now: float) -> None:
-        super()._supervise(now)
+    def raise_fault(self, fault: F.FaultCode, detail: int = 0) -> None:
+        if self.sim.state not in (State.FAULT, State.FAULT_REACTION_ACTIVE):
+            self._fault = fault
+        self.sim.fault(_EMCY_OF.get(fault, 0xFF00), f"{fault.name} (detail {detail})")
+
+    def flush(self) -> None:
+        """The drive sent its EMCY frames itself; the node's events get one line each."""
         for code, text in self.sim.faults[self._reported:]:
-            self.event("info" if code == 0 else "error", f"CIA402_EMCY_{code:04X}",
-                       f"drive EMCY 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}: {text}")
+            self._host.event("info" if code == 0 else "error", f"CIA402_EMCY_{code:04X}",
+                             f"drive EMCY 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}: {text}")
         self._reported = len(self.sim.faults)
 
-    def summary(self) -> dict:
-        out = super().summary()
-        out["cia402_state"] = self.sim.state.name
-        out["cia402_nmt"] = self.sim.node.nmt.state
-        return out
+    def disable(self) -> None:
+        self.sim.power_off()
+
+    def summary(self) -> dict[str, Any]:
+        return {"cia402_state": self.sim.state.name, "cia402_nmt": self.sim.node.nmt.state}
 
 
-def plant_filters(cfg) -> list:
+def plant_filters(cfg: Any) -> list[CanFilter]:
     """Receive filters of the CiA 402 drive's frames (NMT, SYNC, SDO, RPDOs)."""
     from ..protocol.bus import filters_for
 
     n = cfg.rig.cia402.node_id
     ids = O.drive_ids(n)
     return filters_for((ids["NMT"], ids["SYNC"], ids["SDO_RX"], ids["RPDO1"], O.RPDO1_BASE + 0x100 + n))
+

@@ -73,17 +73,17 @@ def _run(args: argparse.Namespace, request: StopRequest):
     from ..protocol.frames import Node
     from ..rig.faults import FaultPlan
     from ..drives import drive_kind, load
+    from ..rig.plant_node import PlantNode
 
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
     cfg = config.load(args.config, [*args.set, *drive_sets(args)])
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
     kind = drive_kind(cfg.rig.drive)  # the simulated drive of rig.drive (beamrig/drives.py)
-    node_class = load(kind.plant_node)
     if kind.plant_filters is not None:
         filters = filters + load(kind.plant_filters)(cfg)
     with open_bus(args.bus, filters=filters, **bus_options(args)) as bus:
-        node = node_class(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
+        node = PlantNode(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
         node.check_realtime()  # rig.require_realtime: refused settings end it before "ready"

@@ -3,7 +3,8 @@
 :mod:`.controller` (the fixed-rate loop: :mod:`.intake` takes the frames,
 :mod:`.supervisor` holds the safety rules, :mod:`.sequencer` the phases,
 :mod:`.recorder` the per-cycle record, :mod:`.summary` its typed result;
-:mod:`.session` runs it from code: ``run_controller``) and :mod:`.plant_node` (the simulated plant)
+:mod:`.session` runs it from code: ``run_controller``) and :mod:`.plant_node` (the simulated plant,
+composing a :mod:`.plant_drive` stage drive: :mod:`.native_drive` or CiA 402's)
 are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
 cycle, :mod:`.scheduler` the clock, :mod:`.phase` the loop's phases, :mod:`.events`
 the rate-limited event log, :mod:`.drive_backend` the controller's drive seam (native or
@@ -18,5 +19,6 @@ its public names in ``__all__``; nothing is imported here (the nodes pull in num
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
-           "intake", "lifeline", "loop_config", "masters", "node", "phase", "plant_node", "recorder", "scheduler",
+           "intake", "lifeline", "loop_config", "masters", "native_drive", "node", "phase",
+           "plant_drive", "plant_node", "recorder", "scheduler",
            "sequencer", "session", "summary", "supervisor", "sync_clock", "tuning", "verdict"]

@@ -1,12 +1,14 @@
 """The simulated plant node: beam model + tip sensor + encoder + drive, on a CAN bus.
 
 It speaks exactly the protocol of ``firmware-protocol/PROTOCOL.md``, as the two
-real nodes would: on SYNC it samples and sends TIP_SENSOR (as the tip-sensor
-node), BASE_ENCODER and DRIVE_STATUS (as the drive); it feeds FORCE_COMMAND,
-DRIVE_CONTROL, ESTOP and the controller's heartbeat through the E2E checks into
-the reference drive state machine
-(:class:`beamrig.protocol.drive.DriveStateMachine`), adding the stage's soft
-travel limit; both nodes send heartbeats and EMCY frames.  Only usable frames
+real nodes would: on SYNC it samples and sends TIP_SENSOR (as the tip-sensor node);
+the stage drive is a :class:`~beamrig.rig.plant_drive.PlantDrive` of ``rig.drive``
+(:data:`beamrig.drives.DRIVE_KINDS`): beamrig's own
+(:class:`~beamrig.rig.native_drive.NativePlantDrive`: FORCE_COMMAND, DRIVE_CONTROL,
+ESTOP and the controller's heartbeat through the E2E checks into the reference state
+machine; BASE_ENCODER and DRIVE_STATUS after the sample) or the simulated CiA 402 drive
+(:class:`~beamrig.cia402.plant.Cia402PlantDrive`).  The node adds the stage's soft travel
+limit; both nodes send heartbeats and EMCY frames.  Only usable frames
 (:data:`beamrig.protocol.e2e.USABLE`) are acted on, ESTOP excepted (its ID alone stops).
 
 Modes
@@ -49,12 +51,12 @@ import can
 import numpy as np
 
 from ..config import Config
+from ..drives import drive_kind, load
 from ..errors import ConfigError
 from ..model.sensors import sensor_chain
 from ..model.simulation import make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
-from ..protocol.drive import DriveStateMachine
 from ..protocol.e2e import USABLE, FrameStatus
 from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
@@ -62,14 +64,14 @@ from .lifeline import ParentWatch
 from .masters import Seen, StreamWatch
 from .loop_config import rig_config
 from .node import BusNode
+from .plant_drive import PlantDrive
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import SyncClock
 
 __all__ = ["PlantModel", "PlantNode", "PlantStats"]
 
-_SYNC, _ESTOP, _COMMAND, _CONTROL, _HEARTBEAT = (
-    F.FrameKind.SYNC, F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND, F.FrameKind.DRIVE_CONTROL,
-    F.FrameKind.HEARTBEAT)
+_SYNC, _ESTOP, _COMMAND, _HEARTBEAT = (
+    F.FrameKind.SYNC, F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND, F.FrameKind.HEARTBEAT)
 _CONTROLLER_HEARTBEAT = F.HEARTBEAT[F.Node.CONTROLLER].can_id
 
 
@@ -124,6 +126,10 @@ class PlantNode(BusNode):
     watchdog : {"cycles", "wall"}, optional
         The drive's clock (module docstring); default ``cycles`` in lockstep mode,
         ``wall`` in realtime mode (the only one it takes).
+
+    The stage drive (:attr:`drive`) is the ``plant_drive`` of ``cfg.rig.drive``'s row
+    in :data:`beamrig.drives.DRIVE_KINDS`; it reaches the node through the public methods
+    of :class:`~beamrig.rig.plant_drive.PlantHost` (``send`` … ``count_command``).
     """
 
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
@@ -143,19 +149,16 @@ class PlantNode(BusNode):
         self.scheme = scheme
         self._build(rate_hz)
         super().__init__(bus, self.period_s)
-        self.drive = DriveStateMachine()
         self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)
         self.sender = FaultInjector(bus, faults or FaultPlan())
         self.noise = noise
         self._rng = np.random.default_rng((faults or FaultPlan()).seed + 1)
         self.send_tip_rate = send_tip_rate
         self.tip_encoder = Encoder(F.Node.TIP_SENSOR)
-        self.drive_encoder = Encoder(F.Node.DRIVE)
         self.decoder = Decoder()
-        self._consumed = frozenset(F.consumed_ids(F.Node.DRIVE) + F.consumed_ids(F.Node.TIP_SENSOR))
         self._stop = threading.Event()
         self._lock = threading.Lock()  # realtime: model stepping vs sampling
-        self._synced = False
+        self._cycle = 0  #: the last followed, usable SYNC's cycle
         self._next_heartbeat_s = 0.0
         self._parent = ParentWatch.from_environment()
         self.stats = PlantStats()
@@ -164,6 +167,9 @@ class PlantNode(BusNode):
         self._stepper_error: Exception | None = None
         # one master per bus (rig/masters.py): the SYNC and command streams followed
         self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
+        self.drive: PlantDrive = load(drive_kind(self.cfg.rig.drive).plant_drive)(self)
+        self._consumed = (frozenset(F.consumed_ids(F.Node.DRIVE) + F.consumed_ids(F.Node.TIP_SENSOR))
+                          | self.drive.own_ids)
 
     def _build(self, rate_hz: float | None) -> None:
         """The model at ``rate_hz`` (validated: the CFL bound limits the period)."""
@@ -180,6 +186,10 @@ class PlantNode(BusNode):
         self.energy_initial = None if storage is None else storage()
 
     # ------------------------------------------------------------------ I/O helpers
+
+    def send(self, can_id: int, data: bytes) -> bool:
+        """Send one frame (counted, through the fault injection): the drive's way out."""
+        return self._send(can_id, data)
 
     def _transmit(self, msg: can.Message) -> None:
         self.sender.send(msg)
@@ -199,9 +209,8 @@ class PlantNode(BusNode):
         if now < self._next_heartbeat_s:
             return
         self._next_heartbeat_s = now + F.HEARTBEAT_PERIOD_S
-        state = F.NmtState.OPERATIONAL
-        self._send(self.drive_encoder.heartbeat_id, self.drive_encoder.encode_heartbeat(state))
-        self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(state))
+        self.drive.heartbeat()
+        self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
         if self._parent is not None and not self._parent.alive():
             self.event("warning", "ORPHANED", f"parent process {self._parent.pid} is gone: stopping")
             self._stop.set()
@@ -209,24 +218,30 @@ class PlantNode(BusNode):
     def _supervise(self, now: float) -> None:
         """Drive timeouts and the stage's travel limit, on the node's own clock."""
         self.drive.poll(now)
-        self._check_travel()
+        self.check_travel()
 
-    def _check_travel(self) -> None:
+    def check_travel(self) -> None:
+        """Fault the drive beyond the stage's travel limit; then the drive reports what it raised."""
         if abs(self.scale.length_to_si(self.plant.base_position)) > self.travel_limit_m:
             self.drive.raise_fault(F.FaultCode.TRAVEL_LIMIT)
-        if self.drive.events:
-            self._flush_drive_events()
+        self.drive.flush()
 
-    def _flush_drive_events(self) -> None:
-        for fault, severity, detail, at_cycle in self.drive.events:
-            self.event("error" if severity is F.Severity.FAULT else "info", f"DRIVE_{fault.name}",
-                       f"drive {severity.name.lower()}: {fault.name} (detail {detail}, cycle {at_cycle})")
-            self._send(self.drive_encoder.emcy_id,
-                       self.drive_encoder.encode_emcy(fault, severity, detail, at_cycle))
-        self.drive.events.clear()
+    def count_command(self, ok: bool) -> None:
+        """One force command received, usable (``ok``) or not."""
+        if ok:
+            self.stats.commands_ok += 1
+        else:
+            self.stats.commands_bad += 1
+
+    def stage_si(self) -> tuple[float, float]:
+        """The stage's position [m] and velocity [m/s] now."""
+        with self._lock:
+            return (self.scale.length_to_si(self.plant.base_position),
+                    self.scale.velocity_to_si(self.plant.base_velocity))
 
     def _sample(self, cycle: int) -> None:
-        """Send TIP_SENSOR, BASE_ENCODER and DRIVE_STATUS for the current model state."""
+        """Send TIP_SENSOR (and TIP_RATE) for the current model state; then the drive's reply
+        (native: BASE_ENCODER and DRIVE_STATUS)."""
         s = self.scale
         with self._lock:
             w0 = self.plant.tip_displacement
@@ -247,16 +262,10 @@ class PlantNode(BusNode):
         if self.send_tip_rate:
             self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(
                 s.velocity_to_si(wt0), cycle))
-        self._send(F.BASE_ENCODER.can_id, self.drive_encoder.encode_base_encoder(
-            s.length_to_si(base), s.velocity_to_si(base_v), cycle))
-        self._send_status(cycle)
+        self.drive.sync_reply(cycle, (s.length_to_si(base), s.velocity_to_si(base_v)))
 
-    def _send_status(self, cycle: int) -> None:
-        state, fault, force, limited, armed = self.drive.status_values()
-        self._send(F.DRIVE_STATUS.can_id, self.drive_encoder.encode_drive_status(
-            state, fault, force, limited=limited, armed=armed, cycle=cycle))
-
-    def _advance(self) -> None:
+    def step_model(self) -> None:
+        """One model period with the force the drive applies now."""
         force = self.scale.force_from_si(self.drive.force_n)
         with self._lock:
             self.plant.step(force)
@@ -276,8 +285,8 @@ class PlantNode(BusNode):
             "commands_ok": self.stats.commands_ok,
             "commands_bad": self.stats.commands_bad,
             "frames_bad": self.stats.frames_bad,
-            "drive_state": F.DriveState(self.drive.state).name,
-            "drive_fault": F.FaultCode(self.drive.fault).name,
+            "drive_state": self.drive.state.name,
+            "drive_fault": self.drive.fault.name,
             "drive_state_at_stop": self.drive_state_at_stop,
             "mode": self.mode,
             "scheme": self.scheme,
@@ -297,35 +306,37 @@ class PlantNode(BusNode):
         if self.energy_initial is not None:
             out["energy_initial"] = self.energy_initial
             out["energy_final"] = self.plant.storage()
+        out.update(self.drive.summary())
         return out
 
     # ------------------------------------------------------------------ frame handling
 
-    def _drive_time(self, wall_s: float, sync_period_s: float = 0.0) -> float:
-        """The drive's time at wall time ``wall_s`` (a usable SYNC: its period)."""
+    def drive_time(self, wall_s: float, sync_period_s: float = 0.0) -> float:
+        """The drive's time at wall time ``wall_s`` (a usable SYNC of the drive's: its period)."""
         clock = self._clock
         if clock is None:
             return wall_s
         return clock.sync(wall_s, sync_period_s) if sync_period_s else clock.now(wall_s)
 
     def _handle(self, msg: can.Message, wall_s: float) -> None:
-        if msg.is_error_frame or msg.arbitration_id not in self._consumed:
+        can_id = msg.arbitration_id
+        if msg.is_error_frame or can_id not in self._consumed:
             return  # our own echo (udp_multicast) or someone else's frame
         if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
-            self.stats.frames_bad += 1  # the protocol is classic, 11-bit, data frames only
+            self.stats.frames_bad += 1  # the protocols are classic, 11-bit, data frames only
             return
-        kind, values, status = self.decoder.decode(msg.arbitration_id, msg.data)
+        if can_id in self.drive.own_ids:
+            self.drive.on_raw(can_id, bytes(msg.data), wall_s)
+            return
+        kind, values, status = self.decoder.decode(can_id, msg.data)
         usable = status in USABLE
-        sync = kind is _SYNC and usable
         # a REPEATED counter too: a twin master's identical frame is one (rig/masters.py)
         watched = usable or status is FrameStatus.REPEATED
         if kind is _SYNC and watched and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
             self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
             return
-        now = self._drive_time(wall_s, values[1] * 1e-6 if sync else 0.0)
-        drive = self.drive
         if kind is _ESTOP:
-            drive.on_estop(now)
+            self.drive.on_frame(kind, values, status, self.drive_time(wall_s))
             return
         if not usable:
             self.stats.frames_bad += 1
@@ -333,19 +344,14 @@ class PlantNode(BusNode):
             if watched and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
                 self.stats.commands_bad += 1
                 return  # another master's command: never applied
-            drive.on_command(now, status, values[0] if values is not None else 0.0)
-            if usable:
-                self.stats.commands_ok += 1
-            else:
-                self.stats.commands_bad += 1
-        elif not usable:
+            self.drive.on_frame(kind, values, status, self.drive_time(wall_s))
+            self.count_command(usable)
+        elif not usable or (kind is _HEARTBEAT and can_id != _CONTROLLER_HEARTBEAT):
             return
         elif kind is _SYNC:
-            self._on_sync(now, values[0], values[1])
-        elif kind is _CONTROL:
-            drive.on_control(now, status, values[0])
-        elif kind is _HEARTBEAT and msg.arbitration_id == _CONTROLLER_HEARTBEAT:
-            drive.on_controller_heartbeat(now, status, values[1])
+            self._on_sync(wall_s, values[0], values[1])
+        else:  # DRIVE_CONTROL, the controller's heartbeat
+            self.drive.on_frame(kind, values, status, self.drive_time(wall_s))
 
     def _foreign(self, watch: StreamWatch, counter: int, what: str) -> bool:
         """Whether a frame is another master's; a second master faults the drive while it lasts."""
@@ -356,7 +362,7 @@ class PlantNode(BusNode):
                        f"two {what} streams on the bus (counter {counter} beside {followed}): "
                        "a second master; drive faulted")
             self.drive.raise_fault(F.FaultCode.SECOND_MASTER, counter & 0xFFFF)
-            self._flush_drive_events()
+            self.drive.flush()
         return foreign
 
     def _foreign_sync(self, cycle: int) -> None:
@@ -365,21 +371,21 @@ class PlantNode(BusNode):
         if self.mode == "realtime":
             self._sample(cycle)  # the model runs on its own clock: a sample changes nothing
         else:
-            self._send_status(cycle)
+            self.drive.sync_reply(cycle, None)
 
-    def _on_sync(self, now: float, cycle: int, period_us: int) -> None:
-        if self.mode == "lockstep":
-            if period_us != self.period_us and not self._adopt_period(period_us):
-                self.drive.on_sync(now, cycle, period_us)
-                self._check_travel()
-                self._send_status(cycle)  # no measurements: the model is not on the SYNC's clock
-                return
-            if self._synced:
-                self._advance()
-            self._synced = True
-        self.drive.on_sync(now, cycle, period_us)
-        self._check_travel()  # the watchdogs run after the queue is drained (run())
-        self._sample(cycle)
+    def _on_sync(self, wall_s: float, cycle: int, period_us: int) -> None:
+        self._cycle = cycle
+        on_clock = self.drive.on_sync(wall_s, cycle, period_us)  # lockstep: a native drive steps
+        self.check_travel()  # the watchdogs run after the queue is drained (run())
+        if on_clock:
+            self._sample(cycle)
+        else:
+            self.drive.sync_reply(cycle, None)  # no measurements: the model is not on the SYNC's clock
+
+    def accepts_period(self, period_us: int) -> bool:
+        """Lockstep: whether the model steps at ``period_us``: the model's period, or adopted
+        before the first step; else PERIOD_MISMATCH is raised on the drive."""
+        return period_us == self.period_us or self._adopt_period(period_us)
 
     def _adopt_period(self, period_us: int) -> bool:
         """Step the SYNC's period if that is exact (nothing stepped yet), else refuse it."""
@@ -451,7 +457,7 @@ class PlantNode(BusNode):
                     msg = self._receive(0.0)
                 now = time.monotonic()
                 self.sender.flush_delayed(now)
-                self._supervise(self._drive_time(now))  # the watchdog runs, SYNC or not
+                self._supervise(self.drive_time(now))  # the watchdog runs, SYNC or not
         except Exception as exc:  # noqa: BLE001 - the guard of the serving thread
             self._internal_error(exc)
         finally:
@@ -470,25 +476,21 @@ class PlantNode(BusNode):
         """The node stops serving: an ENABLED drive is disabled (zero force), as the bench
         drive is when its power goes; what it was at the stop stays in the summary."""
         state = self.drive.state
-        self.drive_state_at_stop = F.DriveState(state).name
+        self.drive_state_at_stop = state.name
         if state is F.DriveState.ENABLED:
-            self._disable_drive()
+            self.drive.disable()
             self.event("warning", "DISABLED_AT_STOP",
                        "the plant stopped with its drive ENABLED (its master never disabled it): "
                        "disabled, zero force")
 
-    def _disable_drive(self) -> None:
-        self.drive.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
-
     def _internal_error(self, exc: Exception) -> None:
         """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""
         self.fault = f"{type(exc).__name__}: {exc}"
-        self.drive.raise_fault(F.FaultCode.INTERNAL)
-        self.drive.force_n = 0.0
+        self.drive.raise_fault(F.FaultCode.INTERNAL)  # zero force whatever its state
         self.event("error", "INTERNAL", f"plant stopped by {self.fault}")
         try:
-            self._flush_drive_events()
-            self._send_status(self.drive.cycle)
+            self.drive.flush()
+            self.drive.sync_reply(self._cycle, None)
         except Exception:  # noqa: BLE001 - the bus may be what failed; the drive is safe
             pass
 
@@ -502,7 +504,7 @@ class PlantNode(BusNode):
                 timer.wait()
                 stats.longest_stall_steps = max(stats.longest_stall_steps, timer.skipped - before)
                 stats.steps_skipped = timer.skipped
-                self._advance()
+                self.step_model()
         except Exception as exc:  # noqa: BLE001 - handed to the serving thread's guard
             self._stepper_error = exc
             self._stop.set()

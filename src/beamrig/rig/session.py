@@ -250,16 +250,15 @@ class PlantThread:
         self.summary: dict[str, Any] | None = None
 
     def __enter__(self) -> "PlantThread":
+        from ..drives import drive_kind
         from ..protocol.bus import open_bus
-
-        from ..drives import drive_kind, load
+        from .plant_node import PlantNode
 
         kind = drive_kind(self.cfg.rig.drive)
-        node_class = load(kind.plant_node)
         # the default filters pass beamrig's IDs only: a drive with frames of its own needs every ID
         self._bus = open_bus(self.bus_spec, filters=None) if kind.needs_every_id else open_bus(self.bus_spec)
         try:
-            self.node = node_class(self.cfg, self._bus, rate_hz=self.rate_hz, mode=self.mode)
+            self.node = PlantNode(self.cfg, self._bus, rate_hz=self.rate_hz, mode=self.mode)
         except BaseException:
             self._bus.shutdown()
             raise

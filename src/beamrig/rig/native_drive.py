@@ -1,0 +1,112 @@
+"""beamrig's own stage drive in the simulated plant (``rig.drive: beamrig``).
+
+The reference state machine (:class:`beamrig.protocol.drive.DriveStateMachine`) on the
+node's frames and clock: FORCE_COMMAND, DRIVE_CONTROL, ESTOP and the controller's heartbeat
+go in; BASE_ENCODER and DRIVE_STATUS answer each SYNC; its EMCY frames go out at each
+:meth:`NativePlantDrive.flush`; it heartbeats as node DRIVE.  In lockstep mode the model
+steps at each SYNC (the period it carries) before the sample, with the force of the
+previous cycle.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from ..protocol import frames as F
+from ..protocol.codec import Encoder
+from ..protocol.drive import DriveStateMachine
+from ..protocol.e2e import FrameStatus
+from .plant_drive import PlantHost
+
+__all__ = ["NativePlantDrive"]
+
+_ESTOP, _COMMAND, _CONTROL, _HEARTBEAT = (F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND,
+                                          F.FrameKind.DRIVE_CONTROL, F.FrameKind.HEARTBEAT)
+
+
+class NativePlantDrive:
+    """The :class:`~beamrig.rig.plant_drive.PlantDrive` of beamrig's protocol.
+
+    :attr:`machine` is the state machine itself (its ``state``, ``fault`` and ``force_n``
+    are the drive's).
+    """
+
+    own_ids: frozenset[int] = frozenset()  # every frame it takes is beamrig's, decoded by the node
+
+    def __init__(self, host: PlantHost) -> None:
+        self._host = host
+        self.machine = DriveStateMachine()
+        self.encoder = Encoder(F.Node.DRIVE)
+        self._synced = False  #: lockstep: a SYNC came, so the next one steps the model
+
+    @property
+    def state(self) -> F.DriveState:
+        return self.machine.state
+
+    @property
+    def fault(self) -> F.FaultCode:
+        return self.machine.fault
+
+    @property
+    def force_n(self) -> float:
+        return self.machine.force_n
+
+    def poll(self, now: float) -> None:
+        self.machine.poll(now)
+
+    def on_frame(self, kind: F.FrameKind, values: Any, status: FrameStatus, now: float) -> None:
+        machine = self.machine
+        if kind is _ESTOP:
+            machine.on_estop(now)
+        elif kind is _COMMAND:  # the state machine judges unusable commands itself (watchdog, range)
+            machine.on_command(now, status, values[0] if values is not None else 0.0)
+        elif kind is _CONTROL:
+            machine.on_control(now, status, values[0])
+        elif kind is _HEARTBEAT:
+            machine.on_controller_heartbeat(now, status, values[1])
+
+    def on_raw(self, can_id: int, data: bytes, wall_s: float) -> None:
+        raise AssertionError(f"the native drive has no frames of its own (0x{can_id:03X})")
+
+    def on_sync(self, wall_s: float, cycle: int, period_us: int) -> bool:
+        host = self._host
+        now = host.drive_time(wall_s, period_us * 1e-6)
+        on_clock = True
+        if host.mode == "lockstep":
+            on_clock = host.accepts_period(period_us)
+            if on_clock:
+                if self._synced:
+                    host.step_model()
+                self._synced = True
+        self.machine.on_sync(now, cycle, period_us)
+        return on_clock
+
+    def sync_reply(self, cycle: int, encoder: tuple[float, float] | None) -> None:
+        send, enc = self._host.send, self.encoder
+        if encoder is not None:
+            send(F.BASE_ENCODER.can_id, enc.encode_base_encoder(encoder[0], encoder[1], cycle))
+        state, fault, force, limited, armed = self.machine.status_values()
+        send(F.DRIVE_STATUS.can_id, enc.encode_drive_status(
+            state, fault, force, limited=limited, armed=armed, cycle=cycle))
+
+    def heartbeat(self) -> None:
+        self._host.send(self.encoder.heartbeat_id, self.encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
+
+    def raise_fault(self, fault: F.FaultCode, detail: int = 0) -> None:
+        self.machine.raise_fault(fault, detail)
+        self.machine.force_n = 0.0  # already so unless a caller changed it: a fault applies none
+
+    def flush(self) -> None:
+        machine, host = self.machine, self._host
+        for fault, severity, detail, at_cycle in machine.events:
+            host.event("error" if severity is F.Severity.FAULT else "info", f"DRIVE_{fault.name}",
+                       f"drive {severity.name.lower()}: {fault.name} (detail {detail}, cycle {at_cycle})")
+            host.send(self.encoder.emcy_id, self.encoder.encode_emcy(fault, severity, detail, at_cycle))
+        machine.events.clear()
+
+    def disable(self) -> None:
+        self.machine.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
+
+    def summary(self) -> dict[str, Any]:
+        return {}

@@ -34,6 +34,10 @@ def test_the_leaf_modules_import_nothing_of_beamrig(leaf):
     assert _imports(leaf) == set()
 
 
+def test_the_observer_table_imports_only_the_drive_table_s_lazy_loader():
+    assert _imports("observers") == {"drives"}
+
+
 def test_log_imports_only_errors_and_lazily_the_version():
     assert _imports("log") <= {"errors", "__version__"}
     assert GRAPH["log"].get("__version__", True)  # lazy (sink.py's MCAP header) if at all
@@ -107,6 +111,7 @@ RULE_TESTS = {
     "`cli/`": [test_only_the_cli_prints, test_the_cli_imports_the_heavy_packages_only_inside_run],
     "numba kernels": [test_no_module_imports_a_private_name_of_another],
     "`control.py`": [test_the_leaf_modules_import_nothing_of_beamrig],
+    "`observers.py`": [test_the_observer_table_imports_only_the_drive_table_s_lazy_loader],
     "`PlantNode`": [test_no_module_subclasses_the_plant_node],
 }
 

@@ -28,6 +28,7 @@ from typing import Any, Literal, Mapping, Union, get_args, get_origin
 import yaml
 
 from .drives import DRIVE_NAMES
+from .observers import AUTO, OBSERVER_NAMES
 from .config_version import CONFIG_VERSION, migrate
 from .errors import ConfigError
 from .stability import cfl_bound, within_cfl
@@ -155,8 +156,9 @@ class ObserverConfig:
     noise_seed: int = 0
     #: ``backstepping`` (the kernel observer), ``modal`` (Kalman filter on the first
     #: ``modes`` modes, any ε) or ``auto``: backstepping when its kernel is admissible
-    #: under ``max_gain`` and Δt ≤ Δx√ε, else modal (:mod:`beamrig.observer.select`)
-    kind: Literal["auto", "backstepping", "modal"] = "auto"
+    #: under ``max_gain`` and Δt ≤ Δx√ε, else modal (:mod:`beamrig.observer.select`);
+    #: the choices are observers.py's table and ``auto``
+    kind: Literal[(AUTO, *OBSERVER_NAMES)] = "auto"  # type: ignore[valid-type]
     modes: int | None = None  #: modal: K; default all modes below half the Nyquist frequency
     process_noise: float = 1.0e-5  #: modal: σ of white accelerations of the unit-L² modes (model units)
 

@@ -203,7 +203,9 @@ def plot_observer(result, companions, outdir: str | Path) -> list[Path]:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     o = cfg.observer
-    kind = result.extra.get("observer_kind", "backstepping")
+    from .observers import observer_row
+
+    label = observer_row(result.extra["observer_kind"]).figure_label.format(observer=o)
     written: list[Path] = []
     if companions.kernel is not None:  # figures 3-4; the modal observer has no kernel
         written = plot_kernel(companions.kernel, out)
@@ -260,7 +262,7 @@ def plot_observer(result, companions, outdir: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, result.extra["observer_error_norm"],
-            label=f"{o.variant if kind == 'backstepping' else kind} observer (settles "
+            label=f"{label} observer (settles "
                   f"{result.extra['observer_error_settling_time_s']:.2f})")
     ax.set_yscale("log")
     ax.set_xlabel("t")

@@ -91,6 +91,16 @@ class ModalObserver(EstimateOutputs):
         """K, the number of modes in the filter."""
         return self.model.k
 
+    @property
+    def label(self) -> str:
+        """``modal (K = 4)``, for start-up lines."""
+        return f"{self.kind} (K = {self.modes})"
+
+    @property
+    def summary_keys(self) -> dict[str, object]:
+        """What a run's summary says of this observer beyond ``observer_kind``: K."""
+        return {"observer_modes": self.modes}
+
     def reset(self, initial_shape: np.ndarray | None = None) -> None:
         """Restart from ŵ = ``initial_shape`` (zeros if None) at rest; next call primes."""
         if initial_shape is None:
@@ -155,3 +165,8 @@ class ModalObserver(EstimateOutputs):
         out = np.column_stack([self.model.modes, np.zeros((self.nodes - 1, k)), self.model.static])
         shape_var = np.einsum("ij,jk,ik->i", out, cov, out)
         return np.sqrt(np.r_[shape_var, s[2] ** 2])
+
+
+def build(cfg, initial_shape: np.ndarray | None, kernel: None = None) -> ModalObserver:
+    """The observer factory of :data:`beamrig.observers.OBSERVER_KINDS` (no gain kernel)."""
+    return ModalObserver.from_config(cfg, initial_shape=initial_shape)

@@ -151,6 +151,16 @@ class Observer(EstimateOutputs):
         observer_step_kernel(self._grid, self._scalars, w0, phi0, W, wt0)
 
     @property
+    def label(self) -> str:
+        """``backstepping (complete)``: the kind and its variant, for start-up lines."""
+        return f"{self.kind} ({self.variant})"
+
+    @property
+    def summary_keys(self) -> dict[str, object]:
+        """What a run's summary says of this observer beyond ``observer_kind``: nothing."""
+        return {}
+
+    @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(grid, scalars) of :func:`beamrig.observer.step.observer_step_kernel`, for callers that
         fuse the step into a numba kernel of their own (the live loop's control step)."""
@@ -169,3 +179,20 @@ class Observer(EstimateOutputs):
     def tip_velocity_measured(self) -> float:
         """The tip velocity w_t(0) used at the current level (estimated or passed)."""
         return float(self._scalars[MEAS_WT0])
+
+
+def gain_kernel(cfg, cache_dir=None) -> Kernel:
+    """The kernel of ``cfg`` (solved or cached): NumericsError beyond ``observer.max_gain``."""
+    o = cfg.observer
+    return solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method, max_gain=o.max_gain, cache_dir=cache_dir)
+
+
+def step_is_stable(cfg) -> bool:
+    """Whether the explicit step is stable at ``time.dt`` (Δt ≤ Δx·√ε): ``observer.kind: auto``
+    takes this observer only then (given explicitly, :class:`Observer` refuses the step)."""
+    return within_cfl(cfg.time.dt, cfg.grid.dx, cfg.model.eps)
+
+
+def build(cfg, initial_shape: np.ndarray | None, kernel: Kernel | None) -> Observer:
+    """The observer factory of :data:`beamrig.observers.OBSERVER_KINDS`."""
+    return Observer.from_config(cfg, initial_shape=initial_shape, kernel=kernel)

@@ -23,7 +23,8 @@ from ..model.beam import grid_norm, initial_shape, settling_time
 from ..model.simulation import SimulationResult, check_finite, simulate
 from ..model.sensors import sensor_chain
 from ..observer import make_observer
-from ..observer.kernel import Kernel, solve_kernel
+from ..observer.kernel import Kernel
+from ..observers import observer_row
 
 
 class Sensors:
@@ -87,7 +88,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     result.extra.update({
         "observer_variant": cfg.observer.variant,
         "observer_kind": obs.kind,  # observer.kind resolved (auto → backstepping or modal)
-        **({"observer_modes": obs.modes} if obs.kind == "modal" else {}),
+        **obs.summary_keys,
         "observer_error_settling_time_s": round(settling_time(result.t, error_norm), 10),
         "observer_error_final": float(error_norm[-1]),
         "observer_error_initial": float(error_norm[0]),
@@ -117,10 +118,7 @@ def companion_runs(result: SimulationResult) -> CompanionRuns:
     with nonzero momentum.
     """
     cfg = result.config
-    o = cfg.observer
     plain = replaced(cfg, {"observer.enabled": False})
-    kernel = None
-    if result.extra.get("observer_kind", "backstepping") == "backstepping":
-        kernel = solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method, max_gain=o.max_gain)
+    kernel = observer_row(result.extra["observer_kind"]).kernel_for(cfg)
     return CompanionRuns(collocated=simulate(plain), free=simulate(plain, base="clamped"),
                          free_observed=simulate_observed(cfg, base="clamped"), kernel=kernel)

@@ -6,9 +6,10 @@ logged config recomputes the logged commands bit for bit.  Units are converted
 inside the kernel by :mod:`beamrig.units`' own conversion functions, compiled, with
 :class:`~beamrig.units.Scaling`'s constants (the config's ``model.physical``).
 
-The observer step and the law run as one numba call (:func:`_control_step`, or
-:func:`_modal_control_step` for the modal observer; ``observer.kind``, see
-:mod:`beamrig.observer.select`): after the loop has slept, each extra Python-level
+The observer step and the law run as one numba call, the ``fused_step`` of the observer's
+row in :data:`beamrig.observers.OBSERVER_KINDS` (:func:`backstepping_control_kernel`,
+:func:`modal_control_kernel`; ``observer.kind``, see :mod:`beamrig.observer.select`):
+after the loop has slept, each extra Python-level
 call costs microseconds on cold caches (measured: observer step 0.5 µs hot, 3.9 µs
 at the median after a 1 ms sleep).  Both observers keep ŵ in rows CUR/PREV with
 ŵ(1) ≡ W, so the law's inputs are computed the same way.
@@ -25,6 +26,7 @@ from ..config import Config
 from ..control import FLAGS, LAST, PassivityLaw, passivity_law_kernel
 from ..model.beam import initial_shape
 from ..observer import make_observer
+from ..observers import load, observer_row
 from ..observer.modal_step import DT as MODAL_DT
 from ..observer.modal_step import modal_step_kernel
 from ..observer.step import CUR, DT, PREV, observer_step_kernel
@@ -33,14 +35,14 @@ from .. import units
 from ..units import Scaling
 
 __all__ = ["POSITION", "VELOCITY", "FORCE", "FORCE_N", "FINITE", "LENGTH_M", "TIME_S", "NEWTONS",
-           "WIRE_LIMIT_N", "ControlStep"]
+           "WIRE_LIMIT_N", "ControlStep", "backstepping_control_kernel", "modal_control_kernel"]
 
 #: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
 POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMIT_N = range(9)
 
 
 @numba.njit(cache=True)
-def _control_step(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
+def backstepping_control_kernel(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
     """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``): returns U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     observer_step_kernel(grid, scalars, w0, phi0, base, wt0)
@@ -48,8 +50,8 @@ def _control_step(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
 
 
 @numba.njit(cache=True)
-def _modal_control_step(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, wt0_mps, active):
-    """As :func:`_control_step` with the modal observer's step."""
+def modal_control_kernel(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, wt0_mps, active):
+    """As :func:`backstepping_control_kernel` with the modal observer's step."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
     return _law_output(grid, vec[MODAL_DT], law, io, active)
@@ -115,7 +117,7 @@ class ControlStep:
         self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
         self.kind = self.observer.kind
-        self._modal = self.kind == "modal"
+        self._step = load(observer_row(self.kind).fused_step)  #: the row's fused numba kernel
         c = cfg.control
         self.law = PassivityLaw(c.c0, c.c1, c.force_limit, cfg.rig.slew_limit, cfg.time.dt)
         self.v_hat = 0.0
@@ -123,7 +125,6 @@ class ControlStep:
         self._deferred = deferred_energy
         self._calls = 0
         self._arrays = self.observer.arrays
-        self._grid, self._scalars = self._arrays[0], self._arrays[-1]
         s = self.scale
         io = np.zeros(9)
         io[LENGTH_M], io[TIME_S], io[NEWTONS] = s.length_m, s.time_s, s.force_n
@@ -156,13 +157,7 @@ class ControlStep:
         ``wt0_mps`` is NaN unless the tip velocity is measured; ``active`` False
         (drive not enabled, or stopping) commands exactly 0 and resets the slew limit.
         """
-        if self._modal:
-            grid, dyn, shape_map, vec = self._arrays
-            u_n = _modal_control_step(grid, dyn, shape_map, vec, self._law_state, self._io,
-                                      w0_m, phi0_rad, base_m, wt0_mps, active)
-        else:
-            u_n = _control_step(self._grid, self._scalars, self._law_state, self._io,
-                                w0_m, phi0_rad, base_m, wt0_mps, active)
+        u_n = self._step(*self._arrays, self._law_state, self._io, w0_m, phi0_rad, base_m, wt0_mps, active)
         if not self._deferred:
             self.update_energy()
         return u_n
@@ -208,9 +203,7 @@ class ControlStep:
     @property
     def observer_label(self) -> str:
         """``backstepping (complete)`` or ``modal (K = 4)``, for start-up lines."""
-        if self._modal:
-            return f"modal (K = {self.observer.modes})"
-        return f"backstepping ({self.observer.variant})"
+        return self.observer.label
 
     @property
     def finite(self) -> bool:

@@ -22,7 +22,8 @@ def _fault_after(emcys_before, emcys_with):
     ENABLED_FOR SYNCs in OPERATION ENABLED, the travel fault followed by ``emcys_with``."""
 
     def before(node, plant):
-        sim, sync = plant.sim, plant.sim.on_sync
+        sim = plant.drive.sim  # the plant node composes its simulated CiA 402 drive
+        sync = sim.on_sync
         enabled = [0]
 
         def faulting_sync(*args):
@@ -70,7 +71,8 @@ def test_an_episode_closes_and_the_next_fault_is_named_by_its_own_code(closed_by
 
 def test_a_bus_warning_open_when_the_fault_comes_does_not_name_it():
     def before(node, plant):
-        sim, sync = plant.sim, plant.sim.on_sync
+        sim = plant.drive.sim  # the plant node composes its simulated CiA 402 drive
+        sync = sim.on_sync
         enabled = [0]
 
         def faulting_sync(*args):

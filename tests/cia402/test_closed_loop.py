@@ -62,17 +62,20 @@ def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
     from beamrig.rig.plant_node import PlantNode
     from beamrig.protocol.bus import open_bus
     from beamrig.rig.controller import ControllerNode
-    from tests.rig.live import realtime_cfg, unique_bus
+    from tests.rig.live import StallMeter, realtime_cfg, unique_bus
 
     cfg = realtime_cfg("rig.drive=cia402")
     bus = unique_bus()
-    with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as control_bus:
+    with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as control_bus, \
+            StallMeter() as meter:
         plant = PlantNode(cfg, plant_bus, mode="realtime")
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         summary = ControllerNode(cfg, control_bus, duration_s=1.0).run().to_json()
         plant.stop()
         thread.join(5.0)
+    if summary["fault"] is not None:  # wall-clock watchdogs (the RPDO deadline: 5 T = 100 ms)
+        meter.skip_if_stalled(0.05, f"a realtime run's watchdog: {summary['fault_message']}")
     assert summary["fault"] is None, summary["fault_message"]
     assert summary["drive"] == "cia402" and plant.stats.cycles > 0
     assert plant.drive.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE") and plant.drive.sim.force_n == 0.0

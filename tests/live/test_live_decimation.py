@@ -30,8 +30,11 @@ def _frame(can_id: int) -> bytes:
     return FRAME_STRUCT.pack(CDR_HEADER, 0, 0, 1, b"\0", can_id, False, False, False, 8, b"\1" * 8)
 
 
-def _serve(topics: tuple[str, ...], publish) -> Received:
-    """A LiveServer with one subscribed client; ``publish(server)`` then close; what it got."""
+def _serve(topics: tuple[str, ...], publish, until=None) -> Received:
+    """A LiveServer with one subscribed client; ``publish(server)`` then close; what it got.
+
+    ``until(got)``: wait (at most 60 s) for the client to have it before closing: stopping the
+    server drops what its queue still holds (a loaded host lost the last 3 windows so)."""
     got, ready = Received(), threading.Event()
     with LiveServer(LiveAddress("127.0.0.1", 0)) as server:
         def client():
@@ -45,6 +48,10 @@ def _serve(topics: tuple[str, ...], publish) -> Received:
         assert ready.wait(60) and server.subscribed.wait(60)
         threading.Event().wait(0.3)  # the subscribe op reaches every channel
         publish(server)
+        server.flush()  # the last window has no next one to send it
+        deadline = time.monotonic() + 60
+        while until is not None and not until(got) and time.monotonic() < deadline:
+            time.sleep(0.05)
     thread.join(120)
     return got
 
@@ -58,7 +65,10 @@ def test_a_41_hz_tone_on_a_1_khz_step_peaks_at_41_hz_for_a_live_client():
         for k in range(n):
             server.publish(TOPIC_ID["/step"], T0_NS + k * 1_000_000, _step(k, tone[k]))
 
-    got = _serve(("/step", "/live/step_envelope", "/live/step_batch"), publish)
+    def complete(got):
+        return sum(decode_batch(p)["cycle"].size for _, p in list(got.messages.get("/live/step_batch", []))) >= n
+
+    got = _serve(("/step", "/live/step_envelope", "/live/step_batch"), publish, until=complete)
     batch = [decode_batch(p) for _, p in got.messages["/live/step_batch"]]
     cycles = np.concatenate([b["cycle"] for b in batch])
     w0 = np.concatenate([b["w0_m"] for b in batch])

@@ -13,15 +13,18 @@ loop.  What must hold (issue 21):
 * a SIGKILLed controller makes the drive leave OPERATION ENABLED within the RPDO deadline
   the master configured (0x1400 sub 5: max(5 T, 5 ms) by default), measured on the bus from
   the last RPDO1 to the drive's EMCY, and its heartbeat consumer (0x1016) fires as well;
-* a lost drive heartbeat ends the run.
+* a lost drive heartbeat ends the run;
+* a rotary motor (0x6402) is refused without ``rig.cia402.feed_m_per_rev`` and runs with it.
 
 The measured reaction times are printed (``pytest -rP`` shows them).
 
 Cost in the QEMU guest (TCG, loaded host): each ``beamrig control`` spends about a minute
 importing and loading its compiled kernels before its first SDO, so the checks share
 controller runs where the issue's checks allow (the fault run, then the ``--clear-fault``
-run that is also the tracked run with its start-up and stop), and one tip sensor serves the
-module.
+run that is also the tracked run with its start-up and stop; the rotary run that ends by
+the lost drive heartbeat), a refusal at start-up is checked with the start-up alone
+(:mod:`.cia402_startup`), the 1 kHz kills share one start-up (:mod:`.bcm_master`), and one
+tip sensor serves the module.
 """
 
 from __future__ import annotations
@@ -110,24 +113,35 @@ def _explain(control, drive, monitor) -> str:
             f"--- drive events ---\n" + "\n".join(f"{e.t:.6f} {e.kind} {e.text}" for e in drive.events()))
 
 
-def _tracked_cycles(frames) -> tuple[int, int, int]:
+def _tracked_cycles(frames) -> tuple[int, int, int, int]:
     """From the bus, in the order it carried them: (TPDO1s in OPERATION ENABLED answering an
-    enable-operation RPDO1, of them with a command ≠ 0, the largest |0x6077 − the 0x6071 of the
-    RPDO1 sent before the SYNC the TPDO1 answers|)."""
-    command = sent = None  # the RPDO1 before the last SYNC; the last RPDO1 sent
-    tracked = moving = worst = 0
+    enable-operation RPDO1, of them with a command ≠ 0, the largest |0x6077 − the 0x6071 the
+    drive latched at the SYNC the TPDO1 answers|, TPDO1s that came after more than one SYNC).
+
+    The drive latches the last RPDO1 at each SYNC and answers with one TPDO1.  A TPDO1 late
+    behind a second SYNC (the guest stalled the drive, the lockstep controller's collect
+    window closed) may answer either SYNC: the bus cannot tell, so it is held to the closer
+    of their commands and counted as ambiguous."""
+    sent = None  #: the last RPDO1 sent
+    unanswered: list = []  #: the RPDO1 latched at each SYNC since the last TPDO1
+    tracked = moving = worst = ambiguous = 0
     for _, can_id, data in frames:
         if can_id == IDS["RPDO1"] and len(data) == P.RPDO1_STRUCT.size:
             sent = P.RPDO1_STRUCT.unpack(data)
         elif can_id == O.SYNC_ID:
-            command, sent = sent, None
-        elif can_id == IDS["TPDO1"] and command is not None and len(data) == P.TPDO1_STRUCT.size:
+            unanswered.append(sent)
+            sent = None
+        elif can_id == IDS["TPDO1"] and len(data) == P.TPDO1_STRUCT.size:
+            candidates = [c for c in unanswered if c is not None and c[0] & 0x0F == 0x0F]
             statusword, applied, _ = P.unpack_tpdo1(data)
-            if decode_statusword(statusword) is State.OPERATION_ENABLED and command[0] & 0x0F == 0x0F:
+            if candidates and len(candidates) == len(unanswered) \
+                    and decode_statusword(statusword) is State.OPERATION_ENABLED:
                 tracked += 1
-                moving += command[1] != 0
-                worst = max(worst, abs(applied - command[1]))
-    return tracked, moving, worst
+                ambiguous += len(unanswered) > 1
+                moving += any(c[1] != 0 for c in candidates)
+                worst = max(worst, min(abs(applied - c[1]) for c in candidates))
+            unanswered = []
+    return tracked, moving, worst, ambiguous
 
 
 def test_fault_clear_fault_then_a_tracked_run_and_its_stop(rig, can_interface, tmp_path):
@@ -160,8 +174,11 @@ def test_fault_clear_fault_then_a_tracked_run_and_its_stop(rig, can_interface, t
     assert not refused, explain
     assert any("DRIVE" in e and "OPERATIONAL" in e for e in summary["events"]), explain
     assert sum(1 for e in drive.events() if drive.entered("OPERATION_ENABLED")(e)) >= 2, explain
-    tracked, moving, worst = _tracked_cycles(frames)
+    tracked, moving, worst, ambiguous = _tracked_cycles(frames)
+    print(f"\ntracked: {tracked} TPDO1s in OPERATION ENABLED ({moving} with a command, {ambiguous} behind a "
+          f"second SYNC), worst |0x6077 - 0x6071| {worst} per mille")
     assert tracked >= 2.0 * RATE_HZ and moving >= RATE_HZ, (tracked, moving, explain)
+    assert ambiguous <= tracked // 4, (tracked, ambiguous, explain)
     assert worst <= 1, f"0x6077 differs from the 0x6071 it answers by {worst} per mille\n{explain}"
     # the end: quick stop from OPERATION ENABLED, then SWITCH ON DISABLED once it stands still
     left = [e.transition for e in drive.events() if e.transition and e.transition[0] == "OPERATION_ENABLED"]
@@ -211,22 +228,6 @@ def test_sigkilled_controller_drive_leaves_operation_enabled_within_the_rpdo_dea
           f"{reaction_ms:.2f} ms (drive: left OPERATION ENABLED {left.ms('since_rpdo_ms'):.2f} ms after its "
           f"last RPDO1); last controller heartbeat -> EMCY 0x8130 {heartbeat_reaction_ms:.1f} ms "
           f"(last RPDO1 -> EMCY 0x8130 {(emcy_heartbeat - last_command) * 1e3:.1f} ms)")
-
-
-def test_lost_drive_heartbeat_ends_the_run(rig, can_interface, tmp_path):
-    drive, _tip, monitor = rig
-    with _control(can_interface, tmp_path, None, 60.0) as control:
-        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
-        assert enabled is not None, control.stderr()
-        drive.wait_for(lambda e: False, 0.5)
-        drive.silence_heartbeat()
-        result = control.wait(CONTROL_TIMEOUT_S)
-    explain = _explain(result, drive, monitor)
-    assert result.returncode == 1 and result.summary is not None, explain
-    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
-    assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain
-    silent_at = monitor.last(IDS["HEARTBEAT"])
-    assert silent_at is not None and np.isfinite(silent_at), explain
 
 
 KILLS_AT_1KHZ = 8  #: attempts; a guest stall before the kill spoils one, not the measurement
@@ -305,7 +306,7 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
 @pytest.fixture
 def rotary_rig(drive_binary, tip_sensor, can_interface, tmp_path):
     """The drive as a rotary motor on a 10 mm screw (0x6402 0x000A, 0x6076 200 mNm)."""
-    monitor = BusMonitor(can_interface, SDO_IDS)
+    monitor = BusMonitor(can_interface, (*SDO_IDS, IDS["HEARTBEAT"]))
     drive = Drive(drive_binary, can_interface, tmp_path / "drive.log",
                   ("--motor", "rotary", "--feed-m-per-rev", "0.01", "--rated", "200"))
     try:
@@ -316,19 +317,33 @@ def rotary_rig(drive_binary, tip_sensor, can_interface, tmp_path):
         monitor.stop()
 
 
-def test_rotary_motor_is_refused_without_the_feed_and_runs_with_it(rotary_rig, can_interface, tmp_path):
+def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_heartbeat_ends_it(
+        rotary_rig, can_interface, tmp_path):
+    """The rotary drive: beamrig's start-up (alone, :mod:`.cia402_startup`: no loop to reach)
+    refuses it without ``feed_m_per_rev``, naming 0x6402 and the key; ``beamrig control`` with
+    the feed converts 0x6076 and runs — until the drive's heartbeat stops (SIGUSR2, its PDOs
+    go on), which ends the run with HEARTBEAT_LOST (one controller start-up for two checks)."""
+    import subprocess
+    import sys
+
+    from .canopennode_drive import REPO
+    from .rig_processes import _env
+
     drive, monitor = rotary_rig
-    with _control(can_interface, tmp_path, None, RUN_S) as control:
+    refused = subprocess.run([sys.executable, "-m", "tests.socketcan.cia402_startup", can_interface],
+                             capture_output=True, text=True, env=_env(), cwd=REPO, timeout=CONTROL_TIMEOUT_S)
+    assert refused.returncode == 1 and "cia402-startup: refused:" in refused.stderr, refused.stderr[-3000:]
+    assert "0x6402" in refused.stderr and "feed_m_per_rev" in refused.stderr, refused.stderr[-3000:]
+    assert not any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events())
+    with _control(can_interface, tmp_path, None, 60.0, "--set", "rig.cia402.feed_m_per_rev=0.01") as control:
+        enabled = drive.wait_for(drive.entered("OPERATION_ENABLED"), CONTROL_TIMEOUT_S)
+        assert enabled is not None, control.stderr()
+        drive.wait_for(lambda e: False, 0.5)
+        drive.silence_heartbeat()
         result = control.wait(CONTROL_TIMEOUT_S)
     explain = _explain(result, drive, monitor)
     assert result.returncode == 1 and result.summary is not None, explain
-    message = result.summary["fault_message"]
-    assert "0x6402" in message and "feed_m_per_rev" in message, explain
-    assert not any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain
-    with _control(can_interface, tmp_path, None, RUN_S, "--set", "rig.cia402.feed_m_per_rev=0.01") as control:
-        result = control.wait(CONTROL_TIMEOUT_S)
-    explain = _explain(result, drive, monitor)
-    assert_no_fault_but_timing(result)
     # 200 mNm on a 10 mm lead: 0.2 N m * 2 pi / 0.01 m = 125.66 N rated force
     assert result.summary["cia402_rated_force_N"] == pytest.approx(0.2 * 2 * np.pi / 0.01, rel=1e-6), explain
-    assert any(drive.entered("OPERATION_ENABLED")(e) for e in drive.events()), explain
+    assert result.summary["fault"] == "HEARTBEAT_LOST", explain
+    assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain

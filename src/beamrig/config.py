@@ -107,6 +107,18 @@ class PhysicalGains:
 
 
 @dataclass(frozen=True)
+class LqrConfig:
+    """``control.law: lqr``: the weights of its cost (beamrig/laws/lqr_design.py); the
+    defaults weigh the modes' and the base's energy against a command at the force limit."""
+
+    #: K, the clamped-base modes of the controller's model (default: the modal observer's K)
+    modes: int | None = None
+    q_modes: float = 1.0  #: weight of the K modes' energy, per reference energy
+    q_base: float = 1.0  #: weight of the base's energy (its mass and the reference spring)
+    r: float = 1.0  #: weight of U², per force_limit²
+
+
+@dataclass(frozen=True)
 class ControlConfig:
     """Passivity law U = −c0·W − c1·W_t, saturated at ±force_limit (model units).
 
@@ -119,6 +131,10 @@ class ControlConfig:
     c1: float | None = None
     force_limit: float | None = None
     physical: PhysicalGains | None = None
+    #: the law: passivity (U = −c0·ŵ(1) − c1·ŵ_t(1)) or lqr (full-state feedback on the
+    #: observer's estimate, control.lqr); both saturate and slew-limit alike
+    law: Literal["passivity", "lqr"] = "passivity"
+    lqr: LqrConfig = field(default_factory=LqrConfig)
 
     def __post_init__(self) -> None:
         given = [k for k in ("c0", "c1", "force_limit") if getattr(self, k) is not None]
@@ -365,7 +381,8 @@ _POSITIVE = (
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
     "control.force_limit", "observer.c0_tilde",
     "observer.max_gain", "observer.modes", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
-    "rig.slew_limit", "rig.travel_limit",
+    "rig.slew_limit", "rig.travel_limit", "control.lqr.modes", "control.lqr.q_modes",
+    "control.lqr.q_base", "control.lqr.r",
     "model.physical.length", "model.physical.rho_A", "model.physical.kappa_G_A",
     "model.physical.EI", "model.physical.base_mass",
 )
@@ -421,9 +438,10 @@ def _validate(cfg: Config) -> None:
             f"time.dt: {cfg.time.dt} exceeds the paper scheme's stability bound "
             f"dx*sqrt(eps) = {cfl_bound(cfg.grid.dx, cfg.model.eps):.6g} (sim.scheme: energy takes any time.dt)"
         )
-    if cfg.observer.modes is not None and cfg.observer.modes > cfg.nodes - 1:
-        raise ConfigError(f"observer.modes: {cfg.observer.modes} exceeds the {cfg.nodes - 1} "
-                          "clamped-base modes of the grid (grid.dx)")
+    for key, modes in (("observer.modes", cfg.observer.modes), ("control.lqr.modes", cfg.control.lqr.modes)):
+        if modes is not None and modes > cfg.nodes - 1:
+            raise ConfigError(f"{key}: {modes} exceeds the {cfg.nodes - 1} "
+                              "clamped-base modes of the grid (grid.dx)")
     if not 0.0 < cfg.rig.max_missed_fraction <= 1.0:
         raise ConfigError("rig.max_missed_fraction: must be in (0, 1] (a fraction of the cycles), "
                           f"got {cfg.rig.max_missed_fraction}")
@@ -677,7 +695,8 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
     if (model.get("physical") is None and gains is not None
             and tree["control"].get("physical") == dataclasses.asdict(gains)):
         # the SI units went with model.physical: keep the same law, in model units
-        tree["control"] = {k: getattr(cfg.control, k) for k in ("c0", "c1", "force_limit")}
+        tree["control"] = {**{k: getattr(cfg.control, k) for k in ("c0", "c1", "force_limit")},
+                           "law": cfg.control.law, "lqr": dataclasses.asdict(cfg.control.lqr)}
     return from_dict(tree)
 
 

@@ -38,6 +38,7 @@ UNITS = {
     "plant.actuator.force_resolution": "N", "observer.initial_scale": "1",
     "plant.damping.kelvin_voigt": "s", "plant.damping.modal_ratio": "1",
     "plant.friction.viscous_Ns_per_m": "N s/m",
+    "control.lqr.q_modes": "1", "control.lqr.q_base": "1", "control.lqr.r": "1",
     **{f"plant.sensor.{kind}.{ch}": u for kind in ("noise", "bias", "quantisation")
        for ch, u in (("w0", "m"), ("phi0", "rad"), ("W", "m"))},
 }

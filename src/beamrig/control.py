@@ -10,7 +10,8 @@ limit of ``slew_limit`` per unit time (both model units) protect the stage; the
 returned flags say which limit acted in this cycle.
 
 The arithmetic is one numba kernel, :func:`passivity_law_kernel`, on a small state
-array, so the live loop can call it from inside its fused control kernel
+array (its limits, :func:`limit_kernel`, are every law's: :mod:`beamrig.laws`), so
+the live loop can call it from inside its fused control kernel
 (:mod:`beamrig.rig.control_step`) and offline code through :class:`PassivityLaw`.
 """
 
@@ -31,7 +32,12 @@ SLEW_LIMITED = 2
 @numba.njit(cache=True)
 def passivity_law_kernel(state, position, velocity):
     """U for (ŵ(1), ŵ_t(1)); updates state[LAST] and state[FLAGS]."""
-    u = -state[C0] * position - state[C1] * velocity
+    return limit_kernel(state, -state[C0] * position - state[C1] * velocity)
+
+
+@numba.njit(cache=True)
+def limit_kernel(state, u):
+    """``u`` slew-limited, then saturated (every law's limits); updates state[LAST], state[FLAGS]."""
     flags = 0
     low = state[LAST] - state[MAX_STEP]
     high = state[LAST] + state[MAX_STEP]

@@ -39,7 +39,7 @@ import scipy.linalg
 
 from ..errors import ConfigError
 
-__all__ = ["LinearLoop", "Margins", "linear_loop", "plant_discrete", "check_stable",
+__all__ = ["LinearLoop", "Margins", "linear_loop", "linear_controller", "state_map", "plant_discrete", "check_stable",
            "STABILITY_TOLERANCE", "GAIN_SEARCH"]
 
 #: |z| above 1 + this is unstable (an undamped model's modes sit on the unit circle).
@@ -231,6 +231,12 @@ def _probe(observer, command) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def linear_loop(cfg, *, cache_dir=None) -> LinearLoop:
     """The linear sampled loop of ``cfg`` (its observer and law, Δt = ``time.dt``)."""
+    return linear_controller(cfg, cache_dir=cache_dir)[0]
+
+
+def linear_controller(cfg, *, cache_dir=None):
+    """(loop, observer, law, slots): :func:`linear_loop` and the primed observer and law it was
+    read from (limits off), with the observer's state slots (for :func:`state_map`)."""
     from ..control import FORCE_LIMIT, MAX_STEP
     from ..observer import make_observer
     from . import make_law, offline_command
@@ -242,7 +248,22 @@ def linear_loop(cfg, *, cache_dir=None) -> LinearLoop:
     observer.step(0.0, 0.0, 0.0)  # primed: every later call is the linear step
     f, h, gains = _probe(observer, offline_command(law, observer))
     ad, bd, c = plant_discrete(cfg)
-    return LinearLoop(ad=ad, bd=bd, c=c, f=f, h=h, law=gains, dt=cfg.time.dt, plant_states=ad.shape[0])
+    loop = LinearLoop(ad=ad, bd=bd, c=c, f=f, h=h, law=gains, dt=cfg.time.dt, plant_states=ad.shape[0])
+    return loop, observer, law, _slots(observer)
+
+
+def state_map(observer, law, slots) -> np.ndarray:
+    """E with x̂ = E o for an :class:`~.lqr_step.LqrLaw` (so U = −G E o for any gain G)."""
+    sizes = [len(idx) if isinstance(idx, np.ndarray) else arr[idx].size for arr, idx in slots]
+    total = sum(sizes)
+    out = np.empty((law.xhat.size, total))
+    for i, unit in enumerate(np.eye(total)):
+        at = 0
+        for (arr, idx), size in zip(slots, sizes):
+            arr[idx] = unit[at:at + size]
+            at += size
+        out[:, i] = law.estimate()
+    return out
 
 
 def check_stable(cfg, loop: LinearLoop | None = None) -> LinearLoop:

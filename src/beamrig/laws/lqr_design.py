@@ -49,7 +49,8 @@ from ..observer.modal_design import (ModalModel, _doubling, _riccati_residual, d
                                      modal_model)
 
 __all__ = ["LqrModel", "LqrDesign", "lqr_model", "weights", "reference_energy", "design",
-           "design_from_config", "projection_rows", "DEFAULT_MODES"]
+           "design_from_config", "projection_rows", "DEFAULT_MODES",
+           "reference_scales"]
 
 
 @dataclass(frozen=True)
@@ -175,8 +176,6 @@ def design_from_config(cfg, observer_modes: int | None = None) -> LqrDesign:
     K is ``control.lqr.modes``, else ``observer_modes`` (the modal observer's K), else
     the modal observer's default count capped at :data:`DEFAULT_MODES`.
     """
-    from ..model.tuning import reference_gains
-
     lq = cfg.control.lqr
     k = lq.modes if lq.modes is not None else observer_modes
     if k is None:
@@ -186,14 +185,22 @@ def design_from_config(cfg, observer_modes: int | None = None) -> LqrDesign:
         model = lqr_model(cfg.model.eps, cfg.model.base_mass, cfg.nodes, cfg.time.dt, k)
     except ConfigError as exc:  # modal_model names observer.modes; here it is control.lqr.modes
         raise ConfigError(str(exc).replace("observer.modes", "control.lqr.modes")) from exc
+    k_ref, e_ref = reference_scales(cfg)
+    q, r = weights(model, lq.q_modes, lq.q_base, lq.r, cfg.control.force_limit, e_ref, k_ref)
+    return design(model, q, r)
+
+
+def reference_scales(cfg) -> tuple[float, float]:
+    """(k_ref, E_ref) of the weights (module notes)."""
+    from ..model.tuning import reference_gains
+
     k_ref, _ = reference_gains(cfg)
     e_ref = reference_energy(cfg.model.eps, cfg.model.base_mass, cfg.nodes,
                              cfg.initial.shape_amplitude, cfg.rig.travel_limit, k_ref)
     if not (math.isfinite(e_ref) and e_ref > 0):
         raise ConfigError(f"control.lqr: the reference energy is {e_ref:g}; give "
                           "initial.shape_amplitude or rig.travel_limit")
-    q, r = weights(model, lq.q_modes, lq.q_base, lq.r, cfg.control.force_limit, e_ref, k_ref)
-    return design(model, q, r)
+    return k_ref, e_ref
 
 
 def projection_rows(model: ModalModel) -> np.ndarray:

@@ -58,12 +58,22 @@ def test_an_lqg_loop_unstable_on_the_plant_is_refused_naming_the_eigenvalue():
 
 
 def test_gain_margin_is_where_the_loop_turns_unstable_and_the_delay_margin_is_a_delay():
-    cfg = _cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED)
+    cfg = _cfg("aluminium-strip", "plant.damping.modal_ratio=0.005")  # passivity: 14.8 samples
     loop = linear_loop(cfg)
     m = loop.margins()
-    assert m.gain_upper is not None and 1.0 < m.gain_upper < 10.0
+    assert m.gain_upper is not None and 1.0 < m.gain_upper < 100.0
     assert loop.spectral_radius(0.99 * m.gain_upper) <= 1.0 < loop.spectral_radius(1.01 * m.gain_upper)
     assert m.delay is not None and m.delay > 0
+    samples = m.delay / cfg.time.dt
+    assert 2 < samples < 100
+    for delay, stable in ((math.floor(samples), True), (math.ceil(samples), False)):
+        radius = float(np.max(np.abs(np.linalg.eigvals(loop.delayed(delay)))))  # exact delay line
+        assert (radius <= 1.0) is stable, (delay, radius)
+
+
+def test_the_paper_beams_lqr_delay_margin_matches_the_plants_pade_delay():
+    cfg = _cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED)
+    m = linear_loop(cfg).margins()
     time_s = Scaling.from_config(cfg).time_s
     for factor, stable in ((0.8, True), (1.2, False)):  # the plant's Padé delay at the actuator
         delayed = linear_loop(_cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED,

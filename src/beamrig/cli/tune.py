@@ -1,8 +1,11 @@
-"""``beamrig tune CONFIG``: passivity gains that make the slowest of the first K modes decay fastest."""
+"""``beamrig tune CONFIG``: passivity gains (or, ``--law lqr``, LQR weights) that make the slowest
+of the first K modes decay fastest; both with the sampled loop's gain and delay margins."""
 
 from __future__ import annotations
 
 import argparse
+
+import numpy as np
 
 from .common import add_config_arguments, load_config, print_json
 
@@ -16,8 +19,22 @@ def add_subparser(subparsers) -> None:
     add_config_arguments(parser)
     parser.add_argument("--modes", type=int, default=2, metavar="K",
                         help="beam modes in the objective (default 2)")
+    parser.add_argument("--law", choices=("passivity", "lqr"), default=None,
+                        help="the law to tune: passivity gains c0, c1 or the LQR's weights "
+                             "control.lqr.r, q_base (default: the config's control.law)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
+
+
+def _margins(cfg, overrides: dict) -> dict:
+    """The sampled loop's margins at the actuator for ``cfg`` with ``overrides`` at rig.rate_hz."""
+    from ..config import replaced
+    from ..laws.loop import linear_loop, margins_summary
+    from ..rig.loop_config import rig_config
+    from ..units import Scaling
+
+    loop = linear_loop(rig_config(replaced(cfg, overrides)))
+    return margins_summary(loop, loop.margins(), Scaling.from_config(cfg))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -27,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
     from ..units import Scaling
 
     cfg = load_config(args)
+    if (args.law or cfg.control.law) == "lqr":
+        return _run_lqr(args, cfg)
     result = tune(cfg, args.modes)
     scale = Scaling.from_config(cfg)
     loop = SampledLoop(cfg.model.eps, cfg.model.base_mass, cfg.nodes, result.period)
@@ -59,7 +78,9 @@ def run(args: argparse.Namespace) -> int:
            "max_abs_force": result.force.max_abs_force,
            "max_abs_force_N": scale.force_to_si(result.force.max_abs_force),
            "force_bound_N": scale.force_to_si(result.force.bound),
-           "force_max_exact": result.force.exact}
+           "force_max_exact": result.force.exact, "law": "passivity",
+           "margins": _margins(cfg, {"control.c0": result.c0, "control.c1": result.c1,
+                                     "control.law": "passivity"})}
     if args.json:
         print_json(out)
         return 0
@@ -86,4 +107,56 @@ def run(args: argparse.Namespace) -> int:
           f"(limit {out['force_limit_N']:.4g} N"
           + ("" if out["force_max_exact"] else f", over time.duration; energy bound "
              f"{out['force_bound_N']:.4g} N") + ")")
+    _print_margins(out["margins"])
+    return 0
+
+
+def _print_margins(m: dict) -> None:
+    gain = ("beyond the search" if m["gain_margin"] is None
+            else f"x {m['gain_margin']:.4g} ({m['gain_margin_db']:.3g} dB)")
+    delay = ("none (|T| < 1 at every frequency)" if m["delay_margin_s"] is None
+             else f"{m['delay_margin_s']:.4g} s at {m['crossover_hz']:.4g} Hz")
+    print(f"margins at the actuator (sampled loop): gain {gain}, delay {delay}")
+
+
+def _run_lqr(args: argparse.Namespace, cfg) -> int:
+    from ..laws.loop import margins_summary
+    from ..laws.tuning import tune_lqr
+    from ..model.modes import describe, mode_list
+    from ..rig.loop_config import rig_config
+    from ..units import Scaling
+
+    from ..config import replaced
+
+    rig = rig_config(replaced(cfg, {"control.law": "lqr"}))
+    result = tune_lqr(rig, args.modes)
+    scale = Scaling.from_config(cfg)
+    lam = result.loop.continuous()
+    band = lam[np.abs(lam.imag) <= np.pi / rig.time.dt]
+    before = result.decay_rate_before
+    out = {"law": "lqr", "q_modes": result.q_modes, "q_base": result.q_base, "r": result.r,
+           "lqr_modes": result.lqr_modes, "modes": result.modes, "objective": "slowest decay rate",
+           "rate_hz": rig.rig.rate_hz, "sampled": True,
+           "sampled_spectral_radius": result.spectral_radius,
+           "slowest_decay_rate_per_s_before": None if not np.isfinite(before) else before / scale.time_s,
+           "slowest_decay_rate_per_s": result.decay_rate / scale.time_s,
+           "max_abs_force": result.max_abs_force,
+           "max_abs_force_N": scale.force_to_si(result.max_abs_force),
+           "force_limit_N": scale.force_to_si(cfg.control.force_limit),
+           "force_max_exact": False, "evaluations": result.evaluations,
+           "after": describe(mode_list(band), scale.time_s)[: 2 * args.modes + 4],
+           "margins": margins_summary(result.loop, result.margins, scale)}
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"LQR weights for the sampled loop at rig.rate_hz = {out['rate_hz']:g} Hz "
+          f"(K = {result.lqr_modes} modes in the design, the first {result.modes} in the objective):")
+    print(f"  control.lqr.q_modes = {result.q_modes:.4g}, q_base = {result.q_base:.4g}, r = {result.r:.4g}")
+    decay = result.decay_rate / scale.time_s
+    print(f"  slowest decay rate {decay:.4g}/s (2 % in {np.log(50.0) / decay:.4g} s); before: "
+          + ("a growing mode" if out["slowest_decay_rate_per_s_before"] is None
+             else f"{out['slowest_decay_rate_per_s_before']:.4g}/s"))
+    print(f"  max |U| from the initial condition: {out['max_abs_force_N']:.4g} N (limit "
+          f"{out['force_limit_N']:.4g} N, unsaturated linear loop over time.duration)")
+    _print_margins(out["margins"])
     return 0

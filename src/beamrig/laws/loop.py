@@ -40,7 +40,7 @@ import scipy.linalg
 from ..errors import ConfigError
 
 __all__ = ["LinearLoop", "Margins", "linear_loop", "linear_controller", "state_map", "plant_discrete", "check_stable",
-           "STABILITY_TOLERANCE", "GAIN_SEARCH"]
+           "STABILITY_TOLERANCE", "GAIN_SEARCH", "margins_summary"]
 
 #: |z| above 1 + this is unstable (an undamped model's modes sit on the unit circle).
 STABILITY_TOLERANCE = 1e-9
@@ -81,6 +81,24 @@ class LinearLoop:
         hc = self.h @ self.c
         return np.block([[self.ad, bl], [hc @ self.ad, self.f + hc @ bl]])
 
+    def delayed(self, samples: int) -> np.ndarray:
+        """The closed loop with the command applied ``samples`` periods late (exact: a shift
+        register u_{k−1} … u_{k−d} appended to the state)."""
+        if samples == 0:
+            return self.closed()
+        n_x, n_o, d = self.ad.shape[0], self.f.shape[0], samples
+        hc = self.h @ self.c
+        a = np.zeros((n_x + n_o + d, n_x + n_o + d))
+        a[:n_x, :n_x] = self.ad
+        a[:n_x, n_x + n_o + d - 1] = self.bd  # x_{k+1} = A_d x_k + B_d u_{k−d}
+        a[n_x:n_x + n_o, :n_x] = hc @ self.ad
+        a[n_x:n_x + n_o, n_x:n_x + n_o] = self.f
+        a[n_x:n_x + n_o, n_x + n_o + d - 1] = hc @ self.bd
+        a[n_x + n_o, n_x:n_x + n_o] = self.law  # u_k = L o_k enters the register
+        for i in range(1, d):
+            a[n_x + n_o + i, n_x + n_o + i - 1] = 1.0
+        return a
+
     def eigenvalues(self, gain: float = 1.0) -> np.ndarray:
         return np.linalg.eigvals(self.closed(gain))
 
@@ -105,11 +123,16 @@ class LinearLoop:
     def transfer(self, omega: np.ndarray) -> np.ndarray:
         """T(e^{jωΔt}) at angular frequencies ``omega`` (model units)."""
         a, b, c = self.open_loop()
-        lam, vec = np.linalg.eig(a)
-        left = c @ vec
-        right = np.linalg.solve(vec, b)
-        z = np.exp(1j * np.asarray(omega) * self.dt)
-        return (left * right) @ (1.0 / (z[None, :] - lam[:, None]))
+        # complex Schur form A = Z T Z*: one triangular solve per frequency (an eigenbasis
+        # would be singular at the base's rigid mode, a Jordan block at z = 1)
+        t, zmat = scipy.linalg.schur(a.astype(complex), output="complex")
+        right = zmat.conj().T @ b
+        left = c @ zmat
+        eye = np.eye(t.shape[0])
+        out = np.empty(len(omega), dtype=complex)
+        for i, z in enumerate(np.exp(1j * np.asarray(omega) * self.dt)):
+            out[i] = left @ scipy.linalg.solve_triangular(z * eye - t, right)
+        return out
 
     def margins(self, points: int = 20000) -> Margins:
         return Margins(*self._gain_margins(), *self._delay_margin(points))
@@ -291,3 +314,17 @@ def check_stable(cfg, loop: LinearLoop | None = None) -> LinearLoop:
             f"{lam.real / scale.time_s:.4g}/s); change control.lqr.* (fewer modes, a larger r) "
             "or the observer")
     return loop
+
+
+def margins_summary(loop: LinearLoop, margins: Margins, scale) -> dict:
+    """The JSON block ``modes`` and ``tune`` print (``scale``: the run's :class:`~beamrig.units.Scaling`)."""
+    return {
+        "gain_margin": margins.gain_upper,  #: factor on the command (None: beyond GAIN_SEARCH)
+        "gain_margin_db": margins.gain_upper_db,
+        "gain_margin_lower": margins.gain_lower,
+        "delay_margin_s": None if margins.delay is None else scale.time_to_si(margins.delay),
+        "delay_margin_model": margins.delay,
+        "crossover_hz": None if margins.crossover is None else scale.frequency_to_hz(margins.crossover),
+        "loop_spectral_radius": loop.spectral_radius(),
+        "gain_search": [1.0 / GAIN_SEARCH, GAIN_SEARCH],
+    }

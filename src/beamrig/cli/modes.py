@@ -36,8 +36,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from ..config import MAX_NODES
+    from ..errors import BeamrigError
+    from ..laws.loop import linear_loop, margins_or_reason
     from ..model import modes as M
+    from ..rig.loop_config import rig_config
     from ..units import Scaling
+    from .tune import _print_margins
 
     cfg = load_config(args)
     warn_under_resolved(cfg)
@@ -45,17 +49,27 @@ def _run(args: argparse.Namespace) -> int:
     c0, c1 = cfg.control.c0, cfg.control.c1
     model_omega = M.clamped_frequencies(eps, m, n)
     plant = cfg.plant is not None and bool(cfg.plant.beam_keys or cfg.plant.sensor.delay_s)
+    lqr = cfg.control.law == "lqr"
+    scale = Scaling.from_config(cfg)
+    try:
+        loop, margins = margins_or_reason(rig_config(cfg), scale)  # the sampled loop as the rig runs it
+    except BeamrigError as exc:  # a rate the loop cannot run at: modes goes on without margins
+        loop, margins = None, {"error": str(exc)}
     if plant:  # the plant's modes (μ, tip mass, damping, drive lag, Padé delay); Coulomb left out
         omega = M.plant_clamped_frequencies(cfg)
         lam = M.plant_eigenvalues(cfg, c0, c1)
     else:
         omega = model_omega
         lam = M.closed_loop_eigenvalues(eps, m, n, c0, c1)
+    if lqr:  # the LQG loop's modes: plant (its plant: effects), observer and law, sampled
+        loop = linear_loop(rig_config(cfg)) if loop is None else loop  # (raises the reason)
+        lam = loop.continuous()
+        lam = lam[np.lexsort((lam.real, np.abs(lam.imag)))]
     scale = Scaling.from_config(cfg)
     modes = M.mode_list(lam)
     rows = M.describe(modes, scale.time_s)
     nyquist_hz = 0.5 * cfg.rig.rate_hz  # the loop's period is 1/rate s (model time × scale)
-    checked = M.refined_nodes(n) <= MAX_NODES and not plant
+    checked = M.refined_nodes(n) <= MAX_NODES and not plant and not lqr
     ok = M.converged(eps, m, n, c0, c1, modes) if checked else np.zeros(modes.size, dtype=bool)
     for row, good in zip(rows, ok):
         row["above_nyquist"] = row["hz"] > nyquist_hz
@@ -67,7 +81,12 @@ def _run(args: argparse.Namespace) -> int:
         "slowest_decay_rate": float(-lam.real.max()),
         "nyquist_hz": nyquist_hz,
         "convergence_tolerance": M.CONVERGENCE_TOLERANCE,
+        "law": cfg.control.law,
+        "margins": margins,
     }
+    if lqr and loop is not None:
+        out["closed_loop_model"] = (f"sampled LQG loop at rig.rate_hz = {cfg.rig.rate_hz:g} Hz: plant, "
+                                    f"{loop.f.shape[0]} observer states, law (lambda = ln z / dt)")
     if plant:
         out["model_clamped"] = model_omega.tolist()
         out["plant_effects"] = cfg.plant.beam_keys + (["plant.sensor.delay_s"] if cfg.plant.sensor.delay_s else [])
@@ -86,7 +105,8 @@ def _run(args: argparse.Namespace) -> int:
         print_json(out)
         return 0
     physical = cfg.model.physical is not None
-    print(f"{n} nodes, eps = {eps:g}, m = {m:g}, c0 = {c0:g}, c1 = {c1:g}")
+    print(f"{n} nodes, eps = {eps:g}, m = {m:g}, "
+          + (f"law lqr ({out['closed_loop_model']})" if lqr else f"c0 = {c0:g}, c1 = {c1:g}"))
     if plant:
         print(f"plant: {', '.join(out['plant_effects'])} (delay: {out['delay_model']}"
               + (f"; not linear, left out: {', '.join(out['nonlinear_left_out'])}" if out["nonlinear_left_out"] else "")
@@ -98,12 +118,14 @@ def _run(args: argparse.Namespace) -> int:
         mod = f"   model {model_omega[k - 1]:12.6g}" if plant and k <= model_omega.size else ""
         print(f"  {k:3d}  {w:12.6g}{hz}{mod}")
     unit = "Hz" if physical else "per model time"
+    why = "the LQG loop" if lqr else "the plant's model" if plant else "grid too fine"
     print(f"closed-loop modes ({unit}; * above the loop's Nyquist frequency {nyquist_hz:g} Hz, "
-          f"? not converged in the grid{'' if checked else ' (not checked: grid too fine)'}):")
+          f"? not converged in the grid{'' if checked else ' (not checked: ' + why + ')'}):")
     for k, (z, row) in enumerate(zip(modes[: args.count], rows), 1):
         decay = "never" if row["decay_time_s"] is None else f"{row['decay_time_s']:.4g} s"
         marks = ("*" if row["above_nyquist"] else " ") + ("?" if row["converged"] is False else " ")
         print(f"  {k:3d} {marks} {row['hz']:10.4g}  zeta {row['zeta']:9.3g}  2 % decay {decay:>10}"
               f"   ({z.real:.4g} {z.imag:+.4g}j)")
     print(f"slowest decay rate: {out['slowest_decay_rate']:.3g} (high modes' damping -> 0 with a base mass)")
+    _print_margins(out["margins"])
     return 0

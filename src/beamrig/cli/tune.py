@@ -29,12 +29,16 @@ def add_subparser(subparsers) -> None:
 def _margins(cfg, overrides: dict) -> dict:
     """The sampled loop's margins at the actuator for ``cfg`` with ``overrides`` at rig.rate_hz."""
     from ..config import replaced
-    from ..laws.loop import linear_loop, margins_summary
+    from ..laws.loop import margins_or_reason
     from ..rig.loop_config import rig_config
     from ..units import Scaling
 
-    loop = linear_loop(rig_config(replaced(cfg, overrides)))
-    return margins_summary(loop, loop.margins(), Scaling.from_config(cfg))
+    from ..errors import BeamrigError
+
+    try:
+        return margins_or_reason(rig_config(replaced(cfg, overrides)), Scaling.from_config(cfg))[1]
+    except BeamrigError as exc:
+        return {"error": str(exc)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -112,8 +116,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_margins(m: dict) -> None:
-    gain = ("beyond the search" if m["gain_margin"] is None
-            else f"x {m['gain_margin']:.4g} ({m['gain_margin_db']:.3g} dB)")
+    """One line of :func:`beamrig.laws.loop.margins_summary`'s block (``modes`` prints it too)."""
+    if "error" in m:
+        print(f"margins at the actuator: not computed ({m['error']})")
+        return
+    if not m["loop_stable"]:
+        gain = f"none: the loop has a growing mode (|z| = {m['loop_spectral_radius']:.6g})"
+    elif m["gain_margin"] is None:
+        gain = f"beyond x {m['gain_search'][1]:g}"
+    else:
+        gain = f"x {m['gain_margin']:.4g} ({m['gain_margin_db']:.3g} dB)"
     delay = ("none (|T| < 1 at every frequency)" if m["delay_margin_s"] is None
              else f"{m['delay_margin_s']:.4g} s at {m['crossover_hz']:.4g} Hz")
     print(f"margins at the actuator (sampled loop): gain {gain}, delay {delay}")

@@ -40,7 +40,8 @@ import scipy.linalg
 from ..errors import ConfigError
 
 __all__ = ["LinearLoop", "Margins", "linear_loop", "linear_controller", "state_map", "plant_discrete", "check_stable",
-           "STABILITY_TOLERANCE", "GAIN_SEARCH", "margins_summary"]
+           "STABILITY_TOLERANCE", "GAIN_SEARCH", "margins_summary",
+           "margins_or_reason"]
 
 #: |z| above 1 + this is unstable (an undamped model's modes sit on the unit circle).
 STABILITY_TOLERANCE = 1e-9
@@ -325,6 +326,19 @@ def margins_summary(loop: LinearLoop, margins: Margins, scale) -> dict:
         "delay_margin_s": None if margins.delay is None else scale.time_to_si(margins.delay),
         "delay_margin_model": margins.delay,
         "crossover_hz": None if margins.crossover is None else scale.frequency_to_hz(margins.crossover),
-        "loop_spectral_radius": loop.spectral_radius(),
+        "loop_spectral_radius": (radius := loop.spectral_radius()),
+        "loop_stable": radius <= 1.0 + STABILITY_TOLERANCE,  #: else no gain margin (None)
         "gain_search": [1.0 / GAIN_SEARCH, GAIN_SEARCH],
     }
+
+
+def margins_or_reason(cfg, scale) -> tuple[LinearLoop | None, dict]:
+    """(loop, :func:`margins_summary`) of ``cfg`` (at the loop's Δt), or (None, {"error": why})
+    when its observer cannot run at that Δt (the passivity law's reports go on without them)."""
+    from ..errors import BeamrigError
+
+    try:
+        loop = linear_loop(cfg)
+    except BeamrigError as exc:
+        return None, {"error": str(exc)}
+    return loop, margins_summary(loop, loop.margins(), scale)

@@ -34,6 +34,10 @@ def test_the_leaf_modules_import_nothing_of_beamrig(leaf):
     assert _imports(leaf) == set()
 
 
+def test_the_observer_table_imports_only_the_drive_table_s_lazy_loader():
+    assert _imports("observers") == {"drives"}
+
+
 def test_log_imports_only_errors_and_lazily_the_version():
     assert _imports("log") <= {"errors", "__version__"}
     assert GRAPH["log"].get("__version__", True)  # lazy (sink.py's MCAP header) if at all
@@ -41,6 +45,11 @@ def test_log_imports_only_errors_and_lazily_the_version():
 
 def test_protocol_imports_only_errors():
     assert _imports("protocol") <= {"errors"}
+
+
+def test_rig_reaches_the_cia402_backend_only_through_the_drive_table():
+    """docs/architecture.md: ``rig/`` imports nothing of ``cia402/`` (drives.py names it)."""
+    assert "cia402" not in _imports("rig")
 
 
 def test_plots_imports_model_only_inside_a_function_and_runs_nothing():
@@ -90,6 +99,14 @@ def test_no_module_imports_a_private_name_of_another():
     assert found == []
 
 
+def test_no_module_subclasses_the_plant_node():
+    """A stage drive is composed (``rig/plant_drive.PlantDrive``), never an override of PlantNode."""
+    found = [f"{path.relative_to(SRC)}:{node.name}" for path in sorted(SRC.rglob("*.py"))
+             for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.ClassDef)
+             and any(getattr(base, "id", getattr(base, "attr", None)) == "PlantNode" for base in node.bases)]
+    assert found == []
+
+
 #: how each bullet of "Rules the graph keeps" starts → the tests above that check it
 RULE_TESTS = {
     "`log/`": [test_log_imports_only_errors_and_lazily_the_version],
@@ -99,6 +116,8 @@ RULE_TESTS = {
     "`cli/`": [test_only_the_cli_prints, test_the_cli_imports_the_heavy_packages_only_inside_run],
     "numba kernels": [test_no_module_imports_a_private_name_of_another],
     "`control.py`": [test_the_leaf_modules_import_nothing_of_beamrig],
+    "`observers.py`": [test_the_observer_table_imports_only_the_drive_table_s_lazy_loader],
+    "`PlantNode`": [test_no_module_subclasses_the_plant_node],
 }
 
 

@@ -7,7 +7,10 @@ free of canopen and numba):
 * ``backend``: the controller's drive seam (:class:`~beamrig.rig.drive_backend.DriveBackend`);
 * ``controller_filters`` / ``plant_filters``: ``f(cfg)`` → the extra receive filters of
   the controller's and the simulated plant's bus for the drive's own frames (None: none);
-* ``plant_node``: the simulated plant node with this drive (``beamrig plant``, ``demo``);
+* ``plant_drive``: the simulated drive of the plant node, ``f(node)`` →
+  :class:`~beamrig.rig.plant_drive.PlantDrive` (``beamrig plant``, ``demo``);
+* ``master_ids``: ``f(cfg)`` → the drive's frames only a master sends (a second
+  master's show up there; None: the native FORCE_COMMAND and DRIVE_CONTROL);
 * ``config_block``: the ``rig.`` block its settings live in (None: none).
 
 ``rig.drive``'s choices (config and ``--drive``) are this table's keys.  A new drive is
@@ -31,9 +34,10 @@ class DriveKind:
     name: str
     help: str  #: for ``--drive``'s help
     backend: str
-    plant_node: str
+    plant_drive: str
     controller_filters: str | None = None
     plant_filters: str | None = None
+    master_ids: str | None = None
     config_block: str | None = None
 
     @property
@@ -46,13 +50,14 @@ DRIVE_KINDS: dict[str, DriveKind] = {
     "beamrig": DriveKind(
         "beamrig", "native frames (firmware-protocol/PROTOCOL.md)",
         backend="beamrig.rig.drive_backend:BeamrigDrive",
-        plant_node="beamrig.rig.plant_node:PlantNode"),
+        plant_drive="beamrig.rig.native_drive:NativePlantDrive"),
     "cia402": DriveKind(
         "cia402", "CANopen CiA 402, cyclic synchronous torque",
-        backend="beamrig.rig.drive_backend:Cia402Drive",
-        plant_node="beamrig.cia402.plant:Cia402PlantNode",
-        controller_filters="beamrig.rig.drive_backend:cia402_filters",
+        backend="beamrig.cia402.drive:Cia402Drive",
+        plant_drive="beamrig.cia402.plant:Cia402PlantDrive",
+        controller_filters="beamrig.cia402.drive:cia402_filters",
         plant_filters="beamrig.cia402.plant:plant_filters",
+        master_ids="beamrig.cia402.drive:master_ids",
         config_block="rig.cia402"),
 }
 DRIVE_NAMES: tuple[str, ...] = tuple(DRIVE_KINDS)

@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..stability import cfl_bound, within_cfl
 from .kernel import Kernel, solve_kernel
-from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, observer_step_kernel, allocate
+from .step import CUR, MEAS_W0, MEAS_WT0, NEXT, PREV, PRIMED, observer_step_kernel, allocate, set_boundary_gain
 from .outputs import EstimateOutputs
 
 Variant = Literal["complete", "paper"]
@@ -137,6 +137,15 @@ class Observer(EstimateOutputs):
             levels[NEXT] = 0.0
         self._scalars[MEAS_W0:PRIMED + 1] = 0.0
 
+    def set_c0_tilde(self, c0_tilde: float) -> None:
+        """A new boundary gain c̃0 for the next step (live tuning: between steps, never
+        inside one); the state ŵ is kept."""
+        if not c0_tilde > 0:
+            raise ConfigError(f"observer.c0_tilde: must be > 0, got {c0_tilde}")
+        self.c0_tilde = float(c0_tilde)
+        set_boundary_gain(self._grid, self._scalars, self.kernel.p_x0, self.c0_tilde, eps=self.eps,
+                          complete=self.variant == "complete")
+
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next level (see the module notes) and advance.
 
@@ -149,6 +158,16 @@ class Observer(EstimateOutputs):
             (w0 − previous w0)/Δt.
         """
         observer_step_kernel(self._grid, self._scalars, w0, phi0, W, wt0)
+
+    @property
+    def label(self) -> str:
+        """``backstepping (complete)``: the kind and its variant, for start-up lines."""
+        return f"{self.kind} ({self.variant})"
+
+    @property
+    def summary_keys(self) -> dict[str, object]:
+        """What a run's summary says of this observer beyond ``observer_kind``: nothing."""
+        return {}
 
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
@@ -169,3 +188,20 @@ class Observer(EstimateOutputs):
     def tip_velocity_measured(self) -> float:
         """The tip velocity w_t(0) used at the current level (estimated or passed)."""
         return float(self._scalars[MEAS_WT0])
+
+
+def gain_kernel(cfg, cache_dir=None) -> Kernel:
+    """The kernel of ``cfg`` (solved or cached): NumericsError beyond ``observer.max_gain``."""
+    o = cfg.observer
+    return solve_kernel(cfg.model.eps, cfg.grid.dx, o.kernel_method, max_gain=o.max_gain, cache_dir=cache_dir)
+
+
+def step_is_stable(cfg) -> bool:
+    """Whether the explicit step is stable at ``time.dt`` (Δt ≤ Δx·√ε): ``observer.kind: auto``
+    takes this observer only then (given explicitly, :class:`Observer` refuses the step)."""
+    return within_cfl(cfg.time.dt, cfg.grid.dx, cfg.model.eps)
+
+
+def build(cfg, initial_shape: np.ndarray | None, kernel: Kernel | None) -> Observer:
+    """The observer factory of :data:`beamrig.observers.OBSERVER_KINDS`."""
+    return Observer.from_config(cfg, initial_shape=initial_shape, kernel=kernel)

@@ -32,7 +32,7 @@ from typing import Any, Callable
 from .summary import ControllerSummary
 
 __all__ = ["PlantProcess", "PlantThread", "SessionSummary", "StopRequest", "run_controller",
-           "run_in_thread"]
+           "run_demo_in_process", "run_in_thread"]
 
 Announce = Callable[[str], None]
 
@@ -237,6 +237,22 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                           stopped_by=stopped_by[0] if stopped_by else None)
 
 
+def run_demo_in_process(cfg: Any, rate: float, duration: float, log_file: Any, *, mode: str = "lockstep",
+                        announce: Announce = _silent, overwrite: bool = False,
+                        stop: "StopRequest | None" = None, live: Any = None,
+                        watch: "Watch" = _join) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The controller against a plant thread on a private virtual bus (``demo --in-process``,
+    :func:`beamrig.api.run_demo`); the controller's (JSON) and the plant's summaries."""
+    import random
+
+    bus = f"virtual:demo-{time.strftime('%Y%m%d-%H%M%S')}-{random.randrange(1 << 30)}"
+    with PlantThread(cfg, bus, rate_hz=rate, mode=mode) as plant:
+        summary = run_controller(cfg, bus, rate=rate, duration=duration, log_file=log_file,
+                                 announce=announce, overwrite=overwrite, stop=stop, live=live,
+                                 watch=watch).to_json()
+    return summary, plant.summary
+
+
 class PlantThread:
     """The simulated plant as a thread on a virtual bus (``with``: started, then stopped).
 
@@ -250,16 +266,15 @@ class PlantThread:
         self.summary: dict[str, Any] | None = None
 
     def __enter__(self) -> "PlantThread":
+        from ..drives import drive_kind
         from ..protocol.bus import open_bus
-
-        from ..drives import drive_kind, load
+        from .plant_node import PlantNode
 
         kind = drive_kind(self.cfg.rig.drive)
-        node_class = load(kind.plant_node)
         # the default filters pass beamrig's IDs only: a drive with frames of its own needs every ID
         self._bus = open_bus(self.bus_spec, filters=None) if kind.needs_every_id else open_bus(self.bus_spec)
         try:
-            self.node = node_class(self.cfg, self._bus, rate_hz=self.rate_hz, mode=self.mode)
+            self.node = PlantNode(self.cfg, self._bus, rate_hz=self.rate_hz, mode=self.mode)
         except BaseException:
             self._bus.shutdown()
             raise

@@ -12,7 +12,7 @@ from beamrig.laws import make_law
 from beamrig.laws.lqr_design import design, design_from_config, lqr_model, projection_rows, weights
 from beamrig.model.modes import closed_loop_eigenvalues
 from beamrig.observer import make_observer
-from beamrig.observer.modal_design import _doubling
+from beamrig.observer.modal_design import doubling
 
 from ..conftest import CONFIGS
 
@@ -40,7 +40,7 @@ def test_the_gain_solves_the_control_riccati_equation_and_doubling_agrees():
     assert np.max(np.abs(rhs - p)) <= 1e-8 * np.max(np.abs(p))
     gain = np.linalg.solve(s, b.T @ p @ a)[0]
     assert np.allclose(gain, d.gain, rtol=1e-9, atol=1e-12 * np.max(np.abs(gain)))
-    p_sda = _doubling(a.T, b.T, q, np.array([[r]]), d.k)
+    p_sda = doubling(a.T, b.T, q, np.array([[r]]), d.k)
     assert np.allclose(p_sda, p, rtol=1e-6, atol=1e-9 * np.max(np.abs(p)))
     assert d.spectral_radius < 1.0
 

@@ -221,7 +221,7 @@ def test_simulate_json_names_the_observer(capsys):
 
 
 def test_doubling_solves_the_same_riccati_equation_as_scipy():
-    from beamrig.observer.modal_design import _doubling, _solve_dare, kalman_gain, sensor_sigmas
+    from beamrig.observer.modal_design import doubling, _solve_dare, kalman_gain, sensor_sigmas
 
     model = modal_model(1.0, 41, 0.01, modes=6)
     design = kalman_gain(model, 0.01, 1e-2, sensor_sigmas((1e-4, 1e-3, 1e-4), (0, 0, 0)))
@@ -229,7 +229,7 @@ def test_doubling_solves_the_same_riccati_equation_as_scipy():
                                                        + np.outer(design.ramp, design.ramp))
     r = design.measurement
     p_scipy = _solve_dare(design.a, design.c, q, r, model)
-    p_sda = _doubling(design.a, design.c, q, r, model.k)
+    p_sda = doubling(design.a, design.c, q, r, model.k)
     np.testing.assert_allclose(p_sda, p_scipy, rtol=1e-7, atol=1e-9 * np.abs(p_scipy).max())
 
 

@@ -41,7 +41,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..model import modes as M
     from ..rig.loop_config import rig_config
     from ..units import Scaling
-    from .tune import _print_margins
+    from .tune import print_margins
 
     cfg = load_config(args)
     warn_under_resolved(cfg)
@@ -127,5 +127,5 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  {k:3d} {marks} {row['hz']:10.4g}  zeta {row['zeta']:9.3g}  2 % decay {decay:>10}"
               f"   ({z.real:.4g} {z.imag:+.4g}j)")
     print(f"slowest decay rate: {out['slowest_decay_rate']:.3g} (high modes' damping -> 0 with a base mass)")
-    _print_margins(out["margins"])
+    print_margins(out["margins"])
     return 0

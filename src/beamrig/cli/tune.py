@@ -111,11 +111,11 @@ def run(args: argparse.Namespace) -> int:
           f"(limit {out['force_limit_N']:.4g} N"
           + ("" if out["force_max_exact"] else f", over time.duration; energy bound "
              f"{out['force_bound_N']:.4g} N") + ")")
-    _print_margins(out["margins"])
+    print_margins(out["margins"])
     return 0
 
 
-def _print_margins(m: dict) -> None:
+def print_margins(m: dict) -> None:
     """One line of :func:`beamrig.laws.loop.margins_summary`'s block (``modes`` prints it too)."""
     if "error" in m:
         print(f"margins at the actuator: not computed ({m['error']})")
@@ -170,5 +170,5 @@ def _run_lqr(args: argparse.Namespace, cfg) -> int:
              else f"{out['slowest_decay_rate_per_s_before']:.4g}/s"))
     print(f"  max |U| from the initial condition: {out['max_abs_force_N']:.4g} N (limit "
           f"{out['force_limit_N']:.4g} N, unsaturated linear loop over time.duration)")
-    _print_margins(out["margins"])
+    print_margins(out["margins"])
     return 0

@@ -19,7 +19,7 @@ from typing import Callable
 
 from ..control import PassivityLaw
 
-__all__ = ["LAWS", "make_law", "offline_command"]
+__all__ = ["LAWS", "make_law", "offline_command", "law_arrays"]
 
 
 def _passivity(cfg, observer, slew_limit: float, dt: float) -> PassivityLaw:
@@ -49,3 +49,11 @@ def offline_command(law, observer) -> Callable[[], float]:
     if isinstance(law, PassivityLaw):
         return lambda: law(observer.base_position, observer.base_velocity)
     return law
+
+
+def law_arrays(law) -> tuple:
+    """The arrays a fused control kernel takes after the observer's (:mod:`beamrig.rig.control_step`):
+    the passivity law's state, or the LQR's state, gain, estimate map and x̂."""
+    if isinstance(law, PassivityLaw):
+        return (law.state,)
+    return law.fused_arrays

@@ -45,7 +45,7 @@ import scipy.linalg
 from ..errors import ConfigError, NumericsError
 from ..model.beam import initial_shape
 from ..model.fem import assemble
-from ..observer.modal_design import (ModalModel, _doubling, _riccati_residual, default_mode_count,
+from ..observer.modal_design import (ModalModel, doubling, riccati_residual, default_mode_count,
                                      modal_model)
 
 __all__ = ["LqrModel", "LqrDesign", "lqr_model", "weights", "reference_energy", "design",
@@ -148,9 +148,9 @@ def design(model: LqrModel, q: np.ndarray, r: float) -> LqrDesign:
         p_b = scipy.linalg.solve_discrete_are(a_b, b_b, q_b, r_b)
     except (ValueError, np.linalg.LinAlgError):
         p_b = None
-    if p_b is None or _riccati_residual(a_b.T, b_b.T, q_b, r_b, p_b) > 1e-8:
+    if p_b is None or riccati_residual(a_b.T, b_b.T, q_b, r_b, p_b) > 1e-8:
         try:
-            p_b = _doubling(a_b.T, b_b.T, q_b, r_b, k)
+            p_b = doubling(a_b.T, b_b.T, q_b, r_b, k)
         except NumericsError as exc:
             raise NumericsError(f"control.lqr: the LQR design (K = {k}) did not converge; "
                                 "change control.lqr.q_modes, q_base, r or modes") from exc

@@ -118,6 +118,12 @@ class LqrLaw:
         return self.design.k
 
     @property
+    def fused_arrays(self) -> tuple[np.ndarray, ...]:
+        """(state, gain, proj or pick, x̂): what the fused kernels of
+        :data:`beamrig.rig.control_step.LQR_FUSED_STEPS` take after the observer's arrays."""
+        return (self.state, self.gain, self.pick if self.kind == "modal" else self.proj, self.xhat)
+
+    @property
     def last(self) -> float:
         return float(self.state[LAST])
 

@@ -224,7 +224,7 @@ def _solve_dare(a: np.ndarray, c: np.ndarray, q: np.ndarray, r: np.ndarray,
     and with Q, R divided by max |R| (P scales alike, the gain not at all): unbalanced,
     ``scipy.linalg.solve_discrete_are`` failed its Schur reordering for some (ε, Δt, K,
     σ_p).  If it still fails, or its residual is poor, the structured doubling algorithm
-    (:func:`_doubling`) solves the same equation.
+    (:func:`doubling`) solves the same equation.
     """
     k = model.k
     t = np.r_[np.ones(k), 1.0 / model.omega]  # x' = T x, T = diag(t)
@@ -237,19 +237,19 @@ def _solve_dare(a: np.ndarray, c: np.ndarray, q: np.ndarray, r: np.ndarray,
         p_b = scipy.linalg.solve_discrete_are(a_b.T, c_b.T, q_b, r_b)
     except (ValueError, np.linalg.LinAlgError):
         p_b = None
-    if p_b is None or _riccati_residual(a_b, c_b, q_b, r_b, p_b) > 1e-8:
-        p_b = _doubling(a_b, c_b, q_b, r_b, model.k)
+    if p_b is None or riccati_residual(a_b, c_b, q_b, r_b, p_b) > 1e-8:
+        p_b = doubling(a_b, c_b, q_b, r_b, model.k)
     p_b = 0.5 * (p_b + p_b.T)
     return scale * p_b / np.outer(t, t)
 
 
-def _riccati_residual(a, c, q, r, p) -> float:
+def riccati_residual(a, c, q, r, p) -> float:
     s = c @ p @ c.T + r
     rhs = a @ p @ a.T - a @ p @ c.T @ np.linalg.solve(s, c @ p @ a.T) + q
     return float(np.max(np.abs(rhs - p)) / max(np.max(np.abs(p)), np.max(np.abs(q)), 1e-300))
 
 
-def _doubling(a, c, q, r, k: int, iterations: int = 200) -> np.ndarray:
+def doubling(a, c, q, r, k: int, iterations: int = 200) -> np.ndarray:
     """Structured doubling (Chu, Fan, Lin 2005) for the filter DARE; converges quadratically.
 
     With F = Aᵀ, G = Cᵀ R⁻¹ C, H = Q: F ← F (I + G H)⁻¹ F, G ← G + F (I + G H)⁻¹ G Fᵀ,

@@ -1,4 +1,4 @@
-"""One control computation: SI measurements → observer → limited passivity law → SI command.
+"""One control computation: SI measurements → observer → limited law → SI command.
 
 The live loop (:mod:`beamrig.rig.controller`) and offline replay
 (:mod:`beamrig.replay`) both call :class:`ControlStep`, so a replay with the
@@ -12,7 +12,9 @@ row in :data:`beamrig.observers.OBSERVER_KINDS` (:func:`backstepping_control_ker
 after the loop has slept, each extra Python-level
 call costs microseconds on cold caches (measured: observer step 0.5 µs hot, 3.9 µs
 at the median after a 1 ms sleep).  Both observers keep ŵ in rows CUR/PREV with
-ŵ(1) ≡ W, so the law's inputs are computed the same way.
+ŵ(1) ≡ W, so the law's inputs are computed the same way.  ``control.law: lqr`` runs
+:data:`LQR_FUSED_STEPS` instead (the same observer steps, then x̂ and U = −G x̂,
+:mod:`beamrig.laws.lqr_step`), with the same limits, wire clamp and finiteness test.
 """
 
 from __future__ import annotations
@@ -23,7 +25,10 @@ import numba
 import numpy as np
 
 from ..config import Config
-from ..control import FLAGS, LAST, PassivityLaw, passivity_law_kernel
+from ..control import FLAGS, LAST, passivity_law_kernel
+from ..laws import law_arrays, make_law
+from ..laws.loop import check_stable
+from ..laws.lqr_step import lqr_command_kernel, picked_estimate_kernel, projected_estimate_kernel
 from ..model.beam import initial_shape
 from ..observer import make_observer
 from ..observers import load, observer_row
@@ -35,7 +40,8 @@ from .. import units
 from ..units import Scaling
 
 __all__ = ["POSITION", "VELOCITY", "FORCE", "FORCE_N", "FINITE", "LENGTH_M", "TIME_S", "NEWTONS",
-           "WIRE_LIMIT_N", "ControlStep", "backstepping_control_kernel", "modal_control_kernel"]
+           "WIRE_LIMIT_N", "ControlStep", "backstepping_control_kernel", "modal_control_kernel",
+           "backstepping_lqr_control_kernel", "modal_lqr_control_kernel", "LQR_FUSED_STEPS"]
 
 #: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
 POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMIT_N = range(9)
@@ -55,6 +61,32 @@ def modal_control_kernel(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m,
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
     return _law_output(grid, vec[MODAL_DT], law, io, active)
+
+
+@numba.njit(cache=True)
+def backstepping_lqr_control_kernel(grid, scalars, law, gain, proj, xhat, io, w0_m, phi0, base_m,
+                                    wt0_mps, active):
+    """Observer step, then the LQR law on the estimate projected on its modes: U in N."""
+    w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
+    observer_step_kernel(grid, scalars, w0, phi0, base, wt0)
+    projected_estimate_kernel(grid, scalars[DT], proj, xhat)
+    return _lqr_output(grid, scalars[DT], law, gain, xhat, io, active)
+
+
+@numba.njit(cache=True)
+def modal_lqr_control_kernel(grid, dyn, shape_map, vec, law, gain, pick, xhat, io, w0_m, phi0,
+                             base_m, wt0_mps, active):
+    """The modal observer's step, then the LQR law on its own states: U in N."""
+    w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
+    modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
+    picked_estimate_kernel(grid, vec, vec[MODAL_DT], pick, xhat)
+    return _lqr_output(grid, vec[MODAL_DT], law, gain, xhat, io, active)
+
+
+#: ``control.law: lqr``'s fused kernels by observer kind (the passivity law's are the
+#: ``fused_step`` of :data:`beamrig.observers.OBSERVER_KINDS`); called as
+#: ``f(*observer.arrays, *law.fused_arrays, io, …)``
+LQR_FUSED_STEPS = {"backstepping": backstepping_lqr_control_kernel, "modal": modal_lqr_control_kernel}
 
 
 _length_from_si = numba.njit(cache=True)(units.length_from_si)
@@ -82,6 +114,33 @@ def _law_output(grid, dt, law, io, active):
         u = 0.0
         law[LAST] = 0.0
         law[FLAGS] = 0.0
+    return _command_out(io, position, velocity, u, math.isfinite(position) and math.isfinite(velocity))
+
+
+@numba.njit(cache=True)
+def _lqr_output(grid, dt, law, gain, xhat, io, active):
+    """U = −G x̂, limited (0 when not ``active``), into ``io``; ŵ(1), ŵ_t(1) logged as for
+    the passivity law; finite only if x̂'s command is."""
+    n = grid.shape[1] - 1
+    position = grid[CUR, n]
+    velocity = (grid[CUR, n] - grid[PREV, n]) / dt
+    if active:
+        u = lqr_command_kernel(gain, xhat, law)
+        raw = u
+    else:
+        raw = 0.0
+        for i in range(gain.shape[0]):
+            raw -= gain[i] * xhat[i]
+        u = 0.0
+        law[LAST] = 0.0
+        law[FLAGS] = 0.0
+    return _command_out(io, position, velocity, u, math.isfinite(position) and math.isfinite(velocity)
+                        and math.isfinite(raw))
+
+
+@numba.njit(cache=True)
+def _command_out(io, position, velocity, u, finite):
+    """U (model units) to N within the wire range, and this cycle's outputs into ``io``."""
     u_n = _force_to_si(u, io[NEWTONS])
     limit = io[WIRE_LIMIT_N]
     if not -limit <= u_n <= limit:  # the wire range; config limits are tighter
@@ -90,7 +149,7 @@ def _law_output(grid, dt, law, io, active):
     io[VELOCITY] = velocity
     io[FORCE] = u
     io[FORCE_N] = u_n
-    io[FINITE] = 1.0 if math.isfinite(position) and math.isfinite(velocity) else 0.0
+    io[FINITE] = 1.0 if finite else 0.0
     return u_n
 
 
@@ -117,9 +176,15 @@ class ControlStep:
         self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
         self.kind = self.observer.kind
-        self._step = load(observer_row(self.kind).fused_step)  #: the row's fused numba kernel
-        c = cfg.control
-        self.law = PassivityLaw(c.c0, c.c1, c.force_limit, cfg.rig.slew_limit, cfg.time.dt)
+        #: the law (``control.law``, :data:`beamrig.laws.LAWS`) and its fused numba kernel
+        self.law = make_law(cfg, self.observer, cfg.rig.slew_limit, cfg.time.dt)
+        self.law_name = cfg.control.law
+        if self.law_name == "lqr":
+            check_stable(cfg)  # refused at start-up: an LQG loop that grows on the plant's model
+            self._step = LQR_FUSED_STEPS[self.kind]
+        else:
+            self._step = load(observer_row(self.kind).fused_step)
+        self._law_arrays = law_arrays(self.law)
         self.v_hat = 0.0
         self.energy_every = energy_every  #: V̂ is recomputed every this many calls
         self._deferred = deferred_energy
@@ -131,7 +196,6 @@ class ControlStep:
         io[WIRE_LIMIT_N] = F.FORCE_LIMIT_N
         io[FINITE] = 1.0
         self._io = io
-        self._law_state = self.law.state
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -157,7 +221,7 @@ class ControlStep:
         ``wt0_mps`` is NaN unless the tip velocity is measured; ``active`` False
         (drive not enabled, or stopping) commands exactly 0 and resets the slew limit.
         """
-        u_n = self._step(*self._arrays, self._law_state, self._io, w0_m, phi0_rad, base_m, wt0_mps, active)
+        u_n = self._step(*self._arrays, *self._law_arrays, self._io, w0_m, phi0_rad, base_m, wt0_mps, active)
         if not self._deferred:
             self.update_energy()
         return u_n
@@ -197,7 +261,7 @@ class ControlStep:
 
     @property
     def flags(self) -> int:
-        """The law's limit flags of this cycle (:class:`~beamrig.control.PassivityLaw`)."""
+        """The law's limit flags of this cycle (:class:`~beamrig.control.PassivityLaw`'s, either law)."""
         return self.law.flags
 
     @property

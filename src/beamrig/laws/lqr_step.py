@@ -131,6 +131,10 @@ class LqrLaw:
     def flags(self) -> int:
         return int(self.state[FLAGS])
 
+    def gain(self, name: str) -> float:
+        """The passivity law's ``c0``/``c1``: none here (NaN; live tuning of them is refused)."""
+        return math.nan
+
     def set_gains(self, c0: float | None = None, c1: float | None = None) -> None:
         raise ConfigError("rig.tuning: live tuning sets the passivity law's c0/c1; control.law is lqr")
 

@@ -19,10 +19,18 @@ __all__ = ["plot_configured", "simulate_configured"]
 
 
 def simulate_configured(cfg: Config) -> SimulationResult:
-    """Run ``cfg`` offline: the collocated law, or the observer-based law when enabled."""
-    if not cfg.observer.enabled:
+    """Run ``cfg`` offline: the collocated law, or the observer-based law when enabled.
+
+    ``control.law: lqr`` always runs on the observer's estimate (it feeds back the whole
+    state; ``observer.enabled`` is the passivity law's choice), after the start-up check
+    that refuses an LQG loop growing on the plant's model (:func:`beamrig.laws.loop.check_stable`).
+    """
+    if not cfg.observer.enabled and cfg.control.law == "passivity":
         return simulate(cfg)
     from .observed import simulate_observed
+    if cfg.control.law == "lqr":
+        from ..laws.loop import check_stable
+        check_stable(cfg)
     return simulate_observed(cfg)
 
 

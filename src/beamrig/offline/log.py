@@ -85,6 +85,7 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
             metadata={"node": "simulate", "scheme": result.scheme, "base": result.base,
                       **({"observer_kind": result.extra["observer_kind"]}
                          if "observer_kind" in result.extra else {}),
+                      "law": cfg.control.law,
                       **dict(metadata or {})},
             compression=compression, overwrite=True))
         try:

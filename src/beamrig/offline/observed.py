@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config, replaced
-from ..control import PassivityLaw
+from ..laws import make_law, offline_command
 from ..model.beam import grid_norm, initial_shape, settling_time
 from ..model.simulation import SimulationResult, check_finite, simulate
 from ..model.sensors import sensor_chain
@@ -58,8 +58,8 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     obs = make_observer(cfg, initial_shape=cfg.observer.initial_scale
                         * initial_shape(x, cfg.initial.shape_amplitude))
     sensors = Sensors(cfg)
-    c = cfg.control
-    law = PassivityLaw(c.c0, c.c1, c.force_limit)
+    law = make_law(cfg, obs)  # control.law; no slew limit offline (the saturation only)
+    command = offline_command(law, obs)
     w_hat = np.full((cfg.steps + 1, cfg.nodes), np.nan)
     energy_hat = np.full(cfg.steps + 1, np.nan)
     controlled = (base or cfg.sim.base) == "controlled"
@@ -73,7 +73,7 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
         if not obs.primed:
             obs.step(*sensors.read(plant))
             record(plant)
-        return law(obs.base_position, obs.base_velocity) if controlled else 0.0
+        return command() if controlled else 0.0
 
     def after_step(plant) -> None:
         obs.step(*sensors.read(plant))
@@ -88,6 +88,8 @@ def simulate_observed(cfg: Config, *, base: str | None = None) -> SimulationResu
     result.extra.update({
         "observer_variant": cfg.observer.variant,
         "observer_kind": obs.kind,  # observer.kind resolved (auto → backstepping or modal)
+        "law": cfg.control.law,
+        **({"lqr_modes": law.k} if cfg.control.law == "lqr" else {}),
         **obs.summary_keys,
         "observer_error_settling_time_s": round(settling_time(result.t, error_norm), 10),
         "observer_error_final": float(error_norm[-1]),

@@ -265,6 +265,11 @@ class ControlStep:
         return self.law.flags
 
     @property
+    def law_label(self) -> str:
+        """``passivity`` or ``lqr (K = 4)``, for start-up lines."""
+        return f"lqr (K = {self.law.k})" if self.law_name == "lqr" else self.law_name
+
+    @property
     def observer_label(self) -> str:
         """``backstepping (complete)`` or ``modal (K = 4)``, for start-up lines."""
         return self.observer.label

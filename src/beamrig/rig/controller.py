@@ -353,7 +353,7 @@ class ControllerNode(BusNode):
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
-            tuned=list(self.tuned))
+            tuned=list(self.tuned), law=self.compute.law_name)
 
 
 def _echoes(bus: can.BusABC) -> int:
@@ -375,6 +375,6 @@ def open_controller_log(path: Any, rig_cfg: Config, bus_spec: str, *, excitation
     key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
     return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
                      metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key,
-                               "observer_kind": observer_kind(rig_cfg),
+                               "observer_kind": observer_kind(rig_cfg), "law": rig_cfg.control.law,
                                **(excitation.metadata() if excitation is not None else {})},
                      **options)

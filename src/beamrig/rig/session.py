@@ -213,6 +213,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                 announce(f"warning: {line}")
             gains = None if node.excitation is None else node.excitation.gains
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
+                     f"law {node.compute.law_label}, "
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
                      + (f", excitation {excite} (law off; hold {gains.hold_n_per_m:.4g} N/m, "
                         f"{gains.hold_ns_per_m:.4g} N s/m)" if gains is not None else ""))

@@ -99,6 +99,7 @@ class ControllerSummary(JsonSummary):
     drive: DriveSummary
     #: live tuning's applied changes: key, old, new, cycle, client (``--allow-tuning``)
     tuned: list[dict[str, Any]] = field(default_factory=list)
+    law: str = "passivity"  #: ``control.law`` of the run
 
     @property
     def ok(self) -> bool:

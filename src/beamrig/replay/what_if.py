@@ -74,7 +74,8 @@ def config_tree(logged: Mapping[str, Any]) -> dict[str, Any]:
         tree["model"] = {k: v for k, v in model.items() if v is not None}
     control = tree.get("control")
     if isinstance(control, dict) and control.get("physical") is not None:
-        tree["control"] = {"physical": control["physical"]}  # c0, c1, force_limit derive from it
+        # c0, c1, force_limit derive from it; the law and its weights stay as logged
+        tree["control"] = {k: v for k, v in control.items() if k not in ("c0", "c1", "force_limit")}
     elif isinstance(control, dict):
         control.pop("physical", None)
     return tree

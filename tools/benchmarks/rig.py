@@ -88,8 +88,15 @@ def _cyclictest_alone(rate_hz: float, seconds: float) -> dict | None:
     return ct.result
 
 
-def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig") -> dict:
-    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}"])
+#: issue 26: the same loop under ``control.law: lqr`` (K = 2 projected modes of the backstepping
+#: estimate; the plant with 0.5 % modal damping, without which the LQG loop's first mode above K
+#: grows and the loop is refused at start-up)
+LQR_SETS = ["control.law=lqr", "control.lqr.modes=2", "plant.damping.modal_ratio=0.005", "sim.scheme=energy"]
+
+
+def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig",
+                 sets: list[str] | tuple[str, ...] = ()) -> dict:
+    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}", *sets])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
     # the simulated CiA 402 drive's CANopen IDs pass no default filter
     filters = {"filters": None} if drive == "cia402" else {}
@@ -216,6 +223,7 @@ def _one_khz_set() -> dict[str, dict]:
     runs["udp_rt"] = _udp_run(SECONDS, RT_SETS, PLANT_RT_SETS)  # SCHED_FIFO + own CPU, where permitted
     # the same loop through the simulated CiA 402 drive (SYNC + PDOs), right after it
     runs["cia402"] = _virtual_run(1000, SECONDS, cyclictest=True, drive="cia402")
+    runs["lqr"] = _virtual_run(1000, SECONDS, sets=LQR_SETS)  # the LQR beside the passivity law
     return runs
 
 
@@ -239,6 +247,11 @@ def _one_khz_metrics(runs: dict[str, dict]) -> dict[str, float]:
     out["faulted_1khz_cia402"] = float(cia402["fault"] is not None)
     _machine(out, "cia402", cia402)
     out["missed_cycle_fraction_1khz"] = virtual["missed_cycle_fraction"]
+    lqr = runs["lqr"]
+    out["loop_compute_p99_us_lqr"] = lqr["compute_p99_us"]
+    out["loop_compute_p50_us_lqr"] = lqr["compute_p50_us"]
+    out["lqr_vs_passivity_compute_p99_ratio"] = lqr["compute_p99_us"] / virtual["compute_p99_us"]
+    out["faulted_1khz_lqr"] = float(lqr["fault"] is not None)
     return out
 
 

@@ -94,6 +94,40 @@ def test_no_module_imports_a_private_name_of_another():
     assert found == []
 
 
+def _offsets(path: Path) -> dict[str, int]:
+    """A module's index constants: ``NAME = <int>`` and ``A, B, … = range(…)`` at its top level."""
+    found: dict[str, int] = {}
+    for node in ast.parse(path.read_text()).body:
+        if not isinstance(node, ast.Assign) or len(node.targets) != 1:
+            continue
+        target, value = node.targets[0], node.value
+        if isinstance(target, ast.Name) and target.id.isupper() and isinstance(value, ast.Constant) \
+                and type(value.value) is int:
+            found[target.id] = value.value
+        elif isinstance(target, ast.Tuple) and isinstance(value, ast.Call) \
+                and getattr(value.func, "id", "") == "range" and all(isinstance(a, ast.Constant) for a in value.args):
+            found.update(zip((e.id for e in target.elts), range(*(a.value for a in value.args))))
+    return found
+
+
+def test_every_kernel_array_offset_has_one_name_in_one_module():
+    """No two numba modules define an index name (``LOAD``, ``DT`` …): one meaning, one home."""
+    homes: dict[str, list[str]] = {}
+    for path in sorted(SRC.rglob("*.py")):
+        if "numba" in path.read_text():
+            for name in _offsets(path):
+                homes.setdefault(name, []).append(str(path.relative_to(SRC)))
+    assert {name: where for name, where in homes.items() if len(where) > 1} == {}
+
+
+def test_kernel_parameters_are_read_by_their_names():
+    """``par[P_H]``, not ``par[0]``, beside the ``P_*`` constants (model/plant.py's kernel)."""
+    tree = ast.parse((SRC / "model" / "plant.py").read_text())
+    literal = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Subscript)
+               and getattr(n.value, "id", "") == "par" and isinstance(n.slice, ast.Constant)]
+    assert literal == []
+
+
 def test_no_module_subclasses_the_plant_node():
     """A stage drive is composed (``rig/plant_drive.PlantDrive``), never an override of PlantNode."""
     found = [f"{path.relative_to(SRC)}:{node.name}" for path in sorted(SRC.rglob("*.py"))
@@ -113,6 +147,8 @@ RULE_TESTS = {
     "`control.py`": [test_the_leaf_modules_import_nothing_of_beamrig],
     "`observers.py`": [test_the_observer_table_imports_only_the_drive_table_s_lazy_loader],
     "`PlantNode`": [test_no_module_subclasses_the_plant_node],
+    "kernel arrays": [test_every_kernel_array_offset_has_one_name_in_one_module,
+                      test_kernel_parameters_are_read_by_their_names],
 }
 
 

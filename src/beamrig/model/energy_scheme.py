@@ -48,14 +48,16 @@ from ..errors import NumericsError
 from .beam import initial_shape, initial_velocity
 from .fem import BeamMatrices, assemble
 
-__all__ = ["MASS_D", "MASS_O", "STIFF_D", "STIFF_O", "G_D", "G_U", "G_L", "LOAD", "FREE_V",
-           "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "ILL_CONDITIONED", "banded_solve_kernel",
-           "step_operators", "StateViews", "EnergyScheme"]
+__all__ = ["M_D", "M_O", "K_D", "K_O", "G_D", "G_U", "G_L", "A_D", "A_O", "R_D", "R_O", "LOAD", "FREE_V",
+           "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "ILL_CONDITIONED", "banded_solve_kernel", "free_masks",
+           "factor_step_matrix", "band_rows", "fill_ops", "step_operators", "StateViews", "EnergyScheme"]
 
-# rows of the ``ops`` array: tridiagonal bands (``_O``/``_U``: entry (i, i+1); ``_L``: (i+1, i)),
-# the load vector e, and 1/0 masks of the unknowns that are free (φ(1) = 0; clamped W ≡ 0)
-MASS_D, MASS_O, STIFF_D, STIFF_O, G_D, G_U, G_L, LOAD, FREE_V, FREE_PHI = range(10)
-OPS_ROWS = 10
+# rows of the ``ops`` array of both energy steppers (this one and model/plant.py's): tridiagonal
+# bands (``_O``/``_U``: entry (i, i+1); ``_L``: (i+1, i)) of M, K1, G, A (the φ stiffness) and
+# R (rotary inertia; the ideal beam has none), the load vector e, and 1/0 masks of the
+# unknowns that are free (φ(1) = 0; clamped W ≡ 0)
+(M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
+OPS_ROWS = 14
 BANDWIDTH = 3  # interleaved (v̄_0, φ̄_0, v̄_1, φ̄_1, …): node i couples to node i+1 only
 #: In model units the shear term (φ − w_x)² and the bending term ε φ_x² of a slender beam
 #: cancel to O(ε): the element matrices keep ~16 + log10(ε) digits (6e-11 relative at
@@ -90,16 +92,16 @@ def _midpoint_step(ops, chol, z, force, h, rhs, out):
     """
     n = ops.shape[1]
     for i in range(n):
-        mv = ops[MASS_D, i] * z[n + i]
-        kw = ops[STIFF_D, i] * z[i]
+        mv = ops[M_D, i] * z[n + i]
+        kw = ops[K_D, i] * z[i]
         gw = ops[G_D, i] * z[i]
         if i > 0:
-            mv += ops[MASS_O, i - 1] * z[n + i - 1]
-            kw += ops[STIFF_O, i - 1] * z[i - 1]
+            mv += ops[M_O, i - 1] * z[n + i - 1]
+            kw += ops[K_O, i - 1] * z[i - 1]
             gw += ops[G_L, i - 1] * z[i - 1]
         if i < n - 1:
-            mv += ops[MASS_O, i] * z[n + i + 1]
-            kw += ops[STIFF_O, i] * z[i + 1]
+            mv += ops[M_O, i] * z[n + i + 1]
+            kw += ops[K_O, i] * z[i + 1]
             gw += ops[G_U, i] * z[i + 1]
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * ops[LOAD, i] * force)
         rhs[2 * i + 1] = ops[FREE_PHI, i] * gw
@@ -108,6 +110,60 @@ def _midpoint_step(ops, chol, z, force, h, rhs, out):
         v_mid = rhs[2 * i]
         out[i] = z[i] + 2.0 * h * v_mid
         out[n + i] = 2.0 * v_mid - z[n + i]
+
+
+def free_masks(n: int, clamped: bool) -> tuple[np.ndarray, np.ndarray]:
+    """1/0 masks of the free v̄ and φ̄ unknowns: φ(1) = 0 always, W ≡ 0 when ``clamped``."""
+    free_v, free_phi = np.ones(n), np.ones(n)
+    free_phi[-1] = 0.0  # φ(1) = 0 is essential
+    if clamped:
+        free_v[-1] = 0.0
+    return free_v, free_phi
+
+
+def band_rows(matrix: np.ndarray) -> np.ndarray:
+    """The lower bands of ``matrix`` in LAPACK layout (row k: the k-th subdiagonal)."""
+    bands = np.zeros((BANDWIDTH + 1, matrix.shape[0]))
+    for k in range(BANDWIDTH + 1):
+        bands[k, : matrix.shape[0] - k] = np.diagonal(matrix, -k)
+    return bands
+
+
+def factor_step_matrix(s_vv: np.ndarray, g: np.ndarray, s_pp: np.ndarray, h: float, free_v: np.ndarray,
+                       free_phi: np.ndarray, *, what: str, eps: float) -> np.ndarray:
+    """The lower banded Cholesky factor of both steppers' matrix [[S_vv, −hGᵀ], [−hG, S_φφ]].
+
+    w and φ interleave node by node (half-bandwidth 3); fixed unknowns (the masks) get
+    identity rows.  NumericsError (:data:`ILL_CONDITIONED`, naming ``what``) when it is not
+    positive definite in double precision.
+    """
+    n = free_v.size
+    big = np.zeros((2 * n, 2 * n))
+    v, p = slice(0, 2 * n, 2), slice(1, 2 * n, 2)
+    big[v, v] = s_vv
+    big[v, p] = -h * g.T
+    big[p, v] = -h * g
+    big[p, p] = s_pp
+    mask = np.empty(2 * n)
+    mask[v], mask[p] = free_v, free_phi
+    big *= np.outer(mask, mask)
+    big[np.diag_indices(2 * n)] += 1.0 - mask  # fixed unknowns: identity rows
+    try:
+        return cholesky_banded(band_rows(big), lower=True)
+    except np.linalg.LinAlgError as exc:
+        raise NumericsError(ILL_CONDITIONED.format(what=what, eps=eps)) from exc
+
+
+def fill_ops(ops: np.ndarray, tridiagonals: dict[int, np.ndarray], g: np.ndarray, free_v: np.ndarray,
+             free_phi: np.ndarray, clamped: bool) -> np.ndarray:
+    """``ops`` with the bands of ``{diagonal row: symmetric tridiagonal matrix}`` (its ``_O`` row
+    next), G's three bands, the load e (none on a clamped base) and the masks."""
+    for row, matrix in tridiagonals.items():
+        ops[row], ops[row + 1, :-1] = np.diagonal(matrix), np.diagonal(matrix, 1)
+    ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
+    ops[LOAD, -1] = 0.0 if clamped else 1.0
+    ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
+    return ops
 
 
 def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float = 0.0,
@@ -125,40 +181,15 @@ def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float 
     if not clamped:
         kc[-1, -1] += c0
         d[-1] = c1
-    free_v = np.ones(n)
-    free_phi = np.ones(n)
-    free_phi[-1] = 0.0  # φ(1) = 0 is essential
-    if clamped:
-        free_v[-1] = 0.0
+    free_v, free_phi = free_masks(n, clamped)
     a_phi = np.zeros((n, n))
     a_phi[:-1, :-1] = mats.phi_stiffness
     g = mats.coupling
     s_vv = mats.mass + np.diag(h * d) + h * h * kc
-    big = np.zeros((2 * n, 2 * n))
-    v, p = slice(0, 2 * n, 2), slice(1, 2 * n, 2)
-    big[v, v] = s_vv
-    big[v, p] = -h * g.T
-    big[p, v] = -h * g
-    big[p, p] = a_phi
-    mask = np.empty(2 * n)
-    mask[v], mask[p] = free_v, free_phi
-    big *= np.outer(mask, mask)
-    big[np.diag_indices(2 * n)] += 1.0 - mask  # fixed unknowns: identity rows
-    bands = np.zeros((BANDWIDTH + 1, 2 * n))
-    for k in range(BANDWIDTH + 1):
-        bands[k, : 2 * n - k] = np.diagonal(big, -k)
-    try:
-        chol = cholesky_banded(bands, lower=True)
-    except np.linalg.LinAlgError as exc:
-        raise NumericsError(ILL_CONDITIONED.format(what="the energy scheme's step matrix",
-                                                   eps=mats.eps)) from exc
+    chol = factor_step_matrix(s_vv, g, a_phi, h, free_v, free_phi, what="the energy scheme's step matrix",
+                              eps=mats.eps)
     chol[0] = 1.0 / chol[0]  # the kernel multiplies by the reciprocal diagonal
-    ops = np.zeros((OPS_ROWS, n))
-    ops[MASS_D], ops[MASS_O, :-1] = np.diagonal(mats.mass), np.diagonal(mats.mass, 1)
-    ops[STIFF_D], ops[STIFF_O, :-1] = np.diagonal(kc), np.diagonal(kc, 1)
-    ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
-    ops[LOAD, -1] = 0.0 if clamped else 1.0
-    ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
+    ops = fill_ops(np.zeros((OPS_ROWS, n)), {M_D: mats.mass, K_D: kc}, g, free_v, free_phi, clamped)
     return ops, np.ascontiguousarray(chol)
 
 

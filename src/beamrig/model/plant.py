@@ -47,25 +47,21 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy.linalg import cho_solve_banded, cholesky_banded
+from scipy.linalg import cho_solve_banded
 
 from ..config import Config
-from ..errors import NumericsError
 from ..units import Scaling
 from .actuator import D_MEAN, Drive, drive_mean_kernel
 from .beam import initial_shape, initial_velocity
-from .energy_scheme import ILL_CONDITIONED, StateViews, banded_solve_kernel
+from .energy_scheme import (A_D, A_O, FREE_PHI, FREE_V, G_D, G_L, G_U, K_D, K_O, LOAD, M_D, M_O, OPS_ROWS,
+                            R_D, R_O, StateViews, banded_solve_kernel, factor_step_matrix, fill_ops,
+                            free_masks)
 from .fem import BeamMatrices, assemble
 
-__all__ = ["M_D", "M_O", "K_D", "K_O", "G_D", "G_U", "G_L", "A_D", "A_O", "R_D", "R_O", "LOAD",
-           "FREE_V", "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "P_H", "P_CP", "P_ETA", "P_C0", "P_C1",
-           "P_CV", "P_FC", "P_VS", "P_ENERGY", "P_TERMS", "NEWTON_ITERATIONS", "plant_matrices",
-           "tip_mass", "modal_damping", "NonIdealPlant"]
+__all__ = ["P_H", "P_CP", "P_ETA", "P_C0", "P_C1", "P_CV", "P_FC", "P_VS", "P_ENERGY", "P_TERMS",
+           "NEWTON_ITERATIONS", "plant_matrices", "tip_mass", "modal_damping", "NonIdealPlant"]
 
-(M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
-OPS_ROWS = 14
-BANDWIDTH = 3
-#: ``par`` entries of the kernel
+#: ``par`` entries of the kernel (its ``ops`` rows are :mod:`.energy_scheme`'s, shared)
 (P_H, P_CP, P_ETA, P_C0, P_C1, P_CV, P_FC, P_VS, P_ENERGY, P_TERMS) = range(10)
 NEWTON_ITERATIONS = 60
 
@@ -87,7 +83,8 @@ def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
     rows are 0 in their last entry, which is also what index −1 reads at i = 0.
     """
     n = ops.shape[1]
-    h, cp, eta, c0, c1, cv, fc, vs = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
+    h, cp, eta, c0, c1 = par[P_H], par[P_CP], par[P_ETA], par[P_C0], par[P_C1]
+    cv, fc, vs = par[P_CV], par[P_FC], par[P_VS]
     wo, vo, po, so = 0, n, 2 * n, 3 * n  # offsets of w, v, φ, ψ in z
     col, rhs = vec[0], vec[1]
     force = drive_mean_kernel(drive, command) if drive[0] != 0.0 else command
@@ -186,13 +183,6 @@ def _energy(ops, z, n):
         aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
         e += z[vo + i] * mv + z[so + i] * rpsi + z[wo + i] * kw - 2.0 * z[po + i] * gw + z[po + i] * aphi
     return 0.5 * e
-
-
-def _bands(matrix: np.ndarray) -> np.ndarray:
-    bands = np.zeros((BANDWIDTH + 1, matrix.shape[0]))
-    for k in range(BANDWIDTH + 1):
-        bands[k, : matrix.shape[0] - k] = np.diagonal(matrix, -k)
-    return bands
 
 
 def plant_matrices(cfg: Config) -> tuple[BeamMatrices, np.ndarray, np.ndarray]:
@@ -297,10 +287,7 @@ class NonIdealPlant(StateViews):
         d = np.zeros(n)
         if not clamped:
             d[-1] = c1 + self._cv
-        free_v, free_phi = np.ones(n), np.ones(n)
-        free_phi[-1] = 0.0
-        if clamped:
-            free_v[-1] = 0.0
+        free_v, free_phi = free_masks(n, clamped)
         a_phi = np.zeros((n, n))
         a_phi[:-1, :-1] = mats.phi_stiffness
         g = mats.coupling
@@ -310,21 +297,9 @@ class NonIdealPlant(StateViews):
         if clamped:
             u = u.copy()
             u[-1] = 0.0
-        big = np.zeros((2 * n, 2 * n))
-        v, p = slice(0, 2 * n, 2), slice(1, 2 * n, 2)
-        big[v, v] = s_vv
-        big[v, p] = -h * g.T
-        big[p, v] = -h * g
-        big[p, p] = self._rot * cp * cp + h * cp * a_phi
-        mask = np.empty(2 * n)
-        mask[v], mask[p] = free_v, free_phi
-        big *= np.outer(mask, mask)
-        big[np.diag_indices(2 * n)] += 1.0 - mask
-        bands = _bands(big)
-        try:
-            chol = cholesky_banded(bands, lower=True)
-        except np.linalg.LinAlgError as exc:
-            raise NumericsError(ILL_CONDITIONED.format(what="the plant's step matrix", eps=mats.eps)) from exc
+        chol = factor_step_matrix(s_vv, g, self._rot * cp * cp + h * cp * a_phi, h, free_v, free_phi,
+                                  what="the plant's step matrix", eps=mats.eps)
+        v = slice(0, 2 * n, 2)
         ut_full = np.zeros((2 * n, cm.size))
         ut_full[v] = u * free_v[:, None]
         if cm.size:
@@ -340,13 +315,8 @@ class NonIdealPlant(StateViews):
             col = col - wy @ (ut_full.T @ col)
         chol = np.ascontiguousarray(chol)
         chol[0] = 1.0 / chol[0]
-        ops = np.zeros((OPS_ROWS, n))
-        for dg, of, mat in ((M_D, M_O, mats.mass), (K_D, K_O, mats.k1), (A_D, A_O, a_phi),
-                            (R_D, R_O, self._rot)):
-            ops[dg], ops[of, :-1] = np.diagonal(mat), np.diagonal(mat, 1)
-        ops[G_D], ops[G_U, :-1], ops[G_L, :-1] = np.diagonal(g), np.diagonal(g, 1), np.diagonal(g, -1)
-        ops[LOAD, -1] = 0.0 if clamped else 1.0
-        ops[FREE_V], ops[FREE_PHI] = free_v, free_phi
+        ops = fill_ops(np.zeros((OPS_ROWS, n)), {M_D: mats.mass, K_D: mats.k1, A_D: a_phi, R_D: self._rot},
+                       g, free_v, free_phi, clamped)
         par = np.zeros(P_TERMS + 4)
         par[:P_TERMS] = h, cp, eta, c0, c1, self._cv, self._fc, self._vs, 0.0
         vec = np.zeros((2, 2 * n))

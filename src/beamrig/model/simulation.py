@@ -1,7 +1,8 @@
 """Offline closed-loop simulation: a plant scheme, the control law, the quantities.
 
-The plant classes (:class:`PaperScheme`, :class:`EnergyScheme`) share one
-stepping interface, so the simulated plant node and replay drive them the same
+The plant classes (:class:`PaperScheme`, :class:`EnergyScheme`,
+:class:`~beamrig.model.plant.NonIdealPlant`) share one stepping interface,
+:class:`PlantModel`, so the simulated plant node and replay drive them the same
 way: read ``tip_displacement``, ``tip_rotation``, ``base_position``,
 ``base_velocity``; call ``step(force)`` once per Δt.
 """
@@ -9,7 +10,7 @@ way: read ``tip_displacement``, ``tip_rotation``, ``base_position``,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Protocol
 
 import numpy as np
 
@@ -22,12 +23,33 @@ from .fem import assemble, storage
 from .paper_scheme import PaperScheme
 from .plant import NonIdealPlant
 
-__all__ = ["make_plant", "SimulationResult", "DIVERGED", "check_finite", "simulate"]
-
-Plant = Union[PaperScheme, EnergyScheme, NonIdealPlant]
+__all__ = ["PlantModel", "make_plant", "SimulationResult", "DIVERGED", "check_finite", "simulate"]
 
 
-def make_plant(cfg: Config, base: str | None = None, scheme: str | None = None) -> Plant:
+class PlantModel(Protocol):
+    """What every plant discretisation offers (the offline loop and the plant node use only this)."""
+
+    scheme: str  #: ``paper`` or ``energy``
+    base: str  #: ``controlled``, ``free`` or ``clamped``
+    n: int  #: steps taken
+
+    @property
+    def w(self) -> np.ndarray: ...
+    @property
+    def tip_displacement(self) -> float: ...
+    @property
+    def tip_rotation(self) -> float: ...
+    @property
+    def tip_velocity(self) -> float: ...
+    @property
+    def base_position(self) -> float: ...
+    @property
+    def base_velocity(self) -> float: ...
+    def step(self, force: float) -> None: ...
+    def step_collocated(self, c0: float, c1: float, limit: float) -> float: ...
+
+
+def make_plant(cfg: Config, base: str | None = None, scheme: str | None = None) -> PlantModel:
     """The plant for ``sim.scheme`` (or ``scheme``), with ``sim.base`` (or ``base``).
 
     A ``plant:`` block with beam or drive effects gives the energy scheme's
@@ -148,7 +170,7 @@ def check_finite(step: int, dt: float, quantities) -> None:
                                   f"max |{name}| = {peak:.3g} (limit {DIVERGED:g})")
 
 
-def _check_plant(plant: Plant, force: float, dt: float) -> None:
+def _check_plant(plant: PlantModel, force: float, dt: float) -> None:
     if not abs(force) <= DIVERGED:
         check_finite(plant.n, dt, [("force U", np.array([force]))])
     check_finite(plant.n, dt, [("displacement w", plant.w)])

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .modal_design import KalmanDesign, ModalModel, kalman_gain, modal_model, sensor_sigmas
-from .modal_step import (MEAS_W0, MEAS_WT0, PRIMED, W_PREV, modal_step_kernel, allocate,
+from .modal_step import (V_MEAS_W0, V_MEAS_WT0, V_PRIMED, V_W_PREV, modal_step_kernel, allocate,
                          initial_slice)
 from .outputs import EstimateOutputs
 
@@ -113,7 +113,7 @@ class ModalObserver(EstimateOutputs):
                 raise ConfigError("initial_shape: must be finite")
         self._vec[self._init] = self.model.projection @ shape[:-1]
         self._grid[:] = shape
-        self._vec[W_PREV] = self._vec[MEAS_W0] = self._vec[MEAS_WT0] = self._vec[PRIMED] = 0.0
+        self._vec[V_W_PREV] = self._vec[V_MEAS_W0] = self._vec[V_MEAS_WT0] = self._vec[V_PRIMED] = 0.0
 
     def step(self, w0: float, phi0: float, W: float, wt0: float = math.nan) -> None:
         """Take the measurements of the next sample and advance (see the module notes)."""
@@ -126,7 +126,7 @@ class ModalObserver(EstimateOutputs):
 
     @property
     def primed(self) -> bool:
-        return self._vec[PRIMED] != 0.0
+        return self._vec[V_PRIMED] != 0.0
 
     @property
     def x(self) -> np.ndarray:
@@ -135,7 +135,7 @@ class ModalObserver(EstimateOutputs):
     @property
     def tip_velocity_measured(self) -> float:
         """w_t(0) at the current sample (passed, or the backward difference); reported only."""
-        return float(self._vec[MEAS_WT0])
+        return float(self._vec[V_MEAS_WT0])
 
     def error_floor(self, sigmas: np.ndarray | None = None) -> np.ndarray:
         r"""Steady-state σ of the estimate's error ŵ − w at the nodes, from sensor noise alone.

@@ -26,13 +26,13 @@ from .step import CUR, PREV  # the shape rows, at the same indices as the backst
 if TYPE_CHECKING:
     from .modal_design import KalmanDesign, ModalModel
 
-GRID_ROWS = 2
+MODAL_GRID_ROWS = 2
 #: extra columns of ``dyn`` after the 2K state columns: W_k, W_{k+1}, w(0), φ(0)
 HOLD, RAMP, GAIN_W0, GAIN_PHI0 = range(4)
 DYN_EXTRA = 4
 # entries of ``vec``: scalars, then x (2K), the next x (2K), the initial q (K) and its W part (K)
-DT, W_PREV, MEAS_W0, MEAS_WT0, PRIMED = range(5)
-SCALARS = 5
+V_DT, V_W_PREV, V_MEAS_W0, V_MEAS_WT0, V_PRIMED = range(5)
+V_SCALARS = 5
 
 
 @numba.njit(cache=True)
@@ -47,21 +47,21 @@ def modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
     n = dyn.shape[0]
     k = n // 2
     nodes = grid.shape[1]
-    x = vec[SCALARS:SCALARS + n]
-    nxt = vec[SCALARS + n:SCALARS + 2 * n]
+    x = vec[V_SCALARS:V_SCALARS + n]
+    nxt = vec[V_SCALARS + n:V_SCALARS + 2 * n]
     cur = grid[CUR]
     prev = grid[PREV]
-    priming = vec[PRIMED] == 0.0
+    priming = vec[V_PRIMED] == 0.0
     if priming:
-        init = vec[SCALARS + 2 * n:SCALARS + 2 * n + k]
-        init_w = vec[SCALARS + 2 * n + k:SCALARS + 2 * n + 2 * k]
+        init = vec[V_SCALARS + 2 * n:V_SCALARS + 2 * n + k]
+        init_w = vec[V_SCALARS + 2 * n + k:V_SCALARS + 2 * n + 2 * k]
         for j in range(k):
             x[j] = init[j] - init_w[j] * base
             x[k + j] = 0.0
-        vec[MEAS_WT0] = 0.0 if math.isnan(wt0) else wt0
-        vec[PRIMED] = 1.0
+        vec[V_MEAS_WT0] = 0.0 if math.isnan(wt0) else wt0
+        vec[V_PRIMED] = 1.0
     else:
-        w_prev = vec[W_PREV]
+        w_prev = vec[V_W_PREV]
         for i in range(n):
             acc = (dyn[i, n + HOLD] * w_prev + dyn[i, n + RAMP] * base
                    + dyn[i, n + GAIN_W0] * w0 + dyn[i, n + GAIN_PHI0] * phi0)
@@ -70,7 +70,7 @@ def modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
             nxt[i] = acc
         for i in range(n):
             x[i] = nxt[i]
-        vec[MEAS_WT0] = (w0 - vec[MEAS_W0]) / vec[DT] if math.isnan(wt0) else wt0
+        vec[V_MEAS_WT0] = (w0 - vec[V_MEAS_W0]) / vec[V_DT] if math.isnan(wt0) else wt0
     for i in range(nodes - 1):
         acc = shape_map[i, k] * base
         for j in range(k):
@@ -79,8 +79,8 @@ def modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
         cur[i] = acc
     prev[nodes - 1] = base if priming else cur[nodes - 1]
     cur[nodes - 1] = base
-    vec[W_PREV] = base
-    vec[MEAS_W0] = w0
+    vec[V_W_PREV] = base
+    vec[V_MEAS_W0] = w0
 
 
 def allocate(design: "KalmanDesign", model: "ModalModel",
@@ -98,13 +98,13 @@ def allocate(design: "KalmanDesign", model: "ModalModel",
     shape_map = np.empty((model.modes.shape[0], k + 1))
     shape_map[:, :k] = model.modes
     shape_map[:, k] = model.static
-    vec = np.zeros(SCALARS + 3 * n)
-    vec[DT] = dt
-    grid = np.zeros((GRID_ROWS, model.modes.shape[0] + 1))
+    vec = np.zeros(V_SCALARS + 3 * n)
+    vec[V_DT] = dt
+    grid = np.zeros((MODAL_GRID_ROWS, model.modes.shape[0] + 1))
     return grid, dyn, shape_map, vec
 
 
 def initial_slice(k: int) -> tuple[slice, slice]:
     """Where in ``vec`` the initial q (of the shape minus dW) and the q per unit W go."""
-    start = SCALARS + 4 * k
+    start = V_SCALARS + 4 * k
     return slice(start, start + k), slice(start + k, start + 2 * k)

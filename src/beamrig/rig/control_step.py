@@ -27,7 +27,7 @@ from ..control import FLAGS, LAST, PassivityLaw, passivity_law_kernel
 from ..model.beam import initial_shape
 from ..observer import make_observer
 from ..observers import load, observer_row
-from ..observer.modal_step import DT as MODAL_DT
+from ..observer.modal_step import V_DT
 from ..observer.modal_step import modal_step_kernel
 from ..observer.step import CUR, DT, PREV, observer_step_kernel
 from ..protocol import frames as F
@@ -54,7 +54,7 @@ def modal_control_kernel(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m,
     """As :func:`backstepping_control_kernel` with the modal observer's step."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
-    return _law_output(grid, vec[MODAL_DT], law, io, active)
+    return _law_output(grid, vec[V_DT], law, io, active)
 
 
 _length_from_si = numba.njit(cache=True)(units.length_from_si)

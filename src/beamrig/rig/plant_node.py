@@ -45,8 +45,6 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass
-from typing import Protocol
-
 import can
 import numpy as np
 
@@ -54,7 +52,7 @@ from ..config import Config
 from ..drives import drive_kind, load
 from ..errors import ConfigError
 from ..model.sensors import sensor_chain
-from ..model.simulation import make_plant
+from ..model.simulation import PlantModel, make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import USABLE, FrameStatus
@@ -68,29 +66,11 @@ from .plant_drive import PlantDrive
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import SyncClock
 
-__all__ = ["PlantModel", "PlantNode", "PlantStats"]
+__all__ = ["PlantNode", "PlantStats"]
 
 _SYNC, _ESTOP, _COMMAND, _HEARTBEAT = (
     F.FrameKind.SYNC, F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND, F.FrameKind.HEARTBEAT)
 _CONTROLLER_HEARTBEAT = F.HEARTBEAT[F.Node.CONTROLLER].can_id
-
-
-class PlantModel(Protocol):
-    """What the node needs of a beam discretisation (both of :mod:`beamrig.model` have it)."""
-
-    @property
-    def w(self) -> np.ndarray: ...
-    @property
-    def tip_displacement(self) -> float: ...
-    @property
-    def tip_rotation(self) -> float: ...
-    @property
-    def tip_velocity(self) -> float: ...
-    @property
-    def base_position(self) -> float: ...
-    @property
-    def base_velocity(self) -> float: ...
-    def step(self, force: float) -> None: ...
 
 
 @dataclass

@@ -26,6 +26,7 @@ from typing import Any
 
 from can.typechecking import CanFilter
 
+from ..log.event import EventName
 from ..protocol import frames as F
 from ..protocol.e2e import FrameStatus
 from ..rig.plant_drive import PlantHost
@@ -132,7 +133,7 @@ class Cia402PlantDrive:
     def flush(self) -> None:
         """The drive sent its EMCY frames itself; the node's events get one line each."""
         for code, text in self.sim.faults[self._reported:]:
-            self._host.event("info" if code == 0 else "error", f"CIA402_EMCY_{code:04X}",
+            self._host.event("info" if code == 0 else "error", EventName.cia402_emcy(code),
                              f"drive EMCY 0x{code:04X} {O.EMCY_DESCRIPTIONS.get(code, '')}: {text}")
         self._reported = len(self.sim.faults)
 

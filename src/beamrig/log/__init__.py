@@ -8,9 +8,10 @@ A leaf package: it imports nothing of ``rig/``, the model or the observer (repla
 ``docs/log-format.md``.
 """
 
-from .reader import Event, LogContents, Series, read_log, recover
+from .event import Event, EventName
+from .reader import LogContents, Series, read_log, recover
 from .schema import STEP_FIELDS, STEP_NAMES
 from .writer import LogWriter
 
-__all__ = ["Event", "LogContents", "LogWriter", "STEP_FIELDS", "STEP_NAMES", "Series",
+__all__ = ["Event", "EventName", "LogContents", "LogWriter", "STEP_FIELDS", "STEP_NAMES", "Series",
            "read_log", "recover"]

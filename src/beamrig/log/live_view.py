@@ -49,6 +49,7 @@ from .operator import OperatorAccess, OperatorGate
 from .live_schema import LIVE_TOPICS, encode_batch, encode_envelope
 from .schema import STEP_DTYPE, TOPIC_ID, TOPICS
 from .sink import RECORD_HEADER, McapSink, SinkSetup
+from .event import EventName
 
 #: Most messages per second a live client gets, per topic (absent: every message).
 #: ≥ 50 Hz keeps Foxglove's plots smooth; the shape is 41+ doubles per message.
@@ -382,8 +383,8 @@ class LiveTee:
 
     def operator(self, kind: str, who: str, message: str) -> None:
         """Log an operator decision; pass a granted stop on to the controller."""
-        name = {"stop": "OPERATOR_STOP", "refused": "OPERATOR_REFUSED",
-                "tune": "TUNE_REQUEST"}.get(kind, "OPERATOR_TOKEN")
+        name = {"stop": EventName.OPERATOR_STOP, "refused": EventName.OPERATOR_REFUSED,
+                "tune": EventName.TUNE_REQUEST}.get(kind, EventName.OPERATOR_TOKEN).value
         level = "info" if kind in ("stop", "tune") or message == "token accepted" else "warning"
         with self._lock:
             if not self._finished:

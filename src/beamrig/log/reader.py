@@ -15,7 +15,7 @@ from collections.abc import Iterator
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from mcap.exceptions import InvalidMagic, RecordLengthLimitExceeded
@@ -23,6 +23,7 @@ from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from ..errors import LogFormatError
+from .event import Event
 from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_DTYPE, FRAME_STRUCT, LEVEL_NAMES,
                      STEP_DTYPE, STEP_SCHEMA_NAME, fields_from_msgdef, parse_dropped, record_dtype,
                      unpack_shape)
@@ -30,15 +31,6 @@ from .schema import (CDR_HEADER, DROPPED_EVENT, FRAME_DTYPE, FRAME_STRUCT, LEVEL
 _MAGIC = b"\x89MCAP0\r\n"
 _MAX_LOG_TIME = 2**63 - 1  #: log times are int64 ns since the epoch
 _LIBRARY_PREFIX = "beamrig"
-
-
-class Event(NamedTuple):
-    """One ``/events`` message (foxglove.Log)."""
-
-    log_time_ns: int
-    level: str  #: debug, info, warning, error, fatal
-    name: str
-    message: str
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import LogFormatError
+from .event import EventName
 
 #: CDR encapsulation: representation id CDR_LE (0x0001), options 0.
 CDR_HEADER = b"\x00\x01\x00\x00"
@@ -239,7 +240,7 @@ def encode_log(log_time_ns: int, level: int, name: str, message: str) -> bytes:
 
 # The writer process reports drops as events; the reader recovers the count from them
 # when a file has no final metadata (it was killed).
-DROPPED_EVENT = "log.dropped"
+DROPPED_EVENT = EventName.LOG_DROPPED.value
 _DROPPED_RE = re.compile(r"^(\d+) messages dropped")
 
 

@@ -51,7 +51,7 @@ from scipy.linalg import cho_solve_banded
 
 from ..config import Config
 from ..units import Scaling
-from .actuator import D_MEAN, Drive, drive_mean_kernel
+from .actuator import D_ACTIVE, D_MEAN, Drive, drive_mean_kernel
 from .beam import initial_shape, initial_velocity
 from .energy_scheme import (A_D, A_O, FREE_PHI, FREE_V, G_D, G_L, G_U, K_D, K_O, LOAD, M_D, M_O, OPS_ROWS,
                             R_D, R_O, StateViews, banded_solve_kernel, factor_step_matrix, fill_ops,
@@ -87,7 +87,7 @@ def _plant_step(ops, chol, vec, modal, par, drive, z, out, command):
     cv, fc, vs = par[P_CV], par[P_FC], par[P_VS]
     wo, vo, po, so = 0, n, 2 * n, 3 * n  # offsets of w, v, φ, ψ in z
     col, rhs = vec[0], vec[1]
-    force = drive_mean_kernel(drive, command) if drive[0] != 0.0 else command
+    force = drive_mean_kernel(drive, command) if drive[D_ACTIVE] != 0.0 else command
     drive[D_MEAN] = force
     mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):

@@ -39,7 +39,7 @@ from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .drive_backend import make_drive
-from .events import Event
+from .events import Event, EventName, event_name
 from .excitation import Excitation
 from .intake import DUPLICATE_WARN_CYCLES, Counters, Intake
 from .loop_config import rig_config
@@ -167,14 +167,14 @@ class ControllerNode(BusNode):
 
     # ------------------------------------------------------------------ events
 
-    def _log_event(self, level: str, name: str, message: str) -> None:
+    def _log_event(self, level: str, name: str | EventName, message: str) -> None:
         if self._log is not None:
-            self._log.event(level, name, message)
+            self._log.event(level, event_name(name), message)
 
     def _fail(self, code: F.FaultCode, message: str) -> None:
         if self.fault is None:
             self.fault = (self.event("error", code.name, message)
-                          or Event((time.monotonic_ns() - self._t0_ns) / 1e9, "error", code.name, message))
+                          or Event(time.monotonic_ns() - self._t0_ns, "error", code.name, message))
         if self.status.phase < _STOPPING:
             self.status.phase = _STOPPING
 
@@ -198,7 +198,7 @@ class ControllerNode(BusNode):
             old = self.compute.law.gain(gain)
             self.compute.law.set_gains(**{gain: value})
             self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
-            self._log_event("info", "TUNED", tuned_message(key, old, value, cycle, client))
+            self._log_event("info", EventName.TUNED, tuned_message(key, old, value, cycle, client))
 
     def _sent(self, msg: can.Message) -> None:
         self._own.sent(msg.arbitration_id, msg.data)
@@ -240,11 +240,11 @@ class ControllerNode(BusNode):
             self.status.phase = _DONE
             return
         if lines:
-            self.event("info", "DRIVE", "; ".join(lines))
+            self.event("info", EventName.DRIVE, "; ".join(lines))
         self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
-        self.event("info", "REALTIME", "; ".join(self.realtime_report))
+        self.event("info", EventName.REALTIME, "; ".join(self.realtime_report))
 
     def _cycle_once(self) -> bool:
         """One cycle; False once the run is DONE."""
@@ -305,7 +305,7 @@ class ControllerNode(BusNode):
         if fault is not None:
             self._fail(fault.code, fault.message)
         elif state.phase <= _RUNNING and self._stop.is_set():
-            self.event("info", "STOP", "stop requested")
+            self.event("info", EventName.STOP, "stop requested")
             self.status.phase = _STOPPING
 
     def _advance(self, phase: Phase, cycle: int) -> None:

@@ -6,34 +6,21 @@ most one per name every :data:`REPEAT_WINDOW_S`; the ones in between are only co
 and the next recorded one (or :meth:`EventLog.flush` at the end of the run) says how
 many were left out and when the last of them happened.  The recorded list is capped at
 :data:`MAX_EVENTS`; beyond it events are counted per name only.  Names come from a
-fixed vocabulary (fault codes and a few event kinds), so the per-name table is small.
+fixed vocabulary (:class:`beamrig.log.event.EventName`: a few event kinds, and names
+built from fault codes), so the per-name table is small.  The record itself is
+:class:`beamrig.log.event.Event`, the one event type (the log reads the same back).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
-__all__ = ["Event", "EventLog", "MAX_EVENTS", "REPEAT_WINDOW_S"]
+from ..log.event import Event, EventName, event_name
+
+__all__ = ["Event", "EventLog", "EventName", "MAX_EVENTS", "REPEAT_WINDOW_S", "event_name"]
 
 REPEAT_WINDOW_S = 1.0  #: at most one recorded event per name in this time
 MAX_EVENTS = 500  #: recorded events kept in memory (and sent to the log) per run
-
-
-@dataclass(frozen=True)
-class Event:
-    """One recorded event; ``t`` in seconds since the node started."""
-
-    t: float
-    level: str  #: "info", "warning", "error"
-    name: str
-    message: str
-
-    def line(self) -> str:
-        """The event as a printout line."""
-        return f"{self.t:8.3f} s {self.level:<7} {self.name}: {self.message}"
-
-    __str__ = line
 
 
 class _Tally:
@@ -66,8 +53,9 @@ class EventLog:
         self.events: list[Event] = []
         self._tallies: dict[str, _Tally] = {}
 
-    def add(self, t: float, level: str, name: str, message: str) -> Event | None:
-        """Count one event; record it (and return it) unless it is a too-close repeat."""
+    def add(self, t: float, level: str, name: str | EventName, message: str) -> Event | None:
+        """Count one event at ``t`` s; record it (and return it) unless it is a too-close repeat."""
+        name = event_name(name)
         tally = self._tallies.get(name)
         if tally is None:
             tally = self._tallies[name] = _Tally(t)
@@ -82,13 +70,13 @@ class EventLog:
             message += f" (+{tally.held} more since {tally.recorded_t:.3f} s)"
             tally.held = 0
         tally.recorded_t = t
-        return self._record(Event(t, level, name, message))
+        return self._record(Event(round(t * 1e9), level, name, message))
 
     def flush(self) -> None:
         """Record one closing line per name with occurrences that were only counted."""
         for name, tally in self._tallies.items():
             if tally.held:
-                self._record(Event(tally.last_t, tally.held_level, name,
+                self._record(Event(round(tally.last_t * 1e9), tally.held_level, name,
                                    f"{tally.held} more between {tally.recorded_t:.3f} s and "
                                    f"{tally.last_t:.3f} s ({tally.count} in all)"), force=True)
                 tally.held = 0

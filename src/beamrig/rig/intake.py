@@ -26,6 +26,7 @@ from ..protocol.e2e import USABLE, FrameStatus
 from .masters import ForeignCycles, OwnFrames
 from .sync_clock import LOCKSTEP_STALL_S
 from .supervisor import CycleState
+from .events import EventName
 
 __all__ = ["ALL_FRAMES", "BASE", "Counters", "DUPLICATE_WARN_CYCLES", "Intake", "STATUS", "TIP"]
 
@@ -225,7 +226,7 @@ class Intake:
         counters = self.counters
         if msg.is_error_frame:
             counters.frames_bad += 1
-            self._event("warning", "ERROR_FRAME", f"bus error frame 0x{msg.arbitration_id:X}")
+            self._event("warning", EventName.ERROR_FRAME, f"bus error frame 0x{msg.arbitration_id:X}")
             return 0
         can_id = msg.arbitration_id
         if can_id not in self._consumed:
@@ -254,7 +255,7 @@ class Intake:
             return 0
         counters.frames_ok += 1
         if kind is _EMCY and values is not None:
-            self._event("warning", "EMCY", f"node 0x{can_id & 0xF:X}: {values[0].name} "
+            self._event("warning", EventName.EMCY, f"node 0x{can_id & 0xF:X}: {values[0].name} "
                         f"({values[1].name.lower()}, detail {values[2]})")
         return 0
 
@@ -320,7 +321,7 @@ class Intake:
             self.state.conflicts = self.counters.conflicts
             if not self._conflict:
                 self._conflict = True
-                self._event("warning", "DUPLICATE_FRAMES",
+                self._event("warning", EventName.DUPLICATE_FRAMES,
                             f"two different {kind.name} frames for one cycle: a second "
                             f"{kind.name.lower()} sender on the bus?")
 
@@ -346,7 +347,7 @@ class Intake:
         if self._repeats:
             state.duplicate_cycles += 1
             if state.duplicate_cycles == DUPLICATE_WARN_CYCLES:
-                self._event("warning", "DUPLICATE_FRAMES",
+                self._event("warning", EventName.DUPLICATE_FRAMES,
                             f"repeated sensor/drive frames in {DUPLICATE_WARN_CYCLES} cycles in a row "
                             f"({counters.duplicates} so far)")
             self._repeats = 0

@@ -17,6 +17,7 @@ from ..protocol import frames as F
 from ..protocol.codec import Encoder
 from ..protocol.drive import DriveStateMachine
 from ..protocol.e2e import FrameStatus
+from .events import EventName
 from .plant_drive import PlantHost
 
 __all__ = ["NativePlantDrive"]
@@ -100,7 +101,7 @@ class NativePlantDrive:
     def flush(self) -> None:
         machine, host = self.machine, self._host
         for fault, severity, detail, at_cycle in machine.events:
-            host.event("error" if severity is F.Severity.FAULT else "info", f"DRIVE_{fault.name}",
+            host.event("error" if severity is F.Severity.FAULT else "info", EventName.drive_emcy(fault.name),
                        f"drive {severity.name.lower()}: {fault.name} (detail {detail}, cycle {at_cycle})")
             host.send(self.encoder.emcy_id, self.encoder.encode_emcy(fault, severity, detail, at_cycle))
         machine.events.clear()

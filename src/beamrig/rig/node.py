@@ -26,7 +26,7 @@ import can
 from ..protocol import codec
 from ..protocol import frames as F
 from ..protocol.bus import frame_message
-from .events import Event, EventLog
+from .events import Event, EventLog, EventName
 
 __all__ = ["BusNode", "RX_FAILURE_CALLS"]
 
@@ -62,7 +62,7 @@ class BusNode:
         """Recorded events (rate-limited: see :class:`~beamrig.rig.events.EventLog`)."""
         return self.eventlog.events
 
-    def event(self, level: str, name: str, message: str) -> Event | None:
+    def event(self, level: str, name: str | EventName, message: str) -> Event | None:
         """Count an event; record it unless it repeats one of the same name too soon."""
         return self.eventlog.add((time.monotonic_ns() - self._t0_ns) / 1e9, level, name, message)
 
@@ -84,7 +84,7 @@ class BusNode:
             self._transmit(msg)
         except (can.CanError, OSError) as exc:  # a full or downed bus drops the frame;
             self.send_errors += 1                # the receivers' E2E checks see the gap
-            self.event("warning", "SEND_ERROR", f"send of 0x{can_id:03X} failed: {exc}")
+            self.event("warning", EventName.SEND_ERROR, f"send of 0x{can_id:03X} failed: {exc}")
             return False
         self._sent(msg)
         return True
@@ -99,7 +99,7 @@ class BusNode:
                 self._rx_failing_since_ns = time.monotonic_ns()
             self._rx_failures += 1
             self._rx_last_error = str(exc) or type(exc).__name__
-            self.event("warning", "RECEIVE_ERROR", f"receive failed, frame dropped: {self._rx_last_error}")
+            self.event("warning", EventName.RECEIVE_ERROR, f"receive failed, frame dropped: {self._rx_last_error}")
             return None
         self._rx_failures = 0
         return msg

@@ -65,6 +65,7 @@ from .node import BusNode
 from .plant_drive import PlantDrive
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .sync_clock import SyncClock
+from .events import EventName
 
 __all__ = ["PlantNode", "PlantStats"]
 
@@ -192,7 +193,7 @@ class PlantNode(BusNode):
         self.drive.heartbeat()
         self._send(self.tip_encoder.heartbeat_id, self.tip_encoder.encode_heartbeat(F.NmtState.OPERATIONAL))
         if self._parent is not None and not self._parent.alive():
-            self.event("warning", "ORPHANED", f"parent process {self._parent.pid} is gone: stopping")
+            self.event("warning", EventName.ORPHANED, f"parent process {self._parent.pid} is gone: stopping")
             self._stop.set()
 
     def _supervise(self, now: float) -> None:
@@ -338,7 +339,7 @@ class PlantNode(BusNode):
         followed = watch.last
         foreign = watch.feed(counter) is Seen.FOREIGN
         if watch.second and self.drive.state is not F.DriveState.FAULT:
-            self.event("error", "SECOND_MASTER",
+            self.event("error", EventName.SECOND_MASTER,
                        f"two {what} streams on the bus (counter {counter} beside {followed}): "
                        "a second master; drive faulted")
             self.drive.raise_fault(F.FaultCode.SECOND_MASTER, counter & 0xFFFF)
@@ -376,13 +377,13 @@ class PlantNode(BusNode):
             except ConfigError as exc:
                 reason = str(exc)
             else:
-                self.event("info", "PERIOD", f"lockstep model step set to the SYNC period "
+                self.event("info", EventName.PERIOD, f"lockstep model step set to the SYNC period "
                            f"{period_us} us ({1e6 / period_us:g} Hz; configured {old:g} Hz)")
                 return True
         else:
             reason = "the model has already stepped at its own period"
         if self.drive.state is not F.DriveState.FAULT:
-            self.event("error", "PERIOD_MISMATCH",
+            self.event("error", EventName.PERIOD_MISMATCH,
                        f"SYNC period {period_us} us ({1e6 / period_us:g} Hz) differs from the "
                        f"model step {self.period_us} us ({self.cfg.rig.rate_hz:g} Hz): {reason}")
         self.drive.raise_fault(F.FaultCode.PERIOD_MISMATCH, period_us)
@@ -414,7 +415,7 @@ class PlantNode(BusNode):
         realtime = self._realtime_scope()
         self.check_realtime()
         lines = realtime.enter()  # left in the finally below: nothing leaks into the caller
-        self.event("info", "REALTIME", "; ".join(lines))  # one event: the log keeps one a second
+        self.event("info", EventName.REALTIME, "; ".join(lines))  # one event: the log keeps one a second
         t_end = None if duration_s is None else time.monotonic() + duration_s
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
@@ -459,7 +460,7 @@ class PlantNode(BusNode):
         self.drive_state_at_stop = state.name
         if state is F.DriveState.ENABLED:
             self.drive.disable()
-            self.event("warning", "DISABLED_AT_STOP",
+            self.event("warning", EventName.DISABLED_AT_STOP,
                        "the plant stopped with its drive ENABLED (its master never disabled it): "
                        "disabled, zero force")
 
@@ -467,7 +468,7 @@ class PlantNode(BusNode):
         """Drive safe first (FAULT: disabled, zero force), then tell the bus and the log."""
         self.fault = f"{type(exc).__name__}: {exc}"
         self.drive.raise_fault(F.FaultCode.INTERNAL)  # zero force whatever its state
-        self.event("error", "INTERNAL", f"plant stopped by {self.fault}")
+        self.event("error", EventName.INTERNAL, f"plant stopped by {self.fault}")
         try:
             self.drive.flush()
             self.drive.sync_reply(self._cycle, None)

@@ -19,6 +19,7 @@ from .cycle_stats import CycleStats
 from .intake import BASE, TIP, Counters
 from .phase import Phase
 from .supervisor import CycleState
+from .events import EventName
 
 __all__ = ["CycleRecorder", "LiveStatus"]
 
@@ -92,4 +93,4 @@ class CycleRecorder:
         Not a fault: the drive is as safe as before; the verdict (rig/verdict.py) and the
         summary's ``log_failure`` say the record is incomplete."""
         self.log_failure = cause
-        self.event("error", "LOG_FAILED", f"{cause}; the run goes on without its log")
+        self.event("error", EventName.LOG_FAILED, f"{cause}; the run goes on without its log")

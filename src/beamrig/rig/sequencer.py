@@ -21,6 +21,7 @@ from typing import Callable, Protocol
 from ..protocol import frames as F
 from .phase import Phase
 from .supervisor import CycleState, Fault
+from .events import EventName
 
 __all__ = ["ENABLE_MIN_CYCLES", "ENABLE_TIMEOUT_S", "PhaseSequencer", "STOP_CYCLES"]
 
@@ -67,7 +68,7 @@ class PhaseSequencer:
             return self._arming(cycle, state)
         if phase is _RUNNING:
             if self._run_cycles is not None and cycle - self.run_start_cycle >= self._run_cycles:
-                self.event("info", "DONE", f"duration {self.duration_s:g} s reached")
+                self.event("info", EventName.DONE, f"duration {self.duration_s:g} s reached")
                 return _STOPPING, None
             return _RUNNING, None
         if phase is _STOPPING:
@@ -78,7 +79,7 @@ class PhaseSequencer:
         drive_state = state.drive_state
         if drive_state is _ENABLED:
             self.run_start_cycle = cycle
-            self.event("info", "ENABLED", f"drive enabled at cycle {cycle}")
+            self.event("info", EventName.ENABLED, f"drive enabled at cycle {cycle}")
             return _RUNNING, None
         if self.enable_requests >= F.CONTROL_RETRY_CYCLES:
             return _ARMING, Fault(F.FaultCode.ENABLE_REJECTED,
@@ -101,7 +102,7 @@ class PhaseSequencer:
             self.disable_requests += 1
         elif enabled and self.disable_requests == F.CONTROL_RETRY_CYCLES:
             self.disable_requests += 1  # reported once; zero force goes on, the drive's watchdog ends it
-            self.event("error", "DISABLE_UNCONFIRMED",
+            self.event("error", EventName.DISABLE_UNCONFIRMED,
                        f"drive still ENABLED after {F.CONTROL_RETRY_CYCLES} DISABLE requests")
         self.stop_left -= 1
         if self.stop_left <= 0 or (not enabled and self.stop_left < STOP_CYCLES - 2):

@@ -49,3 +49,14 @@ def test_a_controller_computes_the_run_scaling_once(monkeypatch):
         node = ControllerNode(cfg, bus, excitation=None)
     assert len(calls) == 1
     assert node.compute.scale is node.scale
+
+
+def test_one_quantity_one_name_force_limit_N():
+    """The force limit in newtons is ``force_limit_N`` (the config key's spelling, as
+    ``max_force_N``); ``force_limit_n`` is left only in the CiA 402 master's ``configure`` and
+    its caller, the Cia402Drive backend (another branch moves that code; rename it there)."""
+    import re
+
+    left = [name for name, text in _sources() if re.search(r"\bforce_limit_n\b", text)
+            and name != "cia402/master.py" and "class Cia402Drive" not in text]
+    assert left == []

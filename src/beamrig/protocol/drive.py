@@ -27,15 +27,15 @@ class DriveStateMachine:
 
     Parameters
     ----------
-    force_limit_n
+    force_limit_N
         The drive's own limit F_drive (0 < F_drive ≤ ``frames.FORCE_LIMIT_N``); valid
         commands beyond it are clamped and reported as ``limited``.
     """
 
-    def __init__(self, force_limit_n: float = F.FORCE_LIMIT_N) -> None:
-        if not 0.0 < force_limit_n <= F.FORCE_LIMIT_N:
-            raise ProtocolError(f"force_limit_n: must be in (0, {F.FORCE_LIMIT_N:g}] N, got {force_limit_n!r}")
-        self.force_limit_n = force_limit_n
+    def __init__(self, force_limit_N: float = F.FORCE_LIMIT_N) -> None:
+        if not 0.0 < force_limit_N <= F.FORCE_LIMIT_N:
+            raise ProtocolError(f"force_limit_N: must be in (0, {F.FORCE_LIMIT_N:g}] N, got {force_limit_N!r}")
+        self.force_limit_N = force_limit_N
         self.state = _DISABLED
         self.fault = F.FaultCode.NONE
         self.force_n = 0.0  #: force to apply now
@@ -94,7 +94,7 @@ class DriveStateMachine:
                 self._arm_count = 0
             return
         self._last_command_s = now_s
-        limit = self.force_limit_n
+        limit = self.force_limit_N
         self.limited = not -limit <= force_n <= limit
         self.force_n = max(-limit, min(limit, force_n))
 

@@ -18,8 +18,8 @@ model:
 grid:
   dx: 0.025            # 41 nodes: the first 5 closed-loop modes converge (beamrig modes)
 time:
-  dt: 0.011666         # = 1 ms, the loop period: offline runs step like the rig does
-  duration: 58.33      # model units = 5 s
+  dt_s: 0.001          # the loop period: offline runs step like the rig does
+  duration_s: 5.0
 control:
   physical:            # from: beamrig tune configs/aluminium-strip.yaml (K = 2): the first two
     stiffness_N_per_m: 970.2   # beam modes then decay to 2 % in 3.6 s (6.5 Hz, zeta 0.026;
@@ -31,7 +31,7 @@ observer:
   enabled: true
   initial_scale: 0.0   # the loop starts with the estimate at rest
 initial:
-  shape_amplitude: 0.01  # w(0,0) = -4.8 mm at the tip
+  tip_deflection_m: -0.00476  # w(0,0) of paper (44)'s shape (amplitude 0.01)
   velocity: zero
 sim:
   scheme: energy       # implicit: any time step (the paper scheme would need dt <= 5e-5)
@@ -42,5 +42,6 @@ rig:
                        # CAN at 1 Mbit/s tops out near 1.5 kHz
   collect_window: 0.6
   sensor_timeout_cycles: 5
-  slew_limit: 1.0e-3   # model force per model time: 20 N in 15 ms
-  travel_limit: 0.1    # model length = 50 mm either side
+  slew_limit_N_per_s: 1.5e4  # |dU/dt|: 20 N in 1.3 ms
+  travel_limit_m: 0.05 # 50 mm either side of W_ref (rig.reference: at_enable, the default)
+  speed_limit_m_per_s: 0.25  # |W_t| beyond this is a stop (simulate: max |W_t| 0.035 m/s)

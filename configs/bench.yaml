@@ -27,8 +27,8 @@ model:
 grid:
   dx: 0.025            # 41 nodes: the first 5 closed-loop modes converge (beamrig modes)
 time:
-  dt: 0.01             # offline simulations only; the live loop's step is one period
-  duration: 100.0      # model units (9.7 s); beamrig control runs until Ctrl-C unless --duration
+  dt_s: 0.001          # offline simulations only; the live loop's step is one period
+  duration_s: 10.0     # offline; beamrig control runs until Ctrl-C unless --duration
 control:
   physical:            # from: beamrig tune configs/bench.yaml (K = 2 modes; 2 % decay in 3.2 s)
     stiffness_N_per_m: 571.4
@@ -39,7 +39,7 @@ observer:
   enabled: true
   initial_scale: 0.0   # the beam is at rest when the loop starts: start the estimate at zero
 initial:
-  shape_amplitude: 0.1 # offline simulations only
+  tip_deflection_m: -0.0476  # offline simulations only: w(0,0) of paper (44)'s shape
   velocity: zero
 sim:
   scheme: energy
@@ -48,8 +48,11 @@ rig:
   rate_hz: 1000.0
   collect_window: 0.6   # PROTOCOL.md: stop collecting at 0.6 T
   sensor_timeout_cycles: 5
-  slew_limit: 50.0      # model force per model time: 20 N in ~40 ms
-  travel_limit: 0.2     # model length = 0.1 m either side
+  slew_limit_N_per_s: 2.0e4  # |dU/dt|: 20 N in 1 ms (SI limits keep their meaning when EI, kGA change)
+  travel_limit_m: 0.1   # |W - W_ref| beyond this is a TRAVEL_LIMIT stop: 0.1 m either side of W_ref
+  speed_limit_m_per_s: 1.0  # |W_t| beyond this is a stop (simulate: max |W_t| 0.17 m/s)
+  reference: at_enable  # W_ref = the mean encoder reading while arming (absolute: encoder zero)
+  start_window_m: 0.005 # enabling is refused when the stage moves more than this while arming
   realtime_priority: 80 # SCHED_FIFO for the loop thread (needs root or CAP_SYS_NICE)
   cpu: 1                # pin the loop to a core of its own (isolcpus=1 on the kernel line helps)
   lock_memory: true     # mlockall: no page faults in the loop

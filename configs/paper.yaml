@@ -22,3 +22,8 @@ initial:
 sim:
   scheme: paper     # paper = (39)-(41); energy = P1 elements + implicit midpoint
   base: controlled  # controlled | free | clamped
+rig:
+  # The simulated beam is released from its initial shape when the plant starts, so its base
+  # moves while the controller arms (3.5 mm in the 12 arming cycles of a 50 Hz loop); a beam
+  # at rest on the bench does not (the default window is 5 mm).  No model.physical: 1 = 1 m.
+  start_window_m: 0.05

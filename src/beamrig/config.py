@@ -93,8 +93,13 @@ class GridConfig:
 
 @dataclass(frozen=True)
 class TimeConfig:
-    dt: float  #: time step Δt (CFL: Δt ≤ Δx·√ε)
-    duration: float  #: simulated time T
+    """Give ``dt`` and ``duration`` in model units, or (with ``model.physical``) ``dt_s`` and
+    ``duration_s`` in seconds; one form per key, the model-unit one is then derived."""
+
+    dt: float | None = None  #: time step Δt (CFL: Δt ≤ Δx·√ε)
+    duration: float | None = None  #: simulated time T
+    dt_s: float | None = None  #: Δt in seconds (needs model.physical)
+    duration_s: float | None = None  #: T in seconds (needs model.physical)
 
 
 @dataclass(frozen=True)
@@ -163,10 +168,14 @@ class ObserverConfig:
 
 @dataclass(frozen=True)
 class InitialConfig:
-    shape_amplitude: float  #: A in w(x,0) = A (1−x)² sin(1.6π(1−x))
+    """The initial shape: ``shape_amplitude`` (model units) or ``tip_deflection_m``, one of them."""
+
     #: ``zero``: both first time rows from the displacement (reproduces the paper);
     #: ``paper_wt``: paper (45) read as w_t(x,0) = −A (1−x)² sin(1.6π(1−x)).
     velocity: Literal["zero", "paper_wt"]
+    shape_amplitude: float | None = None  #: A in w(x,0) = A (1−x)² sin(1.6π(1−x)) (model units)
+    #: or the initial tip deflection w(0,0) in metres (needs model.physical): A = w(0,0)/(L sin 1.6π)
+    tip_deflection_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -256,7 +265,17 @@ class RigConfig:
     busy_poll: bool = False
     sensor_timeout_cycles: int = 5  #: no valid tip or encoder frame for this many cycles → fault
     slew_limit: float = 1.0e3  #: max |dU/dt| of the command, model force per model time
-    travel_limit: float = 0.5  #: |W| beyond this (model length) → fault
+    travel_limit: float = 0.5  #: |W − W_ref| beyond this (model length) → fault
+    #: the same limits in SI (needs model.physical; one form per limit): they keep their
+    #: meaning when EI or κGA change (``identify --write-config``), the model-unit ones do not
+    slew_limit_N_per_s: float | None = None
+    travel_limit_m: float | None = None  #: |W − W_ref| beyond this [m] → fault
+    speed_limit_m_per_s: float | None = None  #: |W_t| beyond this [m/s] → fault (None: no speed limit)
+    #: the position W_ref the law, the observer's W and the travel limit act from: ``at_enable``
+    #: (the mean encoder reading over the arming cycles) or ``absolute`` (encoder zero)
+    reference: Literal["at_enable", "absolute"] = "at_enable"
+    #: enabling is refused when the stage moves more than this [m] while arming (peak to peak)
+    start_window_m: float = 0.005
     realtime_priority: int | None = None  #: SCHED_FIFO priority of the loop thread (needs root)
     cpu: int | None = None  #: pin the loop thread to this CPU
     lock_memory: bool = False  #: mlockall before the loop starts
@@ -310,6 +329,7 @@ class Config:
     config_version: int = CONFIG_VERSION
 
     def __post_init__(self) -> None:
+        self._derive_si_forms()
         gains = self.control.physical
         if gains is None:
             return
@@ -324,6 +344,32 @@ class Config:
             object.__setattr__(control, key, value)
         object.__setattr__(self, "control", control)
 
+    def _derive_si_forms(self) -> None:
+        """The model-unit value of each key given in its SI form (:data:`SI_FORMS`); the
+        required ones, given in neither form, are missing."""
+        from .units import Scaling  # units imports this module
+
+        physical = self.model.physical
+        scale = None if physical is None else Scaling.from_physical(physical)
+        copies: dict[str, Any] = {}
+        for model_key, si_key in SI_FORMS:
+            section, name = model_key.split(".")
+            si_name = si_key.split(".")[1]
+            block = copies.get(section, getattr(self, section))
+            si_value = getattr(block, si_name)
+            if si_value is None:
+                if getattr(block, name) is None:
+                    raise ConfigError(f"{model_key}: missing (or give {si_key} in SI, with model.physical)")
+                continue
+            if scale is None:
+                raise ConfigError(f"{si_key}: an SI value needs model.physical (the beam's units); "
+                                  f"without it give {model_key} in model units")
+            if section not in copies:  # own copy: the derived value belongs to this model
+                block = copies[section] = copy.copy(block)
+            object.__setattr__(block, name, getattr(scale, _FROM_SI[si_key])(si_value))
+        for section, block in copies.items():
+            object.__setattr__(self, section, block)
+
     @property
     def nodes(self) -> int:
         """Number of grid nodes, tip (x=0) to base (x=1) inclusive."""
@@ -336,6 +382,17 @@ class Config:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+
+#: Keys a person may give in model units or in SI (with ``model.physical``), exactly one
+#: form: (model-unit key, SI key).  The model-unit value of an SI one is derived
+#: (:class:`beamrig.units.Scaling`); a config's tree (:func:`to_tree`) keeps the form given.
+SI_FORMS = (("time.dt", "time.dt_s"), ("time.duration", "time.duration_s"),
+            ("initial.shape_amplitude", "initial.tip_deflection_m"),
+            ("rig.travel_limit", "rig.travel_limit_m"), ("rig.slew_limit", "rig.slew_limit_N_per_s"))
+#: The Scaling method that converts each SI form.
+_FROM_SI = {"time.dt_s": "time_from_si", "time.duration_s": "time_from_si",
+            "initial.tip_deflection_m": "shape_amplitude_from_tip_m",
+            "rig.travel_limit_m": "length_from_si", "rig.slew_limit_N_per_s": "force_rate_from_si"}
 
 #: Largest grid: 1/dx ≤ MAX_NODES − 1.  At 1281 nodes the kernel table is 13 MB (on disk
 #: too), the characteristics solver takes ≈ 0.7 s and ``beamrig modes`` ≈ 5 s; both
@@ -362,6 +419,8 @@ def quote(value: Any) -> str:
 _POSITIVE = (
     "control.physical.stiffness_N_per_m", "control.physical.damping_Ns_per_m",
     "control.physical.force_limit_N",  # before control.c0 …: the error names what was given
+    "time.dt_s", "time.duration_s", "rig.travel_limit_m", "rig.slew_limit_N_per_s",
+    "rig.speed_limit_m_per_s", "rig.start_window_m",
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
     "control.force_limit", "observer.c0_tilde",
     "observer.max_gain", "observer.modes", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
@@ -615,7 +674,12 @@ def parse_sets(overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
 
 def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
     """Apply ``key.path=value`` strings (value parsed as YAML) to a raw config tree."""
+    twins = {**dict(SI_FORMS), **{si: model for model, si in SI_FORMS}}
     for path, value in parse_sets(overrides).items():
+        if path in twins:  # a value in one form replaces the config's in the other
+            section = data.get(path.split(".")[0])
+            if isinstance(section, dict):
+                section.pop(twins[path].split(".")[1], None)
         _assign(data, path, value, "--set ")
     return data
 
@@ -635,6 +699,10 @@ def to_tree(cfg: Config) -> dict[str, Any]:
         del tree["control"]["c0"], tree["control"]["c1"], tree["control"]["force_limit"]
     else:
         del tree["control"]["physical"]
+    for model_key, si_key in SI_FORMS:  # and the model-unit values of the SI forms given
+        section, name = model_key.split(".")
+        si_name = si_key.split(".")[1]
+        del tree[section][name if tree[section][si_name] is not None else si_name]
     return tree
 
 
@@ -669,8 +737,23 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
     if "physical" in keys and overrides.get("control.physical", {}) is not None:
         for key in ("c0", "c1", "force_limit"):
             control.pop(key, None)
+    for model_key, si_key in SI_FORMS:  # one form per key: the one given replaces the other
+        section, name = model_key.split(".")
+        si_name = si_key.split(".")[1]
+        if model_key in overrides:
+            tree[section].pop(si_name, None)
+        elif si_key in overrides:
+            tree[section].pop(name, None)
     for path, value in overrides.items():
         _assign(tree, path, copy.deepcopy(value), "")
+    if cfg.model.physical is not None and model.get("physical") is None:  # the SI forms went
+        # with model.physical: keep the same values, in model units
+        for model_key, si_key in SI_FORMS:
+            section, name = model_key.split(".")
+            si_name = si_key.split(".")[1]
+            if tree[section].get(si_name) is not None and si_key not in overrides:
+                del tree[section][si_name]
+                tree[section][name] = _lookup(cfg, model_key)
     if model.get("physical", ...) is None and "eps" not in model:  # physical dropped: keep ε, m
         model.update(eps=cfg.model.eps, base_mass=cfg.model.base_mass)
     gains = cfg.control.physical
@@ -681,12 +764,24 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
     return from_dict(tree)
 
 
+def _refuse_both_forms(tree: dict[str, Any]) -> None:
+    """A key of :data:`SI_FORMS` given in both its forms is an error naming both."""
+    for model_key, si_key in SI_FORMS:
+        section = tree.get(model_key.split(".")[0])
+        if not isinstance(section, dict):
+            continue
+        given = [k for k in (model_key, si_key) if section.get(k.split(".")[1]) is not None]
+        if len(given) == 2:
+            raise ConfigError(f"{si_key}: give either {model_key} (model units) or {si_key} (SI), not both")
+
+
 def from_dict(data: Any) -> Config:
     """Build and validate a :class:`Config` from a raw (already parsed) tree, migrated
     from an older ``config_version`` first."""
     if isinstance(data, dict):
         data, _ = migrate(data)
     cfg = _build_dataclass(Config, data, "")
+    _refuse_both_forms(data)  # after the build: a bad value is named as such first
     _validate(cfg)
     return cfg
 

@@ -37,7 +37,8 @@ UNITS = {
     "rig.cia402.max_speed": "velocity units", "plant.friction.regularisation_m_per_s": "m/s",
     "plant.actuator.force_resolution": "N", "observer.initial_scale": "1",
     "plant.damping.kelvin_voigt": "s", "plant.damping.modal_ratio": "1",
-    "plant.friction.viscous_Ns_per_m": "N s/m",
+    "plant.friction.viscous_Ns_per_m": "N s/m", "rig.slew_limit_N_per_s": "N/s",
+    "rig.speed_limit_m_per_s": "m/s",
     **{f"plant.sensor.{kind}.{ch}": u for kind in ("noise", "bias", "quantisation")
        for ch, u in (("w0", "m"), ("phi0", "rad"), ("W", "m"))},
 }
@@ -211,7 +212,8 @@ def json_schema() -> dict[str, Any]:
 #: Keys filled in from another block when it is given (never both in one config).
 DERIVED = {"model.eps": "model.physical", "model.base_mass": "model.physical",
            "control.c0": "control.physical", "control.c1": "control.physical",
-           "control.force_limit": "control.physical"}
+           "control.force_limit": "control.physical",
+           **{model: si for model, si in C.SI_FORMS}}
 
 
 class Resolved(NamedTuple):

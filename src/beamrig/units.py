@@ -52,6 +52,10 @@ def force_to_torque(force_n: float, feed_m_per_rev: float, gear_ratio: float = 1
     return force_n / force_per_torque(feed_m_per_rev, gear_ratio)
 
 
+#: w(0,0)/A of the initial shape of paper (44), w(x,0) = A (1−x)² sin(1.6π(1−x)), at the tip
+TIP_SHAPE = math.sin(1.6 * math.pi)
+
+
 @dataclass(frozen=True)
 class Scaling:
     length_m: float = 1.0  #: one model length unit in metres
@@ -95,6 +99,20 @@ class Scaling:
     def time_from_si(self, seconds: float) -> float:
         return seconds / self.time_s
 
+    def force_rate_from_si(self, newtons_per_s: float) -> float:
+        """A force rate (the slew limit) in N/s → model force per model time."""
+        return newtons_per_s * self.time_s / self.force_n
+
+    def force_rate_to_si(self, value: float) -> float:
+        return value * self.force_n / self.time_s
+
+    def shape_amplitude_from_tip_m(self, tip_m: float) -> float:
+        """The amplitude A of paper (44) whose tip deflection w(0,0) = A L sin(1.6π) is ``tip_m``."""
+        return tip_m / (self.length_m * TIP_SHAPE)
+
+    def shape_amplitude_to_tip_m(self, amplitude: float) -> float:
+        return amplitude * self.length_m * TIP_SHAPE
+
     def frequency_to_hz(self, omega: float) -> float:
         """Angular frequency in model units → Hz."""
         return frequency_to_hz(omega, self.time_s)
@@ -137,3 +155,23 @@ class Scaling:
                 "stiffness_N_per_m": scale.stiffness_to_si(c0),
                 "damping_Ns_per_m": scale.damping_to_si(c1),
                 "force_limit_N": scale.force_to_si(cfg.control.force_limit)}
+
+    @classmethod
+    def limits_summary(cls, cfg: Config) -> dict[str, float | None]:
+        """The rig's safety limits in both forms, for summaries: ``travel_limit``,
+        ``slew_limit`` (model units), ``travel_limit_m``, ``slew_limit_N_per_s``,
+        ``speed_limit_m_per_s`` (None: none) and ``start_window_m`` (SI)."""
+        scale, rig = cls.from_config(cfg), cfg.rig
+        return {"travel_limit": rig.travel_limit, "travel_limit_m": scale.length_to_si(rig.travel_limit),
+                "slew_limit": rig.slew_limit, "slew_limit_N_per_s": scale.force_rate_to_si(rig.slew_limit),
+                "speed_limit_m_per_s": rig.speed_limit_m_per_s, "start_window_m": rig.start_window_m}
+
+    @classmethod
+    def run_summary(cls, cfg: Config) -> dict[str, float | None]:
+        """An offline run's step, duration and initial shape in both forms, and the limits."""
+        scale = cls.from_config(cfg)
+        return {"dt_s": scale.time_to_si(cfg.time.dt), "duration": cfg.time.duration,
+                "duration_s": scale.time_to_si(cfg.time.duration),
+                "shape_amplitude": cfg.initial.shape_amplitude,
+                "tip_deflection_m": scale.shape_amplitude_to_tip_m(cfg.initial.shape_amplitude),
+                **cls.limits_summary(cfg)}

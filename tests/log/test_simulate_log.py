@@ -121,7 +121,7 @@ def test_offline_log_in_physical_units_replays_exactly(tmp_path):
     """The strip's Δt (model units) is 0.99999 ms, not a whole number of ns: replay keeps
     the config's own step instead of re-deriving it from the rounded spacing (which gave
     a nearby observer and |ΔU| = 2.5e-7 N, reported as a mismatch)."""
-    result = _run("aluminium-strip.yaml", "time.duration=0.2")
+    result = _run("aluminium-strip.yaml", "time.duration=0.2", "time.dt=0.011666")  # the file's dt_s is 1 ms exactly
     path = tmp_path / "strip.mcap"
     count = write_simulation_log(result, path)
     replayed = replay(path)

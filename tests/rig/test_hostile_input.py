@@ -387,8 +387,9 @@ def test_a_non_finite_estimate_stops_the_run(monkeypatch):
 
 
 def test_the_controller_stops_at_its_own_travel_limit():
-    # the plant's stage has the same limit; the controller checks the encoder before the status
-    summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004"), duration_s=5.0)
+    # the plant's stage has the same limit (about its own zero: rig.reference absolute makes the
+    # controller's the same); the controller checks the encoder before the status
+    summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004", "rig.reference=absolute"), duration_s=5.0)
     assert summary["fault"] == "TRAVEL_LIMIT" and "beyond the travel limit" in summary["fault_message"]
     assert _drive_safe(plant)
 

@@ -30,7 +30,7 @@ def _quantise(value: float, step: float) -> float:
     return round(value / step) * step
 
 
-def offline(cfg, phases: np.ndarray, quantised: bool) -> np.ndarray:
+def offline(cfg, phases: np.ndarray, quantised: bool, references: np.ndarray) -> np.ndarray:
     """Commands of the same loop offline, in lockstep order: sample, compute, send;
     the next SYNC steps the plant with the force the drive received."""
     plant = EnergyScheme(cfg, base="controlled")
@@ -38,11 +38,11 @@ def offline(cfg, phases: np.ndarray, quantised: bool) -> np.ndarray:
     commands = np.empty(phases.size)
     q = _quantise if quantised else (lambda v, s: v)
     applied = 0.0
-    for k, phase in enumerate(phases):
+    for k, (phase, reference) in enumerate(zip(phases, references)):  # the loop's W_ref (rig/stage.py)
         if k:
             plant.step(applied)  # identity scaling: N are model force units
         commands[k] = step(q(plant.tip_displacement, 1e-6), q(plant.tip_rotation, 1e-6),
-                           q(plant.base_position, 1e-6), math.nan, phase == 1)
+                           q(plant.base_position, 1e-6) - reference, math.nan, phase == 1)
         applied = q(commands[k], 1e-3)
     return commands
 
@@ -67,7 +67,7 @@ def test_run_completes_without_loss(lockstep_run):
 def test_rig_equals_quantised_offline_replica(lockstep_run):
     cfg, _, contents, _ = lockstep_run
     steps = contents.steps.data
-    replica = offline(cfg, steps["phase"], quantised=True)
+    replica = offline(cfg, steps["phase"], quantised=True, references=steps["reference_m"])
     np.testing.assert_array_equal(steps["u_n"], replica)  # bit for bit
     assert np.abs(steps["u_n"]).max() > 0.01  # the law did act
 
@@ -75,6 +75,6 @@ def test_rig_equals_quantised_offline_replica(lockstep_run):
 def test_rig_within_quantisation_bound_of_unquantised_offline(lockstep_run):
     cfg, _, contents, _ = lockstep_run
     steps = contents.steps.data
-    exact = offline(cfg, steps["phase"], quantised=False)
+    exact = offline(cfg, steps["phase"], quantised=False, references=steps["reference_m"])
     diff = np.abs(steps["u_n"] - exact).max()
     assert 0 < diff < UNQUANTISED_BOUND_N

@@ -29,16 +29,16 @@ NON_IDEAL = ["sim.scheme=energy", "plant.rotary_inertia=0.01", "plant.tip_mass=0
              "plant.sensor.bias.w0=2e-5", "plant.sensor.noise.phi0=1e-5", "plant.sensor.seed=3"]
 
 
-def offline(cfg, phases: np.ndarray, quantised: bool) -> np.ndarray:
+def offline(cfg, phases: np.ndarray, quantised: bool, references: np.ndarray) -> np.ndarray:
     plant, step, chain = NonIdealPlant(cfg, base="controlled"), ControlStep(cfg), sensor_chain(cfg)
     q = _quantise if quantised else (lambda v, s: v)
     commands = np.empty(phases.size)
     applied = 0.0
-    for k, phase in enumerate(phases):
+    for k, (phase, reference) in enumerate(zip(phases, references)):  # the loop's W_ref (rig/stage.py)
         if k:
             plant.step(applied)
         w0, phi0, base = chain.read(plant.tip_displacement, plant.tip_rotation, plant.base_position)
-        commands[k] = step(q(w0, 1e-6), q(phi0, 1e-6), q(base, 1e-6), math.nan, phase == 1)
+        commands[k] = step(q(w0, 1e-6), q(phi0, 1e-6), q(base, 1e-6) - reference, math.nan, phase == 1)
         applied = q(commands[k], 1e-3)
     return commands
 
@@ -62,12 +62,12 @@ def test_the_node_runs_the_non_ideal_plant(lockstep_run):
 def test_rig_equals_the_quantised_offline_non_ideal_replica(lockstep_run):
     cfg, _, contents, _ = lockstep_run
     steps = contents.steps.data
-    np.testing.assert_array_equal(steps["u_n"], offline(cfg, steps["phase"], quantised=True))
+    np.testing.assert_array_equal(steps["u_n"], offline(cfg, steps["phase"], quantised=True, references=steps["reference_m"]))
     assert np.abs(steps["u_n"]).max() > 0.01
 
 
 def test_rig_within_the_quantisation_bound_of_the_offline_non_ideal_run(lockstep_run):
     cfg, _, contents, _ = lockstep_run
     steps = contents.steps.data
-    diff = np.abs(steps["u_n"] - offline(cfg, steps["phase"], quantised=False)).max()
+    diff = np.abs(steps["u_n"] - offline(cfg, steps["phase"], quantised=False, references=steps["reference_m"])).max()
     assert 0 < diff < UNQUANTISED_BOUND_N

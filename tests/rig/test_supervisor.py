@@ -9,7 +9,8 @@ from beamrig.rig import supervisor as S
 from beamrig.rig.phase import Phase
 from beamrig.rig.supervisor import CycleState, Fault, Limits, RULES, supervise
 
-LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, duplicate_node_cycles=10)
+LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, duplicate_node_cycles=10,
+                speed_limit_mps=0.5, start_window_m=0.005)
 
 
 def _state(**fields) -> CycleState:
@@ -31,7 +32,13 @@ BROKEN = [
      F.FaultCode.SECOND_MASTER, "did not send: a second master on the bus"),
     ("sensor_timeout", dict(missing=20), F.FaultCode.SENSOR_TIMEOUT, "for 20 cycles"),
     ("non_finite_state", dict(non_finite=True), F.FaultCode.NON_FINITE_STATE, "not finite"),
-    ("travel_limit", dict(base_m=-0.0101), F.FaultCode.TRAVEL_LIMIT, "-0.010100 m beyond the travel limit 0.010000"),
+    ("travel_limit", dict(base_m=-0.0101), F.FaultCode.TRAVEL_LIMIT,
+     "-0.010100 m from W_ref +0.000000 m (rig.reference: absolute), beyond the travel limit 0.010000"),
+    ("speed_limit", dict(base_speed_mps=0.51), F.FaultCode.TRAVEL_LIMIT,
+     "base speed 0.5100 m/s beyond the speed limit 0.5 m/s (rig.speed_limit_m_per_s)"),
+    ("start_window", dict(arming_span_m=0.0061), F.FaultCode.ENABLE_REJECTED,
+     "enabling refused: the stage moved 6.100 mm while arming (the force zero), more than "
+     "rig.start_window_m 5 mm"),
     ("drive_fault", dict(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.COMMAND_TIMEOUT,
                          drive_fault_detail=" (more)"), F.FaultCode.DRIVE_FAULT, "FAULT COMMAND_TIMEOUT (more)"),
     ("drive_status_timeout", dict(status_age=20), F.FaultCode.DRIVE_FAULT, "no drive status for 20"),
@@ -56,7 +63,8 @@ def test_each_rule_fires_on_its_condition_alone(name, fields, code, words):
     assert rule.check(_state()) is None
     fault = rule.check(_state(**fields))
     assert isinstance(fault, Fault) and fault.code is code and words in fault.message
-    assert supervise(_state(**fields)) == fault  # no other rule fires on this state
+    phase = min(rule.until, Phase.RUNNING)  # a state of a phase the rule guards
+    assert supervise(_state(phase=phase, **fields)) == fault  # no other rule fires on this state
 
 
 @pytest.mark.parametrize("name, fields, code, words", BROKEN, ids=[b[0] for b in BROKEN])
@@ -73,7 +81,16 @@ def test_each_rule_guards_only_its_phases(name, fields, code, words):
 def test_the_latched_rules_also_guard_stopping_and_the_others_not():
     latched = {rule.name for rule in RULES if rule.until is Phase.STOPPING}
     assert latched == {"emergency_stop", "sensor_at_range"}
-    assert all(rule.until in (Phase.RUNNING, Phase.STOPPING) for rule in RULES)
+    assert {rule.name for rule in RULES if rule.until is Phase.ARMING} == {"start_window"}
+    assert all(rule.until in (Phase.ARMING, Phase.RUNNING, Phase.STOPPING) for rule in RULES)
+
+
+def test_the_travel_limit_acts_on_w_minus_the_reference():
+    """A stage 30 mm off encoder zero with W_ref there is inside a 10 mm limit; 10.1 mm from it is not."""
+    assert supervise(_state(base_m=0.030, reference_m=0.030)) is None
+    assert supervise(_state(base_m=0.0301, reference_m=0.0201)) is None
+    fault = supervise(_state(base_m=0.0403, reference_m=0.0302))
+    assert fault is not None and fault.code is F.FaultCode.TRAVEL_LIMIT and "+0.010100 m from W_ref" in fault.message
 
 
 WATCHED = [b for b in BROKEN if next(r for r in RULES if r.name == b[0]).watches is not None]

@@ -77,12 +77,18 @@ STEP_FIELDS: tuple[Field, ...] = (
     Field("frames_lost", "uint32", "", "expected frames missing since start"),
     Field("frames_bad", "uint32", "", "frames rejected (CRC, counter, length) since start"),
     Field("overrun", "bool", "", "this cycle finished after its period"),
+    # appended (older logs lack it: 0); the law and the observer took base_w_m − reference_m
+    Field("reference_m", "float64", "m", "position reference W_ref the law, the observer's W and the "
+                                         "travel limit act from (rig.reference), SI"),
 )
+#: Fields a caller may leave out, with the value they then take (appended ones, for older callers).
+STEP_DEFAULTS = {"reference_m": 0.0}
 STEP_NAMES: tuple[str, ...] = tuple(f.name for f in STEP_FIELDS)
 _PYTHON_TYPES = {"bool": bool, "float32": float, "float64": float}  # the rest are integers
 #: One ``/step`` record, generated from ``STEP_FIELDS``: built with keywords (they bind
 #: to parameters, so no per-cycle dict) and packed positionally (``*record``).
 StepRecord = NamedTuple("StepRecord", [(f.name, _PYTHON_TYPES.get(f.ros_type, int)) for f in STEP_FIELDS])
+StepRecord.__new__.__defaults__ = tuple(STEP_DEFAULTS.values())  # the trailing fields of STEP_DEFAULTS
 
 
 def struct_layout(fields: tuple[Field, ...]) -> tuple[str, list[int]]:

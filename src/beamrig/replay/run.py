@@ -257,7 +257,10 @@ def _recompute(compute, steps: np.ndarray, tuning: dict[int, list[tuple[str, flo
     """
     n = steps.size
     wt0 = steps["wt0_mps"].tolist() if "wt0_mps" in steps.dtype.names else [math.nan] * n
-    inputs = zip(steps["w0_m"].tolist(), steps["phi0_rad"].tolist(), steps["base_w_m"].tolist(),
+    base = steps["base_w_m"]
+    if "reference_m" in steps.dtype.names:  # the live loop's W − W_ref (rig/stage.py); older logs: W
+        base = base - steps["reference_m"]
+    inputs = zip(steps["w0_m"].tolist(), steps["phi0_rad"].tolist(), base.tolist(),
                  wt0, (steps["phase"] == Phase.RUNNING).tolist())
     u_n: list[float] = []
     v_hat: list[float] = []

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ChannelNoise, Config, RigConfig, from_dict, parse_sets, replaced
+from ..config import SI_FORMS, ChannelNoise, Config, RigConfig, from_dict, parse_sets, replaced
 from ..errors import ConfigError, LogFormatError
 from ..plant_config import PlantConfig
 from ..units import Scaling
@@ -27,14 +27,17 @@ def _plant_leaves(tree: Mapping[str, Any] | None = None, prefix: str = "") -> li
     return out
 
 
-#: Config keys a replay refuses to change, and why.  Of the ``rig`` section only
-#: ``slew_limit`` reaches ControlStep; everything else there drives the live loop.
+#: Config keys a replay refuses to change, and why.  Of the ``rig`` section only the slew
+#: limit (``slew_limit`` or ``slew_limit_N_per_s``) reaches ControlStep; everything else there
+#: drives the live loop (``rig.reference``: the replay takes the logged W_ref).
 FIXED_KEYS: dict[str, str] = {
     "rig.rate_hz": "the logged samples are fixed at the rate the loop ran at",
     "time.dt": "it is one loop period, fixed by the logged rate",
     "time.duration": "the log's steps fix the replayed time",
+    "time.dt_s": "it is one loop period, fixed by the logged rate",
+    "time.duration_s": "the log's steps fix the replayed time",
     **{f"rig.{f.name}": "only the live loop uses it; the logged phase decides when the law acts"
-       for f in dataclasses.fields(RigConfig) if f.name not in ("rate_hz", "slew_limit")},
+       for f in dataclasses.fields(RigConfig) if f.name not in ("rate_hz", "slew_limit", "slew_limit_N_per_s")},
     **{k: "only the plant or the offline sensors use it; replay reads the logged measurements"
        for k in ("sim.scheme", "sim.base", "initial.velocity", "observer.enabled",
                  "observer.tip_velocity", "observer.noise_seed",
@@ -72,6 +75,11 @@ def config_tree(logged: Mapping[str, Any]) -> dict[str, Any]:
             model.pop("eps", None)
             model.pop("base_mass", None)
         tree["model"] = {k: v for k, v in model.items() if v is not None}
+    for model_key, si_key in SI_FORMS:  # likewise the model-unit value of an SI form
+        section = tree.get(model_key.split(".")[0])
+        if isinstance(section, dict):
+            name, si_name = model_key.split(".")[1], si_key.split(".")[1]
+            section.pop(name if section.get(si_name) is not None else si_name, None)
     control = tree.get("control")
     if isinstance(control, dict) and control.get("physical") is not None:
         tree["control"] = {"physical": control["physical"]}  # c0, c1, force_limit derive from it

@@ -1,7 +1,8 @@
 """The live rig: the nodes on the bus and what they share.
 
 :mod:`.controller` (the fixed-rate loop: :mod:`.intake` takes the frames,
-:mod:`.supervisor` holds the safety rules, :mod:`.sequencer` the phases,
+:mod:`.supervisor` holds the safety rules, :mod:`.sequencer` the phases, :mod:`.stage`
+the position reference W_ref and the base speed,
 :mod:`.recorder` the per-cycle record, :mod:`.summary` its typed result;
 :mod:`.session` runs it from code: ``run_controller``) and :mod:`.plant_node` (the simulated plant)
 are :class:`.node.BusNode` subclasses; :mod:`.control_step` is the observer and law of one
@@ -19,4 +20,4 @@ its public names in ``__all__``; nothing is imported here (the nodes pull in num
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
            "intake", "lifeline", "loop_config", "masters", "node", "phase", "plant_node", "recorder", "scheduler",
-           "sequencer", "session", "summary", "supervisor", "sync_clock", "tuning", "verdict"]
+           "sequencer", "session", "stage", "summary", "supervisor", "sync_clock", "tuning", "verdict"]

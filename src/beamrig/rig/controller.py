@@ -25,6 +25,7 @@ hand-off.
 from __future__ import annotations
 
 import collections
+import math
 import threading
 import time
 from typing import Any
@@ -41,7 +42,7 @@ from .cycle_stats import CycleStats
 from .drive_backend import make_drive
 from .events import Event
 from .excitation import Excitation
-from .intake import DUPLICATE_WARN_CYCLES, Counters, Intake
+from .intake import BASE, DUPLICATE_WARN_CYCLES, Counters, Intake
 from .loop_config import rig_config
 from .masters import OwnFrames
 from .node import BusNode
@@ -50,6 +51,7 @@ from .recorder import CycleRecorder, LiveStatus
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
+from .stage import StageReference
 from .supervisor import CycleState, Limits, Supervisor
 from .tuning import TUNABLE, tuned_message
 
@@ -60,7 +62,7 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
 DUPLICATE_NODE_CYCLES = 10  #: cycles in a row with repeated cycle frames: DUPLICATE_NODE
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
 _FAULT, _ENABLED = F.DriveState.FAULT, F.DriveState.ENABLED
-_RUNNING, _STOPPING, _DONE = Phase.RUNNING, Phase.STOPPING, Phase.DONE
+_ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
 
 
 class ControllerNode(BusNode):
@@ -107,7 +109,10 @@ class ControllerNode(BusNode):
             sensor_timeout=F.timeout_cycles(rt.sensor_timeout_cycles, period_s),
             status_timeout=F.timeout_cycles(F.STATUS_TIMEOUT_CYCLES, period_s),
             travel_limit_m=self.scale.length_to_si(rt.travel_limit),
-            duplicate_node_cycles=DUPLICATE_NODE_CYCLES))
+            duplicate_node_cycles=DUPLICATE_NODE_CYCLES,
+            speed_limit_mps=math.inf if rt.speed_limit_m_per_s is None else rt.speed_limit_m_per_s,
+            start_window_m=rt.start_window_m, reference=rt.reference))
+        self.stage = StageReference(rt.reference, self.rate_hz)  # W_ref and the base speed
         self.supervisor = Supervisor()  # rig/supervisor.py's RULES
         # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
         self._own = OwnFrames({F.SYNC.can_id} | self.drive.master_ids, echoes=_echoes(bus))
@@ -259,11 +264,14 @@ class ControllerNode(BusNode):
         got, last_rx = intake.collect(deadline)
         intake.close_cycle(got)  # the cycle's tally: missing samples, lost and repeated frames
         t_compute = time.monotonic_ns()
+        if got & BASE:
+            self._stage_sample(cycle)
         was_running = self.status.phase is _RUNNING
         excite = self.excitation
-        compute(state.w0_m, state.phi0_rad, state.base_m, state.wt0_mps, was_running and excite is None)
+        base = state.base_m - state.reference_m  # the law and the observer act on W − W_ref
+        compute(state.w0_m, state.phi0_rad, base, state.wt0_mps, was_running and excite is None)
         if excite is not None and was_running:  # an identification run: the law is off
-            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, state.base_m))
+            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, base))
         self._supervise()
         phase = self.status.phase
         if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
@@ -278,6 +286,14 @@ class ControllerNode(BusNode):
         self._advance(phase, cycle)
         self.recorder.record(cycle, deadline, late_ns, got, last_rx, phase, t_compute, t_computed, t_sent)
         return self.status.phase is not _DONE
+
+    def _stage_sample(self, cycle: int) -> None:
+        """A fresh encoder sample: the base speed, and while arming the reference and the span."""
+        state, stage = self.state, self.stage
+        if self.status.phase is _ARMING:
+            stage.arming_sample(state.base_m)
+            state.reference_m, state.arming_span_m = stage.reference_m, stage.span_m
+        state.base_speed_mps = stage.speed(cycle, state.base_m, self.drive.base_mps)
 
     def _send_sync(self, cycle: int) -> None:
         """The drive's own SYNC (CiA 402: first, so the plant steps before the tip samples),
@@ -315,6 +331,10 @@ class ControllerNode(BusNode):
             self._fail(fault.code, fault.message)
         else:
             self.status.phase = following
+        if phase is _ARMING and self.status.phase is not _ARMING and not self.stage.fixed:
+            self.stage.fix()  # W_ref stays as it is, whether the drive was enabled or not
+            if self.status.phase is _RUNNING:
+                self.event("info", "REFERENCE", self.stage.describe())
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -348,6 +368,9 @@ class ControllerNode(BusNode):
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
+            reference=self.stage.mode,
+            reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
+            arming_span_m=self.stage.span_m,
             tuned=list(self.tuned))
 
 

@@ -83,7 +83,7 @@ class CycleRecorder:
                  w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=compute.v_hat,
                  lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
                  frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
-                 frames_bad=counters.frames_bad, overrun=overrun), deadline)
+                 frames_bad=counters.frames_bad, overrun=overrun, reference_m=st.reference_m), deadline)
         log.shape(compute.observer.shape)
 
     def _log_failed(self, cause: str) -> None:

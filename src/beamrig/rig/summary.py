@@ -97,6 +97,10 @@ class ControllerSummary(JsonSummary):
     realtime: list[str]
     timing: TimingSummary
     drive: DriveSummary
+    reference: str  #: ``rig.reference``: at_enable or absolute
+    #: W_ref [m] the law and the travel limit acted from (rig/stage.py; None: no encoder sample came)
+    reference_m: float | None
+    arming_span_m: float  #: the stage's peak-to-peak travel over the arming samples [m]
     #: live tuning's applied changes: key, old, new, cycle, client (``--allow-tuning``)
     tuned: list[dict[str, Any]] = field(default_factory=list)
 

@@ -49,8 +49,11 @@ class Limits:
 
     sensor_timeout: int  #: cycles without fresh tip + encoder samples (PROTOCOL.md §7)
     status_timeout: int  #: cycles without DRIVE_STATUS while RUNNING
-    travel_limit_m: float  #: |W| beyond this is TRAVEL_LIMIT (``rig.travel_limit`` in m)
+    travel_limit_m: float  #: |W − W_ref| beyond this is TRAVEL_LIMIT (``rig.travel_limit`` in m)
     duplicate_node_cycles: int  #: cycles in a row with repeated frames: a second node
+    speed_limit_mps: float = float("inf")  #: |W_t| beyond this is TRAVEL_LIMIT (``rig.speed_limit_m_per_s``)
+    start_window_m: float = float("inf")  #: arming travel beyond this refuses ENABLE (``rig.start_window_m``)
+    reference: str = "absolute"  #: ``rig.reference``, for the messages
 
 
 @dataclass(slots=True)
@@ -64,6 +67,9 @@ class CycleState:
     phi0_rad: float = 0.0
     wt0_mps: float = float("nan")  #: NaN: no TIP_RATE heard
     base_m: float = 0.0
+    reference_m: float = 0.0  #: W_ref (rig/stage.py): the law and the travel limit act on W − W_ref
+    base_speed_mps: float = 0.0  #: |W_t| of the latest fresh encoder sample
+    arming_span_m: float = 0.0  #: the stage's peak-to-peak travel over the arming samples
     # the drive, as its last status (or backend) reported it; None: nothing heard yet
     drive_state: F.DriveState | None = None
     drive_fault: F.FaultCode = F.FaultCode.NONE
@@ -148,9 +154,28 @@ def non_finite_state(s: CycleState) -> Fault | None:
 
 
 def travel_limit(s: CycleState) -> Fault | None:
-    if abs(s.base_m) > s.limits.travel_limit_m:
-        return Fault(F.FaultCode.TRAVEL_LIMIT, f"base at {s.base_m:+.6f} m beyond the travel limit "
-                                               f"{s.limits.travel_limit_m:.6f} m")
+    if abs(s.base_m - s.reference_m) > s.limits.travel_limit_m:
+        return Fault(F.FaultCode.TRAVEL_LIMIT,
+                     f"base at {s.base_m:+.6f} m, {s.base_m - s.reference_m:+.6f} m from W_ref "
+                     f"{s.reference_m:+.6f} m (rig.reference: {s.limits.reference}), beyond the travel "
+                     f"limit {s.limits.travel_limit_m:.6f} m")
+    return None
+
+
+def speed_limit(s: CycleState) -> Fault | None:
+    if s.base_speed_mps > s.limits.speed_limit_mps:
+        return Fault(F.FaultCode.TRAVEL_LIMIT, f"base speed {s.base_speed_mps:.4f} m/s beyond the speed "
+                                               f"limit {s.limits.speed_limit_mps:g} m/s (rig.speed_limit_m_per_s)")
+    return None
+
+
+def start_window(s: CycleState) -> Fault | None:
+    # guards ARMING only (its Rule); not while frames repeat: two encoders' readings are not a
+    # motion of the stage, and the duplicate_node rule names that cause
+    if s.arming_span_m > s.limits.start_window_m and not s.duplicate_cycles:
+        return Fault(F.FaultCode.ENABLE_REJECTED,
+                     f"enabling refused: the stage moved {s.arming_span_m * 1e3:.3f} mm while arming "
+                     f"(the force zero), more than rig.start_window_m {s.limits.start_window_m * 1e3:g} mm")
     return None
 
 
@@ -193,6 +218,8 @@ RULES: tuple[Rule, ...] = (
     Rule("sensor_timeout", sensor_timeout, watches="missing"),
     Rule("non_finite_state", non_finite_state, watches="non_finite"),
     Rule("travel_limit", travel_limit),
+    Rule("speed_limit", speed_limit, watches="base_speed_mps"),
+    Rule("start_window", start_window, Phase.ARMING, "arming_span_m"),
     Rule("drive_fault", drive_fault),
     Rule("drive_status_timeout", drive_status_timeout, watches="status_age"),
     Rule("drive_disabled", drive_disabled, watches="disabled_cycles"),

@@ -20,6 +20,7 @@ def simulation_summary(cfg: Config, result) -> dict[str, Any]:
     """The ``beamrig simulate --json`` summary of a run (the one place that builds it)."""
     summary = result.summary()
     summary.update(Scaling.gains_summary(cfg))
+    summary.update(Scaling.run_summary(cfg))  # SI and model units side by side
     return summary
 
 

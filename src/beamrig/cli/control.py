@@ -9,8 +9,8 @@ from ..errors import BeamrigError
 from ..rig.session import StopRequest
 from .common import print_json
 from .live_view import add_live_view_argument, add_tuning_argument, live_address
-from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, log_path,
-                   stop_on_signals, watch_with_status)
+from .live import (add_drive_argument, add_live_arguments, bus_options, default_log, drive_sets, log_path,
+                   rig_config_path, stop_on_signals, watch_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -19,7 +19,11 @@ def add_subparser(subparsers) -> None:
         description="Each cycle: SYNC, collect tip sensor and encoder, step the observer, "
                     "U = -c0*w^(1) - c1*w^_t(1), saturate, send the force command.")
     add_live_arguments(parser)
-    parser.add_argument("--log", metavar="FILE|DIR", help="record the run to MCAP")
+    parser.add_argument("--log", metavar="FILE|DIR",
+                        help="record the run to MCAP (on a hardware bus the default is runs/; "
+                             "on virtual:, udp_multicast and vcan* no log unless given)")
+    parser.add_argument("--no-log", action="store_true",
+                        help="a hardware-bus run without its log (a person's decision)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing log")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON")
     add_live_view_argument(parser)
@@ -51,11 +55,13 @@ def run(args: argparse.Namespace) -> int:
 
     request = StopRequest(interrupt=True)
     with stop_on_signals(request):  # from the start: Ctrl-C before the loop interrupts the start-up
-        cfg = config.load(args.config, [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
+        if args.log is not None and args.no_log:
+            raise BeamrigError("--log and --no-log: give one")
+        cfg = config.load(rig_config_path(args), [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
                                         *drive_sets(args)])
         from ..rig.excitation import ExcitationSpec
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
-        log_file = log_path(args.log)
+        log_file = log_path(default_log(args))
         if log_file is not None:  # refused before the bus, the kernel and the JIT, not after
             from ..log.output import check_writable, refuse_busy, refuse_existing
             refuse_existing(log_file, args.force)

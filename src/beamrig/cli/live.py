@@ -22,13 +22,43 @@ def add_live_arguments(parser) -> None:
                         help="bit rate for interfaces that set it (pcan, kvaser, slcan, …); "
                              "SocketCAN: set it with ip link (README)")
     parser.add_argument("--fd", action="store_true", help="open the bus in CAN FD mode")
-    parser.add_argument("--config", default=DEFAULT_RIG_CONFIG,
-                        help=f"config YAML or embedded:NAME (default {DEFAULT_RIG_CONFIG})")
+    parser.add_argument("--config", default=None,
+                        help=f"config YAML or embedded:NAME (required on a hardware bus; on virtual:, "
+                             f"udp_multicast and vcan* the default is {DEFAULT_RIG_CONFIG})")
     add_set_argument(parser)
     parser.add_argument("--rate", type=positive, default=None, metavar="HZ",
                         help="loop rate (default: rig.rate_hz of the config)")
     parser.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="run time in seconds (default: until Ctrl-C)")
+
+
+def rig_config_path(args) -> str:
+    """``--config``, or the simulation default on a bus without hardware; on any other bus a
+    config is required (refused before the bus is opened: no paper defaults on a real stage)."""
+    from ..errors import BeamrigError
+    from ..protocol.bus import is_simulated
+
+    if args.config is not None:
+        return str(args.config)
+    if is_simulated(args.bus):
+        return DEFAULT_RIG_CONFIG
+    raise BeamrigError(f"--config is required on bus {args.bus} (a hardware bus: beamrig does not run "
+                       f"{DEFAULT_RIG_CONFIG}'s limits and initial shape on a real stage; the defaults "
+                       "apply on virtual:, udp_multicast and vcan* only)")
+
+
+def default_log(args) -> str | None:
+    """``--log``; on a hardware bus without ``--log`` or ``--no-log``, the ``runs/`` directory
+    (every bench run is logged unless a person says otherwise)."""
+    from ..protocol.bus import is_simulated
+
+    if args.log is not None or getattr(args, "no_log", False) or is_simulated(args.bus):
+        return None if getattr(args, "no_log", False) else args.log
+    return DEFAULT_LOG_DIR
+
+
+#: Where a bench run's log goes by default (``control`` on a hardware bus, no ``--log``).
+DEFAULT_LOG_DIR = "runs/"
 
 
 def add_drive_argument(parser) -> None:

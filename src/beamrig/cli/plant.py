@@ -8,7 +8,8 @@ import sys
 
 from ..rig.session import StopRequest, run_in_thread
 from .common import print_json, warn_under_resolved
-from .live import add_drive_argument, add_live_arguments, bus_options, drive_sets, stop_on_signals
+from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, rig_config_path,
+                   stop_on_signals)
 
 
 def add_subparser(subparsers) -> None:
@@ -76,7 +77,7 @@ def _run(args: argparse.Namespace, request: StopRequest):
 
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
-    cfg = config.load(args.config, [*args.set, *drive_sets(args)])
+    cfg = config.load(rig_config_path(args), [*args.set, *drive_sets(args)])
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
     kind = drive_kind(cfg.rig.drive)  # the simulated drive of rig.drive (beamrig/drives.py)
     node_class = load(kind.plant_node)

@@ -84,6 +84,15 @@ def parse_bus_spec(spec: str) -> tuple[str, dict]:
         f"INTERFACE:CHANNEL with INTERFACE one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
 
 
+def is_simulated(spec: str) -> bool:
+    """A bus with no hardware on it: ``virtual:…``, ``udp_multicast…`` or a SocketCAN
+    ``vcan*`` (also as ``socketcan:vcan0``).  Any other bus may move a real stage."""
+    interface, channel = parse_bus_spec(spec)
+    if interface in ("virtual", "udp_multicast"):
+        return True
+    return interface == "socketcan" and str(channel["channel"]).startswith("vcan")
+
+
 def open_bus(spec: str, *, fd: bool = False, bitrate: int | None = None,
              data_bitrate: int | None = None, receive_own_messages: bool = False,
              filters: Sequence[CanFilter] | None = PROTOCOL_FILTERS) -> can.BusABC:

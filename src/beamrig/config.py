@@ -314,6 +314,17 @@ class RigConfig:
 
 
 @dataclass(frozen=True)
+class DriveConfig:
+    """The native stage drive's own settings (``firmware-protocol/PROTOCOL.md`` §7)."""
+
+    #: when a usable FORCE_COMMAND acts: ``on_arrival`` (at once: the sample-to-force delay is
+    #: the loop's latency, which varies) or ``on_sync`` (the latest one at the next SYNC: a fixed
+    #: one-period delay, as a synchronous CANopen RPDO); the simulated native drive obeys it, a
+    #: bench drive must be set the same way (a CiA 402 drive's synchronous RPDO is ``on_sync``)
+    apply: Literal["on_arrival", "on_sync"] = "on_arrival"
+
+
+@dataclass(frozen=True)
 class Config:
     model: ModelConfig
     grid: GridConfig
@@ -325,6 +336,7 @@ class Config:
     rig: RigConfig = field(default_factory=RigConfig)
     #: the simulated plant's non-idealities (:mod:`beamrig.plant_config`); None: plant = model
     plant: PlantConfig | None = None
+    drive: DriveConfig = field(default_factory=DriveConfig)  #: the native stage drive
     #: the config format's version (:mod:`beamrig.config_version`: older ones are migrated)
     config_version: int = CONFIG_VERSION
 

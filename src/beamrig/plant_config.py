@@ -77,6 +77,9 @@ class PlantConfig:
     actuator: PlantActuator = field(default_factory=PlantActuator)
     friction: PlantFriction = field(default_factory=PlantFriction)
     sensor: PlantSensor = field(default_factory=PlantSensor)
+    #: the live plant's encoder reads W + this [m] (a stage that powers up off encoder zero;
+    #: ``rig.reference`` finds it); offline runs have no encoder zero and ignore it
+    encoder_offset_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.tip_mass is not None and self.tip_mass_kg is not None:

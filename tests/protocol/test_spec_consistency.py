@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -126,3 +127,25 @@ def test_the_rig_config_defaults_are_the_spec_deadlines():
 
     assert RigConfig().collect_window == F.COLLECT_DEADLINE < F.COMMAND_DEADLINE < 1
     assert f"`COLLECT_DEADLINE = {F.COLLECT_DEADLINE}`" in (FIRMWARE / "PROTOCOL.md").read_text()
+
+
+def test_every_fault_code_agrees_across_the_spec_the_dbc_the_c_code_and_the_vectors(db):
+    """Issue 22: PROTOCOL.md's text said 0..14 where its table, the DBC and the code had more."""
+    codes = {int(c): c.name for c in F.FaultCode}
+    text = (FIRMWARE / "PROTOCOL.md").read_text()
+    table = dict(re.findall(r"^\| (\d+) \| ([A-Z_]+) \|", text.split("### Fault codes", 1)[1].split("###")[0], re.M))
+    assert {int(k): v for k, v in table.items()} == codes
+    # every FaultCode field of the frame tables states the whole range
+    ranges = re.findall(r"`FaultCode` \| (\d+)\.\.(\d+)", text)
+    assert len(ranges) == 3 and set(ranges) == {("0", str(max(codes)))}
+    fields = [(m, s) for m in db.messages for s in m.signals if s.name in ("fault", "reason")]
+    assert fields and all({int(k): str(v) for k, v in s.choices.items()} == codes for _, s in fields)
+    header = (FIRMWARE / "c" / "beamrig.h").read_text()
+    for message, signal in fields:
+        prefix = f"BEAMRIG_{message.name}_{signal.name}_".upper()
+        defined = {int(v): n for n, v in re.findall(rf"#define {prefix}(\w+)_CHOICE \((\d+)u\)", header)}
+        assert defined == codes, message.name
+    vectors = json.loads((FIRMWARE / "vectors.json").read_text())
+    seen = [f["values"][k] for case in vectors["cases"] for f in case["frames"]
+            for k in ("fault", "reason") if k in f.get("values", {})]
+    assert seen and all(v in codes for v in seen)

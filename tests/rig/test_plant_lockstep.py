@@ -62,7 +62,8 @@ def test_the_node_runs_the_non_ideal_plant(lockstep_run):
 def test_rig_equals_the_quantised_offline_non_ideal_replica(lockstep_run):
     cfg, _, contents, _ = lockstep_run
     steps = contents.steps.data
-    np.testing.assert_array_equal(steps["u_n"], offline(cfg, steps["phase"], quantised=True, references=steps["reference_m"]))
+    replica = offline(cfg, steps["phase"], quantised=True, references=steps["reference_m"])
+    np.testing.assert_array_equal(steps["u_n"], replica)
     assert np.abs(steps["u_n"]).max() > 0.01
 
 

@@ -53,6 +53,7 @@ class McapSink:
         from .. import __version__
 
         self.setup = setup
+        self.closing: dict[str, dict[str, str]] = {}  #: metadata records written at the close
         self.file = open_new(setup.path, setup.overwrite)
         try:
             self.writer = Writer(self.file, chunk_size=4 << 20,
@@ -116,6 +117,8 @@ class McapSink:
         self.note_dropped(self.dropped, force=True)
         self.writer.flush()  # the last chunk goes before the close record, not after it
         end = time.time_ns()
+        for name, values in self.closing.items():  # what the run learnt (e.g. beamrig.reference)
+            self.writer.add_metadata(name, values)
         self.writer.add_metadata("beamrig.close", {
             "reason": reason, "dropped_messages": str(self.dropped),
             "messages": str(self.messages), "end_time_ns": str(end)})

@@ -138,6 +138,9 @@ class LogWriter:
         self._dead = False  # writer process gone: everything from now on is dropped
         self.failure: str | None = None  #: why the log stopped before close(), once noticed
         self.dropped = 0  #: messages dropped because the hand-off was full
+        #: metadata records (name → {key: text}) the writer adds when the log is closed: what
+        #: the run learnt after the file's head was written (the controller's beamrig.reference)
+        self.close_metadata: dict[str, dict[str, str]] = {}
         self.logged = 0  #: messages accepted into the hand-off
         self._batch_count = 0
 
@@ -381,7 +384,8 @@ class LogWriter:
         try:
             self._handoff(time.monotonic_ns())
             if self.failure is None:
-                self._conn.send_bytes(_CLOSE + struct.pack("<Q", self.dropped))
+                self._conn.send_bytes(_CLOSE + struct.pack("<Q", self.dropped)
+                                      + json.dumps(self.close_metadata).encode())
                 self._process.join(timeout_s)
                 if self._conn.poll(0):
                     reply = self._conn.recv_bytes()
@@ -518,6 +522,11 @@ def _drain(sink: McapSink, ring: _Ring, conn, buf, words) -> str | None:
             return "parent exited without closing the log"
         if note.startswith(_CLOSE):
             sink.note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
+            extra = note[len(_CLOSE) + 8:]
+            if extra:  # the parent's close_metadata: name → {key: text}
+                closing = getattr(sink, "sink", sink).closing  # a LiveTee writes through its McapSink
+                closing.update({str(n): {str(k): str(v) for k, v in values.items()}
+                                for n, values in json.loads(extra).items()})
             return "closed"
         slot, used, dropped = _NOTE.unpack(note)
         start = _RING_HEADER + slot * ring.slot_bytes

@@ -15,6 +15,9 @@ from .e2e import USABLE, FrameStatus
 
 _DISABLED, _ENABLED, _FAULT = F.DriveState.DISABLED, F.DriveState.ENABLED, F.DriveState.FAULT
 
+#: When a usable FORCE_COMMAND acts: at once, or at the next SYNC (``drive.apply``).
+APPLY_MODES = ("on_arrival", "on_sync")
+
 #: EMCY detail of an ENABLE_REJECTED warning.
 REJECT_NOT_ARMED = 1
 REJECT_IN_FAULT = 2
@@ -30,12 +33,22 @@ class DriveStateMachine:
     force_limit_n
         The drive's own limit F_drive (0 < F_drive ≤ ``frames.FORCE_LIMIT_N``); valid
         commands beyond it are clamped and reported as ``limited``.
+    apply
+        When a usable FORCE_COMMAND acts (PROTOCOL.md §7, ``drive.apply``): ``on_arrival``
+        at once; ``on_sync`` the latest one received is applied at the next SYNC (a fixed
+        one-period delay from the sample, as a synchronous CANopen RPDO).
     """
 
-    def __init__(self, force_limit_n: float = F.FORCE_LIMIT_N) -> None:
+    def __init__(self, force_limit_n: float = F.FORCE_LIMIT_N, apply: str = "on_arrival") -> None:
         if not 0.0 < force_limit_n <= F.FORCE_LIMIT_N:
             raise ProtocolError(f"force_limit_n: must be in (0, {F.FORCE_LIMIT_N:g}] N, got {force_limit_n!r}")
+        if apply not in APPLY_MODES:
+            raise ProtocolError(f"apply: must be one of {', '.join(APPLY_MODES)}, got {apply!r}")
         self.force_limit_n = force_limit_n
+        self.apply = apply
+        self._on_sync = apply == "on_sync"
+        self._pending: float | None = None  #: on_sync: the latest usable command, for the next SYNC
+        self.applied_at_sync = False  #: on_sync: the last SYNC applied a pending command
         self.state = _DISABLED
         self.fault = F.FaultCode.NONE
         self.force_n = 0.0  #: force to apply now
@@ -68,6 +81,11 @@ class DriveStateMachine:
         """A usable SYNC: starts a cycle; a cycle without an OK zero command disarms."""
         if self._last_sync_s is not None and not self._zero_command_this_cycle:
             self._arm_count = 0
+        self.applied_at_sync = False
+        if self._pending is not None:  # on_sync: the command received since the last SYNC acts now
+            self._set_force(self._pending)
+            self._pending = None
+            self.applied_at_sync = True
         self._zero_command_this_cycle = False
         self._last_sync_s = now_s
         self._period_s = period_us * 1e-6
@@ -94,6 +112,12 @@ class DriveStateMachine:
                 self._arm_count = 0
             return
         self._last_command_s = now_s
+        if self._on_sync:
+            self._pending = force_n  # the latest usable one wins
+        else:
+            self._set_force(force_n)
+
+    def _set_force(self, force_n: float) -> None:
         limit = self.force_limit_n
         self.limited = not -limit <= force_n <= limit
         self.force_n = max(-limit, min(limit, force_n))
@@ -183,6 +207,7 @@ class DriveStateMachine:
     def _zero_output(self) -> None:
         self.force_n = 0.0
         self.limited = False
+        self._pending = None  # a command waiting for its SYNC never acts after a stop
 
     def _cause_gone(self, now_s: float) -> bool:
         """An e-stop still being repeated blocks clearing any fault; local faults are re-raised by the caller."""

@@ -60,6 +60,7 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
            "DUPLICATE_NODE_CYCLES"]
 
 DUPLICATE_NODE_CYCLES = 10  #: cycles in a row with repeated cycle frames: DUPLICATE_NODE
+ESTOP_REPEAT_S = 0.01  #: an asserted ESTOP is resent this often while the loop stops (PROTOCOL.md §4)
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
 _FAULT, _ENABLED = F.DriveState.FAULT, F.DriveState.ENABLED
 _ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
@@ -121,7 +122,10 @@ class ControllerNode(BusNode):
                              lockstep=rt.lockstep, busy_poll=rt.busy_poll)
         self.counters = self.intake.counters
         self.sequencer = PhaseSequencer(self.drive, self.event, rate_hz=self.rate_hz,
-                                        duration_s=duration_s)
+                                        duration_s=duration_s, estop=self._assert_estop)
+        self.estop_sent = 0  #: ESTOP frames this controller sent (PROTOCOL.md §8: faults disabling cannot end)
+        self._estop_asserted = False
+        self._estop_every = max(1, round(ESTOP_REPEAT_S * self.rate_hz))
         cycles = ((duration_s or 600.0) * self.rate_hz + self.sequencer.enable_timeout_cycles
                   + STOP_CYCLES)
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
@@ -229,6 +233,10 @@ class ControllerNode(BusNode):
         finally:
             self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
         self.drive.finish()
+        if self._log is not None:  # the log's head went out before W_ref was known: at its close
+            self._log.close_metadata["beamrig.reference"] = {
+                "reference": self.stage.mode, "reference_m": repr(self.stage.reference_m),
+                "arming_samples": str(self.stage.samples)}
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -319,13 +327,18 @@ class ControllerNode(BusNode):
             state.drive_fault_detail = self.drive.fault_detail()
         fault = self.supervisor(state)
         if fault is not None:
-            self._fail(fault.code, fault.message)
+            message = fault.message
+            if state.bus_failure and self.fault is None:  # DISABLE may never reach the drive
+                message = f"{message}; {self._assert_estop()}"
+            self._fail(fault.code, message)
         elif state.phase <= _RUNNING and self._stop.is_set():
             self.event("info", "STOP", "stop requested")
             self.status.phase = _STOPPING
 
     def _advance(self, phase: Phase, cycle: int) -> None:
         """The phase sequencer's step after the command (a fault it reports stops the run)."""
+        if self._estop_asserted and cycle % self._estop_every == 0:
+            self._send_estop()  # asserted: resent while the loop stops
         following, fault = self.sequencer.advance(phase, cycle, self.state)
         if fault is not None:
             self._fail(fault.code, fault.message)
@@ -335,6 +348,25 @@ class ControllerNode(BusNode):
             self.stage.fix()  # W_ref stays as it is, whether the drive was enabled or not
             if self.status.phase is _RUNNING:
                 self.event("info", "REFERENCE", self.stage.describe())
+
+    def _send_estop(self) -> bool:
+        """One ESTOP frame naming the run's fault (never raises: the bus may be what failed)."""
+        reason = F.FaultCode.__members__.get(self.fault.name if self.fault else "", F.FaultCode.DRIVE_FAULT)
+        try:
+            sent = self.drive.estop(reason)
+        except Exception:  # noqa: BLE001 - a broken backend or bus: the drive's watchdog remains
+            sent = False
+        self.estop_sent += sent
+        return sent
+
+    def _assert_estop(self) -> str:
+        """ESTOP: the loop cannot get the drive to DISABLED (no DISABLED status after the DISABLE
+        requests, or a failing bus); resent while it stops.  Returns what it did, for the
+        fault's event."""
+        self._estop_asserted = True
+        if any(self._send_estop() for _ in range(_SAFE_STOP_ROUNDS)):
+            return "ESTOP sent"
+        return "ESTOP could not be sent (the drive's command watchdog stops it)"
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -368,7 +400,7 @@ class ControllerNode(BusNode):
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
-            reference=self.stage.mode,
+            estop_sent=self.estop_sent, reference=self.stage.mode,
             reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
             arming_span_m=self.stage.span_m,
             tuned=list(self.tuned))

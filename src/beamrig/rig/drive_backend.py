@@ -84,6 +84,12 @@ class DriveBackend(ABC):
             except Exception:  # noqa: BLE001 - keep trying the other frame
                 pass
 
+    def estop(self, reason: F.FaultCode) -> bool:
+        """beamrig's ESTOP frame (PROTOCOL.md §4: every node stops on its ID alone, the
+        simulated CiA 402 drive too), for a drive the loop cannot stop by disabling it;
+        False: the send failed."""
+        return bool(self.node._send(F.ESTOP.can_id, self.node.encoder.encode_estop(reason)))
+
     def fault_detail(self) -> str:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
         return ""

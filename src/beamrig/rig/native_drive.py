@@ -13,16 +13,22 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numpy as np
+
 from ..protocol import frames as F
 from ..protocol.codec import Encoder
 from ..protocol.drive import DriveStateMachine
-from ..protocol.e2e import FrameStatus
+from ..protocol.e2e import USABLE, FrameStatus
 from .plant_drive import PlantHost
 
 __all__ = ["NativePlantDrive"]
 
 _ESTOP, _COMMAND, _CONTROL, _HEARTBEAT = (F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND,
                                           F.FrameKind.DRIVE_CONTROL, F.FrameKind.HEARTBEAT)
+_ENABLED = F.DriveState.ENABLED
+#: the sample times kept, by the command's cycle bits (FORCE_COMMAND carries 16; a reply
+#: older than this many cycles is not matched); the delays kept (the latest, at 1 kHz 17 min)
+_CYCLES, _CYCLE_MASK, _DELAY_RING = 256, 0xFF, 1 << 20
 
 
 class NativePlantDrive:
@@ -36,9 +42,16 @@ class NativePlantDrive:
 
     def __init__(self, host: PlantHost) -> None:
         self._host = host
-        self.machine = DriveStateMachine()
+        self.apply = host.cfg.drive.apply
+        self.machine = DriveStateMachine(apply=self.apply)
         self.encoder = Encoder(F.Node.DRIVE)
         self._synced = False  #: lockstep: a SYNC came, so the next one steps the model
+        #: sample-to-application delay of each applied command [s] (host monotonic clock):
+        #: the SYNC's sample time per low cycle bits, the delays in a preallocated ring
+        self._sampled_s = np.full(_CYCLES, np.nan)
+        self._delays_s = np.empty(_DELAY_RING)
+        self._delay_count = 0
+        self._pending_cycle = -1  #: on_sync: the cycle of the command waiting for its SYNC
 
     @property
     def state(self) -> F.DriveState:
@@ -61,6 +74,8 @@ class NativePlantDrive:
             machine.on_estop(now)
         elif kind is _COMMAND:  # the state machine judges unusable commands itself (watchdog, range)
             machine.on_command(now, status, values[0] if values is not None else 0.0)
+            if machine.state is _ENABLED and status in USABLE:  # taken: applied now or at the next SYNC
+                self._taken(int(values[1]))
         elif kind is _CONTROL:
             machine.on_control(now, status, values[0])
         elif kind is _HEARTBEAT:
@@ -80,7 +95,23 @@ class NativePlantDrive:
                     host.step_model()
                 self._synced = True
         self.machine.on_sync(now, cycle, period_us)
+        if self.machine.applied_at_sync:
+            self._record(self._pending_cycle, time.monotonic())
+        self._sampled_s[cycle & _CYCLE_MASK] = time.monotonic()  # the tip sensor samples right after
         return on_clock
+
+    def _taken(self, cycle16: int) -> None:
+        """A usable command while ENABLED: its delay now (on_arrival) or at its SYNC (on_sync)."""
+        if self.apply == "on_sync":
+            self._pending_cycle = cycle16
+        else:
+            self._record(cycle16, time.monotonic())
+
+    def _record(self, cycle16: int, applied_s: float) -> None:
+        sampled = self._sampled_s[cycle16 & _CYCLE_MASK]
+        if sampled == sampled:  # the sample it answers was seen here
+            self._delays_s[self._delay_count % _DELAY_RING] = applied_s - sampled
+            self._delay_count += 1
 
     def sync_reply(self, cycle: int, encoder: tuple[float, float] | None) -> None:
         send, enc = self._host.send, self.encoder
@@ -109,4 +140,11 @@ class NativePlantDrive:
         self.machine.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
 
     def summary(self) -> dict[str, Any]:
-        return {}
+        """``drive_apply`` and the sample-to-application delay's p50/p99/max [µs] (NaN: none applied)."""
+        delays = self._delays_s[:min(self._delay_count, _DELAY_RING)] * 1e6
+        if not delays.size:
+            return {"drive_apply": self.apply, "apply_delay_p50_us": float("nan"),
+                    "apply_delay_p99_us": float("nan"), "apply_delay_max_us": float("nan"), "applied_commands": 0}
+        p50, p99 = np.percentile(delays, (50, 99))
+        return {"drive_apply": self.apply, "apply_delay_p50_us": float(p50), "apply_delay_p99_us": float(p99),
+                "apply_delay_max_us": float(delays.max()), "applied_commands": self._delay_count}

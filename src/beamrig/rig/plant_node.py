@@ -149,7 +149,9 @@ class PlantNode(BusNode):
         self.scheme = scheme
         self._build(rate_hz)
         super().__init__(bus, self.period_s)
-        self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)
+        self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)  # about the stage's own zero
+        #: ``plant.encoder_offset_m``: the encoder reads W + this (the drive's travel limit does not)
+        self.encoder_offset_m = 0.0 if cfg.plant is None else cfg.plant.encoder_offset_m
         self.sender = FaultInjector(bus, faults or FaultPlan())
         self.noise = noise
         self._rng = np.random.default_rng((faults or FaultPlan()).seed + 1)
@@ -234,9 +236,10 @@ class PlantNode(BusNode):
             self.stats.commands_bad += 1
 
     def stage_si(self) -> tuple[float, float]:
-        """The stage's position [m] and velocity [m/s] now."""
+        """The stage's position [m] as its encoder reads it (``plant.encoder_offset_m``) and
+        its velocity [m/s] now."""
         with self._lock:
-            return (self.scale.length_to_si(self.plant.base_position),
+            return (self.scale.length_to_si(self.plant.base_position) + self.encoder_offset_m,
                     self.scale.velocity_to_si(self.plant.base_velocity))
 
     def _sample(self, cycle: int) -> None:
@@ -262,7 +265,7 @@ class PlantNode(BusNode):
         if self.send_tip_rate:
             self._send(F.TIP_RATE.can_id, self.tip_encoder.encode_tip_rate(
                 s.velocity_to_si(wt0), cycle))
-        self.drive.sync_reply(cycle, (s.length_to_si(base), s.velocity_to_si(base_v)))
+        self.drive.sync_reply(cycle, (s.length_to_si(base) + self.encoder_offset_m, s.velocity_to_si(base_v)))
 
     def step_model(self) -> None:
         """One model period with the force the drive applies now."""

@@ -7,8 +7,10 @@
   ENABLE (at most ``CONTROL_RETRY_CYCLES`` requests) until it reports ENABLED; not
   enabled within the enable timeout (or refused) is an ``ENABLE_REJECTED`` fault;
 * RUNNING: until the run's duration (counted in cycles from the enable);
-* STOPPING: zero force and DISABLE until the drive confirms (reported once when it
-  never does: the drive's watchdog ends it), at most :data:`STOP_CYCLES` cycles.
+* STOPPING: zero force and DISABLE until the drive confirms, at most :data:`STOP_CYCLES`
+  cycles; a drive still ENABLED after :data:`DISABLE_CONFIRM_CYCLES` DISABLE requests cannot
+  be stopped by disabling it: the loop asserts ESTOP (``estop``) and says so in the event
+  (PROTOCOL.md §8).
 
 It decides from the cycle's :class:`~beamrig.rig.supervisor.CycleState` and returns the
 next phase and a fault (or None); it sends only the drive requests.
@@ -22,13 +24,15 @@ from ..protocol import frames as F
 from .phase import Phase
 from .supervisor import CycleState, Fault
 
-__all__ = ["ENABLE_MIN_CYCLES", "ENABLE_TIMEOUT_S", "PhaseSequencer", "STOP_CYCLES"]
+__all__ = ["DISABLE_CONFIRM_CYCLES", "ENABLE_MIN_CYCLES", "ENABLE_TIMEOUT_S", "PhaseSequencer", "STOP_CYCLES"]
 
 #: Arming + enabling (first samples, armed, ENABLED) must finish within this time, or within
 #: the run's duration when that is shorter, but never less than ENABLE_MIN_CYCLES cycles.
 ENABLE_TIMEOUT_S = 2.0
 ENABLE_MIN_CYCLES = 3 * F.ARM_CYCLES  #: the drive needs ARM_CYCLES zero commands, then ENABLE
 STOP_CYCLES = 20  #: cycles of zero force / DISABLE before the loop ends
+#: DISABLE requests (one a cycle) without a DISABLED status before the loop sends ESTOP
+DISABLE_CONFIRM_CYCLES = F.CONTROL_RETRY_CYCLES
 _ENABLED = F.DriveState.ENABLED
 _ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
 
@@ -46,12 +50,15 @@ class PhaseSequencer:
     event : ``event(level, name, message)`` (the node's rate-limited event log)
     rate_hz : the loop's rate
     duration_s : RUNNING this long (None: until stopped)
+    estop : asserts ESTOP on the bus; returns what it did, for the event (default: nothing)
     """
 
     def __init__(self, drive: _Requests, event: Callable[[str, str, str], object], *,
-                 rate_hz: float, duration_s: float | None) -> None:
+                 rate_hz: float, duration_s: float | None,
+                 estop: Callable[[], str] = lambda: "no ESTOP sender") -> None:
         self.drive = drive
         self.event = event
+        self.estop = estop
         self.rate_hz = rate_hz
         self.duration_s = duration_s
         enable_s = ENABLE_TIMEOUT_S if duration_s is None else min(ENABLE_TIMEOUT_S, duration_s)
@@ -71,7 +78,7 @@ class PhaseSequencer:
                 return _STOPPING, None
             return _RUNNING, None
         if phase is _STOPPING:
-            return self._stopping(state), None
+            return self._stopping(state)
         return phase, None
 
     def _arming(self, cycle: int, state: CycleState) -> tuple[Phase, Fault | None]:
@@ -94,19 +101,22 @@ class PhaseSequencer:
                                   f"samples {'yes' if state.sampling else 'none'})")
         return _ARMING, None
 
-    def _stopping(self, state: CycleState) -> Phase:
+    def _stopping(self, state: CycleState) -> tuple[Phase, Fault | None]:
         enabled = state.drive_state is _ENABLED
-        if enabled and self.disable_requests < F.CONTROL_RETRY_CYCLES:
+        fault = None
+        if enabled and self.disable_requests < DISABLE_CONFIRM_CYCLES:
             self.drive.request(F.DriveRequest.DISABLE)
             self.disable_requests += 1
-        elif enabled and self.disable_requests == F.CONTROL_RETRY_CYCLES:
-            self.disable_requests += 1  # reported once; zero force goes on, the drive's watchdog ends it
-            self.event("error", "DISABLE_UNCONFIRMED",
-                       f"drive still ENABLED after {F.CONTROL_RETRY_CYCLES} DISABLE requests")
+        elif enabled and self.disable_requests == DISABLE_CONFIRM_CYCLES:
+            self.disable_requests += 1  # once: the loop keeps ESTOP asserted while it stops
+            message = (f"drive still ENABLED after {DISABLE_CONFIRM_CYCLES} DISABLE requests "
+                       f"(one a cycle): {self.estop()}")
+            self.event("error", "DISABLE_UNCONFIRMED", message)
+            fault = Fault(F.FaultCode.DRIVE_FAULT, message)  # the run's fault, unless it has one
         self.stop_left -= 1
         if self.stop_left <= 0 or (not enabled and self.stop_left < STOP_CYCLES - 2):
-            return _DONE
-        return _STOPPING
+            return _DONE, fault
+        return _STOPPING, fault
 
 
 def _name(state: F.DriveState | None) -> str:

@@ -21,6 +21,7 @@ lines a person should see.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import threading
@@ -152,6 +153,8 @@ class SessionSummary:
     run: ControllerSummary
     events: list[str]  #: the recorded events as printout lines
     gains: dict[str, float]  #: c0, c1 and their SI stiffness and damping (:meth:`Scaling.gains_summary`)
+    #: the safety limits in model units and SI (:meth:`Scaling.limits_summary`)
+    limits: dict[str, float | None] = dataclasses.field(default_factory=dict)
     excitation: str | None = None  #: ``--excite``'s spec
     log: str | None = None  #: the MCAP file
     log_dropped: int | None = None  #: records the writer could not keep up with
@@ -166,6 +169,7 @@ class SessionSummary:
         if self.stopped_by is not None:
             out["stopped_by"] = self.stopped_by
         out.update(self.gains)
+        out.update(self.limits)
         if self.excitation is not None:
             out["excitation"] = self.excitation
         if self.log is not None:
@@ -216,6 +220,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
                      f"{cfg.nodes} nodes" + (f", logging to {log_file}" if log_file else "")
                      + (f", excitation {excite} (law off; hold {gains.hold_n_per_m:.4g} N/m, "
                         f"{gains.hold_ns_per_m:.4g} N s/m)" if gains is not None else ""))
+            announce(f"control: {_limits_line(node.cfg)}")
             request = stop if stop is not None else StopRequest()
             request.attach(node.stop)
             try:
@@ -229,12 +234,26 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
         raise box["error"]
     run: ControllerSummary = box["result"]
     return SessionSummary(run=run, events=[e.line() for e in node.events],
-                          gains=Scaling.gains_summary(node.cfg),
+                          gains=Scaling.gains_summary(node.cfg), limits=Scaling.limits_summary(node.cfg),
                           excitation=None if excite is None else str(excite),
                           log=None if log is None else str(log_file),
                           log_dropped=None if log is None else log.dropped,
                           log_failure=None if log is None else (run.log_failure or log.failure or close_error),
                           stopped_by=stopped_by[0] if stopped_by else None)
+
+
+def _limits_line(cfg: Any) -> str:
+    """The start report's limits and reference, in SI (the REFERENCE event gives W_ref itself)."""
+    from ..units import Scaling
+
+    limits, rig = Scaling.limits_summary(cfg), cfg.rig
+    speed = limits["speed_limit_m_per_s"]
+    where = ("W_ref = the mean encoder reading while arming (rig.reference: at_enable)"
+             if rig.reference == "at_enable" else "encoder zero (rig.reference: absolute)")
+    return (f"travel ±{limits['travel_limit_m']:.4g} m about {where}; start window "
+            f"{rig.start_window_m * 1e3:g} mm; speed limit "
+            + ("none" if speed is None else f"{speed:g} m/s")
+            + f"; slew {limits['slew_limit_N_per_s']:.4g} N/s; drive.apply {cfg.drive.apply}")
 
 
 class PlantThread:

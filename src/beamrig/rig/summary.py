@@ -97,6 +97,7 @@ class ControllerSummary(JsonSummary):
     realtime: list[str]
     timing: TimingSummary
     drive: DriveSummary
+    estop_sent: int  #: ESTOP frames sent: the drive could not be brought to DISABLED (PROTOCOL.md §8)
     reference: str  #: ``rig.reference``: at_enable or absolute
     #: W_ref [m] the law and the travel limit acted from (rig/stage.py; None: no encoder sample came)
     reference_m: float | None

@@ -222,3 +222,43 @@ def test_timeouts_have_a_floor_at_high_rates():
     assert drive.state is F.DriveState.ENABLED
     drive.poll(now + 0.021)
     assert drive.state is F.DriveState.FAULT and drive.fault is F.FaultCode.COMMAND_TIMEOUT
+
+
+# ------------------------------------------------------------------ drive.apply (issue 22)
+
+def test_on_arrival_applies_each_command_when_it_comes():
+    rig = _enabled()
+    rig.drive.on_command(rig.now + 0.3 * T, OK, 5.0)
+    assert rig.drive.force_n == 5.0
+
+
+def test_on_sync_applies_the_latest_command_at_the_next_sync():
+    rig = Rig()
+    rig.drive = DriveStateMachine(100.0, apply="on_sync")
+    rig.enabled_rig()
+    rig.drive.on_sync(rig.now, rig.k, round(T * 1e6))
+    rig.drive.on_command(rig.now + 0.3 * T, OK, 5.0)
+    rig.drive.on_command(rig.now + 0.4 * T, CRC, 9.0)  # unusable: never applied
+    rig.drive.on_command(rig.now + 0.5 * T, OK, 150.0)  # the latest usable one wins, clamped
+    assert rig.drive.force_n == 0.0 and not rig.drive.applied_at_sync
+    rig.k += 1
+    rig.drive.on_sync(rig.now, rig.k, round(T * 1e6))
+    assert rig.drive.force_n == 100.0 and rig.drive.limited and rig.drive.applied_at_sync
+    rig.k += 1
+    rig.drive.on_sync(rig.now, rig.k, round(T * 1e6))  # no command since: the force holds
+    assert rig.drive.force_n == 100.0 and not rig.drive.applied_at_sync
+
+
+def test_on_sync_never_applies_a_command_after_a_disable():
+    rig = Rig()
+    rig.drive = DriveStateMachine(100.0, apply="on_sync")
+    rig.enabled_rig()
+    rig.drive.on_command(rig.now, OK, 5.0)
+    rig.control(F.DriveRequest.DISABLE)
+    rig.drive.on_sync(rig.now + T, rig.k, round(T * 1e6))
+    assert rig.drive.state is F.DriveState.DISABLED and rig.drive.force_n == 0.0
+
+
+def test_an_unknown_apply_mode_is_refused():
+    with pytest.raises(ProtocolError, match="apply: must be one of on_arrival, on_sync"):
+        DriveStateMachine(apply="later")

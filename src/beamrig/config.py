@@ -212,6 +212,9 @@ class Cia402Config:
     max_force_N: float | None = None  #: 0x6072 in N (None: control.force_limit in SI)
     max_speed: int | None = None  #: 0x6080 in velocity units (None: the drive's own)
     eds: str | None = None  #: the drive's EDS (None: the simulated drive's)
+    #: run the drive's homing before CST (0x6098 = this method, 0x6060 = 6; e.g. 37: the current
+    #: position is home, so 0x6064 reads 0 there); None: no homing (the simulated drive has 35, 37)
+    homing_method: int | None = None
 
     def __post_init__(self) -> None:
         from .cia402.objects import HEARTBEAT_PERIOD_MS, check_node_id
@@ -235,6 +238,8 @@ class Cia402Config:
             raise ConfigError(f"boot_timeout_s: must be in (0, 3600] s, got {self.boot_timeout_s}")
         if self.command_timeout_ms is not None and not 1 <= self.command_timeout_ms <= 0xFFFF:
             raise ConfigError(f"command_timeout_ms: 0x1400 sub 5 is 1..65535 ms, got {self.command_timeout_ms}")
+        if self.homing_method is not None and not -128 <= self.homing_method <= 127:
+            raise ConfigError(f"homing_method: 0x6098 is INTEGER8 (-128..127), got {self.homing_method}")
         if self.max_speed is not None and self.max_speed > 0xFFFFFFFF:
             raise ConfigError(f"max_speed: 0x6080 is 32 bits, got {self.max_speed}")
         if (self.rated_force_N is not None and self.max_force_N is not None

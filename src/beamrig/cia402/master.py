@@ -38,7 +38,7 @@ from ..errors import ConfigError, ProtocolError
 from ..units import torque_to_force
 from . import objects as O
 from . import pdo as P
-from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, State, decode_statusword
+from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, CW_SHUTDOWN, State, decode_statusword, next_controlword
 
 # canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
 # line, an event), so they must not reach stderr through logging's last-resort handler
@@ -48,6 +48,7 @@ SDO_TIMEOUT_S = 1.0  #: per SDO response (a simulated drive shares two busy core
 PRESENCE_WAIT_S = 0.5  #: listen this long for a boot-up or heartbeat before asking by SDO
 DEADLINE_CYCLES, DEADLINE_FLOOR_MS = 5, 5  #: default RPDO deadline: max(5 T, 5 ms)
 FAULT_RESET_TIMEOUT_S = 1.0
+HOMING_TIMEOUT_S = 60.0  #: the drive's homing run (``rig.cia402.homing_method``) must end within this
 
 
 @dataclass(frozen=True)
@@ -234,6 +235,8 @@ class Master:
         value, index = interpolation_period(period_us)
         sdo[O.INTERPOLATION_PERIOD][1].raw = value
         sdo[O.INTERPOLATION_PERIOD][2].raw = index
+        if s.homing_method is not None:  # before CST: the drive finds its home, then 0x6064 reads from it
+            lines.append(self._home(s.homing_method, modes))
         sdo[O.MODES_OF_OPERATION].raw = O.MODE_CST
         shown = sdo[O.MODES_DISPLAY].raw
         if shown != O.MODE_CST:
@@ -380,6 +383,50 @@ class Master:
         # The loop decodes the PDOs itself (struct): canopen's subscriptions would parse each twice.
         for cob_id in (O.TPDO1_BASE + n, O.TPDO2_BASE + n, O.RPDO1_BASE + n):
             self.network.subscribers.pop(cob_id, None)
+
+    def _home(self, method: int, modes: int) -> str:
+        """The drive's own homing (CiA 402-2 homing mode): 0x6098 = ``method``, 0x6060 = 6,
+        OPERATION ENABLED, controlword bit 4 (start), until the statusword says homing attained
+        and target reached (bits 12, 10) or a homing error (bit 13); then back to READY TO
+        SWITCH ON (no torque) for the CST configuration.  Returns the report line."""
+        sdo, n = self.sdo, self.settings.node_id
+        if not modes & O.HOMING_SUPPORTED_BIT:
+            raise ConfigError(f"rig.cia402.homing_method: drive {n}'s 0x6502 supported modes 0x{modes:08X} "
+                              "lack homing (bit 5): remove the key")
+        try:
+            sdo[O.HOMING_METHOD].raw = method
+        except SdoAbortedError as exc:
+            raise ConfigError(f"rig.cia402.homing_method: drive {n} refuses 0x6098 = {method} ({exc})") from exc
+        except KeyError as exc:  # not in the drive's EDS
+            raise ConfigError(f"rig.cia402.homing_method: drive {n}'s EDS has no 0x6098 homing method") from exc
+        sdo[O.MODES_OF_OPERATION].raw = O.MODE_HOMING
+        if (shown := sdo[O.MODES_DISPLAY].raw) != O.MODE_HOMING:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 6 (homing)")
+        t0 = time.monotonic()
+        t_end = t0 + HOMING_TIMEOUT_S
+        while (state := self._state()[0]) is not State.OPERATION_ENABLED:
+            if state is State.FAULT or time.monotonic() > t_end:
+                raise ProtocolError(f"CiA 402 drive {n}: not OPERATION ENABLED for homing (state "
+                                    f"{getattr(state, 'label', 'unknown')})")
+            sdo[O.CONTROLWORD].raw = next_controlword(state, State.OPERATION_ENABLED)
+            time.sleep(0.005)
+        enabled = next_controlword(State.OPERATION_ENABLED, State.OPERATION_ENABLED)
+        sdo[O.CONTROLWORD].raw = enabled | O.HOMING_START  # the rising edge of bit 4
+        try:
+            while True:
+                status = sdo[O.STATUSWORD].raw
+                if status & O.HOMING_ERROR:
+                    raise ProtocolError(f"CiA 402 drive {n}: homing error (0x6041 = 0x{status:04X}, "
+                                        f"method {method})")
+                if status & O.HOMING_ATTAINED and status & O.TARGET_REACHED:
+                    break
+                if time.monotonic() > t_end:
+                    raise ProtocolError(f"CiA 402 drive {n}: homing (method {method}) not attained within "
+                                        f"{HOMING_TIMEOUT_S:g} s")
+                time.sleep(0.01)
+        finally:
+            sdo[O.CONTROLWORD].raw = CW_SHUTDOWN  # READY TO SWITCH ON: no torque, whatever happened
+        return f"homed (0x6098 method {method}) in {time.monotonic() - t0:.2f} s"
 
     def _state(self) -> tuple[State | None, int]:
         return decode_statusword(self.sdo[O.STATUSWORD].raw), self.sdo[O.ERROR_CODE].raw

@@ -58,6 +58,12 @@ FEED_CONSTANT = 0x6092  #: sub 1 feed (position units), sub 2 shaft revolutions
 PROFILE_402 = 402  #: 0x1000 low 16 bits of a drive
 MODE_CST = 10  #: 0x6060 cyclic synchronous torque
 CST_SUPPORTED_BIT = 1 << 9  #: 0x6502 bit 9
+HOMING_METHOD = 0x6098  #: the homing method (CiA 402-2: 35/37 = the current position is home)
+MODE_HOMING = 6  #: 0x6060 homing mode
+HOMING_SUPPORTED_BIT = 1 << 5  #: 0x6502 bit 5
+HOMING_START = 1 << 4  #: controlword bit 4 in homing mode: a rising edge starts the homing
+HOMING_ATTAINED, HOMING_ERROR = 1 << 12, 1 << 13  #: statusword bits in homing mode (bit 10: target reached)
+TARGET_REACHED = 1 << 10
 #: 0x6007 option codes (CiA 402): what the drive does on a lost connection (the controller's
 #: heartbeat, the RPDO deadline)
 ABORT_CODES = {"fault": 1, "disable_voltage": 2, "quick_stop": 3}

@@ -59,6 +59,7 @@ class Cia402PlantDrive:
     def __init__(self, host: PlantHost) -> None:
         self._host = host
         self.sim = SimulatedDrive(host.cfg.rig.cia402, host.send)
+        self.sim.read_stage = host.stage_si  # homing at start-up reads the stage before any SYNC
         self.own_ids = _own_ids(self.sim.node_id)
         self._fault = F.FaultCode.NONE
         self._reported = 0  #: EMCYs of ``sim.faults`` already recorded as node events

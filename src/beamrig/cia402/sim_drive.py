@@ -43,6 +43,9 @@ from .state import DriveStateTable, State
 logging.getLogger("canopen").addHandler(logging.NullHandler())
 
 _U16 = struct.Struct("<H")
+#: 0x6098 methods the simulated stage has (no limit or home switches): 35 and 37, the
+#: current position is home (CiA 402-2; 35 is the older number of 37)
+HOMING_METHODS = (35, 37)
 #: Timeouts fire when strictly beyond their limit (CANopenNode: ``timer > time``); the
 #: lockstep clock sums float periods, so "beyond" has a margin of rounding error
 _BEYOND_S = 1e-9
@@ -86,6 +89,12 @@ class SimulatedDrive:
         self.force_n = 0.0  #: force applied now
         self.limited = False  #: 0x6072 clipped the last target
         self.position_m = self.velocity_mps = 0.0  #: the stage, set by the plant before SYNC
+        #: the stage's (position m, velocity m/s) at any time (the plant's; None: position_m),
+        #: for homing during the start-up, before any SYNC moved the stage
+        self.read_stage = None
+        self.home_m = 0.0  #: where homing put 0x6064's zero (methods 35/37: the position then)
+        self._homing_done = False
+        self._controlword_bits = 0
         self.syncs = 0
         self.faults: list[tuple[int, str]] = []  #: (EMCY code, text) raised, for the plant's events
         self._target_permille = 0
@@ -109,7 +118,8 @@ class SimulatedDrive:
 
     def _on_read(self, index: int, subindex: int, od):
         if index == O.STATUSWORD:
-            return self.table.statusword | (1 << 11 if self.limited else 0)
+            homed = O.HOMING_ATTAINED | O.TARGET_REACHED if self._homing_done and self._homing_mode() else 0
+            return self.table.statusword | (1 << 11 if self.limited else 0) | homed
         if index == O.ERROR_CODE:
             return self.table.fault_code
         if index == O.ERROR_REGISTER:
@@ -139,8 +149,10 @@ class SimulatedDrive:
             self._controlword(_U16.unpack(data)[0])  # an SDO write acts at once
         elif index == O.QUICK_STOP_OPTION:
             self.table.quick_stop_option = struct.unpack("<h", data)[0]
-        elif index == O.MODES_OF_OPERATION and struct.unpack("<b", data)[0] != O.MODE_CST:
-            raise canopen.sdo.SdoAbortedError(0x06090030)  # value range: CST only
+        elif index == O.MODES_OF_OPERATION and struct.unpack("<b", data)[0] not in (O.MODE_CST, O.MODE_HOMING):
+            raise canopen.sdo.SdoAbortedError(0x06090030)  # value range: CST (and homing, to start)
+        elif index == O.HOMING_METHOD and struct.unpack("<b", data)[0] not in HOMING_METHODS:
+            raise canopen.sdo.SdoAbortedError(0x06090030)  # a stage without switches: the current position
         elif index == O.FAULT_REACTION_OPTION and struct.unpack("<h", data)[0] != O.FAULT_REACTION_TORQUE_OFF:
             raise canopen.sdo.SdoAbortedError(0x06090030)  # its one fault reaction: torque off
         elif index == O.ABORT_CONNECTION and struct.unpack("<h", data)[0] not in (0, *O.ABORT_CODES.values()):
@@ -159,7 +171,17 @@ class SimulatedDrive:
         return torque_to_force(rated, feed_m, gear) if feed_m > 0 and gear > 0 else 0.0
 
     def _counts(self) -> int:
-        return max(-2**31, min(2**31 - 1, round(self.position_m * self.settings.counts_per_m)))
+        return max(-2**31, min(2**31 - 1, round((self.position_m - self.home_m) * self.settings.counts_per_m)))
+
+    def _homing_mode(self) -> bool:
+        return self.node.sdo[O.MODES_OF_OPERATION].raw == O.MODE_HOMING
+
+    def _home(self) -> None:
+        """Homing methods 35/37: the position now is home (0x6064 reads 0 there)."""
+        if self.read_stage is not None:
+            self.position_m, self.velocity_mps = self.read_stage()
+        self.home_m = self.position_m
+        self._homing_done = True
 
     def _velocity_units(self) -> int:
         return max(-2**31, min(2**31 - 1, round(self.velocity_mps * self.settings.velocity_units_per_mps)))
@@ -262,6 +284,10 @@ class SimulatedDrive:
     def _controlword(self, cw: int) -> None:
         in_fault = self.table.state is State.FAULT
         self.table.controlword(cw)
+        rising = cw & ~self._controlword_bits
+        self._controlword_bits = cw
+        if rising & O.HOMING_START and self.table.enabled and self._homing_mode():
+            self._home()
         if in_fault and self.table.state is not State.FAULT:
             self.faults.append((0, "fault reset"))
             self.node.emcy.reset()

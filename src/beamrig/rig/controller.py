@@ -248,7 +248,7 @@ class ControllerNode(BusNode):
             self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
-        except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
+        except (ProtocolError, ConfigError) as exc:  # the drive did not take its configuration: no cycle runs
             self._fail(F.FaultCode.DRIVE_FAULT, f"drive start-up failed: {exc}")
             self.status.phase = _DONE
             return

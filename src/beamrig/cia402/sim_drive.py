@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import logging
 import struct
+from typing import Callable
 
 import canopen
 
@@ -91,7 +92,7 @@ class SimulatedDrive:
         self.position_m = self.velocity_mps = 0.0  #: the stage, set by the plant before SYNC
         #: the stage's (position m, velocity m/s) at any time (the plant's; None: position_m),
         #: for homing during the start-up, before any SYNC moved the stage
-        self.read_stage = None
+        self.read_stage: Callable[[], tuple[float, float]] | None = None
         self.home_m = 0.0  #: where homing put 0x6064's zero (methods 35/37: the position then)
         self._homing_done = False
         self._controlword_bits = 0

@@ -28,3 +28,11 @@ sweep strip-friction embedded:aluminium-strip plant.friction.coulomb_N=0,0.01,0.
 sweep strip-rotary embedded:aluminium-strip plant.rotary_inertia=0,1.0e-11,1.0e-10,1.0e-9,1.0e-8,1.0e-7 $S
 sweep strip-noise-W embedded:aluminium-strip plant.sensor.noise.W=0,1.0e-6,1.0e-5,1.0e-4,1.0e-3 $S
 sweep strip-noise-phi0 embedded:aluminium-strip plant.sensor.noise.phi0=0,1.0e-5,1.0e-4,1.0e-3,1.0e-2 $S
+# drive.apply (issue 22): on_arrival acts after the loop's latency (tools/bench apply_delay:
+# median 0.52 ms, p99 5.6 ms on this loaded host), on_sync one period (1 ms) after the sample;
+# as transport delays of the 1 kHz loop (JSON only: strip-apply.json, paper-complete-apply.json)
+beamrig robustness embedded:aluminium-strip --vary plant.actuator.delay_s=0,0.00052,0.001,0.002,0.0056 \
+    --set plant.damping.modal_ratio=0.005 $S --json > strip-apply.json
+beamrig robustness embedded:paper-observer --vary plant.actuator.delay_s=0,0.00052,0.001,0.0056 \
+    --set sim.scheme=energy --set time.duration=60 --set time.dt=0.001 --set plant.damping.modal_ratio=0.005 \
+    --json > paper-complete-apply.json

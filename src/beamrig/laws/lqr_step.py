@@ -23,7 +23,7 @@ import numpy as np
 
 from ..control import FLAGS, FORCE_LIMIT, LAST, LAW_STATE, MAX_STEP, SATURATED, SLEW_LIMITED, limit_kernel
 from ..errors import ConfigError
-from ..observer.modal_step import SCALARS as MODAL_SCALARS
+from ..observer.modal_step import V_SCALARS as MODAL_SCALARS
 from ..observer.step import CUR, PREV
 from .lqr_design import LqrDesign, projection_rows
 

@@ -79,8 +79,8 @@ def modal_lqr_control_kernel(grid, dyn, shape_map, vec, law, gain, pick, xhat, i
     """The modal observer's step, then the LQR law on its own states: U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
-    picked_estimate_kernel(grid, vec, vec[MODAL_DT], pick, xhat)
-    return _lqr_output(grid, vec[MODAL_DT], law, gain, xhat, io, active)
+    picked_estimate_kernel(grid, vec, vec[V_DT], pick, xhat)
+    return _lqr_output(grid, vec[V_DT], law, gain, xhat, io, active)
 
 
 #: ``control.law: lqr``'s fused kernels by observer kind (the passivity law's are the

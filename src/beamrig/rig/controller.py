@@ -25,6 +25,7 @@ hand-off.
 from __future__ import annotations
 
 import collections
+import math
 import threading
 import time
 from typing import Any
@@ -41,7 +42,7 @@ from .cycle_stats import CycleStats
 from .drive_backend import make_drive
 from .events import Event, EventName, event_name
 from .excitation import Excitation
-from .intake import DUPLICATE_WARN_CYCLES, Counters, Intake
+from .intake import BASE, DUPLICATE_WARN_CYCLES, Counters, Intake
 from .loop_config import rig_config
 from .masters import OwnFrames
 from .node import BusNode
@@ -50,6 +51,7 @@ from .recorder import CycleRecorder, LiveStatus
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
+from .stage import StageReference
 from .supervisor import CycleState, Limits, Supervisor
 from .tuning import TUNABLE, tuned_message
 
@@ -58,9 +60,10 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
            "DUPLICATE_NODE_CYCLES"]
 
 DUPLICATE_NODE_CYCLES = 10  #: cycles in a row with repeated cycle frames: DUPLICATE_NODE
+ESTOP_REPEAT_S = 0.01  #: an asserted ESTOP is resent this often while the loop stops (PROTOCOL.md §4)
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
 _FAULT, _ENABLED = F.DriveState.FAULT, F.DriveState.ENABLED
-_RUNNING, _STOPPING, _DONE = Phase.RUNNING, Phase.STOPPING, Phase.DONE
+_ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
 
 
 class ControllerNode(BusNode):
@@ -107,7 +110,10 @@ class ControllerNode(BusNode):
             sensor_timeout=F.timeout_cycles(rt.sensor_timeout_cycles, period_s),
             status_timeout=F.timeout_cycles(F.STATUS_TIMEOUT_CYCLES, period_s),
             travel_limit_m=self.scale.length_to_si(rt.travel_limit),
-            duplicate_node_cycles=DUPLICATE_NODE_CYCLES))
+            duplicate_node_cycles=DUPLICATE_NODE_CYCLES,
+            speed_limit_mps=math.inf if rt.speed_limit_m_per_s is None else rt.speed_limit_m_per_s,
+            start_window_m=rt.start_window_m, reference=rt.reference))
+        self.stage = StageReference(rt.reference, self.rate_hz)  # W_ref and the base speed
         self.supervisor = Supervisor()  # rig/supervisor.py's RULES
         # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
         self._own = OwnFrames({F.SYNC.can_id} | self.drive.master_ids, echoes=_echoes(bus))
@@ -116,7 +122,10 @@ class ControllerNode(BusNode):
                              lockstep=rt.lockstep, busy_poll=rt.busy_poll)
         self.counters = self.intake.counters
         self.sequencer = PhaseSequencer(self.drive, self.event, rate_hz=self.rate_hz,
-                                        duration_s=duration_s)
+                                        duration_s=duration_s, estop=self._assert_estop)
+        self.estop_sent = 0  #: ESTOP frames this controller sent (PROTOCOL.md §8: faults disabling cannot end)
+        self._estop_asserted = False
+        self._estop_every = max(1, round(ESTOP_REPEAT_S * self.rate_hz))
         cycles = ((duration_s or 600.0) * self.rate_hz + self.sequencer.enable_timeout_cycles
                   + STOP_CYCLES)
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
@@ -229,6 +238,10 @@ class ControllerNode(BusNode):
         finally:
             self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
         self.drive.finish()
+        if self._log is not None:  # the log's head went out before W_ref was known: at its close
+            self._log.close_metadata["beamrig.reference"] = {
+                "reference": self.stage.mode, "reference_m": repr(self.stage.reference_m),
+                "arming_samples": str(self.stage.samples)}
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -240,7 +253,7 @@ class ControllerNode(BusNode):
             self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
-        except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
+        except (ProtocolError, ConfigError) as exc:  # the drive did not take its configuration: no cycle runs
             self._fail(F.FaultCode.DRIVE_FAULT, f"drive start-up failed: {exc}")
             self.status.phase = _DONE
             return
@@ -264,11 +277,14 @@ class ControllerNode(BusNode):
         got, last_rx = intake.collect(deadline)
         intake.close_cycle(got)  # the cycle's tally: missing samples, lost and repeated frames
         t_compute = time.monotonic_ns()
+        if got & BASE:
+            self._stage_sample(cycle)
         was_running = self.status.phase is _RUNNING
         excite = self.excitation
-        compute(state.w0_m, state.phi0_rad, state.base_m, state.wt0_mps, was_running and excite is None)
+        base = state.base_m - state.reference_m  # the law and the observer act on W − W_ref
+        compute(state.w0_m, state.phi0_rad, base, state.wt0_mps, was_running and excite is None)
         if excite is not None and was_running:  # an identification run: the law is off
-            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, state.base_m))
+            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, base))
         self._supervise()
         phase = self.status.phase
         if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
@@ -283,6 +299,14 @@ class ControllerNode(BusNode):
         self._advance(phase, cycle)
         self.recorder.record(cycle, deadline, late_ns, got, last_rx, phase, t_compute, t_computed, t_sent)
         return self.status.phase is not _DONE
+
+    def _stage_sample(self, cycle: int) -> None:
+        """A fresh encoder sample: the base speed, and while arming the reference and the span."""
+        state, stage = self.state, self.stage
+        if self.status.phase is _ARMING:
+            stage.arming_sample(state.base_m)
+            state.reference_m, state.arming_span_m = stage.reference_m, stage.span_m
+        state.base_speed_mps = stage.speed(cycle, state.base_m, self.drive.base_mps)
 
     def _send_sync(self, cycle: int) -> None:
         """The drive's own SYNC (CiA 402: first, so the plant steps before the tip samples),
@@ -308,18 +332,46 @@ class ControllerNode(BusNode):
             state.drive_fault_detail = self.drive.fault_detail()
         fault = self.supervisor(state)
         if fault is not None:
-            self._fail(fault.code, fault.message)
+            message = fault.message
+            if state.bus_failure and self.fault is None:  # DISABLE may never reach the drive
+                message = f"{message}; {self._assert_estop()}"
+            self._fail(fault.code, message)
         elif state.phase <= _RUNNING and self._stop.is_set():
             self.event("info", EventName.STOP, "stop requested")
             self.status.phase = _STOPPING
 
     def _advance(self, phase: Phase, cycle: int) -> None:
         """The phase sequencer's step after the command (a fault it reports stops the run)."""
+        if self._estop_asserted and cycle % self._estop_every == 0:
+            self._send_estop()  # asserted: resent while the loop stops
         following, fault = self.sequencer.advance(phase, cycle, self.state)
         if fault is not None:
             self._fail(fault.code, fault.message)
         else:
             self.status.phase = following
+        if phase is _ARMING and self.status.phase is not _ARMING and not self.stage.fixed:
+            self.stage.fix()  # W_ref stays as it is, whether the drive was enabled or not
+            if self.status.phase is _RUNNING:
+                self.event("info", "REFERENCE", self.stage.describe())
+
+    def _send_estop(self) -> bool:
+        """One ESTOP frame naming the run's fault (never raises: the bus may be what failed)."""
+        reason = F.FaultCode.__members__.get(self.fault.name if self.fault else "", F.FaultCode.DRIVE_FAULT)
+        try:
+            sent = self.drive.estop(reason)
+        except Exception:  # noqa: BLE001 - a broken backend or bus: the drive's watchdog remains
+            sent = False
+        self.estop_sent += sent
+        return sent
+
+    def _assert_estop(self) -> str:
+        """ESTOP: the loop cannot get the drive to DISABLED (no DISABLED status after the DISABLE
+        requests, or a failing bus); resent while it stops.  Returns what it did, for the
+        fault's event."""
+        self._estop_asserted = True
+        if any(self._send_estop() for _ in range(_SAFE_STOP_ROUNDS)):
+            return "ESTOP sent"
+        return "ESTOP could not be sent (the drive's command watchdog stops it)"
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -353,6 +405,9 @@ class ControllerNode(BusNode):
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
+            estop_sent=self.estop_sent, reference=self.stage.mode,
+            reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
+            arming_span_m=self.stage.span_m,
             tuned=list(self.tuned), law=self.compute.law_name)
 
 

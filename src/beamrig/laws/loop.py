@@ -215,8 +215,8 @@ def _slots(observer) -> list[tuple[np.ndarray, object]]:
     if observer.kind == "modal":
         vec = observer.arrays[3]
         n = 2 * observer.modes
-        return rows + [(vec, slice(MS.SCALARS, MS.SCALARS + n)),
-                       (vec, np.array([MS.W_PREV, MS.MEAS_W0, MS.MEAS_WT0]))]
+        return rows + [(vec, slice(MS.V_SCALARS, MS.V_SCALARS + n)),
+                       (vec, np.array([MS.V_W_PREV, MS.V_MEAS_W0, MS.V_MEAS_WT0]))]
     scalars = observer.arrays[-1]
     return rows + [(scalars, np.array([S.MEAS_W0, S.MEAS_PHI0, S.MEAS_WT0]))]
 

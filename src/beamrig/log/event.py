@@ -46,6 +46,8 @@ class EventName(str, Enum):
     OPERATOR_REFUSED = "OPERATOR_REFUSED"
     OPERATOR_TOKEN = "OPERATOR_TOKEN"
     TUNE_REQUEST = "TUNE_REQUEST"
+    TUNE_REFUSED = "TUNE_REFUSED"  #: a granted parameter change the run could not apply
+    REFERENCE = "REFERENCE"  #: the run's position reference W_ref (rig.reference)
     LOG_DROPPED = "log.dropped"  #: the log writer dropped messages (log/schema.py's DROPPED_EVENT)
 
     @classmethod

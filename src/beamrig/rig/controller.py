@@ -209,7 +209,7 @@ class ControllerNode(BusNode):
             try:
                 tunable.set(self, value)
             except ConfigError as exc:  # e.g. c̃0 of the modal observer (observer.kind: auto)
-                self.event("warning", "TUNE_REFUSED", f"{key} = {value!r} at cycle {cycle}: {exc}")
+                self.event("warning", EventName.TUNE_REFUSED, f"{key} = {value!r} at cycle {cycle}: {exc}")
                 continue
             self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
             self._log_event("info", EventName.TUNED, tuned_message(key, old, value, cycle, client))
@@ -352,7 +352,7 @@ class ControllerNode(BusNode):
         if phase is _ARMING and self.status.phase is not _ARMING and not self.stage.fixed:
             self.stage.fix()  # W_ref stays as it is, whether the drive was enabled or not
             if self.status.phase is _RUNNING:
-                self.event("info", "REFERENCE", self.stage.describe())
+                self.event("info", EventName.REFERENCE, self.stage.describe())
 
     def _send_estop(self) -> bool:
         """One ESTOP frame naming the run's fault (never raises: the bus may be what failed)."""

@@ -140,6 +140,9 @@ def test_a_persistently_failing_bus_is_a_fault():
     assert summary["fault"] == "INTERNAL"
     assert "bus receive failed" in summary["fault_message"]
     assert "could not unpack" in summary["fault_message"]
+    # DISABLE may never be confirmed over a failing bus: the controller sends ESTOP (issue 22)
+    assert summary["fault_message"].endswith("; ESTOP sent") and summary["estop_sent"] >= 1
+    assert plant.drive.fault is F.FaultCode.EMERGENCY_STOP
     assert _drive_safe(plant)
     assert node.stats.count < 10.0 * 50
 

@@ -43,6 +43,7 @@ FIXED_KEYS: dict[str, str] = {
                  "observer.tip_velocity", "observer.noise_seed",
                  *(f"observer.{kind}.{f.name}" for kind in ("noise", "quantisation")
                    for f in dataclasses.fields(ChannelNoise)))},
+    "drive.apply": "the drive applied the logged commands as it did; replay reads the logged measurements",
     # the plant: block is the simulated plant's (docs/plant-model.md); a replay has no plant
     **{k: "only the simulated plant uses it; replay reads the logged measurements"
        for k in (f"plant.{leaf}" for leaf in _plant_leaves())},

@@ -25,9 +25,12 @@ RATE = "50"  # slow enough for a loaded 2-core machine; the rate itself is not u
 # Timeouts of 10 cycles (200 ms) ride through scheduling stalls.
 # bench.yaml requires its real-time settings; granted or not is tests/rig/test_realtime_scope.py's
 # subject, so the configs also run where SCHED_FIFO or the PM QoS device is not permitted …
-#: … nor its timing: a loaded host's few overruns of a 0.4 s run would make the verdict degraded
+#: … nor its timing: a loaded host's few overruns of a 0.4 s run would make the verdict degraded;
+#: … nor the start window: at 50 Hz the arming takes 0.24 s, in which the simulated beam, released
+#: from its initial shape, swings bench.yaml's base 5.6 mm (at its own 1 kHz: 0.1 mm)
 SETS = ["--set", "rig.collect_window=0.9", "--set", "rig.sensor_timeout_cycles=10",
-        "--set", "rig.require_realtime=false", "--set", "rig.max_missed_fraction=0.5"]
+        "--set", "rig.require_realtime=false", "--set", "rig.max_missed_fraction=0.5",
+        "--set", "rig.start_window_m=0.05"]
 
 
 def test_every_config_is_shipped_embedded_too():

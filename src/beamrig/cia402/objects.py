@@ -140,7 +140,7 @@ def check_node_id(node_id: int, key: str = "node_id") -> None:
 
 def shipped_eds() -> Path:
     """The simulated drive's EDS (package data; the same file as firmware-protocol/cia402/)."""
-    return Path(str(resources.files("beamrig").joinpath("cia402", "beamrig-sim-drive.eds")))
+    return Path(str(resources.files("beamrig").joinpath("cia402").joinpath("beamrig-sim-drive.eds")))
 
 
 def permille(force_n: float, rated_n: float) -> int:

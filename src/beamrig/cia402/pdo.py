@@ -21,6 +21,7 @@ cycle but the bytes), which :func:`layout` derives from the same table.
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 
 from . import objects as O
 
@@ -31,12 +32,12 @@ TPDO2 = ((O.VELOCITY_ACTUAL, 32, "i"),)
 TRANSMISSION_SYNC = 1  #: every SYNC
 
 
-def layout(entries) -> struct.Struct:
+def layout(entries: Sequence[tuple[int, int, str]]) -> struct.Struct:
     """The little-endian struct of a mapping."""
     return struct.Struct("<" + "".join(code for _, _, code in entries))
 
 
-def mapping_words(entries) -> list[int]:
+def mapping_words(entries: Sequence[tuple[int, int, str]]) -> list[int]:
     """The 0x1600/0x1A00 sub-entries: index << 16 | subindex << 8 | bits."""
     return [index << 16 | bits for index, bits, _ in entries]
 

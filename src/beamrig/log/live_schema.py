@@ -49,7 +49,7 @@ def encode_envelope(rows: np.ndarray) -> bytes:
     """The StepEnvelope of a window's ``/step`` rows (a STEP_DTYPE array, ≥ 1 row).
 
     NaN stays NaN (a field not measured in the window is not invented)."""
-    values = []
+    values: list[float] = []
     with np.errstate(invalid="ignore"):
         for f in STEP_FIELDS:
             column = rows[f.name].astype(np.float64)

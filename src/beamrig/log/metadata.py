@@ -19,7 +19,7 @@ from .environment import environment
 def config_dict(config: Any) -> dict[str, Any]:
     """A JSON-able dict of a run's config: a ``Config`` (``to_dict()``) or a mapping."""
     if hasattr(config, "to_dict"):
-        return config.to_dict()
+        return dict(config.to_dict())
     if isinstance(config, Mapping):
         return dict(config)
     raise TypeError(f"config must be a Config or a mapping, not {type(config).__name__}")

@@ -45,7 +45,7 @@ class OperatorAccess:
 def connected_peers(port: int, proc: str | Path = "/proc/net") -> list[str]:
     """``host:port`` of every TCP peer connected to local ``port`` (Linux; [] elsewhere)."""
     peers = []
-    for name, v6 in (("tcp", False), ("tcp6", True)):
+    for name in ("tcp", "tcp6"):
         try:
             lines = (Path(proc) / name).read_text().splitlines()[1:]
         except OSError:
@@ -62,7 +62,7 @@ def connected_peers(port: int, proc: str | Path = "/proc/net") -> list[str]:
             # /proc prints each 32-bit word in host (little-endian) order
             raw = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
             addr = ipaddress.ip_address(raw)
-            if v6 and addr.ipv4_mapped:
+            if isinstance(addr, ipaddress.IPv6Address) and addr.ipv4_mapped:
                 addr = addr.ipv4_mapped
             host = f"[{addr}]" if addr.version == 6 else str(addr)
             peers.append(f"{host}:{int(port_hex, 16)}")

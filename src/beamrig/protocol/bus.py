@@ -23,6 +23,7 @@ Filters are handed to python-can, which applies them in the kernel on SocketCAN
 from __future__ import annotations
 
 import re
+from typing import Any
 from collections.abc import Iterable, Sequence
 
 import can
@@ -53,7 +54,7 @@ def receive_filters(node: frames.Node) -> list[CanFilter]:
 PROTOCOL_FILTERS: tuple[CanFilter, ...] = tuple(filters_for(frames.BY_ID))
 
 
-def parse_bus_spec(spec: str) -> tuple[str, dict]:
+def parse_bus_spec(spec: str) -> tuple[str, dict[str, Any]]:
     """Split a ``--bus`` string into a python-can interface name and its arguments.
 
     Raises

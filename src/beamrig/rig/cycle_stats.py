@@ -36,7 +36,8 @@ class CycleStats:
 
     def _valid(self, arr: np.ndarray) -> np.ndarray:
         data = arr[: min(self.count, self.capacity)]
-        return data[np.isfinite(data)]
+        finite: np.ndarray = data[np.isfinite(data)]
+        return finite
 
     def recent_percentile(self, name: str, q: float, window: int = 2000) -> float:
         """Percentile over the last ``window`` cycles: cheap enough for a status line

@@ -8,6 +8,7 @@ corrupted frames, a node that dies) with a seeded, reproducible random stream.
 from __future__ import annotations
 
 import time
+from typing import Any
 from dataclasses import dataclass
 
 import can
@@ -40,7 +41,7 @@ class FaultPlan:
         from ..config import cut, quote  # error messages quote at most 80 characters
         from ..errors import ConfigError
 
-        kwargs: dict = {}
+        kwargs: dict[str, Any] = {}
         fields = cls.__dataclass_fields__
         for item in filter(None, (part.strip() for part in text.split(","))):
             key, sep, value = item.partition("=")

@@ -21,6 +21,7 @@ run when they come in :data:`FOREIGN_CYCLES` of the last :data:`WINDOW` cycles
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable
 from enum import Enum
 
 __all__ = ["ADOPT_AFTER", "FOREIGN_CYCLES", "ForeignCycles", "MAX_GAP", "OwnFrames", "SWITCHES",
@@ -96,14 +97,14 @@ class OwnFrames:
     received: ``echoes`` per frame are the bus's (udp_multicast: 1), any more another
     master's identical frame (two controllers started together send the same cycles)."""
 
-    def __init__(self, ids, echoes: int = 0) -> None:
+    def __init__(self, ids: Iterable[int], echoes: int = 0) -> None:
         #: per ID: payload → copies received, and the payloads in the order sent (the oldest goes)
         self._copies: dict[int, dict[bytes, int]] = {i: {} for i in ids}
         self._order: dict[int, deque[bytes]] = {i: deque() for i in ids}
         self.ids = frozenset(self._copies)
         self.echoes = echoes
 
-    def sent(self, can_id: int, data) -> None:
+    def sent(self, can_id: int, data: bytes | bytearray) -> None:
         copies = self._copies.get(can_id)
         if copies is None:
             return
@@ -115,7 +116,7 @@ class OwnFrames:
                 del copies[order.popleft()]
         copies[payload] = 0
 
-    def foreign(self, can_id: int, data) -> bool:
+    def foreign(self, can_id: int, data: bytes | bytearray) -> bool:
         """Whether a received frame on one of :attr:`ids` is not (only) this master's."""
         copies = self._copies[can_id]
         payload = bytes(data)

@@ -51,7 +51,7 @@ class SyncClock:
     def __init__(self, stall_s: float = LOCKSTEP_STALL_S) -> None:
         self.stall_s = stall_s
         self._t = 0.0  #: clock time of the last SYNC
-        self._last_sync = None  #: wall time of the last SYNC
+        self._last_sync: float | None = None  #: wall time of the last SYNC
 
     def _silence(self, wall_s: float) -> float:
         if self._last_sync is None:

@@ -60,14 +60,14 @@ def judge(summary: Mapping[str, Any], max_missed_fraction: float) -> Verdict:
 
 
 @rule
-def _fault(summary, _limit):
+def _fault(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("fault") is not None:
         return f"FAULT {summary['fault']}: {summary.get('fault_message')}"
     return None
 
 
 @rule
-def _missed(summary, limit):
+def _missed(summary: Mapping[str, Any], limit: float) -> str | None:
     fraction = summary.get("missed_cycle_fraction", 0.0)
     if fraction >= limit:
         return (f"missed {summary.get('missed_cycles')} cycles ({fraction:.2%}, "
@@ -76,7 +76,7 @@ def _missed(summary, limit):
 
 
 @rule
-def _overruns(summary, limit):
+def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
     cycles = summary.get("cycles", 0)
     fraction = summary.get("overruns", 0) / cycles if cycles else 0.0
     if fraction >= limit:
@@ -86,7 +86,7 @@ def _overruns(summary, limit):
 
 
 @rule
-def _energy(summary, _limit):
+def _energy(summary: Mapping[str, Any], _limit: float) -> str | None:
     plant = summary.get("plant") or {}
     start, end = plant.get("energy_initial"), plant.get("energy_final")
     if start is None or end is None:
@@ -97,7 +97,7 @@ def _energy(summary, _limit):
 
 
 @rule
-def _log(summary, _limit):
+def _log(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("log_failure"):
         return f"log failed: {summary['log_failure']}"
     return None

@@ -11,6 +11,7 @@ import pytest
 NOTEBOOK = Path(__file__).resolve().parents[1] / "docs" / "notebooks" / "first-steps.ipynb"
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_the_first_steps_notebook_runs(tmp_path, monkeypatch):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")

@@ -68,6 +68,7 @@ def test_simulate_json_has_observer_keys(capsys):
     assert data["observer_error_final"] < 1e-3
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_plot_writes_the_papers_figures(capsys, tmp_path):
     assert main(["simulate", str(OBSERVER_CFG), "--json", "--set", "time.duration=2",
                  "--plot", str(tmp_path)]) == 0

@@ -67,6 +67,7 @@ def test_control_against_plant(capsys, spec):
     assert plant.summary()["cycles"] > 0
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 @pytest.mark.parametrize("spec", [s for s in SHIPPED if not s.startswith("embedded:")])
 def test_demo_in_process(capsys, tmp_path, spec):
     log = tmp_path / "demo.mcap"

@@ -103,6 +103,7 @@ def test_tuned_modes_count_the_base_mode():
     np.testing.assert_array_equal(tuned_modes(lam, 1), lam[:2])
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_tune_cli_json_contract(capsys):
     assert main(["tune", "embedded:paper", "--json", "--modes", "1"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -164,6 +165,7 @@ def test_tune_respects_an_active_force_limit(strip_tuned):
 
 # ---------------------------------------------------------------- the loop's rate (issue 28, item 6)
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_tune_designs_for_the_sampled_loop_and_names_the_modes_above_nyquist(capsys):
     """At rig.rate_hz 10 (Nyquist 5 Hz) the strip's beam modes 6.5 and 41 Hz cannot be damped
     by the loop: tune said nothing and returned the 1 kHz gains."""

@@ -7,6 +7,8 @@ simulated one in the QEMU guest of the SocketCAN suite) failed the run with "SDO
 failed: No SDO response received".
 """
 
+import pytest
+
 from beamrig.cia402 import objects as O
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import ControllerNode
@@ -20,6 +22,7 @@ def _drive_report(node) -> str:
     return " ".join(e.message for e in node.eventlog.events if e.name == "DRIVE")
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_a_drive_that_starts_5_s_late_is_waited_for_and_the_run_passes():
     cfg = rig_cfg("rig.drive=cia402")
     summary, node, plant, commands = run_loop(cfg, duration_s=1.0, plant_delay_s=DELAY_S)

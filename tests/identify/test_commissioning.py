@@ -53,6 +53,7 @@ def test_a_held_then_released_tap_with_the_tip_mass_meets_the_done_criterion(hel
     assert not any("tip mass" in w for w in s["warnings"])
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_without_the_tip_mass_the_pattern_is_a_warning_and_eps_kappa_are_not_determined(held, tmp_path, capsys):
     path, _ = held
     out = tmp_path / "beam.yaml"

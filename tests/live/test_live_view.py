@@ -47,6 +47,7 @@ def _finish(proc: subprocess.Popen) -> dict:
     return json.loads(out)
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_a_live_demo_serves_the_logs_channels_and_the_logged_step_values(tmp_path):
     proc, url = _start_demo(tmp_path, "--duration", "2", "--live", "127.0.0.1:0")
     try:

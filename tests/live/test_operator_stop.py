@@ -10,6 +10,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 from beamrig.log.operator import STOP_TOPIC, TOKEN_TOPIC, connected_peers
 from beamrig.log.reader import read_log
@@ -50,6 +51,7 @@ def _events(log) -> dict[str, list[str]]:
     return out
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_a_loopback_client_stops_the_run_as_ctrl_c_does(tmp_path):
     proc, url, lines = _start(tmp_path, "--live", "127.0.0.1:0")
     assert any(STOP_TOPIC in line for line in lines)
@@ -78,6 +80,7 @@ def test_a_loopback_client_stops_the_run_as_ctrl_c_does(tmp_path):
     assert events["STOP"] == ["stop requested"]  # the loop's own stop: what Ctrl-C logs too
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_with_a_token_only_a_client_that_presented_it_can_stop(tmp_path):
     token_file = tmp_path / "token"
     token_file.write_text(TOKEN + "\n")
@@ -104,6 +107,7 @@ def test_with_a_token_only_a_client_that_presented_it_can_stop(tmp_path):
     assert len(events["OPERATOR_STOP"]) == 1
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_off_loopback_without_a_token_nothing_can_be_stopped(tmp_path):
     proc, url, lines = _start(tmp_path, "--live", "0.0.0.0:0", "--duration", "3")
     url = url.replace("0.0.0.0", "127.0.0.1")

@@ -30,6 +30,7 @@ def _set(ws, got, n: int, value) -> dict:
         "op": "setParameters", "id": f"set-{n}", "parameters": [{"name": "control.c1", "value": value}]})}
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_a_client_tunes_c1_within_its_bounds_and_replay_applies_it_exactly(tmp_path):
     proc, url, lines = _start(tmp_path, "--live", "127.0.0.1:0", "--allow-tuning", "--set", BOUNDS)
     assert any("tunable control.c1 in [1, 3]" in line for line in lines)
@@ -68,6 +69,7 @@ def test_a_client_tunes_c1_within_its_bounds_and_replay_applies_it_exactly(tmp_p
     assert untuned.max_abs_command_diff > 0 and not untuned.consistent
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_without_allow_tuning_nothing_is_writable(tmp_path):
     proc, url, _ = _start(tmp_path, "--live", "127.0.0.1:0", "--set", BOUNDS, "--duration", "3")
     try:
@@ -85,6 +87,7 @@ def test_without_allow_tuning_nothing_is_writable(tmp_path):
     assert summary["tuned"] == [] and "TUNED" not in _events(summary["log"])
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_with_a_token_a_client_without_it_cannot_tune(tmp_path):
     token_file = tmp_path / "token"
     token_file.write_text(TOKEN)

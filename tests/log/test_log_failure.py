@@ -92,6 +92,7 @@ _LIMITED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_a_write_error_is_named_without_a_traceback_and_the_loop_goes_on(tmp_path):
     path = tmp_path / "run.mcap"
     run = subprocess.run([sys.executable, "-c", _LIMITED, str(path)], capture_output=True,

@@ -29,6 +29,7 @@ def test_demo_writes_the_report_next_to_its_log(demo_run):
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_the_page_is_self_contained_and_embeds_every_figure(demo_run, tmp_path):
     log, _ = demo_run
     contents = read_log(log)
@@ -43,6 +44,7 @@ def test_the_page_is_self_contained_and_embeds_every_figure(demo_run, tmp_path):
     assert all(png.startswith(b"\x89PNG\r\n\x1a\n") for png in images)
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_the_numbers_are_the_logs(demo_run):
     log, summary = demo_run
     contents = read_log(log)
@@ -71,6 +73,7 @@ def _cli(*args: str) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 def test_cli_writes_where_asked_and_never_overwrites_silently(demo_run, tmp_path):
     log, _ = demo_run
     out = tmp_path / "page.html"

@@ -22,6 +22,7 @@ def test_ruff_passes():
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@pytest.mark.long  # 15-55 s each on the loaded host (durations, issue 24): in .ci/run's -m long
 @pytest.mark.skipif(not _have("mypy"), reason="mypy not installed (pip install -e '.[lint]')")
 def test_mypy_strict_passes_on_the_listed_modules():
     proc = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True)

@@ -89,3 +89,27 @@ def test_the_plant_node_composes_the_drive_of_the_table_behind_its_protocol(name
     assert node.drive.own_ids <= node._consumed  # its own frames pass the node's intake
     assert node.drive.state is F.DriveState.DISABLED and node.drive.force_n == 0.0
 
+
+
+def test_the_tip_sensor_is_the_node_s_whatever_the_drive():
+    """TIP_SENSOR comes from the node (plant.sensor chain, --noise) with either drive: the same
+    bytes for the same state; only the native drive adds BASE_ENCODER and DRIVE_STATUS."""
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.plant_node import PlantNode
+    from tests.rig.live import rig_cfg, unique_bus
+
+    sent = {}
+    for name in (*DRIVE_NAMES, "ideal"):
+        sensor = ["plant.sensor.bias.w0=0.001", "plant.sensor.noise.phi0=0.0001"] if name != "ideal" else []
+        cfg = rig_cfg(f"rig.drive={'beamrig' if name == 'ideal' else name}", *sensor)
+        with open_bus(unique_bus(), filters=None) as bus:
+            node = PlantNode(cfg, bus, noise=(1e-5, 0.0, 1e-5))
+            frames = []
+            node._transmit = lambda msg, frames=frames: frames.append((msg.arbitration_id, bytes(msg.data)))
+            node._sample(3)
+        sent[name] = frames
+    tip = [f for f in sent["beamrig"] if f[0] in (F.TIP_SENSOR.can_id, F.TIP_RATE.can_id)]
+    assert tip and sent["cia402"] == tip
+    assert sent["ideal"][0] != tip[0]  # the chain is applied (a 1 mm bias)
+    assert {can_id for can_id, _ in sent["beamrig"]} == {F.TIP_SENSOR.can_id, F.BASE_ENCODER.can_id,
+                                                        F.DRIVE_STATUS.can_id}

@@ -68,14 +68,14 @@ def judge_into(summary: dict[str, Any], max_missed_fraction: float) -> Verdict:
 
 
 @rule
-def _fault(summary, _limit):
+def _fault(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("fault") is not None:
         return f"FAULT {summary['fault']}: {summary.get('fault_message')}"
     return None
 
 
 @rule
-def _missed(summary, limit):
+def _missed(summary: Mapping[str, Any], limit: float) -> str | None:
     fraction = summary.get("missed_cycle_fraction", 0.0)
     if fraction >= limit:
         return (f"missed {summary.get('missed_cycles')} cycles ({fraction:.2%}, "
@@ -84,7 +84,7 @@ def _missed(summary, limit):
 
 
 @rule
-def _overruns(summary, limit):
+def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
     cycles = summary.get("cycles", 0)
     fraction = summary.get("overruns", 0) / cycles if cycles else 0.0
     if fraction >= limit:
@@ -94,10 +94,10 @@ def _overruns(summary, limit):
 
 
 @rule
-def _energy(summary, _limit):
+def _energy(summary: Mapping[str, Any], _limit: float) -> str | None:
     # a live run's simulated plant ("plant"), or the offline simulation itself (its summary);
     # an open-loop simulation (sim.base free or clamped) is not the law's to damp: the paper's
-    # scheme itself gains 3-6 % of energy there (docs/model-and-observer.md)
+    # scheme itself gains 3-6 % of energy there (docs/model-and-observer.md §2)
     plant = summary.get("plant") or (summary if summary.get("base") == "controlled" else {})
     start, end = plant.get("energy_initial"), plant.get("energy_final")
     if start is None or end is None:
@@ -108,7 +108,7 @@ def _energy(summary, _limit):
 
 
 @rule
-def _log(summary, _limit):
+def _log(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("log_failure"):
         return f"log failed: {summary['log_failure']}"
     return None

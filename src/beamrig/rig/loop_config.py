@@ -28,7 +28,8 @@ def rig_config(cfg: Config, rate_hz: float | None = None, scale: Scaling | None 
     rate = rate_hz or cfg.rig.rate_hz
     dt = (Scaling.from_config(cfg) if scale is None else scale).time_from_si(1.0 / rate)
     try:
-        return replaced(cfg, {"time.dt": dt, "time.duration": max(cfg.time.duration, dt),
+        # time.duration is derived (never None) once a config is validated
+        return replaced(cfg, {"time.dt": dt, "time.duration": max(cfg.time.duration or 0.0, dt),
                               "rig.rate_hz": rate})
     except ConfigError as exc:
         if exc.key not in _FROM_THE_RATE:

@@ -74,6 +74,15 @@ def test_set_replaces_the_other_form():
     assert cfg.rig.travel_limit == 0.1 and cfg.rig.travel_limit_m is None
 
 
+@pytest.mark.parametrize("sets", [["rig.travel_limit=0.4", "rig.travel_limit_m=0.05"],
+                                  ["rig.travel_limit_m=0.05", "rig.travel_limit=0.4"]])
+def test_both_forms_in_one_set_list_are_an_error_not_the_last_one_wins(sets):
+    """0.4 model units (0.2 m) or 0.05 m, depending on the order, before."""
+    with pytest.raises(ConfigError, match=r"rig\.travel_limit_m: --set gives both rig\.travel_limit \(model "
+                                          r"units\) and rig\.travel_limit_m \(SI\)"):
+        config.load(CONFIGS / "bench.yaml", sets)
+
+
 def test_si_limits_keep_their_meaning_when_the_beam_changes():
     """identify --write-config changes EI and κGA: the SI limits stay, the model units follow."""
     cfg = config.load(CONFIGS / "bench.yaml")

@@ -718,7 +718,14 @@ def parse_sets(overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
 def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
     """Apply ``key.path=value`` strings (value parsed as YAML) to a raw config tree."""
     twins = {**dict(SI_FORMS), **{si: model for model, si in SI_FORMS}}
-    for path, value in parse_sets(overrides).items():
+    sets = parse_sets(overrides)
+    for path in sets:
+        if twins.get(path) in sets:  # one --set list giving both forms: which was meant?
+            model_key = path if path in dict(SI_FORMS) else twins[path]
+            si_key = twins[model_key]
+            raise ConfigError(si_key, f"--set gives both {model_key} (model units) and {si_key} (SI): "
+                                      "give one")
+    for path, value in sets.items():
         if path in twins:  # a value in one form replaces the config's in the other
             section = data.get(path.split(".")[0])
             if isinstance(section, dict):

@@ -15,6 +15,8 @@ import textwrap
 
 import pytest
 
+from beamrig.errors import RealtimeRefusedError
+from beamrig.protocol import frames as F
 from beamrig.rig.scheduler import RealtimeRequest, RealtimeScope
 from tests.conftest import ROOT
 
@@ -140,7 +142,6 @@ print(json.dumps({{"before": before, "after": after, "plant": plant_state, "solv
 
 
 def test_required_realtime_names_each_refused_setting_and_changes_nothing():
-    from beamrig.errors import RealtimeRefusedError
 
     scope = RealtimeScope(RealtimeRequest(cpu=10_000, timer_slack_ns=None), latency_us=None)
     affinity = os.sched_getaffinity(0)
@@ -162,3 +163,33 @@ def test_required_realtime_refuses_to_start_with_exit_2(command, tmp_path):
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("error: rig.require_realtime: refused to start") and "CPU affinity 1000 refused" in last
     assert "plant: ready" not in proc.stderr
+
+
+def test_required_realtime_refused_at_the_real_entry_still_refuses_the_run(monkeypatch):
+    """The probe ran before the drive's start-up (up to minutes with a CiA 402 boot and homing);
+    a setting refused when the loop really enters was reported and the loop ran anyway."""
+    import threading
+
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.controller import ControllerNode
+    from beamrig.rig.plant_node import PlantNode
+    from tests.rig.live import rig_cfg, unique_bus
+
+    monkeypatch.setattr(RealtimeScope, "check_granted", lambda self: None)  # the probe granted it
+    cfg = rig_cfg("rig.require_realtime=true", "rig.cpu=1000")
+    affinity = os.sched_getaffinity(0)
+    bus = unique_bus()
+    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+        plant = PlantNode(cfg, plant_bus)
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        node = ControllerNode(cfg, control_bus, duration_s=1.0)
+        try:
+            with pytest.raises(RealtimeRefusedError) as refused:
+                node.run()
+        finally:
+            plant.stop()
+            thread.join(5)
+    assert refused.value.refused == [("CPU affinity 1000", "Invalid argument")]
+    assert node.stats.count == 0 and plant.drive.state is not F.DriveState.ENABLED
+    assert os.sched_getaffinity(0) == affinity  # what was applied is undone

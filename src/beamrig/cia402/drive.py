@@ -208,6 +208,17 @@ class Cia402Drive(DriveBackend):
         controlword = S.next_controlword(self.state402, self._target)
         self.node.send(self._rpdo1, P.pack_rpdo1(controlword, permille))
 
+    def estop(self, reason: F.FaultCode) -> bool:
+        """A CiA 402 drive knows no beamrig ESTOP frame (0x001; sent too, for beamrig's own
+        nodes): RPDO1 with Disable Voltage and zero torque, a CANopen SYNC so a synchronous
+        RPDO acts now, then NMT Stop to the drive, whose 0x6007 reaction (abort connection:
+        leaving OPERATIONAL) stops it even when it ignores the controlword.  PROTOCOL.md §12."""
+        native = super().estop(reason)
+        sent = [self.node.send(self._rpdo1, P.pack_rpdo1(S.CW_DISABLE_VOLTAGE, 0)),
+                self.node.send(O.SYNC_ID, b""),
+                self.node.send(O.NMT_ID, bytes((O.NMT_STOP, self.settings.node_id)))]
+        return native or any(sent)
+
     def request(self, request: F.DriveRequest) -> None:
         if request == F.DriveRequest.ENABLE:
             self._target = S.State.OPERATION_ENABLED

@@ -78,6 +78,7 @@ ABSENT_ABORT_CODES = (0x06020000, 0x06090011)
 
 SYNC_ID = 0x080
 NMT_ID = 0x000
+NMT_STOP = 0x02  #: NMT command specifier: Stop (the node leaves OPERATIONAL)
 EMCY_BASE, TPDO1_BASE, TPDO2_BASE, RPDO1_BASE = 0x080, 0x180, 0x280, 0x200
 SDO_TX_BASE, SDO_RX_BASE, HEARTBEAT_BASE = 0x580, 0x600, 0x700
 #: The controller is CANopen node 1 too: with a CiA 402 drive it sends the CiA 301
@@ -92,6 +93,7 @@ EMCY_HEARTBEAT = 0x8130  #: life guard / heartbeat error
 EMCY_TRAVEL = 0x7300  #: sensor (here: the stage's soft travel limit)
 EMCY_INTERNAL = 0x6100  #: internal software
 EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
+EMCY_COMMUNICATION = 0x8100  #: CiA 301 communication error (here: the drive left OPERATIONAL)
 EMCY_RPDO_TIMEOUT = 0x8250  #: RPDO timeout: the deadline (0x1400 sub 5) passed (CANopenNode's code)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
 #: CiA 301 communication EMCYs a drive raises because the bus is troubled or the master's

@@ -80,8 +80,9 @@ class Cia402PlantDrive:
         return self.sim.force_n
 
     def on_frame(self, kind: F.FrameKind, values: Any, status: FrameStatus, now: float) -> None:
-        if kind is F.FrameKind.ESTOP:  # beamrig's ESTOP stops every drive on the bus
-            self.raise_fault(F.FaultCode.EMERGENCY_STOP)
+        # beamrig's ESTOP (0x001) means nothing to a CANopen drive, as on a real bench: the
+        # controller stops this one the CiA 402 way (Cia402Drive.estop; PROTOCOL.md §12)
+        return None
 
     def on_raw(self, can_id: int, data: bytes, wall_s: float) -> None:
         host = self._host

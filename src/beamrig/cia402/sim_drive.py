@@ -234,6 +234,9 @@ class SimulatedDrive:
             self._rpdo_late.discard(can_id)
         operational = self.node.nmt.state == _NMT_OPERATIONAL
         if operational != self._pdo_operational:
+            if not operational and self.table.enabled:  # NMT Stop while applying torque: no
+                # more commands will come (CiA 402: the 0x6007 abort-connection reaction)
+                self._abort_connection(O.EMCY_COMMUNICATION, f"NMT {self.node.nmt.state} while enabled")
             self._pdo_operational = operational
             self._rpdo_seen_s.clear()  # monitoring restarts with the first RPDO in OPERATIONAL
             self._rpdo_late.clear()

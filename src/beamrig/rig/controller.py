@@ -260,6 +260,12 @@ class ControllerNode(BusNode):
         if lines:
             self.event("info", EventName.DRIVE, "; ".join(lines))
         self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
+        if self.cfg.rig.require_realtime and self._realtime.refused:
+            # granted on the probe, refused now (the drive's start-up ran between: a grown heap
+            # mlockall cannot lock, a CPU gone offline): still no cycle without real time
+            self._realtime.exit()
+            self.drive.finish()
+            raise RealtimeRefusedError([(o.name, o.reason) for o in self._realtime.refused])
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", EventName.REALTIME, "; ".join(self.realtime_report))
@@ -334,7 +340,7 @@ class ControllerNode(BusNode):
         if fault is not None:
             message = fault.message
             if state.bus_failure and self.fault is None:  # DISABLE may never reach the drive
-                message = f"{message}; {self._assert_estop()}"
+                message = f"{message}; {self._assert_estop(fault.code)}"
             self._fail(fault.code, message)
         elif state.phase <= _RUNNING and self._stop.is_set():
             self.event("info", EventName.STOP, "stop requested")
@@ -354,9 +360,11 @@ class ControllerNode(BusNode):
             if self.status.phase is _RUNNING:
                 self.event("info", EventName.REFERENCE, self.stage.describe())
 
-    def _send_estop(self) -> bool:
-        """One ESTOP frame naming the run's fault (never raises: the bus may be what failed)."""
-        reason = F.FaultCode.__members__.get(self.fault.name if self.fault else "", F.FaultCode.DRIVE_FAULT)
+    def _send_estop(self, reason: F.FaultCode | None = None) -> bool:
+        """One ESTOP frame naming the run's fault, or ``reason`` before it is recorded (never
+        raises: the bus may be what failed)."""
+        if reason is None:
+            reason = F.FaultCode.__members__.get(self.fault.name if self.fault else "", F.FaultCode.DRIVE_FAULT)
         try:
             sent = self.drive.estop(reason)
         except Exception:  # noqa: BLE001 - a broken backend or bus: the drive's watchdog remains
@@ -364,12 +372,12 @@ class ControllerNode(BusNode):
         self.estop_sent += sent
         return sent
 
-    def _assert_estop(self) -> str:
+    def _assert_estop(self, reason: F.FaultCode | None = None) -> str:
         """ESTOP: the loop cannot get the drive to DISABLED (no DISABLED status after the DISABLE
         requests, or a failing bus); resent while it stops.  Returns what it did, for the
         fault's event."""
         self._estop_asserted = True
-        if any(self._send_estop() for _ in range(_SAFE_STOP_ROUNDS)):
+        if any(self._send_estop(reason) for _ in range(_SAFE_STOP_ROUNDS)):
             return "ESTOP sent"
         return "ESTOP could not be sent (the drive's command watchdog stops it)"
 

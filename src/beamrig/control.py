@@ -59,7 +59,32 @@ def limit_kernel(state, u):
     return u
 
 
-class PassivityLaw:
+class LimitedLaw:
+    """What every law shares: the limiter's state array (``force_limit``, the slew limit's
+    step, the last command and this cycle's flags), read and reset alike."""
+
+    SATURATED = SATURATED
+    SLEW_LIMITED = SLEW_LIMITED
+
+    def __init__(self, force_limit: float, slew_limit: float = math.inf, dt: float = 1.0) -> None:
+        self.state = np.zeros(LAW_STATE)
+        self.state[FORCE_LIMIT] = force_limit
+        self.state[MAX_STEP] = slew_limit * dt
+
+    @property
+    def last(self) -> float:
+        return float(self.state[LAST])
+
+    @property
+    def flags(self) -> int:
+        return int(self.state[FLAGS])
+
+    def reset(self, last: float = 0.0) -> None:
+        self.state[LAST] = last
+        self.state[FLAGS] = 0
+
+
+class PassivityLaw(LimitedLaw):
     """Stateful law: remembers the last command for the slew limit.
 
     Parameters
@@ -74,23 +99,10 @@ class PassivityLaw:
         Sample time (model units).
     """
 
-    SATURATED = SATURATED
-    SLEW_LIMITED = SLEW_LIMITED
-
     def __init__(self, c0: float, c1: float, force_limit: float, slew_limit: float = math.inf,
                  dt: float = 1.0) -> None:
-        self.state = np.zeros(LAW_STATE)
+        super().__init__(force_limit, slew_limit, dt)
         self.state[C0], self.state[C1] = c0, c1
-        self.state[FORCE_LIMIT] = force_limit
-        self.state[MAX_STEP] = slew_limit * dt
-
-    @property
-    def last(self) -> float:
-        return float(self.state[LAST])
-
-    @property
-    def flags(self) -> int:
-        return int(self.state[FLAGS])
 
     def set_gains(self, c0: float | None = None, c1: float | None = None) -> None:
         """New spring/damper gains for the next call (between calls, never inside one)."""
@@ -102,10 +114,6 @@ class PassivityLaw:
     def gain(self, name: str) -> float:
         """``c0`` or ``c1`` as the law uses it now."""
         return float(self.state[{"c0": C0, "c1": C1}[name]])
-
-    def reset(self, last: float = 0.0) -> None:
-        self.state[LAST] = last
-        self.state[FLAGS] = 0
 
     def __call__(self, position: float, velocity: float) -> float:
         """Command for base position and velocity estimates; updates :attr:`flags`."""

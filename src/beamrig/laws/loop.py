@@ -312,8 +312,8 @@ def check_stable(cfg, loop: LinearLoop | None = None) -> LinearLoop:
             f"z = {worst.real:.6g}{worst.imag:+.6g}j (|z| = {abs(worst):.6g}; λ = ln z/Δt = "
             f"{lam.real:.4g}{lam.imag:+.4g}j model units, "
             f"{abs(lam.imag) / (2 * math.pi * scale.time_s):.4g} Hz growing at "
-            f"{lam.real / scale.time_s:.4g}/s); change control.lqr.* (fewer modes, a larger r) "
-            "or the observer")
+            f"{lam.real / scale.time_s:.4g}/s; modes above the design's K grow: spillover); give the "
+            "plant's damping (plant.damping.*), fewer control.lqr.modes or a larger control.lqr.r")
     return loop
 
 

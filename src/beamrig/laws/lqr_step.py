@@ -21,7 +21,7 @@ import math
 import numba
 import numpy as np
 
-from ..control import FLAGS, FORCE_LIMIT, LAST, LAW_STATE, MAX_STEP, SATURATED, SLEW_LIMITED, limit_kernel
+from ..control import LimitedLaw, limit_kernel
 from ..errors import ConfigError
 from ..observer.modal_step import SCALARS as MODAL_SCALARS
 from ..observer.step import CUR, PREV
@@ -69,7 +69,7 @@ def lqr_command_kernel(gain, xhat, law):
     return limit_kernel(law, u)
 
 
-class LqrLaw:
+class LqrLaw(LimitedLaw):
     """The LQR law bound to one observer (its kind decides how x̂ is read).
 
     Parameters
@@ -82,17 +82,13 @@ class LqrLaw:
         As :class:`beamrig.control.PassivityLaw`.
     """
 
-    SATURATED = SATURATED
-    SLEW_LIMITED = SLEW_LIMITED
     name = "lqr"
 
     def __init__(self, design: LqrDesign, observer, force_limit: float,
                  slew_limit: float = math.inf, dt: float = 1.0) -> None:
+        super().__init__(force_limit, slew_limit, dt)
         self.design = design
         k = design.k
-        self.state = np.zeros(LAW_STATE)
-        self.state[FORCE_LIMIT] = force_limit
-        self.state[MAX_STEP] = slew_limit * dt
         self.gain = np.ascontiguousarray(design.gain, dtype=float)
         self.xhat = np.zeros(2 * k + 2)  #: this cycle's estimate (q, q̇, W, W_t)
         self.dt = float(observer.dt)
@@ -123,14 +119,6 @@ class LqrLaw:
         :data:`beamrig.rig.control_step.LQR_FUSED_STEPS` take after the observer's arrays."""
         return (self.state, self.gain, self.pick if self.kind == "modal" else self.proj, self.xhat)
 
-    @property
-    def last(self) -> float:
-        return float(self.state[LAST])
-
-    @property
-    def flags(self) -> int:
-        return int(self.state[FLAGS])
-
     def gain(self, name: str) -> float:
         """The passivity law's ``c0``/``c1``: none here (NaN; live tuning of them is refused)."""
         return math.nan
@@ -139,8 +127,7 @@ class LqrLaw:
         raise ConfigError("rig.tuning: live tuning sets the passivity law's c0/c1; control.law is lqr")
 
     def reset(self, last: float = 0.0) -> None:
-        self.state[LAST] = last
-        self.state[FLAGS] = 0
+        super().reset(last)
         self.xhat[:] = 0.0
 
     def estimate(self) -> np.ndarray:

@@ -187,6 +187,34 @@ def beam_rows(name: str, workers: int) -> dict:
             "force_budget_N": scale.force_to_si(budget), "rows": rows}
 
 
+def observer_difference(results: dict) -> dict:
+    """The paper beam's tuned LQR on its backstepping observer (the estimate projected on the
+    modes, q̇ a backward difference) against the modal observer's own states (observer.kind:
+    modal, K = the LQR's), same weights, same plant."""
+    r = results["paper beam"]
+    source, sets, _ = BEAMS["paper beam"]
+    weights = r["lqr_weights"]
+    cfg = rig_config(replaced(config.load(source), {
+        **DAMPING, **sets, "control.law": "lqr", "control.lqr.r": weights["r"],
+        "control.lqr.q_base": weights["q_base"], "control.lqr.modes": weights["modes"]}))
+    scale = Scaling.from_config(cfg)
+    out = {}
+    for kind, kind_sets in (("backstepping", {"observer.kind": "backstepping"}),
+                            ("modal", {"observer.kind": "modal", "observer.modes": weights["modes"]})):
+        c = replaced(cfg, kind_sets)
+        loop = linear_loop(c)
+        m = loop.margins()
+        decay = band_decay(loop, band(c)) / scale.time_s
+        run = simulate_configured(c)
+        out[kind] = {"slowest_decay_2pct_s": math.log(1.0 / FRACTION) / decay if decay > 0 else None,
+                     "tip_settling_initial_shape_s": tip_settling(run.t * scale.time_s, run.tip),
+                     "max_abs_force_N": scale.force_to_si(float(np.max(np.abs(run.force)))),
+                     "gain_margin": m.gain_upper,
+                     "delay_margin_s": None if m.delay is None else scale.time_to_si(m.delay),
+                     "spectral_radius": loop.spectral_radius()}
+    return out
+
+
 def _fmt(value, unit: str = "", digits: int = 3) -> str:
     if value is None:
         return "—"
@@ -204,6 +232,8 @@ def table(results: dict) -> str:
             "| unstable at bandwidth (Hz) | EI ±20 % | mass ±20 % |")
     lines = [head, "|" + "---|" * 12]
     for beam, r in results.items():
+        if beam not in BEAMS:
+            continue
         for law, row in r["rows"].items():
             mm = row["mismatch"]
 
@@ -227,7 +257,17 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2, help="processes for the robustness grids")
     ap.add_argument("--beams", nargs="*", default=list(BEAMS), help="which beams (default both)")
     ap.add_argument("--table", action="store_true", help="only print the table of --out's comparison.json")
+    ap.add_argument("--observer-difference", action="store_true",
+                    help="add the paper beam's LQR on the modal observer beside the backstepping one "
+                         "(its comparison.json row must exist)")
     args = ap.parse_args()
+    if args.observer_difference:
+        path = Path(args.out) / "comparison.json"
+        results = json.loads(path.read_text())
+        results["observer_difference"] = observer_difference(results)
+        path.write_text(json.dumps(results, indent=2) + "\n")
+        print(json.dumps(results["observer_difference"], indent=2))
+        return 0
     if args.table:
         print(table(json.loads((Path(args.out) / "comparison.json").read_text())))
         return 0
@@ -237,7 +277,7 @@ def main() -> int:
     # the beams not run this time keep their rows (one beam per run, side by side: --beams)
     results = json.loads(path.read_text()) if path.exists() else {}
     results.update({name: beam_rows(name, args.workers) for name in args.beams})
-    results = {name: results[name] for name in BEAMS if name in results}
+    results = {name: results[name] for name in (*BEAMS, "observer_difference") if name in results}
     path.write_text(json.dumps(results, indent=2) + "\n")
     print(table(results))
     return 0

@@ -199,6 +199,7 @@ def _run_rows(contents: LogContents, info: dict, m: dict) -> list[tuple[str, Any
         ("git describe", meta.get("git_revision") or "(not a checkout)"),
         ("beamrig", info["versions"].get("beamrig")), ("host", info["host"]),
         ("bus", meta.get("bus")), ("observer", meta.get("observer_kind")),
+        ("law", meta.get("law", "passivity")),
         ("loop rate [Hz] (config / measured)", f"{_fmt(m['rate_hz'])} / {_fmt(m['measured_rate_hz'])}"),
         ("steps", m["steps"]), ("missing cycles (gaps in /step)", m["missing_cycles"]),
         ("duration [s]", m["duration_s"]),

@@ -88,6 +88,8 @@ def print_summary(summary: dict) -> None:
           f"{summary['lateness_p999_us']:.1f}/{summary['lateness_max_us']:.1f} us; "
           f"sensor-to-command p50/p99 {summary['latency_p50_us']:.1f}/{summary['latency_p99_us']:.1f} us; "
           f"compute p99 {summary['compute_p99_us']:.1f} us")
+    if summary.get("law") == "lqr":
+        print("law: lqr (the c0, c1 below are the config's passivity gains, not used)")
     if "c0" in summary:
         print(f"gains c0 {summary['c0']:.4g}, c1 {summary['c1']:.4g} (model units) = "
               f"{summary['stiffness_N_per_m']:.4g} N/m, {summary['damping_Ns_per_m']:.4g} N s/m")

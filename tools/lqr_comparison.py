@@ -11,7 +11,8 @@ study: undamped, the LQG loop's first mode above K grows and is refused):
 1. passivity: ``beamrig tune`` (K = 2) → c0, c1; the observer-based run from the initial shape
    gives its max |U|;
 2. LQR: ``beamrig tune --law lqr`` (K = 2 in the objective) with ``control.force_limit`` set to
-   that max |U| (the same force budget), its run from the initial shape;
+   that max |U| (the same force budget; the LQR runs with it as its limit: r is per limit²),
+   its run from the initial shape;
 3. per law: the slowest 2 % decay of the first two modes and the base (the linear sampled loop),
    the tip's settling (last time |w(0)| > 2 % of its peak) from the initial shape (offline run,
    saturation and all) and from a tap (unit tip velocity, the linear loop), max |U|, the gain and
@@ -173,8 +174,9 @@ def beam_rows(name: str, workers: int) -> dict:
     lqr_cfg = replaced(passivity, {"control.law": "lqr", "control.c0": tuned.c0, "control.c1": tuned.c1,
                                    "control.force_limit": budget})
     weights = tune_lqr(lqr_cfg, OBJECTIVE_MODES)
-    lqr = replaced(lqr_cfg, {"control.lqr.r": weights.r, "control.lqr.q_base": weights.q_base,
-                             "control.force_limit": cfg.control.force_limit})
+    # the weights are per force_limit² (R = r/F²): the LQR keeps the budget as its limit, which
+    # its unsaturated command from the initial shape stays within (the tuning's constraint)
+    lqr = replaced(lqr_cfg, {"control.lqr.r": weights.r, "control.lqr.q_base": weights.q_base})
     scale = Scaling.from_config(cfg)
     rows = {}
     for label, law_cfg in (("passivity", passivity), ("lqr", lqr)):

@@ -71,11 +71,22 @@ def test_gain_margin_is_where_the_loop_turns_unstable_and_the_delay_margin_is_a_
         assert (radius <= 1.0) is stable, (delay, radius)
 
 
-def test_the_paper_beams_lqr_delay_margin_matches_the_plants_pade_delay():
+def test_the_paper_beams_lqr_delay_margin_matches_the_plants_delay():
     cfg = _cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED)
     m = linear_loop(cfg).margins()
     time_s = Scaling.from_config(cfg).time_s
-    for factor, stable in ((0.8, True), (1.2, False)):  # the plant's Padé delay at the actuator
+    for factor, stable in ((0.8, True), (1.2, False)):  # the plant's own delay at the actuator
         delayed = linear_loop(_cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED,
                                    f"plant.actuator.delay_s={factor * m.delay * time_s}"))
         assert (delayed.spectral_radius() <= 1.0 + STABILITY_TOLERANCE) is stable
+
+
+@pytest.mark.parametrize("delay_ms, stable", [(0.1, True), (0.5, True), (14.0, True), (16.0, False)])
+def test_the_plants_delay_is_exact_at_any_fraction_of_the_period(delay_ms, stable):
+    """The strip's passivity loop at 1 kHz: its delay margin is 14.8 periods (the exact delay
+    line); a sub-period delay is a split hold, not a Padé approximant (whose companion form
+    broke the matrix exponential: |z| = 21 at 0.5 ms)."""
+    cfg = _cfg("aluminium-strip", "plant.damping.modal_ratio=0.005",
+               f"plant.actuator.delay_s={delay_ms * 1e-3}")
+    radius = linear_loop(cfg).spectral_radius()
+    assert (radius <= 1.0) is stable, radius

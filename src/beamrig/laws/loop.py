@@ -3,8 +3,9 @@ r"""The sampled loop as the rig runs it, linear: plant, observer, law; its modes
 Plant.  The plant's linear model at the loop period Δt with the force held over each
 period (zero-order hold): the element model (:mod:`beamrig.model.fem`) without a
 ``plant:`` block, else :func:`beamrig.model.modes.plant_system` with its effects
-(drive bandwidth, Padé delay of the actuator and sensor delays, damping, rotary
-inertia, tip mass; Coulomb friction and quantisation are not linear and are left out).
+(drive bandwidth, damping, rotary inertia, tip mass; Coulomb friction and quantisation
+are not linear and are left out) and the actuator's and sensor's delays exactly, as a
+split hold and a register of past commands (:func:`plant_discrete`).
 Measurements z = (w(0), φ(0), W) at the samples.
 
 Controller.  The observer step and the law are linear in the observer's state o and
@@ -174,13 +175,31 @@ class LinearLoop:
         return best
 
 
+def _zoh(a: np.ndarray, b: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{At}, ∫₀ᵗ e^{As} ds B): one exponential of [[A, B], [0, 0]] t."""
+    size = a.shape[0]
+    aug = np.zeros((size + 1, size + 1))
+    aug[:size, :size], aug[:size, size] = a, b
+    e = scipy.linalg.expm(aug * t)
+    return e[:size, :size], e[:size, size]
+
+
 def plant_discrete(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A_d, B_d, C) of the plant's linear model at Δt = ``time.dt`` (module notes)."""
+    """(A_d, B_d, C) of the plant's linear model at Δt = ``time.dt`` (module notes).
+
+    The loop's delay d (``plant.actuator.delay_s`` + ``plant.sensor.delay_s``: in a loop
+    one delay wherever it sits) is exact here, not a Padé approximant (whose companion
+    form is too stiff for the matrix exponential at delays far below Δt): with
+    d = jΔt + δ the force is U_{k−j−1} for the first δ of each period and U_{k−j} after,
+    the past commands a shift register appended to the state.
+    """
     from ..model.fem import assemble
     from ..model.modes import plant_system
     from ..model.plant import plant_matrices
+    from ..units import Scaling
 
     n = cfg.nodes
+    delay = 0.0
     if cfg.plant is None:
         mats = assemble(cfg.model.eps, cfg.model.base_mass, n)
         minv = np.linalg.inv(mats.mass)
@@ -188,20 +207,40 @@ def plant_discrete(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         b = np.r_[np.zeros(n), minv[:, -1]]
         phi0 = np.r_[mats.phi0_row, np.zeros(n)]
     else:
-        a = plant_system(cfg, 0.0, 0.0)
-        b = -(plant_system(cfg, 1.0, 0.0) - a)[:, n - 1]  # the law enters as outer(b, −c0 e_W)
+        a = plant_system(cfg, 0.0, 0.0, delay=0.0)
+        b = -(plant_system(cfg, 1.0, 0.0, delay=0.0) - a)[:, n - 1]  # the law enters as outer(b, −c0 e_W)
         phi0 = np.zeros(a.shape[0])
         if cfg.plant.rotary_inertia > 0.0:
             phi0[n] = 1.0  # the first free φ is φ(0)
         else:
             phi0[:n] = plant_matrices(cfg)[0].phi0_row
+        p = cfg.plant
+        delay = Scaling.from_config(cfg).time_from_si(p.actuator.delay_s + p.sensor.delay_s)
     size = a.shape[0]
     c = np.zeros((3, size))
     c[0, 0], c[1], c[2, n - 1] = 1.0, phi0, 1.0
-    aug = np.zeros((size + 1, size + 1))
-    aug[:size, :size], aug[:size, size] = a, b
-    e = scipy.linalg.expm(aug * cfg.time.dt)
-    return e[:size, :size], e[:size, size], c
+    dt = cfg.time.dt
+    ad, bd = _zoh(a, b, dt)
+    if delay <= 0.0:
+        return ad, bd, c
+    j = int(delay // dt)
+    frac = delay - j * dt
+    late, first = _zoh(a, b, dt - frac)  # U_{k−j} over the last Δt − δ …
+    new = first
+    old = late @ _zoh(a, b, frac)[1]  # … after U_{k−j−1} over the first δ
+    m = j + 1  # the register: u_{k−1} … u_{k−m}
+    big = np.zeros((size + m, size + m))
+    big[:size, :size] = ad
+    b_aug = np.zeros(size + m)
+    if j == 0:
+        b_aug[:size] = new
+    else:
+        big[:size, size + j - 1] = new
+    big[:size, size + j] = old
+    b_aug[size] = 1.0  # u_k enters the register
+    for i in range(1, m):
+        big[size + i, size + i - 1] = 1.0
+    return big, b_aug, np.hstack([c, np.zeros((3, m))])
 
 
 def _slots(observer) -> list[tuple[np.ndarray, object]]:

@@ -140,3 +140,14 @@ def test_an_unstabilisable_design_is_refused():
     q = np.zeros((6, 6))  # no cost: the undamped modes are undetectable
     with pytest.raises(NumericsError, match=r"control\.lqr"):
         design(model, q, 1.0)
+
+
+def test_the_law_and_its_weights_survive_every_config_round_trip():
+    from beamrig.config import from_dict, replaced, to_tree
+    from beamrig.replay import config_tree
+
+    cfg = _cfg("aluminium-strip", "control.lqr.r=3.5", "control.lqr.modes=3")
+    for again in (from_dict(to_tree(cfg)), replaced(cfg, {"model.eps": 1e-5, "model.base_mass": 3e-5}),
+                  from_dict(config_tree(cfg.to_dict()))):
+        assert again.control.law == "lqr"
+        assert (again.control.lqr.r, again.control.lqr.modes) == (3.5, 3)

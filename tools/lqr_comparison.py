@@ -196,9 +196,12 @@ def observer_difference(results: dict) -> dict:
     r = results["paper beam"]
     source, sets, _ = BEAMS["paper beam"]
     weights = r["lqr_weights"]
-    cfg = rig_config(replaced(config.load(source), {
+    base = config.load(source)
+    budget = Scaling.from_config(base).force_from_si(r["force_budget_N"])  # r is per limit²
+    cfg = rig_config(replaced(base, {
         **DAMPING, **sets, "control.law": "lqr", "control.lqr.r": weights["r"],
-        "control.lqr.q_base": weights["q_base"], "control.lqr.modes": weights["modes"]}))
+        "control.lqr.q_base": weights["q_base"], "control.lqr.modes": weights["modes"],
+        "control.force_limit": budget}))
     scale = Scaling.from_config(cfg)
     out = {}
     for kind, kind_sets in (("backstepping", {"observer.kind": "backstepping"}),
@@ -231,7 +234,7 @@ def _first_unstable(entry: dict) -> str:
 def table(results: dict) -> str:
     head = ("| beam | law | slowest 2 % decay | tip settling, initial shape | tip settling, tap "
             "| max \\|U\\| | gain margin | delay margin | unstable at delay (s) "
-            "| unstable at bandwidth (Hz) | EI ±20 % | mass ±20 % |")
+            "| unstable at bandwidth (Hz) | slowest 2 % decay, EI −20 % / +20 % | mass −20 % / +20 % |")
     lines = [head, "|" + "---|" * 12]
     for beam, r in results.items():
         if beam not in BEAMS:
@@ -240,8 +243,14 @@ def table(results: dict) -> str:
             mm = row["mismatch"]
 
             def pair(what: str, mm=mm) -> str:
-                return " / ".join("stable" if mm[f"{what} {s}"]["stable"] else "**unstable**"
-                                  for s in ("-20%", "+20%"))
+                """2 % decay of the slowest controlled mode at −20 % / +20 % (or unstable)."""
+                out = []
+                for s in ("-20%", "+20%"):
+                    e = mm[f"{what} {s}"]
+                    decay = e["slowest_decay_per_s"]
+                    out.append("**unstable**" if not e["stable"] else
+                               _fmt(math.log(1.0 / FRACTION) / decay, " s") if decay and decay > 0 else "no decay")
+                return " / ".join(out)
             bw = row["plant.actuator.bandwidth_hz"]["unstable_at"]
             lines.append(
                 f"| {beam} | {law} | {_fmt(row['slowest_decay_2pct_s'], ' s')} "

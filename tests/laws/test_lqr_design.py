@@ -151,3 +151,12 @@ def test_the_law_and_its_weights_survive_every_config_round_trip():
                   from_dict(config_tree(cfg.to_dict()))):
         assert again.control.law == "lqr"
         assert (again.control.lqr.r, again.control.lqr.modes) == (3.5, 3)
+
+
+def test_live_tuning_of_the_passivity_gains_is_refused_under_lqr():
+    """The controller turns this ConfigError into TUNE_REFUSED (rig/controller.py), not a fault."""
+    cfg = _cfg("paper")
+    law = make_law(cfg, make_observer(cfg))
+    assert math.isnan(law.gain("c0"))
+    with pytest.raises(ConfigError, match=r"rig\.tuning: .*control\.law is lqr"):
+        law.set_gains(c0=2.0)

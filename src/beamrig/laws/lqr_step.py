@@ -89,7 +89,7 @@ class LqrLaw(LimitedLaw):
         super().__init__(force_limit, slew_limit, dt)
         self.design = design
         k = design.k
-        self.gain = np.ascontiguousarray(design.gain, dtype=float)
+        self.feedback = np.ascontiguousarray(design.gain, dtype=float)  #: G (U = −G x̂)
         self.xhat = np.zeros(2 * k + 2)  #: this cycle's estimate (q, q̇, W, W_t)
         self.dt = float(observer.dt)
         self.kind = observer.kind
@@ -117,7 +117,7 @@ class LqrLaw(LimitedLaw):
     def fused_arrays(self) -> tuple[np.ndarray, ...]:
         """(state, gain, proj or pick, x̂): what the fused kernels of
         :data:`beamrig.rig.control_step.LQR_FUSED_STEPS` take after the observer's arrays."""
-        return (self.state, self.gain, self.pick if self.kind == "modal" else self.proj, self.xhat)
+        return (self.state, self.feedback, self.pick if self.kind == "modal" else self.proj, self.xhat)
 
     def gain(self, name: str) -> float:
         """The passivity law's ``c0``/``c1``: none here (NaN; live tuning of them is refused)."""
@@ -142,4 +142,4 @@ class LqrLaw(LimitedLaw):
     def __call__(self) -> float:
         """The command for the observer's current estimate; updates :attr:`flags`."""
         self.estimate()
-        return float(lqr_command_kernel(self.gain, self.xhat, self.state))
+        return float(lqr_command_kernel(self.feedback, self.xhat, self.state))

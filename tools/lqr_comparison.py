@@ -11,7 +11,8 @@ study: undamped, the LQG loop's first mode above K grows and is refused):
 1. passivity: ``beamrig tune`` (K = 2) → c0, c1; the observer-based run from the initial shape
    gives its max |U|;
 2. LQR: ``beamrig tune --law lqr`` (K = 2 in the objective) with ``control.force_limit`` set to
-   that max |U| (the same force budget), its run from the initial shape;
+   that max |U| (the same force budget; the LQR runs with it as its limit: r is per limit²),
+   its run from the initial shape;
 3. per law: the slowest 2 % decay of the first two modes and the base (the linear sampled loop),
    the tip's settling (last time |w(0)| > 2 % of its peak) from the initial shape (offline run,
    saturation and all) and from a tap (unit tip velocity, the linear loop), max |U|, the gain and
@@ -173,8 +174,9 @@ def beam_rows(name: str, workers: int) -> dict:
     lqr_cfg = replaced(passivity, {"control.law": "lqr", "control.c0": tuned.c0, "control.c1": tuned.c1,
                                    "control.force_limit": budget})
     weights = tune_lqr(lqr_cfg, OBJECTIVE_MODES)
-    lqr = replaced(lqr_cfg, {"control.lqr.r": weights.r, "control.lqr.q_base": weights.q_base,
-                             "control.force_limit": cfg.control.force_limit})
+    # the weights are per force_limit² (R = r/F²): the LQR keeps the budget as its limit, which
+    # its unsaturated command from the initial shape stays within (the tuning's constraint)
+    lqr = replaced(lqr_cfg, {"control.lqr.r": weights.r, "control.lqr.q_base": weights.q_base})
     scale = Scaling.from_config(cfg)
     rows = {}
     for label, law_cfg in (("passivity", passivity), ("lqr", lqr)):
@@ -185,6 +187,37 @@ def beam_rows(name: str, workers: int) -> dict:
             "lqr_weights": {"q_modes": weights.q_modes, "q_base": weights.q_base, "r": weights.r,
                             "modes": weights.lqr_modes},
             "force_budget_N": scale.force_to_si(budget), "rows": rows}
+
+
+def observer_difference(results: dict) -> dict:
+    """The paper beam's tuned LQR on its backstepping observer (the estimate projected on the
+    modes, q̇ a backward difference) against the modal observer's own states (observer.kind:
+    modal, K = the LQR's), same weights, same plant."""
+    r = results["paper beam"]
+    source, sets, _ = BEAMS["paper beam"]
+    weights = r["lqr_weights"]
+    base = config.load(source)
+    budget = Scaling.from_config(base).force_from_si(r["force_budget_N"])  # r is per limit²
+    cfg = rig_config(replaced(base, {
+        **DAMPING, **sets, "control.law": "lqr", "control.lqr.r": weights["r"],
+        "control.lqr.q_base": weights["q_base"], "control.lqr.modes": weights["modes"],
+        "control.force_limit": budget}))
+    scale = Scaling.from_config(cfg)
+    out = {}
+    for kind, kind_sets in (("backstepping", {"observer.kind": "backstepping"}),
+                            ("modal", {"observer.kind": "modal", "observer.modes": weights["modes"]})):
+        c = replaced(cfg, kind_sets)
+        loop = linear_loop(c)
+        m = loop.margins()
+        decay = band_decay(loop, band(c)) / scale.time_s
+        run = simulate_configured(c)
+        out[kind] = {"slowest_decay_2pct_s": math.log(1.0 / FRACTION) / decay if decay > 0 else None,
+                     "tip_settling_initial_shape_s": tip_settling(run.t * scale.time_s, run.tip),
+                     "max_abs_force_N": scale.force_to_si(float(np.max(np.abs(run.force)))),
+                     "gain_margin": m.gain_upper,
+                     "delay_margin_s": None if m.delay is None else scale.time_to_si(m.delay),
+                     "spectral_radius": loop.spectral_radius()}
+    return out
 
 
 def _fmt(value, unit: str = "", digits: int = 3) -> str:
@@ -201,15 +234,23 @@ def _first_unstable(entry: dict) -> str:
 def table(results: dict) -> str:
     head = ("| beam | law | slowest 2 % decay | tip settling, initial shape | tip settling, tap "
             "| max \\|U\\| | gain margin | delay margin | unstable at delay (s) "
-            "| unstable at bandwidth (Hz) | EI ±20 % | mass ±20 % |")
+            "| unstable at bandwidth (Hz) | slowest 2 % decay, EI −20 % / +20 % | mass −20 % / +20 % |")
     lines = [head, "|" + "---|" * 12]
     for beam, r in results.items():
+        if beam not in BEAMS:
+            continue
         for law, row in r["rows"].items():
             mm = row["mismatch"]
 
             def pair(what: str, mm=mm) -> str:
-                return " / ".join("stable" if mm[f"{what} {s}"]["stable"] else "**unstable**"
-                                  for s in ("-20%", "+20%"))
+                """2 % decay of the slowest controlled mode at −20 % / +20 % (or unstable)."""
+                out = []
+                for s in ("-20%", "+20%"):
+                    e = mm[f"{what} {s}"]
+                    decay = e["slowest_decay_per_s"]
+                    out.append("**unstable**" if not e["stable"] else
+                               _fmt(math.log(1.0 / FRACTION) / decay, " s") if decay and decay > 0 else "no decay")
+                return " / ".join(out)
             bw = row["plant.actuator.bandwidth_hz"]["unstable_at"]
             lines.append(
                 f"| {beam} | {law} | {_fmt(row['slowest_decay_2pct_s'], ' s')} "
@@ -227,7 +268,17 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2, help="processes for the robustness grids")
     ap.add_argument("--beams", nargs="*", default=list(BEAMS), help="which beams (default both)")
     ap.add_argument("--table", action="store_true", help="only print the table of --out's comparison.json")
+    ap.add_argument("--observer-difference", action="store_true",
+                    help="add the paper beam's LQR on the modal observer beside the backstepping one "
+                         "(its comparison.json row must exist)")
     args = ap.parse_args()
+    if args.observer_difference:
+        path = Path(args.out) / "comparison.json"
+        results = json.loads(path.read_text())
+        results["observer_difference"] = observer_difference(results)
+        path.write_text(json.dumps(results, indent=2) + "\n")
+        print(json.dumps(results["observer_difference"], indent=2))
+        return 0
     if args.table:
         print(table(json.loads((Path(args.out) / "comparison.json").read_text())))
         return 0
@@ -237,7 +288,7 @@ def main() -> int:
     # the beams not run this time keep their rows (one beam per run, side by side: --beams)
     results = json.loads(path.read_text()) if path.exists() else {}
     results.update({name: beam_rows(name, args.workers) for name in args.beams})
-    results = {name: results[name] for name in BEAMS if name in results}
+    results = {name: results[name] for name in (*BEAMS, "observer_difference") if name in results}
     path.write_text(json.dumps(results, indent=2) + "\n")
     print(table(results))
     return 0

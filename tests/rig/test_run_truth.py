@@ -184,6 +184,11 @@ def test_ctrl_c_during_the_figures_interrupts_them_and_the_summary_says_so(monke
     def interrupted(contents, outdir):
         raise KeyboardInterrupt
 
+    # every module that binds read_log at import is imported first: one imported while the
+    # patch is on would keep the fake for the rest of the session (log info then fails)
+    import beamrig.api, beamrig.cli.log, beamrig.cli.report, beamrig.identify.experiment  # noqa: F401, E401
+    import beamrig.log.info, beamrig.replay.run, beamrig.study.points  # noqa: F401, E401
+
     monkeypatch.setattr(beamrig.log.reader, "read_log", lambda path: object())
     monkeypatch.setattr(beamrig.plots, "plot_run", interrupted)
     summary = {"log_failure": None, "running_cycles": 100}

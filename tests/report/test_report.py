@@ -106,10 +106,13 @@ def test_a_bad_log_is_one_error_line_and_no_output(demo_run, tmp_path, damage):
 def test_a_truncated_log_is_reported_up_to_its_last_complete_step(demo_run, tmp_path):
     log, _ = demo_run
     data = log.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: len(data) * 2 // 3])
-    steps = len(read_log(cut).steps)
-    assert 0 < steps < len(read_log(log).steps)
+    cut, full = tmp_path / "cut.mcap", len(read_log(log).steps)
+    for fraction in (2 / 3, 1 / 2, 1 / 3):  # where the /step chunks end depends on the run's
+        cut.write_bytes(data[: int(len(data) * fraction)])  # length (a loaded host's, too)
+        steps = len(read_log(cut).steps)
+        if 0 < steps < full:
+            break
+    assert 0 < steps < full
     code, stdout, err = _cli(str(cut))
     assert code == 0 and err.startswith("warning: ") and f"{steps} complete steps" in err
     page = cut.with_suffix(".html").read_text(encoding="utf-8")

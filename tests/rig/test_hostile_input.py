@@ -73,14 +73,14 @@ def test_an_exception_in_the_loop_is_an_internal_fault_with_zero_force_and_disab
 
 def test_an_exception_in_the_plant_makes_its_drive_safe_and_stops_the_controller(monkeypatch):
     cfg = rig_cfg()
-    original = PlantNode._advance
+    original = PlantNode.step_model
 
     def advance(self):
         if self.stats.cycles > 40:
             raise RuntimeError("model broke")
         original(self)
 
-    monkeypatch.setattr(PlantNode, "_advance", advance)
+    monkeypatch.setattr(PlantNode, "step_model", advance)
     summary, node, plant = run_pair(cfg, duration_s=5.0)
     assert plant.fault == "RuntimeError: model broke"
     assert plant.drive.state == F.DriveState.FAULT and plant.drive.fault == F.FaultCode.INTERNAL
@@ -140,6 +140,9 @@ def test_a_persistently_failing_bus_is_a_fault():
     assert summary["fault"] == "INTERNAL"
     assert "bus receive failed" in summary["fault_message"]
     assert "could not unpack" in summary["fault_message"]
+    # DISABLE may never be confirmed over a failing bus: the controller sends ESTOP (issue 22)
+    assert summary["fault_message"].endswith("; ESTOP sent") and summary["estop_sent"] >= 1
+    assert plant.drive.fault is F.FaultCode.EMERGENCY_STOP
     assert _drive_safe(plant)
     assert node.stats.count < 10.0 * 50
 
@@ -387,8 +390,9 @@ def test_a_non_finite_estimate_stops_the_run(monkeypatch):
 
 
 def test_the_controller_stops_at_its_own_travel_limit():
-    # the plant's stage has the same limit; the controller checks the encoder before the status
-    summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004"), duration_s=5.0)
+    # the plant's stage has the same limit (about its own zero: rig.reference absolute makes the
+    # controller's the same); the controller checks the encoder before the status
+    summary, node, plant = run_pair(rig_cfg("rig.travel_limit=0.004", "rig.reference=absolute"), duration_s=5.0)
     assert summary["fault"] == "TRAVEL_LIMIT" and "beyond the travel limit" in summary["fault_message"]
     assert _drive_safe(plant)
 

@@ -58,6 +58,12 @@ FEED_CONSTANT = 0x6092  #: sub 1 feed (position units), sub 2 shaft revolutions
 PROFILE_402 = 402  #: 0x1000 low 16 bits of a drive
 MODE_CST = 10  #: 0x6060 cyclic synchronous torque
 CST_SUPPORTED_BIT = 1 << 9  #: 0x6502 bit 9
+HOMING_METHOD = 0x6098  #: the homing method (CiA 402-2: 35/37 = the current position is home)
+MODE_HOMING = 6  #: 0x6060 homing mode
+HOMING_SUPPORTED_BIT = 1 << 5  #: 0x6502 bit 5
+HOMING_START = 1 << 4  #: controlword bit 4 in homing mode: a rising edge starts the homing
+HOMING_ATTAINED, HOMING_ERROR = 1 << 12, 1 << 13  #: statusword bits in homing mode (bit 10: target reached)
+TARGET_REACHED = 1 << 10
 #: 0x6007 option codes (CiA 402): what the drive does on a lost connection (the controller's
 #: heartbeat, the RPDO deadline)
 ABORT_CODES = {"fault": 1, "disable_voltage": 2, "quick_stop": 3}
@@ -72,6 +78,7 @@ ABSENT_ABORT_CODES = (0x06020000, 0x06090011)
 
 SYNC_ID = 0x080
 NMT_ID = 0x000
+NMT_STOP = 0x02  #: NMT command specifier: Stop (the node leaves OPERATIONAL)
 EMCY_BASE, TPDO1_BASE, TPDO2_BASE, RPDO1_BASE = 0x080, 0x180, 0x280, 0x200
 SDO_TX_BASE, SDO_RX_BASE, HEARTBEAT_BASE = 0x580, 0x600, 0x700
 #: The controller is CANopen node 1 too: with a CiA 402 drive it sends the CiA 301
@@ -86,6 +93,7 @@ EMCY_HEARTBEAT = 0x8130  #: life guard / heartbeat error
 EMCY_TRAVEL = 0x7300  #: sensor (here: the stage's soft travel limit)
 EMCY_INTERNAL = 0x6100  #: internal software
 EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
+EMCY_COMMUNICATION = 0x8100  #: CiA 301 communication error (here: the drive left OPERATIONAL)
 EMCY_RPDO_TIMEOUT = 0x8250  #: RPDO timeout: the deadline (0x1400 sub 5) passed (CANopenNode's code)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
 #: CiA 301 communication EMCYs a drive raises because the bus is troubled or the master's
@@ -146,7 +154,7 @@ def check_node_id(node_id: int, key: str = "node_id") -> None:
 
 def shipped_eds() -> Path:
     """The simulated drive's EDS (package data; the same file as firmware-protocol/cia402/)."""
-    return Path(str(resources.files("beamrig").joinpath("cia402", "beamrig-sim-drive.eds")))
+    return Path(str(resources.files("beamrig").joinpath("cia402").joinpath("beamrig-sim-drive.eds")))
 
 
 def permille(force_n: float, rated_n: float) -> int:

@@ -23,6 +23,7 @@ Filters are handed to python-can, which applies them in the kernel on SocketCAN
 from __future__ import annotations
 
 import re
+from typing import Any
 from collections.abc import Iterable, Sequence
 
 import can
@@ -53,7 +54,7 @@ def receive_filters(node: frames.Node) -> list[CanFilter]:
 PROTOCOL_FILTERS: tuple[CanFilter, ...] = tuple(filters_for(frames.BY_ID))
 
 
-def parse_bus_spec(spec: str) -> tuple[str, dict]:
+def parse_bus_spec(spec: str) -> tuple[str, dict[str, Any]]:
     """Split a ``--bus`` string into a python-can interface name and its arguments.
 
     Raises
@@ -82,6 +83,15 @@ def parse_bus_spec(spec: str) -> tuple[str, dict]:
     raise ProtocolError(
         f"bus {spec!r}: expected canN, vcanN, virtual:NAME, udp_multicast[:PORT] or "
         f"INTERFACE:CHANNEL with INTERFACE one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
+
+
+def is_simulated(spec: str) -> bool:
+    """A bus with no hardware on it: ``virtual:…``, ``udp_multicast…`` or a SocketCAN
+    ``vcan*`` (also as ``socketcan:vcan0``).  Any other bus may move a real stage."""
+    interface, channel = parse_bus_spec(spec)
+    if interface in ("virtual", "udp_multicast"):
+        return True
+    return interface == "socketcan" and str(channel["channel"]).startswith("vcan")
 
 
 def open_bus(spec: str, *, fd: bool = False, bitrate: int | None = None,

@@ -25,6 +25,7 @@ hand-off.
 from __future__ import annotations
 
 import collections
+import math
 import threading
 import time
 from typing import Any
@@ -39,9 +40,9 @@ from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .drive_backend import make_drive
-from .events import Event
+from .events import Event, EventName, event_name
 from .excitation import Excitation
-from .intake import DUPLICATE_WARN_CYCLES, Counters, Intake
+from .intake import BASE, DUPLICATE_WARN_CYCLES, Counters, Intake
 from .loop_config import rig_config
 from .masters import OwnFrames
 from .node import BusNode
@@ -50,6 +51,7 @@ from .recorder import CycleRecorder, LiveStatus
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
+from .stage import StageReference
 from .supervisor import CycleState, Limits, Supervisor
 from .tuning import TUNABLE, tuned_message
 
@@ -58,9 +60,10 @@ __all__ = ["ControllerNode", "Counters", "Event", "LiveStatus", "open_controller
            "DUPLICATE_NODE_CYCLES"]
 
 DUPLICATE_NODE_CYCLES = 10  #: cycles in a row with repeated cycle frames: DUPLICATE_NODE
+ESTOP_REPEAT_S = 0.01  #: an asserted ESTOP is resent this often while the loop stops (PROTOCOL.md §4)
 _SAFE_STOP_ROUNDS = 3  #: zero-force + DISABLE rounds sent after an internal error
 _FAULT, _ENABLED = F.DriveState.FAULT, F.DriveState.ENABLED
-_RUNNING, _STOPPING, _DONE = Phase.RUNNING, Phase.STOPPING, Phase.DONE
+_ARMING, _RUNNING, _STOPPING, _DONE = Phase.ARMING, Phase.RUNNING, Phase.STOPPING, Phase.DONE
 
 
 class ControllerNode(BusNode):
@@ -107,7 +110,10 @@ class ControllerNode(BusNode):
             sensor_timeout=F.timeout_cycles(rt.sensor_timeout_cycles, period_s),
             status_timeout=F.timeout_cycles(F.STATUS_TIMEOUT_CYCLES, period_s),
             travel_limit_m=self.scale.length_to_si(rt.travel_limit),
-            duplicate_node_cycles=DUPLICATE_NODE_CYCLES))
+            duplicate_node_cycles=DUPLICATE_NODE_CYCLES,
+            speed_limit_mps=math.inf if rt.speed_limit_m_per_s is None else rt.speed_limit_m_per_s,
+            start_window_m=rt.start_window_m, reference=rt.reference))
+        self.stage = StageReference(rt.reference, self.rate_hz)  # W_ref and the base speed
         self.supervisor = Supervisor()  # rig/supervisor.py's RULES
         # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
         self._own = OwnFrames({F.SYNC.can_id} | self.drive.master_ids, echoes=_echoes(bus))
@@ -116,7 +122,10 @@ class ControllerNode(BusNode):
                              lockstep=rt.lockstep, busy_poll=rt.busy_poll)
         self.counters = self.intake.counters
         self.sequencer = PhaseSequencer(self.drive, self.event, rate_hz=self.rate_hz,
-                                        duration_s=duration_s)
+                                        duration_s=duration_s, estop=self._assert_estop)
+        self.estop_sent = 0  #: ESTOP frames this controller sent (PROTOCOL.md §8: faults disabling cannot end)
+        self._estop_asserted = False
+        self._estop_every = max(1, round(ESTOP_REPEAT_S * self.rate_hz))
         cycles = ((duration_s or 600.0) * self.rate_hz + self.sequencer.enable_timeout_cycles
                   + STOP_CYCLES)
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
@@ -167,14 +176,14 @@ class ControllerNode(BusNode):
 
     # ------------------------------------------------------------------ events
 
-    def _log_event(self, level: str, name: str, message: str) -> None:
+    def _log_event(self, level: str, name: str | EventName, message: str) -> None:
         if self._log is not None:
-            self._log.event(level, name, message)
+            self._log.event(level, event_name(name), message)
 
     def _fail(self, code: F.FaultCode, message: str) -> None:
         if self.fault is None:
             self.fault = (self.event("error", code.name, message)
-                          or Event((time.monotonic_ns() - self._t0_ns) / 1e9, "error", code.name, message))
+                          or Event(time.monotonic_ns() - self._t0_ns, "error", code.name, message))
         if self.status.phase < _STOPPING:
             self.status.phase = _STOPPING
 
@@ -183,8 +192,9 @@ class ControllerNode(BusNode):
         self._stop.set()
 
     def request_tuning(self, key: str, value: float, client: str = "") -> None:
-        """Set ``control.c0``/``control.c1`` at the next cycle boundary (any thread; the
-        bounds were checked by the live view: ``rig.tuning``)."""
+        """Set a tunable parameter (``rig/tuning.py``: the gains, c̃0, the chirp's amplitude)
+        at the next cycle boundary (any thread; the bounds were checked by the live view:
+        ``rig.tuning``)."""
         if key not in TUNABLE:
             raise ConfigError(f"{key}: not tunable live (tunable: {', '.join(TUNABLE)})")
         self._tuning_requests.append((key, value, client))
@@ -194,11 +204,15 @@ class ControllerNode(BusNode):
         replay applies at the same cycle (the event log's rate limit is bypassed)."""
         while self._tuning_requests:
             key, value, client = self._tuning_requests.popleft()
-            gain = TUNABLE[key]
-            old = self.compute.law.gain(gain)
-            self.compute.law.set_gains(**{gain: value})
+            tunable = TUNABLE[key]
+            old = tunable.get(self)
+            try:
+                tunable.set(self, value)
+            except ConfigError as exc:  # e.g. c̃0 of the modal observer (observer.kind: auto)
+                self.event("warning", EventName.TUNE_REFUSED, f"{key} = {value!r} at cycle {cycle}: {exc}")
+                continue
             self.tuned.append({"key": key, "old": old, "new": value, "cycle": cycle, "client": client})
-            self._log_event("info", "TUNED", tuned_message(key, old, value, cycle, client))
+            self._log_event("info", EventName.TUNED, tuned_message(key, old, value, cycle, client))
 
     def _sent(self, msg: can.Message) -> None:
         self._own.sent(msg.arbitration_id, msg.data)
@@ -224,6 +238,10 @@ class ControllerNode(BusNode):
         finally:
             self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
         self.drive.finish()
+        if self._log is not None:  # the log's head went out before W_ref was known: at its close
+            self._log.close_metadata["beamrig.reference"] = {
+                "reference": self.stage.mode, "reference_m": repr(self.stage.reference_m),
+                "arming_samples": str(self.stage.samples)}
         try:
             self.eventlog.flush()
         except Exception:  # noqa: BLE001 - a failed log: the tallies are in memory all the same
@@ -235,16 +253,22 @@ class ControllerNode(BusNode):
             self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
-        except ProtocolError as exc:  # the drive did not take its configuration: no cycle runs
+        except (ProtocolError, ConfigError) as exc:  # the drive did not take its configuration: no cycle runs
             self._fail(F.FaultCode.DRIVE_FAULT, f"drive start-up failed: {exc}")
             self.status.phase = _DONE
             return
         if lines:
-            self.event("info", "DRIVE", "; ".join(lines))
+            self.event("info", EventName.DRIVE, "; ".join(lines))
         self.realtime_report = self._realtime.enter()  # heap frozen, then the thread's settings
+        if self.cfg.rig.require_realtime and self._realtime.refused:
+            # granted on the probe, refused now (the drive's start-up ran between: a grown heap
+            # mlockall cannot lock, a CPU gone offline): still no cycle without real time
+            self._realtime.exit()
+            self.drive.finish()
+            raise RealtimeRefusedError([(o.name, o.reason) for o in self._realtime.refused])
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
         # one event: the event log keeps only the first of a name within a second
-        self.event("info", "REALTIME", "; ".join(self.realtime_report))
+        self.event("info", EventName.REALTIME, "; ".join(self.realtime_report))
 
     def _cycle_once(self) -> bool:
         """One cycle; False once the run is DONE."""
@@ -259,11 +283,14 @@ class ControllerNode(BusNode):
         got, last_rx = intake.collect(deadline)
         intake.close_cycle(got)  # the cycle's tally: missing samples, lost and repeated frames
         t_compute = time.monotonic_ns()
+        if got & BASE:
+            self._stage_sample(cycle)
         was_running = self.status.phase is _RUNNING
         excite = self.excitation
-        compute(state.w0_m, state.phi0_rad, state.base_m, state.wt0_mps, was_running and excite is None)
+        base = state.base_m - state.reference_m  # the law and the observer act on W − W_ref
+        compute(state.w0_m, state.phi0_rad, base, state.wt0_mps, was_running and excite is None)
         if excite is not None and was_running:  # an identification run: the law is off
-            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, state.base_m))
+            compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, base))
         self._supervise()
         phase = self.status.phase
         if was_running and phase is not _RUNNING:  # a fault raised above zeroes this very command
@@ -278,6 +305,14 @@ class ControllerNode(BusNode):
         self._advance(phase, cycle)
         self.recorder.record(cycle, deadline, late_ns, got, last_rx, phase, t_compute, t_computed, t_sent)
         return self.status.phase is not _DONE
+
+    def _stage_sample(self, cycle: int) -> None:
+        """A fresh encoder sample: the base speed, and while arming the reference and the span."""
+        state, stage = self.state, self.stage
+        if self.status.phase is _ARMING:
+            stage.arming_sample(state.base_m)
+            state.reference_m, state.arming_span_m = stage.reference_m, stage.span_m
+        state.base_speed_mps = stage.speed(cycle, state.base_m, self.drive.base_mps)
 
     def _send_sync(self, cycle: int) -> None:
         """The drive's own SYNC (CiA 402: first, so the plant steps before the tip samples),
@@ -303,18 +338,48 @@ class ControllerNode(BusNode):
             state.drive_fault_detail = self.drive.fault_detail()
         fault = self.supervisor(state)
         if fault is not None:
-            self._fail(fault.code, fault.message)
+            message = fault.message
+            if state.bus_failure and self.fault is None:  # DISABLE may never reach the drive
+                message = f"{message}; {self._assert_estop(fault.code)}"
+            self._fail(fault.code, message)
         elif state.phase <= _RUNNING and self._stop.is_set():
-            self.event("info", "STOP", "stop requested")
+            self.event("info", EventName.STOP, "stop requested")
             self.status.phase = _STOPPING
 
     def _advance(self, phase: Phase, cycle: int) -> None:
         """The phase sequencer's step after the command (a fault it reports stops the run)."""
+        if self._estop_asserted and cycle % self._estop_every == 0:
+            self._send_estop()  # asserted: resent while the loop stops
         following, fault = self.sequencer.advance(phase, cycle, self.state)
         if fault is not None:
             self._fail(fault.code, fault.message)
         else:
             self.status.phase = following
+        if phase is _ARMING and self.status.phase is not _ARMING and not self.stage.fixed:
+            self.stage.fix()  # W_ref stays as it is, whether the drive was enabled or not
+            if self.status.phase is _RUNNING:
+                self.event("info", EventName.REFERENCE, self.stage.describe())
+
+    def _send_estop(self, reason: F.FaultCode | None = None) -> bool:
+        """One ESTOP frame naming the run's fault, or ``reason`` before it is recorded (never
+        raises: the bus may be what failed)."""
+        if reason is None:
+            reason = F.FaultCode.__members__.get(self.fault.name if self.fault else "", F.FaultCode.DRIVE_FAULT)
+        try:
+            sent = self.drive.estop(reason)
+        except Exception:  # noqa: BLE001 - a broken backend or bus: the drive's watchdog remains
+            sent = False
+        self.estop_sent += sent
+        return sent
+
+    def _assert_estop(self, reason: F.FaultCode | None = None) -> str:
+        """ESTOP: the loop cannot get the drive to DISABLED (no DISABLED status after the DISABLE
+        requests, or a failing bus); resent while it stops.  Returns what it did, for the
+        fault's event."""
+        self._estop_asserted = True
+        if any(self._send_estop(reason) for _ in range(_SAFE_STOP_ROUNDS)):
+            return "ESTOP sent"
+        return "ESTOP could not be sent (the drive's command watchdog stops it)"
 
     def _internal_error(self, exc: Exception) -> None:
         """The loop thread's guard: make the drive safe, then record the cause."""
@@ -348,7 +413,10 @@ class ControllerNode(BusNode):
             fault_message=None if self.fault is None else self.fault.message,
             log_failure=self.recorder.log_failure, final_v_hat=self.status.v_hat, event_counts=self.eventlog.counts(),
             realtime=self.realtime_report, timing=stats.summary(), drive=self.drive.summary(),
-            tuned=list(self.tuned))
+            estop_sent=self.estop_sent, reference=self.stage.mode,
+            reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
+            arming_span_m=self.stage.span_m,
+            tuned=list(self.tuned), law=self.compute.law_name)
 
 
 def _echoes(bus: can.BusABC) -> int:
@@ -370,6 +438,6 @@ def open_controller_log(path: Any, rig_cfg: Config, bus_spec: str, *, excitation
     key = f"eps={rig_cfg.model.eps:.12g},nodes={rig_cfg.nodes},method={rig_cfg.observer.kernel_method}"
     return LogWriter(path, rig_cfg, shape_x=np.linspace(0.0, 1.0, rig_cfg.nodes),
                      metadata={"bus": bus_spec, "node": "controller", "kernel_cache_key": key,
-                               "observer_kind": observer_kind(rig_cfg),
+                               "observer_kind": observer_kind(rig_cfg), "law": rig_cfg.control.law,
                                **(excitation.metadata() if excitation is not None else {})},
                      **options)

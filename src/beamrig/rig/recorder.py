@@ -19,6 +19,7 @@ from .cycle_stats import CycleStats
 from .intake import BASE, TIP, Counters
 from .phase import Phase
 from .supervisor import CycleState
+from .events import EventName
 
 __all__ = ["CycleRecorder", "LiveStatus"]
 
@@ -83,7 +84,7 @@ class CycleRecorder:
                  w_hat_1=compute.position, w_hat_t_1=compute.velocity, v_hat=compute.v_hat,
                  lateness_us=late_ns / 1e3, latency_us=latency_us, compute_us=compute_us,
                  frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
-                 frames_bad=counters.frames_bad, overrun=overrun), deadline)
+                 frames_bad=counters.frames_bad, overrun=overrun, reference_m=st.reference_m), deadline)
         log.shape(compute.observer.shape)
 
     def _log_failed(self, cause: str) -> None:
@@ -92,4 +93,4 @@ class CycleRecorder:
         Not a fault: the drive is as safe as before; the verdict (rig/verdict.py) and the
         summary's ``log_failure`` say the record is incomplete."""
         self.log_failure = cause
-        self.event("error", "LOG_FAILED", f"{cause}; the run goes on without its log")
+        self.event("error", EventName.LOG_FAILED, f"{cause}; the run goes on without its log")

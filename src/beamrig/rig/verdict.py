@@ -3,7 +3,7 @@
 A fault is not the only way a run fails: a loop that missed or overran more than
 ``rig.max_missed_fraction`` of its cycles did not run at its rate, a plant whose
 energy grew was not damped, a log that failed lost the run's record.  Each rule below
-reads the run's summary (the dict ``beamrig control``/``demo`` print) and returns a
+reads the run's summary (the dict ``beamrig control``/``demo``/``simulate`` print) and returns a
 reason, or None; rules are registered with :func:`rule`, so a new way to fail is one
 function, not another branch.
 """
@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Verdict", "judge", "rule", "ENERGY_GROWTH_TOLERANCE"]
+__all__ = ["Verdict", "judge", "judge_into", "rule", "ENERGY_GROWTH_TOLERANCE"]
 
 #: The plant's energy may end this much (relative) above its start and still count as
 #: not grown: rounding, and a run too short for the law to act, are not a failure.
@@ -59,15 +59,23 @@ def judge(summary: Mapping[str, Any], max_missed_fraction: float) -> Verdict:
     return Verdict(tuple(r for fn in _RULES if (r := fn(summary, max_missed_fraction))))
 
 
+def judge_into(summary: dict[str, Any], max_missed_fraction: float) -> Verdict:
+    """:func:`judge`, and set the summary's ``result`` (``ok``/``degraded``) and
+    ``degraded_reasons`` (the JSON keys of ``control``, ``demo`` and ``simulate``)."""
+    verdict = judge(summary, max_missed_fraction)
+    summary["result"], summary["degraded_reasons"] = verdict.result, list(verdict.reasons)
+    return verdict
+
+
 @rule
-def _fault(summary, _limit):
+def _fault(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("fault") is not None:
         return f"FAULT {summary['fault']}: {summary.get('fault_message')}"
     return None
 
 
 @rule
-def _missed(summary, limit):
+def _missed(summary: Mapping[str, Any], limit: float) -> str | None:
     fraction = summary.get("missed_cycle_fraction", 0.0)
     if fraction >= limit:
         return (f"missed {summary.get('missed_cycles')} cycles ({fraction:.2%}, "
@@ -76,7 +84,7 @@ def _missed(summary, limit):
 
 
 @rule
-def _overruns(summary, limit):
+def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
     cycles = summary.get("cycles", 0)
     fraction = summary.get("overruns", 0) / cycles if cycles else 0.0
     if fraction >= limit:
@@ -86,8 +94,11 @@ def _overruns(summary, limit):
 
 
 @rule
-def _energy(summary, _limit):
-    plant = summary.get("plant") or {}
+def _energy(summary: Mapping[str, Any], _limit: float) -> str | None:
+    # a live run's simulated plant ("plant"), or the offline simulation itself (its summary);
+    # an open-loop simulation (sim.base free or clamped) is not the law's to damp: the paper's
+    # scheme itself gains 3-6 % of energy there (docs/model-and-observer.md §2)
+    plant = summary.get("plant") or (summary if summary.get("base") == "controlled" else {})
     start, end = plant.get("energy_initial"), plant.get("energy_final")
     if start is None or end is None:
         return None  # no plant known (a bench run): nothing to judge
@@ -97,7 +108,7 @@ def _energy(summary, _limit):
 
 
 @rule
-def _log(summary, _limit):
+def _log(summary: Mapping[str, Any], _limit: float) -> str | None:
     if summary.get("log_failure"):
         return f"log failed: {summary['log_failure']}"
     return None

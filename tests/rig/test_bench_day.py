@@ -65,6 +65,9 @@ def test_the_speed_limit_stops_the_run():
     assert summary["fault"] == "TRAVEL_LIMIT", summary["fault_message"]
     assert "beyond the speed limit 0.02 m/s (rig.speed_limit_m_per_s)" in summary["fault_message"]
     assert plant.drive.state is not F.DriveState.ENABLED and plant.drive.force_n == 0.0
+    # the encoder's own W_t (BASE_ENCODER's base_velocity, 1 µm/s steps), not a backward
+    # difference of positions (1 mm/s steps at 1 kHz, encoder noise times √2·rate)
+    assert node.state.base_mps == node.state.base_mps and node.state.base_mps != 0.0
 
 
 def test_a_run_with_an_offset_replays_exactly(tmp_path):

@@ -312,7 +312,8 @@ class ControllerNode(BusNode):
         if self.status.phase is _ARMING:
             stage.arming_sample(state.base_m)
             state.reference_m, state.arming_span_m = stage.reference_m, stage.span_m
-        state.base_speed_mps = stage.speed(cycle, state.base_m, self.drive.base_mps)
+        # the encoder's own W_t (BASE_ENCODER, 0x606C): a backward difference only without it
+        state.base_speed_mps = stage.speed(cycle, state.base_m, state.base_mps)
 
     def _send_sync(self, cycle: int) -> None:
         """The drive's own SYNC (CiA 402: first, so the plant steps before the tip samples),

@@ -46,7 +46,7 @@ _STREAM_KIND = CD.STREAMS
 _CYCLE_BITS = tuple(_FRAME_BITS.get(kind, 0) for kind in CD.STREAMS)
 _DRIVE_STATES = {int(m): m for m in F.DriveState}
 _FAULTS = {int(m): m for m in F.FaultCode}
-_V_W0, _V_PHI0, _V_WT0, _V_BASE = CD.W0, CD.PHI0, CD.WT0, CD.BASE_W
+_V_W0, _V_PHI0, _V_WT0, _V_BASE, _V_BASE_V = CD.W0, CD.PHI0, CD.WT0, CD.BASE_W, CD.BASE_V
 _V_STATE, _V_FAULT, _V_ARMED, _V_FLAG_A, _V_FLAG_B = CD.STATE, CD.FAULT, CD.ARMED, CD.FLAG_A, CD.FLAG_B
 _TIP_SENSOR, _BASE_ENCODER, _TIP_RATE = F.FrameKind.TIP_SENSOR, F.FrameKind.BASE_ENCODER, F.FrameKind.TIP_RATE
 _ESTOP, _EMCY = F.FrameKind.ESTOP, F.FrameKind.EMCY
@@ -79,6 +79,7 @@ class _Drive(Protocol):
     fault: F.FaultCode
     armed: bool
     base_m: float
+    base_mps: float  #: NaN: the drive does not measure W_t
 
     def dispatch(self, can_id: int, data: bytes | bytearray, timestamp: float) -> int: ...
 
@@ -285,7 +286,7 @@ class Intake:
                 self._saturated(kind)
             return TIP if current else 0
         if kind is _BASE_ENCODER:
-            state.base_m = values.item(_V_BASE)
+            state.base_m, state.base_mps = values.item(_V_BASE), values.item(_V_BASE_V)
             if code & 0x80:
                 self._saturated(kind)
             return BASE if current else 0
@@ -300,7 +301,7 @@ class Intake:
         state.drive_state, state.drive_fault, state.drive_armed = drive.state, drive.fault, drive.armed
         if got:
             self.counters.frames_ok += 1
-            state.base_m = drive.base_m
+            state.base_m, state.base_mps = drive.base_m, drive.base_mps
         return got
 
     def _saturated(self, kind: F.FrameKind) -> None:

@@ -67,6 +67,7 @@ class CycleState:
     phi0_rad: float = 0.0
     wt0_mps: float = float("nan")  #: NaN: no TIP_RATE heard
     base_m: float = 0.0
+    base_mps: float = float("nan")  #: W_t as the encoder or drive measured it (NaN: not measured)
     reference_m: float = 0.0  #: W_ref (rig/stage.py): the law and the travel limit act on W − W_ref
     base_speed_mps: float = 0.0  #: |W_t| of the latest fresh encoder sample
     arming_span_m: float = 0.0  #: the stage's peak-to-peak travel over the arming samples

@@ -117,7 +117,8 @@ class Cia402Drive(DriveBackend):
         return {O.EMCY_HEARTBEAT: F.FaultCode.HEARTBEAT_LOST, O.EMCY_RPDO_TIMEOUT: F.FaultCode.COMMAND_TIMEOUT,
                 O.EMCY_TRAVEL: F.FaultCode.TRAVEL_LIMIT,
                 O.EMCY_ESTOP: F.FaultCode.EMERGENCY_STOP, O.EMCY_INTERNAL: F.FaultCode.INTERNAL,
-                O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH}.get(code, F.FaultCode.DRIVE_FAULT)
+                O.EMCY_SYNC: F.FaultCode.PERIOD_MISMATCH,
+                O.EMCY_SECOND_MASTER: F.FaultCode.SECOND_MASTER}.get(code, F.FaultCode.DRIVE_FAULT)
 
     def _open_episode(self, code: int) -> None:
         self._episode = [code]

@@ -96,6 +96,7 @@ EMCY_SYNC = 0x8700  #: SYNC controller error (periods)
 EMCY_COMMUNICATION = 0x8100  #: CiA 301 communication error (here: the drive left OPERATIONAL)
 EMCY_RPDO_TIMEOUT = 0x8250  #: RPDO timeout: the deadline (0x1400 sub 5) passed (CANopenNode's code)
 EMCY_ESTOP = 0xFF01  #: device specific: beamrig's ESTOP frame
+EMCY_SECOND_MASTER = 0xFF02  #: device specific: two SYNC or command streams (the simulated drive)
 #: CiA 301 communication EMCYs a drive raises because the bus is troubled or the master's
 #: frames stopped (CANopenNode: 0x8100 on a SYNC timeout, 1.5 x 0x1006): they name a
 #: fault only when nothing else does (the heartbeat 0x8130 and RPDO timeout 0x8250 are
@@ -104,7 +105,8 @@ EMCY_BUS_WARNINGS = frozenset((0x8100, 0x8110, 0x8120, 0x8140))
 EMCY_DESCRIPTIONS = {0x0000: "error reset or no error", EMCY_HEARTBEAT: "heartbeat error",
                      EMCY_RPDO_TIMEOUT: "RPDO timeout",
                      EMCY_TRAVEL: "travel limit", EMCY_INTERNAL: "internal software",
-                     EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", 0x2310: "over-current",
+                     EMCY_SYNC: "SYNC period", EMCY_ESTOP: "e-stop frame", EMCY_SECOND_MASTER: "second master",
+                     0x2310: "over-current",
                      0x3210: "DC link over-voltage",
                      0x4310: "drive over-temperature", 0x8100: "communication", 0x5441: "safe torque off",
                      0xFF00: "device specific"}

@@ -39,7 +39,8 @@ __all__ = ["Cia402PlantDrive", "plant_filters"]
 _TO_NATIVE = {State.OPERATION_ENABLED: F.DriveState.ENABLED, State.FAULT: F.DriveState.FAULT,
               State.FAULT_REACTION_ACTIVE: F.DriveState.FAULT}
 _EMCY_OF = {F.FaultCode.TRAVEL_LIMIT: O.EMCY_TRAVEL, F.FaultCode.INTERNAL: O.EMCY_INTERNAL,
-            F.FaultCode.EMERGENCY_STOP: O.EMCY_ESTOP, F.FaultCode.PERIOD_MISMATCH: O.EMCY_SYNC}
+            F.FaultCode.EMERGENCY_STOP: O.EMCY_ESTOP, F.FaultCode.PERIOD_MISMATCH: O.EMCY_SYNC,
+            F.FaultCode.SECOND_MASTER: O.EMCY_SECOND_MASTER}
 
 
 def _own_ids(node_id: int) -> frozenset[int]:

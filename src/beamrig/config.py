@@ -298,7 +298,7 @@ class RigConfig:
     travel_limit_m: float | None = None  #: |W − W_ref| beyond this [m] → fault
     speed_limit_m_per_s: float | None = None  #: |W_t| beyond this [m/s] → fault (None: no speed limit)
     #: the position W_ref the law, the observer's W and the travel limit act from: ``at_enable``
-    #: (the mean encoder reading over the arming cycles) or ``absolute`` (encoder zero)
+    #: (the first encoder reading of the arming cycles) or ``absolute`` (encoder zero)
     reference: Literal["at_enable", "absolute"] = "at_enable"
     #: enabling is refused when the stage moves more than this [m] while arming (peak to peak)
     start_window_m: float = 0.005

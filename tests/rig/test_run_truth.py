@@ -210,7 +210,9 @@ def test_the_console_summary_shows_the_e2e_losses(capsys):
     """``e2e_lost`` was in the JSON only: a run that lost thousands of frames read as clean."""
     from beamrig.cli.control import print_summary
 
-    summary, _, _ = run_pair(rig_cfg(), duration_s=2.0, plant_kwargs={"faults": FaultPlan(drop=0.05, seed=3)})
+    # realtime: a lockstep controller waits out each lost reply (55 s for this 2 s run)
+    summary, _, _ = run_pair(realtime_cfg(), duration_s=1.0,
+                             plant_kwargs={"faults": FaultPlan(drop=0.05, seed=3), "mode": "realtime"})
     assert summary["e2e_lost"] > 0
     print_summary({**summary, "events": []})  # the session adds the event lines
     out = capsys.readouterr().out

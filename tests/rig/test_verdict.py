@@ -54,23 +54,24 @@ def test_a_demo_far_above_what_the_host_can_run_is_degraded(tmp_path):
     assert any("overran" in r or "missed" in r for r in summary["degraded_reasons"])
 
 
-def _simulate(*sets: str) -> subprocess.CompletedProcess:
+def _simulate(config: str, *sets: str) -> subprocess.CompletedProcess:
     args = [a for s in sets for a in ("--set", s)]
-    return subprocess.run([sys.executable, "-m", "beamrig", "simulate", "embedded:paper", *args, "--json"],
+    return subprocess.run([sys.executable, "-m", "beamrig", "simulate", config, *args, "--json"],
                           capture_output=True, text=True, timeout=300)
 
 
 def test_an_offline_simulation_whose_energy_grew_is_degraded():
-    """``simulate`` said nothing when the law did not damp: the paper scheme gains energy faster
-    than gains of 0.001 take it out (0.01169 -> 0.01212 in 10 s)."""
-    weak = _simulate("control.c0=0.001", "control.c1=0.001")
-    assert weak.returncode == 1, weak.stderr
-    summary = json.loads(weak.stdout)
-    assert summary["result"] == "degraded"
+    """``simulate`` said nothing when the loop did not damp: a 30 ms actuator delay makes the
+    strip's loop unstable (energy 2.0e-8 -> 9.5e-5 in 5 s, energy scheme)."""
+    unstable = _simulate("embedded:aluminium-strip", "plant.actuator.delay_s=0.03")
+    assert unstable.returncode == 1, unstable.stderr
+    summary = json.loads(unstable.stdout)
+    assert summary["result"] == "degraded" and summary["scheme"] == "energy"
     assert summary["degraded_reasons"][0].startswith("the plant's energy grew")
-    assert summary["energy_final"] > summary["energy_initial"]
-    damped = _simulate()
+    damped = _simulate("embedded:aluminium-strip")
     assert damped.returncode == 0 and json.loads(damped.stdout)["result"] == "ok"
-    # open loop is not the law's to damp (the paper scheme gains energy there by itself)
-    free = _simulate("sim.base=free")
-    assert free.returncode == 0 and json.loads(free.stdout)["result"] == "ok"
+    # the paper scheme gains energy by itself (3.9 % in the first 0.3), open loop is not the
+    # law's: neither is judged
+    for sets in (["time.duration=0.3"], ["sim.base=free"]):
+        run = _simulate("embedded:paper", *sets)
+        assert run.returncode == 0 and json.loads(run.stdout)["result"] == "ok", sets

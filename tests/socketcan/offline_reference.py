@@ -66,7 +66,7 @@ class _Wire:
 
 
 def offline_reference(cfg: Config, rate_hz: float, active: np.ndarray, *,
-                      through_codec: bool) -> SimulationResult:
+                      through_codec: bool, references: np.ndarray | None = None) -> SimulationResult:
     """Simulate the lockstep run whose cycle k had the law active iff ``active[k-1]``.
 
     Parameters
@@ -80,6 +80,9 @@ def offline_reference(cfg: Config, rate_hz: float, active: np.ndarray, *,
         The plant takes ``cycles - 1`` steps: the last command is never applied.
     through_codec : bool
         Quantise measurements and commands exactly as the frames do.
+    references : ndarray, shape (cycles,), optional
+        The loop's W_ref per cycle (the logged ``reference_m``, rig/stage.py): the law and
+        the observer see W − W_ref (None: 0).
 
     Returns
     -------
@@ -99,6 +102,8 @@ def offline_reference(cfg: Config, rate_hz: float, active: np.ndarray, *,
         phi0 = plant.tip_rotation
         if wire is not None:
             w0_m, phi0, base_m = wire.measurements(w0_m, phi0, base_m)
+        if references is not None:
+            base_m -= float(references[cycle - 1])
         force_n = compute(w0_m, phi0, base_m, math.nan, bool(active[cycle - 1]))
         if wire is not None:
             force_n = wire.command(force_n, cycle)

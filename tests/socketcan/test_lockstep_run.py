@@ -117,7 +117,8 @@ def _closed_loop_reference(steps: np.ndarray, through_codec: bool):
     from .offline_reference import offline_reference
 
     active = steps["phase"] == Phase.RUNNING
-    return offline_reference(config.load(CONFIG), RATE_HZ, active, through_codec=through_codec)
+    return offline_reference(config.load(CONFIG), RATE_HZ, active, through_codec=through_codec,
+                             references=steps["reference_m"])  # the loop's W_ref (rig.reference)
 
 
 @pytest.fixture(scope="module")

@@ -52,7 +52,9 @@ def test_sweep_points_equal_individual_simulate_runs(capsys):
         sets = [f"--set={k}={v}" for k, v in row["values"].items()]
         assert main(["simulate", "embedded:paper", "--set", SHORT[0], *sets, "--json"]) == 0
         single = json.loads(capsys.readouterr().out)
-        assert {k: v for k, v in row.items() if k != "values"} == single  # bit for bit
+        verdict = ("result", "degraded_reasons")  # the simulate command's, not a sweep row's
+        assert {k: v for k, v in row.items() if k != "values"} == {
+            k: v for k, v in single.items() if k not in verdict}  # bit for bit
 
 
 def test_a_failing_point_is_reported_with_its_values_and_the_rest_run():

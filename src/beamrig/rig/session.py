@@ -265,7 +265,7 @@ def _limits_line(cfg: Any) -> str:
 
     limits, rig = Scaling.limits_summary(cfg), cfg.rig
     speed = limits["speed_limit_m_per_s"]
-    where = ("W_ref = the mean encoder reading while arming (rig.reference: at_enable)"
+    where = ("W_ref = the first encoder reading while arming (rig.reference: at_enable)"
              if rig.reference == "at_enable" else "encoder zero (rig.reference: absolute)")
     return (f"travel ±{limits['travel_limit_m']:.4g} m about {where}; start window "
             f"{rig.start_window_m * 1e3:g} mm; speed limit "

@@ -1,11 +1,14 @@
 """Where the stage is: the position reference W_ref and the base speed.
 
 A real stage powers up wherever it was left, not at encoder zero.  With
-``rig.reference: at_enable`` the reference W_ref is the mean encoder reading over the
-arming cycles (while the force is zero), fixed when the drive reports ENABLED; with
-``absolute`` it is 0 (the encoder's zero).  The law, the observer's W input and the
-travel limit act on W − W_ref.  While arming the reference is the mean so far, so the
-observer's W input starts at 0 and stays within the arming spread of it.
+``rig.reference: at_enable`` the reference W_ref is the first encoder reading of the
+arming cycles (the force still zero: where the stage rests when the run starts), fixed
+when the drive reports ENABLED; with ``absolute`` it is 0 (the encoder's zero).  The law,
+the observer's W input and the travel limit act on W − W_ref.  Not the mean over the
+arming: the stage is not held while arming, and a beam released from a deflected shape
+(the paper's scenario) moves it — the mean then put the rest position millimetres off
+and the 50 Hz demo's ‖w‖ never settled about it.  The arming's peak-to-peak travel is
+measured all the same (``rig.start_window_m``).
 
 :class:`StageReference` is shared by the live loop and replay (:mod:`beamrig.replay.run`),
 so both compute the same W − W_ref from the same samples.  It also measures the base
@@ -33,12 +36,11 @@ class StageReference:
         self.mode = mode
         self._at_enable = mode == "at_enable"
         self.rate_hz = rate_hz
-        self.reference_m = 0.0  #: W_ref [m]: the mean so far while arming, then fixed
+        self.reference_m = 0.0  #: W_ref [m]: the first arming sample, fixed at enable
         self.fixed = False  #: True once the drive is enabled (or the arming ended)
         self.samples = 0  #: fresh encoder samples taken while arming
         self.low_m = math.inf  #: lowest and highest arming sample
         self.high_m = -math.inf
-        self._sum = 0.0
         self._last_m = math.nan  #: the previous fresh sample, for the speed
         self._last_cycle = 0
 
@@ -48,17 +50,17 @@ class StageReference:
         return self.high_m - self.low_m if self.samples > 1 else 0.0
 
     def arming_sample(self, base_m: float) -> None:
-        """A fresh encoder sample while arming (the force is zero): into the mean and the span."""
+        """A fresh encoder sample while arming (the force is zero): the first is W_ref; all
+        go into the span."""
         if self.fixed:
             return
         self.samples += 1
-        self._sum += base_m
         if base_m < self.low_m:
             self.low_m = base_m
         if base_m > self.high_m:
             self.high_m = base_m
-        if self._at_enable:
-            self.reference_m = self._sum / self.samples
+        if self._at_enable and self.samples == 1:
+            self.reference_m = base_m
 
     def fix(self) -> float:
         """The arming is over: W_ref stays what it is now; returns it."""
@@ -82,5 +84,5 @@ class StageReference:
         if not self._at_enable:
             return "W_ref = 0 m (rig.reference: absolute: the encoder's zero)"
         spread = f", spread {self.span_m * 1e3:.3f} mm" if self.samples > 1 else ""
-        return (f"W_ref = {self.reference_m:+.6f} m (rig.reference: at_enable: the mean of "
+        return (f"W_ref = {self.reference_m:+.6f} m (rig.reference: at_enable: the first of "
                 f"{self.samples} arming samples{spread})")

@@ -95,10 +95,12 @@ def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
 
 @rule
 def _energy(summary: Mapping[str, Any], _limit: float) -> str | None:
-    # a live run's simulated plant ("plant"), or the offline simulation itself (its summary);
-    # an open-loop simulation (sim.base free or clamped) is not the law's to damp: the paper's
-    # scheme itself gains 3-6 % of energy there (docs/model-and-observer.md §2)
-    plant = summary.get("plant") or (summary if summary.get("base") == "controlled" else {})
+    # a live run's simulated plant ("plant"), or the offline simulation itself (its summary):
+    # a closed loop (sim.base: controlled) on the energy-exact scheme, where growth is the
+    # loop's; the paper's scheme gains energy by itself (+3.9 % in its first 0.3 time units,
+    # +5.6 % in 10 s in open loop: docs/model-and-observer.md §2), which is not the law's
+    offline = summary.get("base") == "controlled" and summary.get("scheme") == "energy"
+    plant = summary.get("plant") or (summary if offline else {})
     start, end = plant.get("energy_initial"), plant.get("energy_final")
     if start is None or end is None:
         return None  # no plant known (a bench run): nothing to judge

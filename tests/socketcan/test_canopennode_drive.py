@@ -237,6 +237,24 @@ KILLS_AT_1KHZ = 8  #: attempts; a guest stall before the kill spoils one, not th
 TARGET_1KHZ_MS = 10.0
 
 
+def _after_kill(window, killed_wall: float, events, killed_mono: float) -> str:
+    """What the bus and the drive did after a SIGKILL: the frames per id after it (count, last
+    one's delay) and the drive's first events (delay, kind, fields)."""
+    names = {IDS["RPDO1"]: "RPDO1", O.SYNC_ID: "SYNC", O.HEARTBEAT_BASE + O.CONTROLLER_NODE: "controller heartbeat",
+             IDS["EMCY"]: "EMCY"}
+    parts = []
+    for can_id, name in names.items():
+        after = [t for t, i, _ in window if i == can_id and t > killed_wall]
+        before = [t for t, i, _ in window if i == can_id and t <= killed_wall]
+        parts.append(f"{name}: last before the kill {(killed_wall - max(before)) * 1e3:.1f} ms earlier, "
+                     if before else f"{name}: none before the kill, ")
+        parts[-1] += (f"{len(after)} after it, the last +{(max(after) - killed_wall) * 1e3:.1f} ms"
+                      if after else "none after it")
+    drive = [f"+{(e.t - killed_mono) * 1e3:.1f} ms {e.kind} {e.text}" for e in events
+             if killed_mono <= e.t < killed_mono + 0.9][:4]
+    return "; ".join(parts) + " | drive: " + "; ".join(drive)
+
+
 def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
     """beamrig's start-up at a 1 ms cycle, the cycle kept by the kernel (:mod:`.bcm_master`),
     SIGKILLed KILLS_AT_1KHZ times: the drive leaves OPERATION ENABLED by the RPDO deadline
@@ -277,22 +295,26 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
             disturbed.append(f"attempt {k}: " + (f"{early[0].kind} {early[0].fields.get('since_rpdo_ms', '?')} ms "
                                                  "without RPDO1 before the kill" if early else "never enabled"))
             continue
+        assert "since_rpdo_ms" in enabled[0].fields, (
+            f"attempt {k}: the drive entered OPERATION ENABLED before its RPDO monitor saw an RPDO1 "
+            f"(drive_app.c sets the RPDO callback in app_programRt)\n{explain}")
         window = [(t, i, d) for t, i, d in monitor.frames if killed_wall - 1.0 < t < killed_wall + 0.9]
         last_command = max(t for t, i, _ in window if i == IDS["RPDO1"])
+        explain_kill = f"attempt {k}: " + _after_kill(window, killed_wall, events, killed_mono) + "\n" + explain
         emcy_deadline = min((t for t, i, d in window if i == IDS["EMCY"] and d.startswith(emcy_prefix(0x8250))
                              and t > last_command), default=None)
-        assert emcy_deadline is not None, f"attempt {k}: no RPDO-deadline EMCY 0x8250 after the kill\n{explain}"
+        assert emcy_deadline is not None, f"no RPDO-deadline EMCY 0x8250 after the kill; {explain_kill}"
         deadline_ms.append((emcy_deadline - last_command) * 1e3)
         heartbeats = [t for t, i, _ in window if i == O.HEARTBEAT_BASE + O.CONTROLLER_NODE and t <= last_command]
         emcy_heartbeat = min((t for t, i, d in window if i == IDS["EMCY"]
                               and d.startswith(emcy_prefix(O.EMCY_HEARTBEAT)) and t > last_command), default=None)
         assert heartbeats and emcy_heartbeat is not None, \
-            f"attempt {k}: no heartbeat-consumer EMCY 0x8130 after the kill\n{explain}"
+            f"no heartbeat-consumer EMCY 0x8130 after the kill; {explain_kill}"
         heartbeat_ms.append((emcy_heartbeat - max(heartbeats)) * 1e3)
         hb_after_command_ms.append((emcy_heartbeat - last_command) * 1e3)
         left = [e for e in events if killed_mono - 0.5 < e.t < killed_mono + 0.9
                 and e.transition and e.transition[0] == "OPERATION_ENABLED"]
-        assert left and left[0].fields.get("cause") == "rpdo_deadline", f"attempt {k}\n{explain}"
+        assert left and left[0].fields.get("cause") == "rpdo_deadline", explain_kill
     if not deadline_ms:
         pytest.skip("needs a quieter host: every attempt was disturbed before the kill ("
                     + "; ".join(disturbed) + ")")

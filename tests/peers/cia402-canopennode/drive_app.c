@@ -556,7 +556,11 @@ void
 app_programRt(CO_t* co, uint32_t timer1usDiff) {
     (void)timer1usDiff;
     CO_LOCK_OD(co->CANmodule);
-    if (!d.started && co->RPDO != NULL) {
+    /* CANopenLinux calls this from its rt_thread whatever the main thread is doing, also
+     * between app_communicationReset and CO_CANopenInitPDO, which clears RPDO[0]'s callback:
+     * set it once the node is initialised (CANnormal is set after CO_CANopenInitPDO), or the
+     * drive never sees an RPDO and its deadline never fires (a CI run: every kill missed). */
+    if (!d.started && co->RPDO != NULL && co->CANmodule->CANnormal) {
         d.started = 1;
         CO_RPDO_initCallbackPre(&co->RPDO[0], NULL, rpdo_received);
         CO_SYNC_initCallbackPre(co->SYNC, NULL, sync_received);

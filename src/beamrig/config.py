@@ -312,6 +312,10 @@ class RigConfig:
     #: refuse to start (exit 2, each refusal named) unless every requested setting above
     #: (priority, CPU, mlockall, PM QoS) is granted; off: a refused setting is only reported
     require_realtime: bool = False
+    #: diagnostics: record each loop iteration of the controller and plant threads that comes
+    #: more than this many ms late, with what the kernel counted over it (rig/stall_recorder.py;
+    #: ≈ 1–3 µs a cycle); 0: off
+    stall_record_ms: float = 0.0
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
@@ -472,6 +476,7 @@ _NON_NEGATIVE = (
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
     "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us",
+    "rig.stall_record_ms",
 )
 # Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
 _AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99, "rig.cpu_dma_latency_us": 1_000_000}

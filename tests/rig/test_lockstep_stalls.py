@@ -102,3 +102,21 @@ def test_the_same_controller_stall_trips_the_wall_clock_watchdog():
     assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
     assert summary["fault"] == "DRIVE_FAULT"
 
+
+
+def test_the_stall_recorder_names_the_stalled_thread_and_what_it_did():
+    """``rig.stall_record_ms``: the plant's 0.3 s stall is one record of its serving thread
+    (it slept: no CPU, no other thread ran), the controller's one of the loop thread."""
+    cfg = rig_cfg("rig.stall_record_ms=50")
+    summary, plant = _run(cfg, plant=StallingPlant)
+    stalls = [s for s in plant.stall_report() if s["gap_ms"] >= STALL_S * 1e3]
+    assert [s["thread"] for s in stalls] == ["plant-serving"], plant.stall_report()
+    assert stalls[0]["cause"] == "blocked or woken late" and stalls[0]["cpu_ms"] < 100, stalls
+    summary, _ = _run(cfg, controller=StallingController)
+    stalls = [s for s in summary["stalls"] if s["gap_ms"] >= STALL_S * 1e3]
+    assert [s["thread"] for s in stalls] == ["controller"], summary["stalls"]
+
+
+def test_no_stall_is_recorded_unless_asked():
+    summary, plant = _run(rig_cfg(), plant=StallingPlant)
+    assert summary["stalls"] == [] and plant.stall_report() == []

@@ -29,10 +29,13 @@ same run woke later than that watchdog, as a machine stall
 
 from __future__ import annotations
 
+import collections
+import json
 import os
 import random
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -40,12 +43,14 @@ from _allocations import thread_allocations
 from _cyclictest import Cyclictest
 
 from beamrig import config
+from beamrig.cia402.master import command_timeout_ms
 from beamrig.protocol import frames as F
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.controller import ControllerNode
 from beamrig.rig.plant_node import PlantNode
 
 SECONDS = float(os.environ.get("BEAMRIG_BENCH_SECONDS", "60"))
+STALL_MS = 2.0  #: a 1 kHz iteration this much later than due is recorded (issue 23)
 CONFIG = "embedded:paper-observer"
 SWEEP_HZ = (250, 500, 1000, 1500, 2000, 2500, 3000, 4000, 5000)
 
@@ -94,9 +99,30 @@ def _cyclictest_alone(rate_hz: float, seconds: float) -> dict | None:
 LQR_SETS = ["control.law=lqr", "control.lqr.modes=2", "plant.damping.modal_ratio=0.005", "sim.scheme=energy"]
 
 
+#: every 1 kHz run records its threads' late iterations (rig/stall_recorder.py): what a faulted
+#: run's stalls were is printed beside the fault
+STALL_SET = f"rig.stall_record_ms={STALL_MS}"
+
+
+def stall_lines(s: dict, most: int = 4) -> list[str]:
+    """The longest recorded stalls of a run's threads (controller ``stalls``, ``plant_stalls``)."""
+    stalls = [*s.get("stalls", []), *s.get("plant_stalls", [])]
+    lines = []
+    for thread in dict.fromkeys(st["thread"] for st in stalls):
+        mine = sorted((st for st in stalls if st["thread"] == thread), key=lambda st: -st["gap_ms"])
+        causes = collections.Counter(st["cause"] for st in mine)
+        lines.append(f"{thread}: {len(mine)} iterations > {STALL_MS:g} ms late ("
+                     + ", ".join(f"{n} {cause}" for cause, n in causes.most_common()) + "); longest: "
+                     + "; ".join(f"{st['gap_ms']:.1f} ms {st['cause']} (cpu {st['cpu_ms']:.1f} ms, "
+                                 f"{st['voluntary']} vol/{st['involuntary']} invol switches, "
+                                 f"{st['minor_faults']} faults, {st['collections']} gc)" for st in mine[:most]))
+    return lines
+
+
 def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive: str = "beamrig",
                  sets: list[str] | tuple[str, ...] = ()) -> dict:
-    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}", *sets])
+    stalls = [STALL_SET] if rate_hz == 1000 else []
+    cfg = config.load(CONFIG, [f"rig.rate_hz={rate_hz}", f"rig.drive={drive}", *stalls, *sets])
     bus = f"virtual:bench-{os.getpid()}-{rate_hz}-{random.random()}"
     # the simulated CiA 402 drive's CANopen IDs pass no default filter
     filters = {"filters": None} if drive == "cia402" else {}
@@ -105,10 +131,12 @@ def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
         try:
-            return _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), cyclictest)
+            summary = _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), cyclictest)
         finally:
             plant.stop()
             thread.join(5)
+        summary["plant_stalls"] = plant.stall_report()
+        return summary
 
 
 #: the optional real-time settings of the bench rig (reported in the summary's ``realtime``)
@@ -119,20 +147,41 @@ PLANT_RT_SETS = ["rig.realtime_priority=70", "rig.cpu=0"]
 
 def _udp_run(seconds: float, extra: list[str] = (), plant_extra: list[str] = ()) -> dict:
     bus = f"udp_multicast:{random.randrange(20000, 60000)}"
-    sets = [arg for item in plant_extra for arg in ("--set", item)]
-    plant = subprocess.Popen([sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config",
-                              CONFIG, "--watchdog", "wall", *sets],
-                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
-    try:
-        for line in plant.stderr:
-            if line.startswith("plant: ready"):
-                break
-        cfg = config.load(CONFIG, ["rig.rate_hz=1000", *extra])
-        with open_bus(bus) as control_bus:
-            return _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), True)
-    finally:
-        plant.terminate()
-        plant.wait(10)
+    sets = [arg for item in (STALL_SET, *plant_extra) for arg in ("--set", item)]
+    with tempfile.TemporaryFile("w+") as plant_json:
+        # stderr to a file, not a pipe nobody reads after "ready": a full pipe would block the plant
+        with tempfile.TemporaryFile("w+") as plant_err:
+            plant = subprocess.Popen([sys.executable, "-m", "beamrig", "plant", "--bus", bus, "--config",
+                                      CONFIG, "--watchdog", "wall", "--json", *sets],
+                                     stderr=plant_err, stdout=plant_json, text=True)
+            try:
+                _wait_ready(plant, plant_err)
+                cfg = config.load(CONFIG, ["rig.rate_hz=1000", STALL_SET, *extra])
+                with open_bus(bus) as control_bus:
+                    summary = _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), True)
+            finally:
+                plant.terminate()
+                plant.wait(10)
+        plant_json.seek(0)
+        try:
+            summary["plant_stalls"] = json.loads(plant_json.read()).get("stalls", [])
+        except ValueError:
+            summary["plant_stalls"] = []
+    return summary
+
+
+def _wait_ready(plant: subprocess.Popen, err) -> None:
+    """Until the plant process said ``plant: ready`` on its stderr (a file)."""
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline:
+        err.seek(0)
+        if any(line.startswith("plant: ready") for line in err):
+            return
+        if plant.poll() is not None:
+            err.seek(0)
+            raise RuntimeError(f"the plant process ended before it was ready: {err.read()[-2000:]}")
+        time.sleep(0.05)
+    raise RuntimeError("the plant process was not ready within 120 s")
 
 
 class _CountingController(ControllerNode):
@@ -182,18 +231,48 @@ def _allocations() -> dict[str, float]:
             "allocations_per_cycle_beyond_messages": per_cycle - sends * per_send}
 
 
+def _stall_recorder_cost() -> dict[str, float]:
+    """What ``rig.stall_record_ms`` adds to each iteration: one tick, alone in its process and
+    watching two other threads (the realtime plant's serving thread has one, the virtual bench
+    run's controller none)."""
+    from beamrig.rig.stall_recorder import StallRecorder
+
+    out = {}
+    stop = threading.Event()
+    others = [threading.Thread(target=stop.wait, daemon=True) for _ in range(2)]
+    for label, threads in (("", []), ("_2_threads", others)):
+        for thread in threads:
+            thread.start()
+        recorder = StallRecorder("bench", 1e6)  # a threshold no tick reaches: the common path
+        recorder.start()
+        samples = []
+        for _ in range(21):
+            t0 = time.perf_counter_ns()
+            for _ in range(1000):
+                recorder.tick()
+            samples.append((time.perf_counter_ns() - t0) / 1000 / 1e3)
+        out[f"stall_recorder_tick_us{label}"] = sorted(samples)[len(samples) // 2]
+    stop.set()
+    return out
+
+
 def fault_cause(s: dict) -> str | None:
     """Who caused a faulted run: ``machine`` when cyclictest in the same run woke later than
-    the drive's watchdog max(3 T, 20 ms) (any periodic thread would have missed it),
+    the drive's watchdog (:func:`watchdog_us`: any periodic thread would have missed it),
     ``rig`` when it did not (the rig's own processes were late), None for a clean run.
     A faulted run without cyclictest beside it counts as ``rig``: nothing excuses it."""
     if s["fault"] is None:
         return None
     ct = s.get("cyclictest")
-    return "machine" if ct is not None and ct["max_us"] > _WATCHDOG_US else "rig"
+    return "machine" if ct is not None and ct["max_us"] > watchdog_us(s) else "rig"
 
 
-_WATCHDOG_US = F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) * 1e6
+def watchdog_us(s: dict) -> float:
+    """The drive's command watchdog in the run ``s`` at 1 kHz: the native drive's max(3 T, 20 ms)
+    (PROTOCOL.md §7), a CiA 402 drive's RPDO deadline (0x1400 sub 5: max(5 T, 5 ms) = 5 ms)."""
+    if s.get("drive") == "cia402":
+        return command_timeout_ms(config.load(CONFIG, ["rig.drive=cia402"]).rig.cia402, 1000) * 1e3
+    return F.timeout_s(F.COMMAND_TIMEOUT_CYCLES, 1e-3) * 1e6
 
 
 def _machine(out: dict, name: str, s: dict) -> None:
@@ -209,12 +288,15 @@ def _machine(out: dict, name: str, s: dict) -> None:
     if cause is None:
         return
     out[f"faulted_1khz_{name}_machine_stall"] = float(cause == "machine")
-    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {_WATCHDOG_US / 1e3:g} ms "
+    limit_ms = watchdog_us(s) / 1e3
+    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {limit_ms:g} ms "
            "watchdog): the machine stalled" if cause == "machine" else
            "cyclictest " + ("unavailable" if ct is None else
-                            f"max {ct['max_us'] / 1e3:.1f} ms, within the watchdog: not the machine's "
-                            "wake-up latency, the rig's own processes were late"))
+                            f"max {ct['max_us'] / 1e3:.1f} ms, within the {limit_ms:g} ms watchdog: not the "
+                            "machine's wake-up latency, the rig's own processes were late"))
     print(f"bench: 1 kHz {name} run faulted: {s['fault']}: {s['fault_message']}; {why}", file=sys.stderr)
+    for line in stall_lines(s):
+        print(f"bench:   {line}", file=sys.stderr)
 
 
 def _one_khz_set() -> dict[str, dict]:
@@ -311,6 +393,7 @@ def run(repeat: int = 1) -> dict[str, float]:
     if above:  # 1: at the first rate above the best, cyclictest missed >= 0.1 % too
         out["max_rate_limited_by_machine"] = machine[above[0]]
     out.update(_allocations())
+    out.update(_stall_recorder_cost())
     wire = F.cycle_wire_time_s(1e-3)
     out["can_cycle_wire_time_us_1mbit"] = wire * 1e6
     out["can_max_rate_hz_1mbit"] = 1.0 / F.cycle_wire_time_s(1e-3, worst_case=True)

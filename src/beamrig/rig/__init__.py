@@ -14,12 +14,13 @@ the plant's fault injection,
 :mod:`.lifeline` ties a child plant to its parent, :mod:`.masters` one master per bus,
 :mod:`.verdict` a run's ok or degraded, :mod:`.sync_clock` the lockstep run's
 time (host stalls ride through), :mod:`.cycle_stats` the timing
-record, :mod:`.tuning` the live gain changes (``--allow-tuning``) and :mod:`.loop_config`
-the config at the loop's rate.  Each module declares
+record, :mod:`.tuning` the live gain changes (``--allow-tuning``), :mod:`.stall_recorder`
+what a late thread was doing (``rig.stall_record_ms``) and :mod:`.loop_config` the config
+at the loop's rate.  Each module declares
 its public names in ``__all__``; nothing is imported here (the nodes pull in numba).
 """
 
 __all__ = ["control_step", "controller", "cycle_stats", "drive_backend", "events", "excitation", "faults",
            "intake", "lifeline", "loop_config", "masters", "native_drive", "node", "phase",
-           "plant_drive", "plant_node", "recorder", "scheduler",
-           "sequencer", "session", "stage", "summary", "supervisor", "sync_clock", "tuning", "verdict"]
+           "plant_drive", "plant_node", "recorder", "scheduler", "sequencer", "session", "stage",
+           "stall_recorder", "summary", "supervisor", "sync_clock", "tuning", "verdict"]

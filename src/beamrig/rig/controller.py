@@ -50,6 +50,7 @@ from .phase import Phase
 from .recorder import CycleRecorder, LiveStatus
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
+from .stall_recorder import StallRecorder
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
 from .stage import StageReference
 from .supervisor import CycleState, Limits, Supervisor
@@ -149,6 +150,8 @@ class ControllerNode(BusNode):
         #: main thread, applied by the loop at its next cycle boundary (deque: no lock)
         self._tuning_requests: collections.deque[tuple[str, float, str]] = collections.deque()
         self.tuned: list[dict[str, Any]] = []  #: the changes applied: key, old, new, cycle, client
+        #: ``rig.stall_record_ms``: the loop thread's late cycles and what held it (diagnostics)
+        self.stall_recorder = StallRecorder("controller", rt.stall_record_ms, expected_ms=1e3 / self.rate_hz)
 
     @property
     def log(self) -> Any:
@@ -267,12 +270,14 @@ class ControllerNode(BusNode):
             self.drive.finish()
             raise RealtimeRefusedError([(o.name, o.reason) for o in self._realtime.refused])
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
+        self.stall_recorder.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", EventName.REALTIME, "; ".join(self.realtime_report))
 
     def _cycle_once(self) -> bool:
         """One cycle; False once the run is DONE."""
         deadline, late_ns = self.timer.wait()
+        self.stall_recorder.tick()
         cycle = self._cycle + 1
         if self._tuning_requests:  # live tuning: between two numba steps, never inside one
             self._apply_tuning(cycle)
@@ -417,7 +422,7 @@ class ControllerNode(BusNode):
             estop_sent=self.estop_sent, reference=self.stage.mode,
             reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
             arming_span_m=self.stage.span_m,
-            tuned=list(self.tuned), law=self.compute.law_name)
+            tuned=list(self.tuned), law=self.compute.law_name, stalls=self.stall_recorder.report())
 
 
 def _echoes(bus: can.BusABC) -> int:

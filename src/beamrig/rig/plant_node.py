@@ -64,6 +64,7 @@ from .loop_config import rig_config
 from .node import BusNode
 from .plant_drive import PlantDrive
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
+from .stall_recorder import StallRecorder
 from .sync_clock import SyncClock
 from .events import EventName
 
@@ -148,6 +149,8 @@ class PlantNode(BusNode):
         self.fault: str | None = None  #: why the node stopped serving (an internal error)
         self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
+        self._serving_stalls: StallRecorder | None = None  #: rig.stall_record_ms (run())
+        self._model_stalls: StallRecorder | None = None
         # one master per bus (rig/masters.py): the SYNC and command streams followed
         self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
         self.drive: PlantDrive = load(drive_kind(self.cfg.rig.drive).plant_drive)(self)
@@ -286,6 +289,7 @@ class PlantNode(BusNode):
             "fault": self.fault,
             "events": self.event_lines,
             "event_counts": self.eventlog.counts(),
+            "stalls": self.stall_report(),
         }
         if self.energy_initial is not None:
             out["energy_initial"] = self.energy_initial
@@ -423,11 +427,16 @@ class PlantNode(BusNode):
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
         stepper = None
+        serving = self._serving_stalls = StallRecorder("plant-serving", self.cfg.rig.stall_record_ms,
+                                                       expected_ms=poll_s * 1e3)
         try:
+            serving.start()
             if self.mode == "realtime":
                 stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
                 stepper.start()
+                serving.watch(stepper)
             while not self._stop.is_set():
+                serving.tick()
                 now = time.monotonic()
                 if t_end is not None and now >= t_end:
                     break
@@ -456,6 +465,11 @@ class PlantNode(BusNode):
             self.eventlog.flush()
         return self.stats
 
+    def stall_report(self) -> list[dict[str, object]]:
+        """``rig.stall_record_ms``: the serving and model threads' late iterations (after :meth:`run`)."""
+        return [stall for recorder in (self._serving_stalls, self._model_stalls) if recorder is not None
+                for stall in recorder.report()]
+
     def _power_off(self) -> None:
         """The node stops serving: an ENABLED drive is disabled (zero force), as the bench
         drive is when its power goes; what it was at the stop stays in the summary."""
@@ -482,10 +496,14 @@ class PlantNode(BusNode):
         timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
         timer.start()
         stats = self.stats
+        stalls = self._model_stalls = StallRecorder("plant-model", self.cfg.rig.stall_record_ms,
+                                                    expected_ms=self.period_s * 1e3)
+        stalls.start()
         try:
             while not self._stop.is_set():
                 before = timer.skipped
                 timer.wait()
+                stalls.tick()
                 stats.longest_stall_steps = max(stats.longest_stall_steps, timer.skipped - before)
                 stats.steps_skipped = timer.skipped
                 self.step_model()

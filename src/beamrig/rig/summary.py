@@ -105,6 +105,8 @@ class ControllerSummary(JsonSummary):
     #: live tuning's applied changes: key, old, new, cycle, client (``--allow-tuning``)
     tuned: list[dict[str, Any]] = field(default_factory=list)
     law: str = "passivity"  #: ``control.law`` of the run
+    #: ``rig.stall_record_ms``: the loop's late cycles (rig/stall_recorder.py's Stall.to_json)
+    stalls: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:

@@ -1,0 +1,102 @@
+"""rig/stall_recorder.py: each kind of late iteration gets its cause from what the kernel counted."""
+
+import gc
+import sys
+import threading
+import time
+
+import pytest
+
+from beamrig.rig.stall_recorder import Stall, StallRecorder
+
+GAP_S = 0.03  #: each provoked stall; the threshold below is a third of it
+
+
+def _recorder(name="loop"):
+    recorder = StallRecorder(name, threshold_ms=GAP_S * 1e3 / 3)
+    recorder.start()
+    recorder.tick()
+    return recorder
+
+
+def _spin(seconds):
+    end = time.thread_time() + seconds  # CPU time: a descheduled spinner still spins this long
+    while time.thread_time() < end:
+        pass
+
+
+def test_a_sleep_is_blocked_or_woken_late():
+    recorder = _recorder()
+    time.sleep(GAP_S)
+    recorder.tick()
+    (stall,) = recorder.stalls
+    assert stall.gap_ms >= GAP_S * 1e3 and stall.cpu_ms < 0.5 * stall.gap_ms
+    assert stall.cause() == "blocked or woken late"
+
+
+def test_own_work_is_own_work():
+    recorder = _recorder()
+    _spin(GAP_S)
+    recorder.tick()
+    (stall,) = recorder.stalls
+    assert stall.cpu_ms >= 0.8 * GAP_S * 1e3 and stall.cause() == "own work", stall
+
+
+def test_a_garbage_collection_is_named():
+    recorder = _recorder()
+    gc.collect()
+    time.sleep(GAP_S)
+    recorder.tick()
+    (stall,) = recorder.stalls
+    assert stall.collections >= 1 and stall.cause() == "garbage collection"
+
+
+@pytest.fixture
+def long_switch_interval():
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(0.2)  # the GIL changes hands only when its holder waits or after 0.2 s
+    yield
+    sys.setswitchinterval(old)
+
+
+def test_a_thread_that_holds_the_gil_is_named(long_switch_interval):
+    """The loop thread sleeps 1 ms; meanwhile a Python thread spins with the GIL: the loop
+    thread's gap is the other thread's CPU time, and the record names it."""
+    go, recorded = threading.Event(), threading.Event()
+
+    def hog():
+        go.wait(10)
+        _spin(3 * GAP_S)
+        recorded.wait(10)  # alive until the tick: a dead thread's CPU clock cannot be read
+
+    recorder = StallRecorder("loop", threshold_ms=GAP_S * 1e3 / 3)
+    thread = threading.Thread(target=hog, name="hog")
+    recorder.start()
+    thread.start()
+    recorder.watch(thread)
+    recorder.tick()
+    go.set()
+    time.sleep(0.001)  # gives the GIL to the hog, which keeps it while it spins
+    recorder.tick()
+    recorded.set()
+    thread.join()
+    (stall,) = recorder.stalls
+    assert stall.others_ms["hog"] > 0.5 * stall.gap_ms and stall.cause() == "thread hog ran (the GIL)", stall
+
+
+def test_an_off_recorder_records_nothing():
+    recorder = StallRecorder("loop", threshold_ms=0.0)
+    recorder.start()
+    recorder.tick()
+    time.sleep(GAP_S)
+    recorder.tick()
+    assert recorder.report() == [] and not recorder.enabled
+
+
+def test_the_records_are_bounded_and_json():
+    recorder = StallRecorder("loop", threshold_ms=1e-6)  # every tick is late
+    recorder.start()
+    for _ in range(1000):
+        recorder.tick()
+    report = recorder.report()
+    assert 0 < len(report) <= 200 and set(report[0]) == {*Stall.__dataclass_fields__, "cause"}

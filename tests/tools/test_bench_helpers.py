@@ -103,6 +103,27 @@ def test_a_faulted_1khz_run_is_the_machines_only_when_cyclictest_woke_past_the_w
     assert bench_rig.fault_cause(_run("SYNC_TIMEOUT")) == "rig"  # nothing excuses it
 
 
+def test_a_cia402_run_is_judged_against_the_drives_rpdo_deadline():
+    """The simulated CiA 402 drive stops at its 5 ms RPDO deadline (0x1400 sub 5 at 1 kHz), not
+    the native drive's 20 ms: cyclictest waking 6.6 ms late excuses a CiA 402 fault only."""
+    import rig as bench_rig
+
+    cia402 = {**_run("DRIVE_FAULT", 6_600), "drive": "cia402"}
+    assert bench_rig.watchdog_us(cia402) == 5_000.0 and bench_rig.fault_cause(cia402) == "machine"
+    assert bench_rig.fault_cause(_run("DRIVE_FAULT", 6_600)) == "rig"
+    assert bench_rig.fault_cause({**_run("DRIVE_FAULT", 4_000), "drive": "cia402"}) == "rig"
+
+
+def test_stall_lines_name_each_thread_and_its_longest_stalls():
+    import rig as bench_rig
+
+    stall = {"thread": "plant-serving", "gap_ms": 21.0, "cause": "thread plant-model ran (the GIL)",
+             "cpu_ms": 0.1, "voluntary": 1, "involuntary": 0, "minor_faults": 0, "collections": 0}
+    (line,) = bench_rig.stall_lines({"stalls": [], "plant_stalls": [stall, {**stall, "gap_ms": 3.0}]})
+    assert line.startswith("plant-serving: 2 iterations > 2 ms late (2 thread plant-model ran (the GIL))")
+    assert line.index("21.0 ms") < line.index("3.0 ms")
+
+
 def test_faults_are_summed_over_repeats_and_kinds():
     import rig as bench_rig
 

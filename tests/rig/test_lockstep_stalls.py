@@ -120,3 +120,35 @@ def test_the_stall_recorder_names_the_stalled_thread_and_what_it_did():
 def test_no_stall_is_recorded_unless_asked():
     summary, plant = _run(rig_cfg(), plant=StallingPlant)
     assert summary["stalls"] == [] and plant.stall_report() == []
+
+
+def test_the_plant_says_it_serves_only_after_its_realtime_entry(monkeypatch):
+    """``PlantNode.serving`` (what ``beamrig plant`` waits for before "plant: ready", and
+    PlantThread before it returns): set after the real-time entry, however long that takes."""
+    import threading
+
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig import scheduler
+    from beamrig.rig.session import PlantThread
+    from tests.rig.live import unique_bus
+
+    entry_s = 0.3
+    enter = scheduler.RealtimeScope.enter
+
+    def slow_enter(self):
+        time.sleep(entry_s)  # a full collection and mlockall of a large process, exaggerated
+        return enter(self)
+
+    monkeypatch.setattr(scheduler.RealtimeScope, "enter", slow_enter)
+    with open_bus(unique_bus()) as bus:
+        node = PlantNode(rig_cfg(), bus)
+        thread = threading.Thread(target=node.run, daemon=True)
+        started = time.monotonic()
+        thread.start()
+        assert not node.serving.is_set()
+        assert node.serving.wait(5.0) and time.monotonic() - started >= entry_s
+        node.stop()
+        thread.join(5.0)
+    started = time.monotonic()
+    with PlantThread(rig_cfg(), unique_bus()) as plant:
+        assert plant.node.serving.is_set() and time.monotonic() - started >= entry_s

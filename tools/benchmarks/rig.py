@@ -130,6 +130,7 @@ def _virtual_run(rate_hz: float, seconds: float, cyclictest: bool = False, drive
         plant = PlantNode(cfg, plant_bus, watchdog="wall")  # realtime semantics: a stall is a fault
         thread = threading.Thread(target=plant.run, daemon=True)
         thread.start()
+        plant.serving.wait(10.0)  # past its real-time entry: no SENSOR_TIMEOUT at start
         try:
             summary = _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), cyclictest)
         finally:

@@ -88,10 +88,14 @@ def _run(args: argparse.Namespace, request: StopRequest):
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
         node.check_realtime()  # rig.require_realtime: refused settings end it before "ready"
-        print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
-              f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         request.attach(node.stop)
         thread, box = run_in_thread(lambda: node.run(args.duration), "plant")
+        # "ready" once it serves: its real-time entry (a full collection, mlockall) is behind it
+        while not node.serving.wait(0.02) and thread.is_alive():
+            pass
+        if node.serving.is_set():
+            print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
+                  f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)
         while thread.is_alive():
             thread.join(0.2)
         if "error" in box:

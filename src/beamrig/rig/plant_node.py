@@ -150,6 +150,10 @@ class PlantNode(BusNode):
         self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
         self._serving_stalls: StallRecorder | None = None  #: rig.stall_record_ms (run())
+        #: set when :meth:`run` serves the bus, after its real-time entry (a full garbage collection,
+        #: mlockall: tens of ms): "ready" before it lets a controller start cycling into a plant
+        #: that cannot answer yet (a SENSOR_TIMEOUT at start, seen in the bench)
+        self.serving = threading.Event()
         self._model_stalls: StallRecorder | None = None
         # one master per bus (rig/masters.py): the SYNC and command streams followed
         self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
@@ -435,6 +439,7 @@ class PlantNode(BusNode):
                 stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
                 stepper.start()
                 serving.watch(stepper)
+            self.serving.set()
             while not self._stop.is_set():
                 serving.tick()
                 now = time.monotonic()

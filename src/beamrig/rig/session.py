@@ -300,6 +300,9 @@ class PlantThread:
             raise
         self._thread = threading.Thread(target=self.node.run, name="plant", daemon=True)
         self._thread.start()
+        # serving before the controller's first SYNC (its real-time entry takes tens of ms)
+        while not self.node.serving.wait(0.02) and self._thread.is_alive():
+            pass
         return self
 
     def __exit__(self, *exc_info: object) -> None:

@@ -14,6 +14,8 @@ loop.  What must hold (issue 21):
   the master configured (0x1400 sub 5: max(5 T, 5 ms) by default), measured on the bus from
   the last RPDO1 to the drive's EMCY, and its heartbeat consumer (0x1016) fires as well;
 * a lost drive heartbeat ends the run;
+* a drive that ignores its controlword once enabled is stopped by the controller's CiA 402
+  ESTOP (RPDO1 Disable Voltage, SYNC, NMT Stop: its 0x6007 reaction to NMT STOPPED);
 * a rotary motor (0x6402) is refused without ``rig.cia402.feed_m_per_rev`` and runs with it.
 
 The measured reaction times are printed (``pytest -rP`` shows them).
@@ -371,3 +373,47 @@ def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_h
     assert result.summary["fault"] == "DRIVE_FAULT", explain
     assert "FAULT HEARTBEAT_LOST (no heartbeat from drive 16" in result.summary["fault_message"], explain
     assert any("HEARTBEAT_LOST" in e for e in result.summary["events"]), explain
+
+
+@pytest.fixture
+def stuck_rig(drive_binary, tip_sensor, can_interface, tmp_path):
+    """The drive with its controlword path stuck once enabled (``--stuck-enabled 1``)."""
+    monitor = BusMonitor(can_interface, (IDS["RPDO1"], IDS["TPDO1"], O.SYNC_ID, O.NMT_ID, 0x001))
+    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log", (*DRIVE_OPTIONS, "--stuck-enabled", "1"))
+    try:
+        drive.wait_running()
+        yield drive, monitor
+    finally:
+        drive.stop()
+        monitor.stop()
+
+
+def test_estop_stops_a_drive_that_ignores_its_controlword(stuck_rig, can_interface, tmp_path):
+    """The run ends; the drive stays OPERATION ENABLED whatever the controlword says; after its
+    DISABLE requests the controller sends the CiA 402 ESTOP (PROTOCOL.md §12: RPDO1 Disable
+    Voltage with zero torque, a SYNC, NMT Stop), and the drive's 0x6007 reaction to entering
+    NMT STOPPED (CiA 402: an abort-connection event) takes it out of OPERATION ENABLED."""
+    drive, monitor = stuck_rig
+    with _control(can_interface, tmp_path, None, RUN_S) as control:
+        result = control.wait(CONTROL_TIMEOUT_S)
+    explain = _explain(result, drive, monitor)
+    assert result.summary is not None, explain
+    assert result.summary["fault"] == "DRIVE_FAULT" and "ESTOP" in result.summary["fault_message"], explain
+    assert result.summary["estop_sent"] >= 1, explain
+    events = drive.events()
+    assert any(e.kind == "CONTROLWORD_IGNORED" for e in events), explain  # the stuck path was taken
+    nmt_stop = bytes((O.NMT_STOP, NODE_ID))
+    stops = [k for k, (_, i, d) in enumerate(monitor.frames) if i == O.NMT_ID and d == nmt_stop]
+    assert stops, f"no NMT Stop for node {NODE_ID} on the bus\n{explain}"
+    before = monitor.frames[:stops[0]]
+    disable = [k for k, (_, i, d) in enumerate(before) if i == IDS["RPDO1"] and len(d) == P.RPDO1_STRUCT.size
+               and P.RPDO1_STRUCT.unpack(d)[0] & 0x02 == 0 and P.RPDO1_STRUCT.unpack(d)[1] == 0]
+    assert disable and any(i == O.SYNC_ID for _, i, _ in before[disable[-1]:]), \
+        f"the ESTOP's RPDO1 Disable Voltage (zero torque) and SYNC did not precede NMT Stop\n{explain}"
+    left = [e for e in events if e.transition and e.transition[0] == "OPERATION_ENABLED"]
+    assert left and left[-1].fields.get("cause") == "nmt_stopped", explain
+    assert left[-1].transition[1] == "QUICK_STOP_ACTIVE", explain  # 0x6007 = 3 (the master writes it)
+    assert drive.wait_for(lambda e: e.transition == ("QUICK_STOP_ACTIVE", "SWITCH_ON_DISABLED")
+                          and e.t >= left[-1].t, 5.0), explain
+    print(f"\nESTOP against CANopenNode with its controlword stuck: {result.summary['estop_sent']} ESTOP(s) sent, "
+          f"NMT Stop on the bus, the drive: {left[-1].kind} {left[-1].text}")

@@ -21,6 +21,7 @@ typedef struct {
     double velocity_units_per_mps; /* 0x606C units per m/s */
     double travel_m;         /* |W| beyond this: fault 0x7300 (0: no limit) */
     const char* log_path;    /* event log (state changes, supervision), NULL: stderr */
+    int stuck_enabled;       /* 1: no controlword takes it out of OPERATION ENABLED (the ESTOP test) */
 } drive_options_t;
 
 extern drive_options_t drive_options;

@@ -81,6 +81,7 @@ static struct {
     double t_last_rpdo;           /* RPDO1 received (CLOCK_MONOTONIC s; 0: none while OPERATIONAL) */
     unsigned long rpdos;
     int rpdo_timed_out, hb_lost;  /* supervision flags (edges trigger the 0x6007 reaction) */
+    CO_NMT_internalState_t nmt;   /* the NMT state at the last supervision (its edges too) */
     int started;
     FILE* log;
     CO_t* co;
@@ -268,8 +269,15 @@ fault_cause_persists(void) {
 static void
 controlword(uint16_t cw) {
     int rising_reset = (cw & 0x80u) && !(d.last_cw & 0x80u);
+    int changed = cw != d.last_cw;
     d.last_cw = cw;
     state_t s = d.state;
+    if (drive_options.stuck_enabled && s == OPERATION_ENABLED && (cw & 0x8Fu) != 0x0Fu) {
+        if (changed) {
+            event("CONTROLWORD_IGNORED cw=0x%04X (--stuck-enabled)", cw);
+        }
+        return;
+    }
     if (s == FAULT) {
         if (rising_reset) {
             if (fault_cause_persists()) {
@@ -411,7 +419,16 @@ rpdo_received(void* object) {
 
 static void
 supervise(CO_t* co, double t) {
-    int operational = CO_NMT_getInternalState(co->NMT) == CO_NMT_OPERATIONAL;
+    CO_NMT_internalState_t nmt = CO_NMT_getInternalState(co->NMT);
+    int operational = nmt == CO_NMT_OPERATIONAL;
+    /* CiA 402 0x6007: "NMT stopped state entered" is one of the abort-connection events */
+    if (nmt == CO_NMT_STOPPED && d.nmt != CO_NMT_STOPPED && d.nmt != CO_NMT_INITIALIZING) {
+        event("NMT_STOPPED state=%s", STATE_NAMES[d.state]);
+        if (d.state == OPERATION_ENABLED) {
+            abort_connection(CO_EMC_COMMUNICATION, "nmt_stopped");
+        }
+    }
+    d.nmt = nmt;
     if (!operational) {
         if (d.rpdo_timed_out) {
             CO_errorReset(co->em, CO_EM_RPDO_TIME_OUT, 0);

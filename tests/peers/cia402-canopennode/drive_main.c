@@ -6,7 +6,11 @@
  * usage: beamrig-cia402-drive [--mass KG] [--damping NS_PER_M] [--motor linear|rotary]
  *            [--motor-type CODE] [--rated MN_OR_MNM] [--feed-m-per-rev M] [--gear-ratio R]
  *            [--counts-per-m N] [--velocity-units-per-mps N] [--travel-m M] [--log FILE]
- *            [--] IFACE -i NODE_ID
+ *            [--stuck-enabled 0|1] [--] IFACE -i NODE_ID
+ *
+ * --stuck-enabled 1: a drive whose controlword path is stuck once enabled (it ignores every
+ * controlword that would leave OPERATION ENABLED; its 0x6007 reactions still act): what
+ * beamrig's ESTOP (NMT Stop, PROTOCOL.md §12) is for.
  */
 #include <errno.h>
 #include <math.h>
@@ -109,6 +113,8 @@ main(int argc, char* argv[]) {
             drive_options.travel_m = number(opt, value, 0.0, 1);
         } else if (strcmp(opt, "--log") == 0) {
             drive_options.log_path = value;
+        } else if (strcmp(opt, "--stuck-enabled") == 0) {
+            drive_options.stuck_enabled = (int)number(opt, value, 0.0, 1) != 0;
         } else {
             usage_error(opt, NULL, "unknown option");
         }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,9 @@ from hypothesis import strategies as st
 from mcap_ros2._dynamic import serialize_dynamic
 
 from beamrig.log.schema import (CDR_HEADER, FRAME_DTYPE, FRAME_MSGDEF, FRAME_STRUCT,
-                                SHAPE_MSGDEF, STEP_DTYPE, STEP_FIELDS, STEP_MSGDEF, STEP_NAMES,
-                                STEP_STRUCT, ShapeLayout, fields_from_msgdef, unpack_shape)
+                                SHAPE_MSGDEF, STEP_DEFAULTS, STEP_DTYPE, STEP_FIELDS, STEP_MSGDEF,
+                                STEP_NAMES, STEP_STRUCT, ShapeLayout, StepRecord, fields_from_msgdef,
+                                unpack_shape)
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "log-format.md"
 
@@ -64,6 +66,17 @@ def test_shape_packing_equals_generic_cdr():
         got_w, got_x = unpack_shape(packed)
         np.testing.assert_array_equal(got_w, w_hat)
         np.testing.assert_array_equal(got_x, x)
+
+
+def test_step_record_declares_the_step_fields():
+    # StepRecord is written out (so mypy checks the loop's keywords): it must keep
+    # STEP_FIELDS' names in order, a Python type per ROS type and STEP_DEFAULTS' defaults.
+    python_type = {"bool": bool, "float32": float, "float64": float,
+                   "uint8": int, "uint32": int, "uint64": int}
+    hints = typing.get_type_hints(StepRecord)
+    assert StepRecord._fields == STEP_NAMES
+    assert [hints[f.name] for f in STEP_FIELDS] == [python_type[f.ros_type] for f in STEP_FIELDS]
+    assert StepRecord._field_defaults == STEP_DEFAULTS
 
 
 def test_msgdef_parses_back_to_the_field_table():

@@ -46,7 +46,7 @@ _PRIMITIVES = {
 }
 
 #: The per-cycle record ``beamrig_msgs/msg/Step``: everything an offline replay needs.
-#: Adding a field is one line here (and one argument at the call site).
+#: Adding a field is one line here, one in :class:`StepRecord` and one argument at the call site.
 STEP_FIELDS: tuple[Field, ...] = (
     Field("cycle", "uint64", "", "cycle index since start; a gap is a skipped cycle"),
     Field("t", "float64", "s", "cycle deadline, monotonic seconds since the loop started"),
@@ -85,11 +85,44 @@ STEP_FIELDS: tuple[Field, ...] = (
 #: Fields a caller may leave out, with the value they then take (appended ones, for older callers).
 STEP_DEFAULTS = {"reference_m": 0.0}
 STEP_NAMES: tuple[str, ...] = tuple(f.name for f in STEP_FIELDS)
-_PYTHON_TYPES = {"bool": bool, "float32": float, "float64": float}  # the rest are integers
-#: One ``/step`` record, generated from ``STEP_FIELDS``: built with keywords (they bind
-#: to parameters, so no per-cycle dict) and packed positionally (``*record``).
-StepRecord = NamedTuple("StepRecord", [(f.name, _PYTHON_TYPES.get(f.ros_type, int)) for f in STEP_FIELDS])
-StepRecord.__new__.__defaults__ = tuple(STEP_DEFAULTS.values())  # the trailing fields of STEP_DEFAULTS
+
+
+class StepRecord(NamedTuple):
+    """One ``/step`` record: ``STEP_FIELDS``' names in order, each with its Python type and
+    ``STEP_DEFAULTS``' defaults (tests/log/test_schema.py checks they agree).  Built with
+    keywords (they bind to parameters, so no per-cycle dict) and packed positionally
+    (``*record``); declared, not generated, so that a type checker sees its fields.
+    """
+
+    cycle: int
+    t: float
+    w0_m: float
+    phi0_rad: float
+    base_w_m: float
+    wt0_mps: float
+    w0: float
+    phi0: float
+    base_w: float
+    tip_velocity: float
+    tip_status: int
+    encoder_status: int
+    drive_status: int
+    phase: int
+    u: float
+    u_n: float
+    saturated: bool
+    slew_limited: bool
+    w_hat_1: float
+    w_hat_t_1: float
+    v_hat: float
+    lateness_us: float
+    latency_us: float
+    compute_us: float
+    frames_ok: int
+    frames_lost: int
+    frames_bad: int
+    overrun: bool
+    reference_m: float = 0.0
 
 
 def struct_layout(fields: tuple[Field, ...]) -> tuple[str, list[int]]:

@@ -21,6 +21,7 @@ a controller, a drive or a watchdog.
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from enum import IntEnum
 
 CRC8H2F_POLY = 0x2F
@@ -44,9 +45,11 @@ CRC8H2F_TABLE = _crc_table(CRC8H2F_POLY)
 #: Two bytes at a time: ``crc = TABLE16[(crc << 8) ^ (b0 << 8 | b1)]`` (the same CRC, half
 #: the Python-level steps; it is what keeps a checked decode well under a microsecond).
 CRC8H2F_TABLE16 = tuple(CRC8H2F_TABLE[CRC8H2F_TABLE[i >> 8] ^ (i & 0xFF)] for i in range(1 << 16))
-# Bytes 1..7 of an 8-byte frame as big-endian words, the last byte left for the data ID.
-_FRAME_WORDS = struct.Struct(">xHHHB")
-_BODY_WORDS = struct.Struct(">HHHB")
+# Bytes 1..7 of an 8-byte frame as big-endian words, the last byte left for the data ID
+# (typed here: struct's unpack returns tuple[Any, ...]).
+_Words = Callable[[bytes], tuple[int, int, int, int]]
+_frame_words: _Words = struct.Struct(">xHHHB").unpack
+_body_words: _Words = struct.Struct(">HHHB").unpack
 _BYTE = tuple(bytes((value,)) for value in range(256))
 
 
@@ -71,7 +74,7 @@ def profile2_crc(frame: bytes, data_id: int) -> int:
 def _crc8_frame(frame: bytes, data_id: int) -> int:
     """:func:`profile2_crc` of an 8-byte frame, two bytes per table step."""
     table = CRC8H2F_TABLE16
-    w12, w34, w56, b7 = _FRAME_WORDS.unpack(frame)
+    w12, w34, w56, b7 = _frame_words(frame)
     crc = table[0xFF00 ^ w12]
     crc = table[(crc << 8) ^ w34]
     crc = table[(crc << 8) ^ w56]
@@ -161,7 +164,7 @@ class E2EChecker(SequenceChecker):
         counter = frame[1] & 0x0F
         # _crc8_frame, inlined (a Python call costs as much as the CRC itself).
         table = CRC8H2F_TABLE16
-        w12, w34, w56, b7 = _FRAME_WORDS.unpack(frame)
+        w12, w34, w56, b7 = _frame_words(frame)
         crc = table[(table[(table[0xFF00 ^ w12] << 8) ^ w34] << 8) ^ w56]
         if table[(crc << 8) ^ (b7 << 8) ^ self.data_ids[counter]] ^ CRC8H2F_XOR_OUT != frame[0]:
             self.wrong_crc += 1
@@ -207,6 +210,6 @@ class E2EProtector:
     def seal(self, body: bytes, counter: int) -> bytes:
         """Prefix ``body`` (bytes 1..7 of an 8-byte frame) with its profile-2 CRC."""
         table = CRC8H2F_TABLE16
-        w12, w34, w56, b7 = _BODY_WORDS.unpack(body)
+        w12, w34, w56, b7 = _body_words(body)
         crc = table[(table[(table[0xFF00 ^ w12] << 8) ^ w34] << 8) ^ w56]
         return _BYTE[table[(crc << 8) ^ (b7 << 8) ^ self.data_ids[counter]] ^ CRC8H2F_XOR_OUT] + body

@@ -72,7 +72,7 @@ class CycleRecorder:
         if log.failure is not None and self.log_failure is None:
             self._log_failed(log.failure)
         s, flags, drive_state = self.scale, compute.flags, st.drive_state
-        log.step_record(StepRecord(  # type: ignore[call-arg]  # fields from STEP_FIELDS
+        log.step_record(StepRecord(
                  cycle=cycle, t=(deadline - self.t0_ns) / 1e9,
                  w0_m=st.w0_m, phi0_rad=st.phi0_rad, base_w_m=st.base_m, wt0_mps=st.wt0_mps,
                  w0=s.length_from_si(st.w0_m), phi0=st.phi0_rad, base_w=s.length_from_si(st.base_m),

@@ -43,6 +43,8 @@ def export_steps_csv(contents: LogContents, out: TextIO) -> int:
     """One row per ``/step`` record: ``log_time_ns`` and every Step field; returns rows."""
     steps = contents.steps
     names = steps.data.dtype.names
+    if names is None:  # the reader gives /step its record dtype: never a plain array
+        raise LogFormatError("the /step records have no fields")
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(("log_time_ns", *names))
     columns = [steps.log_time_ns.tolist()] + [steps.data[n].astype(
@@ -74,11 +76,13 @@ def frame_messages(contents: LogContents, channel: str | int | None = None) -> l
 def start_time_s(contents: LogContents) -> float:
     """The run's start (s since the epoch): the ``beamrig`` metadata, else the first record."""
     raw = contents.metadata.get("beamrig", {}).get("start_time_ns")
-    try:
-        return int(raw) / 1e9
-    except (TypeError, ValueError):
-        span = contents.time_range_ns
-        return 0.0 if span is None else span[0] / 1e9
+    if raw is not None:
+        try:
+            return int(raw) / 1e9
+        except ValueError:
+            pass
+    span = contents.time_range_ns
+    return 0.0 if span is None else span[0] / 1e9
 
 
 def _csv(contents: LogContents, tmp: Path, channel: int, interface: str) -> int:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from . import frames as F
 from .e2e import CRC8H2F_TABLE, FrameStatus
@@ -73,14 +74,14 @@ _VALID_FAULT[[int(m) for m in F.FaultCode]] = True
 
 
 @numba.njit(cache=True)
-def _int24(data, at):
+def _int24(data: bytes | bytearray, at: int) -> np.int64:
     """The signed little-endian 24-bit integer at bytes at..at+2."""
-    raw = np.int64(data[at]) | (np.int64(data[at + 1]) << 8) | (np.int64(data[at + 2]) << 16)
+    raw: np.int64 = np.int64(data[at]) | (np.int64(data[at + 1]) << 8) | (np.int64(data[at + 2]) << 16)
     return raw - (1 << 24) if raw >= (1 << 23) else raw
 
 
 @numba.njit(cache=True)
-def _decode(stream, data, values):
+def _decode(stream: int, data: bytes | bytearray, values: NDArray[np.float64]) -> int:
     """Check and unpack one frame of ``stream`` (see the module docstring for the code)."""
     if len(data) != 8:
         return _WRONG_DLC
@@ -109,7 +110,7 @@ def _decode(stream, data, values):
     flags = data[1] >> 4
     flag_a = (flags & 0x1) != 0
     flag_b = (flags & 0x2) != 0
-    in_range = True
+    in_range: bool | np.bool_ = True  # (local annotations compile to nothing: numba sees the same code)
     if stream == _TIP:
         w, phi = _int24(data, 2), _int24(data, 5)
         in_range = -_L_RAW <= w <= _L_RAW and -_A_RAW <= phi <= _A_RAW
@@ -220,6 +221,6 @@ class CycleDecoder:
         self.values[:] = 0.0
         self.values[_STATE_AT + _LAST::_FIELDS] = -1.0
 
-    def decode(self, stream: int, data) -> int:
+    def decode(self, stream: int, data: bytes | bytearray) -> int:
         """Check and unpack one frame of stream ``stream`` (``stream_of[can_id]``)."""
         return _decode(stream, data, self.values)

@@ -40,7 +40,9 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,8 +50,12 @@ from ..errors import BeamrigError
 from .operator import OperatorAccess, OperatorGate
 from .live_schema import LIVE_TOPICS, encode_batch, encode_envelope
 from .schema import STEP_DTYPE, TOPIC_ID, TOPICS
-from .sink import RECORD_HEADER, McapSink, SinkSetup
+from .sink import RECORD_HEADER, LogSink, McapSink, SinkSetup
 from .event import EventName
+
+if TYPE_CHECKING:  # the SDK loads only where a live view runs
+    from foxglove import Capability, Parameter
+    from foxglove.websocket import ChannelView, Client, ClientChannel, ServerListener
 
 #: Most messages per second a live client gets, per topic (absent: every message).
 #: ≥ 50 Hz keeps Foxglove's plots smooth; the shape is 41+ doubles per message.
@@ -169,36 +175,38 @@ def resolve(address: LiveAddress) -> LiveAddress:
 
 
 def _listener(config_wanted: threading.Event, subscribed: threading.Event,
-              gate: OperatorGate | None):
+              gate: OperatorGate | None) -> ServerListener:
     """Server callbacks (run on SDK threads): a client subscribed; it asked for ``/config``;
     the operator channels a client advertises and publishes on (``gate``)."""
     from foxglove.websocket import ServerListener
 
     class Listener(ServerListener):  # the protocol's other callbacks do nothing
-        def on_subscribe(self, client, channel) -> None:
+        def on_subscribe(self, client: Client, channel: ChannelView) -> None:
             subscribed.set()
             if channel.topic == "/config":
                 config_wanted.set()
 
-        def on_client_advertise(self, client, channel) -> None:
+        def on_client_advertise(self, client: Client, channel: ClientChannel) -> None:
             if gate is not None:
                 gate.advertised(client.id, channel.id, channel.topic)
 
-        def on_client_unadvertise(self, client, client_channel_id) -> None:
+        def on_client_unadvertise(self, client: Client, client_channel_id: int) -> None:
             if gate is not None:
                 gate.unadvertised(client.id, client_channel_id)
 
-        def on_message_data(self, client, client_channel_id, data) -> None:
+        def on_message_data(self, client: Client, client_channel_id: int, data: bytes) -> None:
             if gate is not None:
                 gate.message(client.id, client_channel_id, bytes(data))
 
-        def on_get_parameters(self, client, param_names, request_id=None):
+        def on_get_parameters(self, client: Client, param_names: list[str],
+                              request_id: str | None = None) -> list[Parameter]:
             import foxglove
 
             values = gate.get_parameters(list(param_names)) if gate is not None else []
             return [foxglove.Parameter(n, value=v) for n, v in values]
 
-        def on_set_parameters(self, client, parameters, request_id=None):
+        def on_set_parameters(self, client: Client, parameters: list[Parameter],
+                              request_id: str | None = None) -> list[Parameter]:
             import foxglove
 
             if gate is None:
@@ -246,19 +254,21 @@ class LiveServer:
             lambda *decision: self.early_decisions.append(decision)
         access = address.operator
         gate = None
-        options = {}
+        capabilities: list[Capability] | None = None  # None: the SDK's defaults (view only)
+        encodings: list[str] | None = None
         if access is not None and (access.stop or access.tuning):
             gate = OperatorGate(access, lambda: self.port,
                                 lambda *decision: self.on_operator(*decision))
             capabilities = [foxglove.Capability.ClientPublish]  # the token (and the stop)
             if access.tuning:
                 capabilities.append(foxglove.Capability.Parameters)
-            options = {"capabilities": capabilities, "supported_encodings": ["json"]}
+            encodings = ["json"]
         try:
             self._server = foxglove.start_server(
                 name="beamrig", host=address.host, port=address.port, context=self._context,
                 server_listener=_listener(self._config_wanted, self.subscribed, gate),
-                message_backlog_size=BACKLOG, **options)
+                message_backlog_size=BACKLOG, capabilities=capabilities,
+                supported_encodings=encodings)
         except Exception as exc:  # the SDK raises its own error types
             raise LiveViewError(f"live view on {address.url}: {exc}") from exc
         channels = [
@@ -360,7 +370,7 @@ class LiveTee:
     the loop never waits on it).
     """
 
-    def __init__(self, sink: McapSink, live: LiveServer, notify=None) -> None:
+    def __init__(self, sink: McapSink, live: LiveServer, notify: Connection | None = None) -> None:
         self.sink, self.live, self._notify = sink, live, notify
         self._lock = threading.Lock()
         self._finished = False
@@ -396,6 +406,10 @@ class LiveTee:
             except OSError:
                 pass  # the controller's process is gone: nothing left to stop
 
+    @property
+    def closing(self) -> dict[str, dict[str, str]]:
+        return self.sink.closing
+
     def finish(self, reason: str) -> None:
         try:
             with self._lock:
@@ -404,8 +418,12 @@ class LiveTee:
         finally:
             self.live.close()
 
+    def abandon(self) -> None:
+        """A write failed: leave the file as a crash does (the writer process exits next)."""
+        self.sink.abandon()
 
-def open_sink(setup: SinkSetup, live: LiveAddress | None, notify=None) -> McapSink | LiveTee:
+
+def open_sink(setup: SinkSetup, live: LiveAddress | None, notify: Connection | None = None) -> LogSink:
     """The writer process's sink: the MCAP file, with a live server if ``live`` is given
     (``notify``: where a granted operator stop is sent).
 
@@ -437,7 +455,8 @@ def stream_log(path: str | Path, server: LiveServer, speed: float = 1.0, *,
     if not speed > 0:
         raise LiveViewError(f"--speed must be > 0, got {speed}")
     topic_of: dict[int, int] = {}
-    start_wall = start_log = None
+    start_wall: float | None = None
+    start_log = 0
     count = 0
     for record in RecordScan(path):
         if isinstance(record, Channel) and record.topic in TOPIC_ID:

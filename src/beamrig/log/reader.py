@@ -326,7 +326,7 @@ def recover(src: str | Path, dst: str | Path, *, overwrite: bool = False) -> Log
             writer.add_metadata("beamrig.recovery", {
                 "source": str(src), "source_clean": str(scan.clean),
                 "stopped_because": scan.stopped_because or "", "messages": str(messages)})
-            writer.finish()
+            writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is unannotated
         try:  # a recovered file must read back, or it is not written
             contents = read_log(tmp)
         except LogFormatError as exc:  # what is wrong came from the source: name it

@@ -18,6 +18,7 @@ import struct
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from .metadata import flatten, run_metadata
 from .output import open_new
@@ -40,6 +41,21 @@ class SinkSetup:
     overwrite: bool = False  #: replace an existing file (else it is refused)
 
 
+class LogSink(Protocol):
+    """What the writer process drives: a :class:`McapSink`, or one with a live view
+    beside it (:class:`~beamrig.log.live_view.LiveTee`)."""
+
+    @property
+    def closing(self) -> dict[str, dict[str, str]]:
+        """Metadata records written at the close (the run's, added before :meth:`finish`)."""
+
+    def write_batch(self, batch: bytes) -> None: ...
+    def flush(self) -> None: ...
+    def note_dropped(self, dropped: int, force: bool = False) -> None: ...
+    def finish(self, reason: str) -> None: ...
+    def abandon(self) -> None: ...
+
+
 class McapSink:
     """Framed batches → ``mcap.Writer``; the file's head is on disk when this returns.
 
@@ -48,6 +64,7 @@ class McapSink:
     """
 
     def __init__(self, setup: SinkSetup) -> None:
+        # mcap's Writer: flush() and finish() carry no annotations (hence their type: ignore)
         from mcap.writer import CompressionType, Writer
 
         from .. import __version__
@@ -68,11 +85,11 @@ class McapSink:
             t0 = setup.start_time_ns
             config_bytes = setup.config_json.encode()
             self.writer.add_message(self.channels[TOPIC_ID["/config"]], t0, config_bytes, t0)
-            self.writer.flush()  # first chunk: schemas, channels, /config
+            self.writer.flush()  # type: ignore[no-untyped-call]  # first chunk: schemas, channels, /config
             self.writer.add_attachment(t0, t0, "config.json", "application/json", config_bytes)
             self.writer.add_metadata("beamrig", run_metadata(t0, setup.metadata))
             self.writer.add_metadata("config", flatten(json.loads(setup.config_json)))
-            self.writer.flush()  # all of it on disk before the first cycle
+            self.writer.flush()  # type: ignore[no-untyped-call]  # all of it on disk before the first cycle
         except BaseException:
             self.file.close()
             raise
@@ -93,7 +110,7 @@ class McapSink:
             self.messages += 1
 
     def flush(self) -> None:
-        self.writer.flush()
+        self.writer.flush()  # type: ignore[no-untyped-call]  # see __init__
 
     def note_dropped(self, dropped: int, force: bool = False) -> None:
         """Log the drop count as an event, at most once a second (and at the end)."""
@@ -115,14 +132,14 @@ class McapSink:
     def finish(self, reason: str) -> None:
         """Write the ``beamrig.close`` record (why the log ended, counts) and the footer."""
         self.note_dropped(self.dropped, force=True)
-        self.writer.flush()  # the last chunk goes before the close record, not after it
+        self.writer.flush()  # type: ignore[no-untyped-call]  # the last chunk goes before the close record, not after it
         end = time.time_ns()
         for name, values in self.closing.items():  # what the run learnt (e.g. beamrig.reference)
             self.writer.add_metadata(name, values)
         self.writer.add_metadata("beamrig.close", {
             "reason": reason, "dropped_messages": str(self.dropped),
             "messages": str(self.messages), "end_time_ns": str(end)})
-        self.writer.finish()
+        self.writer.finish()  # type: ignore[no-untyped-call]  # see __init__
         self.file.close()
 
     def abandon(self) -> None:

@@ -46,6 +46,7 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from multiprocessing import shared_memory
+from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +58,7 @@ from .output import refuse_busy, refuse_existing
 from .schema import (CDR_HEADER, FRAME_STRUCT, LEVEL_NAMES, LOG_LEVELS, STEP_NAMES, STEP_STRUCT,
                      TOPIC_ID, ShapeLayout, StepRecord, encode_log)
 from .live_view import LiveAddress, open_sink
-from .sink import RECORD_HEADER, McapSink, SinkSetup
+from .sink import RECORD_HEADER, LogSink, SinkSetup
 _STEP_RECORD = struct.Struct(RECORD_HEADER.format + STEP_STRUCT.format[1:])
 _FRAME_RECORD = struct.Struct(RECORD_HEADER.format + FRAME_STRUCT.format[1:])
 #: Note loop → writer: slot index, bytes used, messages dropped so far.
@@ -148,7 +149,11 @@ class LogWriter:
         self._clock_offset_ns = start_wall_ns - time.monotonic_ns()
         self._shm = shared_memory.SharedMemory(
             create=True, size=_RING_HEADER + self._n_slots * slot_bytes)
-        self._buf = self._shm.buf
+        buf = self._shm.buf
+        if buf is None:  # (typeshed: None once closed; a block just created is open)
+            self._shm.unlink()
+            raise OSError("the log's shared-memory ring closed as it was created")
+        self._buf = buf
         self._words = self._buf[:_RING_HEADER].cast("Q")
         self._words[0] = 0
         self._published = 0
@@ -159,6 +164,8 @@ class LogWriter:
         self._conn, child_conn = ctx.Pipe(duplex=True)
         # the live view's operator requests (a stop from the screen), read by the command's
         # main thread (operator_requests), never by the loop
+        self._operator: Connection | None
+        operator_end: Connection | None
         self._operator, operator_end = (ctx.Pipe(duplex=False) if live is not None
                                         and live.operator is not None else (None, None))
         setup = SinkSetup(path=str(self.path), config_json=json.dumps(config_dict(config)),
@@ -185,7 +192,8 @@ class LogWriter:
     def step(self, t_ns: int | None = None, **fields: float) -> None:
         """Log one ``/step`` record; ``fields`` are exactly :data:`~beamrig.log.schema.STEP_NAMES`."""
         try:
-            record = StepRecord(**fields)
+            # the int and bool fields arrive as numbers too: StepRecord and the packing check them
+            record = StepRecord(**fields)  # type: ignore[arg-type]
         except TypeError as exc:
             raise TypeError(f"step() needs exactly the fields {STEP_NAMES}; "
                             f"unknown: {sorted(set(fields) - set(STEP_NAMES))}, "
@@ -232,7 +240,7 @@ class LogWriter:
         layout = self._shape
         if layout is None:
             raise TypeError("shape() needs LogWriter(..., shape_x=grid)")
-        data = memoryview(w_hat)
+        data = w_hat.data  # (memoryview(w_hat): numpy's stubs make ndarray a Buffer from Python 3.12 only)
         if data.format != "d" or data.nbytes != 8 * layout.n:
             raise ValueError(f"w_hat must be {layout.n} contiguous float64 values")
         now = time.monotonic_ns() if t_ns is None else t_ns
@@ -422,7 +430,7 @@ class LogWriter:
             self._operator.close()
             self._operator = None
         self._words.release()
-        self._buf = None
+        self._buf = memoryview(b"")  # no ring any more: the loop thread drops from now on
         self._shm.close()
         self._shm.unlink()
 
@@ -448,6 +456,9 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
                  conn: multiprocessing.connection.Connection, live: LiveAddress | None = None,
                  operator: multiprocessing.connection.Connection | None = None) -> None:
     """Entry point of the writer process: own the MCAP sink (and live view) until told to close."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        raise RuntimeError("the log writer runs in a child process of the run")
     # Ctrl-C reaches the whole process group: the parent decides when the log ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Yield the CPU to the loop on a busy machine: the ring absorbs seconds of delay.
@@ -460,12 +471,14 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
         conn.send_bytes(f"{type(exc).__name__}: {exc}".encode())
         return
     shm = shared_memory.SharedMemory(name=ring.shm_name)
-    words = shm.buf[:_RING_HEADER].cast("Q")
-    parent = multiprocessing.parent_process()
+    buf = shm.buf
+    if buf is None:  # (typeshed: None once closed; a block just attached is open)
+        raise OSError("the log's shared-memory ring closed as it was attached")
+    words = buf[:_RING_HEADER].cast("Q")
     failed = False
     try:
         conn.send_bytes(_READY)
-        reason = _consume(sink, ring, conn, shm.buf, words, parent.sentinel, stop)
+        reason = _consume(sink, ring, conn, buf, words, parent.sentinel, stop)
         sink.finish(reason)
         _tell(conn, _READY if reason == "closed" else _ENDED + f"log writer stopped: {reason}".encode())
     except Exception as exc:  # noqa: BLE001 - the parent reports it; no traceback here
@@ -480,7 +493,7 @@ def _writer_main(setup: SinkSetup, ring: _Ring,
         sys.exit(1)
 
 
-def _tell(conn, message: bytes) -> None:
+def _tell(conn: Connection, message: bytes) -> None:
     try:
         conn.send_bytes(message)
     except OSError:
@@ -494,7 +507,8 @@ def _cause(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-def _consume(sink: McapSink, ring: _Ring, conn, buf, words, parent_sentinel, stop: list) -> str:
+def _consume(sink: LogSink, ring: _Ring, conn: Connection, buf: memoryview, words: memoryview,
+             parent_sentinel: int, stop: list[str]) -> str:
     """Write published slots into ``sink`` until the log ends; returns why it ended."""
     period = ring.flush_period_s
     next_flush = time.monotonic() + period
@@ -513,7 +527,7 @@ def _consume(sink: McapSink, ring: _Ring, conn, buf, words, parent_sentinel, sto
             next_flush = time.monotonic() + period
 
 
-def _drain(sink: McapSink, ring: _Ring, conn, buf, words) -> str | None:
+def _drain(sink: LogSink, ring: _Ring, conn: Connection, buf: memoryview, words: memoryview) -> str | None:
     """Write every published slot; returns why the log ends, if a note says so."""
     while conn.poll(0):
         try:
@@ -524,9 +538,8 @@ def _drain(sink: McapSink, ring: _Ring, conn, buf, words) -> str | None:
             sink.note_dropped(struct.unpack_from("<Q", note, len(_CLOSE))[0], force=True)
             extra = note[len(_CLOSE) + 8:]
             if extra:  # the parent's close_metadata: name → {key: text}
-                closing = getattr(sink, "sink", sink).closing  # a LiveTee writes through its McapSink
-                closing.update({str(n): {str(k): str(v) for k, v in values.items()}
-                                for n, values in json.loads(extra).items()})
+                sink.closing.update({str(n): {str(k): str(v) for k, v in values.items()}
+                                     for n, values in json.loads(extra).items()})
             return "closed"
         slot, used, dropped = _NOTE.unpack(note)
         start = _RING_HEADER + slot * ring.slot_bytes

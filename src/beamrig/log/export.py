@@ -42,9 +42,7 @@ def check_interface(name: str) -> str:
 def export_steps_csv(contents: LogContents, out: TextIO) -> int:
     """One row per ``/step`` record: ``log_time_ns`` and every Step field; returns rows."""
     steps = contents.steps
-    names = steps.data.dtype.names
-    if names is None:  # the reader gives /step its record dtype: never a plain array
-        raise LogFormatError("the /step records have no fields")
+    names = steps.fields
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(("log_time_ns", *names))
     columns = [steps.log_time_ns.tolist()] + [steps.data[n].astype(

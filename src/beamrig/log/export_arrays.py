@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -52,7 +53,7 @@ def step_columns(contents: LogContents) -> list[Column]:
     steps = contents.steps
     columns = [Column("log_time_ns", "ns", "log time, ns since the Unix epoch",
                       steps.log_time_ns.astype(np.int64))]
-    for name in steps.data.dtype.names:
+    for name in steps.fields:
         field = _STEP_FIELD.get(name)
         unit, doc = (field.unit, field.doc) if field else ("", "")
         columns.append(Column(unit_name(name, unit), unit, doc, np.ascontiguousarray(steps.data[name])))
@@ -88,7 +89,7 @@ def shape_columns(contents: LogContents) -> list[Column]:
 def event_columns(contents: LogContents) -> list[Column]:
     events = contents.events
 
-    def strings(values) -> np.ndarray:
+    def strings(values: Iterable[str]) -> np.ndarray:
         values = list(values)
         out = np.empty(len(values), dtype=object)
         out[:] = values
@@ -117,9 +118,10 @@ def write_mat(contents: LogContents, path: str | Path) -> int:
     """Write every channel as a MAT-file struct (see the module docstring); returns rows."""
     from scipy.io import savemat
 
-    structs, rows = {}, 0
+    structs: dict[str, dict[str, object]] = {}
+    rows = 0
     for channel, columns in channel_columns(contents).items():
-        struct = {c.name: c.values.reshape(-1, 1) if c.values.ndim == 1 else c.values
+        struct: dict[str, object] = {c.name: c.values.reshape(-1, 1) if c.values.ndim == 1 else c.values
                   for c in columns}
         struct["units"] = {c.name: c.unit for c in columns}
         struct["descriptions"] = {c.name: c.description for c in columns}
@@ -151,4 +153,4 @@ def write_parquet(contents: LogContents, path: str | Path) -> int:
     table = pa.Table.from_arrays([pa.array(c.values) for c in columns],
                                  schema=pa.schema(fields, metadata=metadata))
     pq.write_table(table, path)
-    return table.num_rows
+    return int(table.num_rows)  # (pyarrow is untyped)

@@ -43,6 +43,14 @@ class Series:
     def __len__(self) -> int:
         return len(self.log_time_ns)
 
+    @property
+    def fields(self) -> tuple[str, ...]:
+        """The record's field names (steps, frames: the reader builds a structured array)."""
+        names = self.data.dtype.names
+        if names is None:
+            raise LogFormatError("these records have no fields (a 2-D array, not a record series)")
+        return names
+
 
 @dataclass
 class LogContents:

@@ -20,7 +20,9 @@ when the frame cannot be trusted (``WRONG_CRC``, ``WRONG_DLC``, ``UNKNOWN_ID``).
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable, Mapping
 from enum import IntEnum
+from typing import Any, TypeVar
 
 from ..errors import ProtocolError
 from . import frames as F
@@ -63,13 +65,24 @@ _LENGTH = _signal(F.TIP_SENSOR, "tip_displacement")  # same for base_position
 _ANGLE = _signal(F.TIP_SENSOR, "tip_rotation")
 _VELOCITY = _signal(F.BASE_ENCODER, "base_velocity")  # same for tip_velocity
 _FORCE = _signal(F.FORCE_COMMAND, "force")  # same for applied_force
-_L_SCALE, _L_LIMIT, _L_RAW = _LENGTH.scale, _LENGTH.maximum, _LENGTH.raw_maximum
-_A_SCALE, _A_LIMIT, _A_RAW = _ANGLE.scale, _ANGLE.maximum, _ANGLE.raw_maximum
-_V_SCALE, _V_LIMIT, _V_RAW = _VELOCITY.scale, _VELOCITY.maximum, _VELOCITY.raw_maximum
-_F_SCALE, _F_LIMIT, _F_RAW = _FORCE.scale, _FORCE.maximum, _FORCE.raw_maximum
 
 
-def _lookup(enum: type[IntEnum]) -> dict[int, IntEnum]:
+def _maximum(signal: F.Signal) -> float:
+    """The signal's valid maximum (every measured and force signal has one)."""
+    if signal.maximum is None:
+        raise ValueError(f"frames.py: {signal.name} needs a maximum")
+    return signal.maximum
+
+
+_L_SCALE, _L_LIMIT, _L_RAW = _LENGTH.scale, _maximum(_LENGTH), _LENGTH.raw_maximum
+_A_SCALE, _A_LIMIT, _A_RAW = _ANGLE.scale, _maximum(_ANGLE), _ANGLE.raw_maximum
+_V_SCALE, _V_LIMIT, _V_RAW = _VELOCITY.scale, _maximum(_VELOCITY), _VELOCITY.raw_maximum
+_F_SCALE, _F_LIMIT, _F_RAW = _FORCE.scale, _maximum(_FORCE), _FORCE.raw_maximum
+
+_E = TypeVar("_E", bound=IntEnum)
+
+
+def _lookup(enum: type[_E]) -> dict[int, _E]:
     return {int(member): member for member in enum}
 
 
@@ -89,7 +102,7 @@ def _saturate(value: float, limit: float, name: str) -> float:
     raise ProtocolError(f"{name}: NaN cannot be encoded")
 
 
-def _member(table: dict[int, IntEnum], value: int, name: str) -> int:
+def _member(table: Mapping[int, IntEnum], value: int, name: str) -> int:
     try:
         return int(table[value])
     except (KeyError, TypeError) as exc:
@@ -238,7 +251,10 @@ class Encoder:
                           _member(_SEVERITIES, severity, "severity"), detail, cycle & 0xFFFFFFFF)
 
 
-_UNKNOWN = (F.FrameKind.UNKNOWN, None, FrameStatus.UNKNOWN_ID)
+#: What :meth:`Decoder.decode` returns: ``(kind, values, status)``, ``values`` None when the
+#: frame cannot be trusted (each ``decode_*`` method types its own values).
+Decoded = tuple[F.FrameKind, tuple[Any, ...] | None, FrameStatus]
+_UNKNOWN: Decoded = (F.FrameKind.UNKNOWN, None, FrameStatus.UNKNOWN_ID)
 
 
 class Decoder:
@@ -261,7 +277,7 @@ class Decoder:
         self._command = self.checkers[F.FrameKind.FORCE_COMMAND]
         self._status = self.checkers[F.FrameKind.DRIVE_STATUS]
         self._control = self.checkers[F.FrameKind.DRIVE_CONTROL]
-        handlers = {
+        handlers: dict[int, Callable[[bytes | bytearray], Decoded]] = {
             F.ESTOP.can_id: self._decode_estop,
             F.SYNC.can_id: self._decode_sync,
             F.TIP_SENSOR.can_id: self.decode_tip_sensor,
@@ -281,7 +297,7 @@ class Decoder:
         for checker in (*self.checkers.values(), self.sync, *self.heartbeats.values()):
             checker.reset()
 
-    def decode(self, arbitration_id: int, data: bytes) -> tuple[F.FrameKind, tuple | None, FrameStatus]:
+    def decode(self, arbitration_id: int, data: bytes | bytearray) -> Decoded:
         """Classify and unpack one frame.
 
         An ESTOP is reported with its kind even when its DLC is wrong: receivers stop
@@ -295,7 +311,8 @@ class Decoder:
     # -- protected frames ------------------------------------------------------------
     # Order of checks: DLC, CRC, counter, then range; REPEATED outranks OUT_OF_RANGE.
 
-    def decode_tip_sensor(self, data: bytes):
+    def decode_tip_sensor(self, data: bytes | bytearray
+                          ) -> tuple[F.FrameKind, tuple[float, float, bool, bool] | None, FrameStatus]:
         """→ (w(0) [m], φ(0) [rad], tip_displacement_saturated, tip_rotation_saturated)."""
         kind = F.FrameKind.TIP_SENSOR
         if len(data) != 8:
@@ -310,7 +327,8 @@ class Decoder:
             status = _OUT_OF_RANGE
         return kind, (w * _L_SCALE, phi * _A_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
 
-    def decode_tip_rate(self, data: bytes):
+    def decode_tip_rate(self, data: bytes | bytearray
+                        ) -> tuple[F.FrameKind, tuple[float, bool] | None, FrameStatus]:
         """→ (w_t(0) [m/s], tip_velocity_saturated)."""
         kind = F.FrameKind.TIP_RATE
         if len(data) != 8:
@@ -324,7 +342,8 @@ class Decoder:
             status = _OUT_OF_RANGE
         return kind, (v * _V_SCALE, bool(flags & _FLAG_A)), status
 
-    def decode_base_encoder(self, data: bytes):
+    def decode_base_encoder(self, data: bytes | bytearray
+                            ) -> tuple[F.FrameKind, tuple[float, float, bool, bool] | None, FrameStatus]:
         """→ (W [m], W_t [m/s], base_position_saturated, base_velocity_saturated)."""
         kind = F.FrameKind.BASE_ENCODER
         if len(data) != 8:
@@ -339,7 +358,8 @@ class Decoder:
             status = _OUT_OF_RANGE
         return kind, (w * _L_SCALE, v * _V_SCALE, bool(flags & _FLAG_A), bool(flags & _FLAG_B)), status
 
-    def decode_force_command(self, data: bytes):
+    def decode_force_command(self, data: bytes | bytearray
+                             ) -> tuple[F.FrameKind, tuple[float, int] | None, FrameStatus]:
         """→ (force [N], cycle & 0xFFFF)."""
         kind = F.FrameKind.FORCE_COMMAND
         if len(data) != 8:
@@ -352,7 +372,8 @@ class Decoder:
             status = _OUT_OF_RANGE
         return kind, (force * _F_SCALE, cycle), status
 
-    def decode_drive_status(self, data: bytes):
+    def decode_drive_status(self, data: bytes | bytearray) -> tuple[
+            F.FrameKind, tuple[F.DriveState | int, F.FaultCode | int, float, bool, bool] | None, FrameStatus]:
         """→ (state, fault, applied force [N], limited, armed)."""
         kind = F.FrameKind.DRIVE_STATUS
         if len(data) != 8:
@@ -371,7 +392,8 @@ class Decoder:
                   bool(flags & _FLAG_A), bool(flags & _FLAG_B))
         return kind, values, status
 
-    def decode_drive_control(self, data: bytes):
+    def decode_drive_control(self, data: bytes | bytearray
+                             ) -> tuple[F.FrameKind, tuple[F.DriveRequest | int] | None, FrameStatus]:
         """→ (request,)."""
         kind = F.FrameKind.DRIVE_CONTROL
         if len(data) != 8:
@@ -387,7 +409,8 @@ class Decoder:
 
     # -- unprotected frames ------------------------------------------------------------
 
-    def _decode_estop(self, data: bytes):
+    def _decode_estop(self, data: bytes | bytearray
+                      ) -> tuple[F.FrameKind, tuple[int, F.FaultCode | int] | None, FrameStatus]:
         kind = F.FrameKind.ESTOP
         if len(data) != 2:
             return kind, None, _WRONG_DLC
@@ -396,7 +419,7 @@ class Decoder:
         status = _OK if member is not None and 1 <= source <= 15 else _OUT_OF_RANGE
         return kind, (source, reason if member is None else member), status
 
-    def _decode_sync(self, data: bytes):
+    def _decode_sync(self, data: bytes | bytearray) -> tuple[F.FrameKind, tuple[int, int] | None, FrameStatus]:
         kind = F.FrameKind.SYNC
         if len(data) != 6:
             return kind, None, _WRONG_DLC
@@ -406,7 +429,8 @@ class Decoder:
             status = _OUT_OF_RANGE
         return kind, (cycle, period_us), status
 
-    def _decode_emcy(self, data: bytes):
+    def _decode_emcy(self, data: bytes | bytearray) -> tuple[
+            F.FrameKind, tuple[F.FaultCode | int, F.Severity | int, int, int] | None, FrameStatus]:
         kind = F.FrameKind.EMCY
         if len(data) != 8:
             return kind, None, _WRONG_DLC
@@ -418,10 +442,11 @@ class Decoder:
                       severity if severity_member is None else severity_member, detail, cycle), status
 
     @staticmethod
-    def _heartbeat_decoder(sequence: SequenceChecker):
+    def _heartbeat_decoder(sequence: SequenceChecker) -> Callable[[bytes | bytearray], Decoded]:
         kind = F.FrameKind.HEARTBEAT
 
-        def decode_heartbeat(data: bytes):
+        def decode_heartbeat(data: bytes | bytearray
+                             ) -> tuple[F.FrameKind, tuple[F.NmtState | int, int, int] | None, FrameStatus]:
             if len(data) != 3:
                 return kind, None, _WRONG_DLC
             state, version, counter = _HEARTBEAT.unpack(data)

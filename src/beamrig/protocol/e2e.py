@@ -47,7 +47,7 @@ CRC8H2F_TABLE = _crc_table(CRC8H2F_POLY)
 CRC8H2F_TABLE16 = tuple(CRC8H2F_TABLE[CRC8H2F_TABLE[i >> 8] ^ (i & 0xFF)] for i in range(1 << 16))
 # Bytes 1..7 of an 8-byte frame as big-endian words, the last byte left for the data ID
 # (typed here: struct's unpack returns tuple[Any, ...]).
-_Words = Callable[[bytes], tuple[int, int, int, int]]
+_Words = Callable[[bytes | bytearray], tuple[int, int, int, int]]
 _frame_words: _Words = struct.Struct(">xHHHB").unpack
 _body_words: _Words = struct.Struct(">HHHB").unpack
 _BYTE = tuple(bytes((value,)) for value in range(256))
@@ -159,7 +159,7 @@ class E2EChecker(SequenceChecker):
         super().reset()
         self.wrong_crc = 0
 
-    def check_frame(self, frame: bytes) -> FrameStatus:
+    def check_frame(self, frame: bytes | bytearray) -> FrameStatus:
         """Classify an 8-byte ``frame`` (DLC already checked) and advance the counter state."""
         counter = frame[1] & 0x0F
         # _crc8_frame, inlined (a Python call costs as much as the CRC itself).

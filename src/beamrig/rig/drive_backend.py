@@ -23,13 +23,45 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Protocol
 
+import can
+from can.typechecking import CanFilter
+
+from ..config import Config
 from ..drives import drive_kind, load
 from ..protocol import frames as F
-from .intake import BASE, STATUS
+from ..protocol.codec import Encoder
+from ..units import Scaling
+from .events import EventName
+from .intake import BASE, STATUS, Counters
 from .summary import DriveSummary
 
-__all__ = ["BeamrigDrive", "DriveBackend", "drive_filters", "make_drive", "master_ids", "STATUS", "BASE"]
+__all__ = ["BeamrigDrive", "DriveBackend", "DriveHost", "drive_filters", "make_drive", "master_ids",
+           "STATUS", "BASE"]
+
+
+class DriveHost(Protocol):
+    """What a drive backend may ask of its controller (all of it public on
+    :class:`~beamrig.rig.controller.ControllerNode`)."""
+
+    cfg: Config  #: the run's config (at the loop's rate)
+    bus: can.BusABC  #: the controller's bus (a CiA 402 master's SDO start-up uses it)
+    encoder: Encoder  #: the controller's own frames
+    scale: Scaling  #: the run's SI ↔ model scaling
+    counters: Counters  #: the cycle's frame counts (a backend counts its bad frames)
+    rate_hz: float
+    period_us: int
+
+    def send(self, can_id: int, data: bytes) -> bool:
+        """Send one frame (counted and reported on failure, never raised)."""
+        ...
+
+    def event(self, level: str, name: str | EventName, message: str) -> object:
+        """Record an event of the run."""
+        ...
+
 
 class DriveBackend(ABC):
     """The interface (and the native defaults) of a drive backend: a backend implements
@@ -46,7 +78,7 @@ class DriveBackend(ABC):
     base_m: float = 0.0
     base_mps: float = math.nan
 
-    def __init__(self, node) -> None:
+    def __init__(self, node: DriveHost) -> None:
         self.node = node
 
     def start(self) -> list[str]:
@@ -76,7 +108,9 @@ class DriveBackend(ABC):
 
     def safe_stop(self, cycle: int) -> None:
         """Zero force and disable, each send on its own (the loop's guard calls this)."""
-        for action in (lambda: self.command(0.0, cycle), lambda: self.request(F.DriveRequest.DISABLE)):
+        actions: tuple[Callable[[], None], ...] = (lambda: self.command(0.0, cycle),
+                                                   lambda: self.request(F.DriveRequest.DISABLE))
+        for action in actions:
             try:
                 action()
             except Exception:  # noqa: BLE001 - keep trying the other frame
@@ -86,7 +120,7 @@ class DriveBackend(ABC):
         """beamrig's ESTOP frame (PROTOCOL.md §4: every node stops on its ID alone, the
         simulated CiA 402 drive too), for a drive the loop cannot stop by disabling it;
         False: the send failed."""
-        return bool(self.node._send(F.ESTOP.can_id, self.node.encoder.encode_estop(reason)))
+        return self.node.send(F.ESTOP.can_id, self.node.encoder.encode_estop(reason))
 
     def fault_detail(self) -> str:
         """More on the drive's fault for the stop message ("" when there is nothing more)."""
@@ -107,7 +141,7 @@ class DriveBackend(ABC):
 class BeamrigDrive(DriveBackend):
     """The native drive: FORCE_COMMAND and DRIVE_CONTROL out (its status: the controller's decoder)."""
 
-    def __init__(self, node, clear_fault: bool = False) -> None:
+    def __init__(self, node: DriveHost, clear_fault: bool = False) -> None:
         super().__init__(node)
         self.clear_fault = clear_fault
         self._encoder = node.encoder
@@ -126,13 +160,13 @@ class BeamrigDrive(DriveBackend):
         self.node.send(F.DRIVE_CONTROL.can_id, self._encoder.encode_drive_control(request))
 
 
-def make_drive(node, clear_fault: bool = False) -> DriveBackend:
+def make_drive(node: DriveHost, clear_fault: bool = False) -> DriveBackend:
     """The backend ``rig.drive`` names (``beamrig/drives.py``'s table), for controller ``node``."""
     backend: DriveBackend = load(drive_kind(node.cfg.rig.drive).backend)(node, clear_fault)
     return backend
 
 
-def master_ids(cfg) -> frozenset[int]:
+def master_ids(cfg: Config) -> frozenset[int]:
     """The IDs only a master sends (beamrig's SYNC and the drive's command frames): a
     controller receives them to see a second master's."""
     reference = drive_kind(cfg.rig.drive).master_ids
@@ -140,7 +174,7 @@ def master_ids(cfg) -> frozenset[int]:
     return frozenset((F.SYNC.can_id,)) | drive_ids
 
 
-def drive_filters(cfg) -> list:
+def drive_filters(cfg: Config) -> list[CanFilter]:
     """Bus receive filters for the drive backend's own frames (none for the native drive)."""
     reference = drive_kind(cfg.rig.drive).controller_filters
     return [] if reference is None else list(load(reference)(cfg))

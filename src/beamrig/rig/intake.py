@@ -247,7 +247,7 @@ class Intake:
         stream = self._stream_of.get(can_id)
         if stream is not None:
             return self._cycle_frame(stream, data)
-        kind, values, status = self.decoder.decode(can_id, data)  # type: ignore[arg-type]  # bytearray reads as bytes
+        kind, values, status = self.decoder.decode(can_id, data)
         if kind is _ESTOP:  # acted on by ID alone, whatever the payload (PROTOCOL.md §4)
             self.state.estop = True
             return 0

@@ -23,7 +23,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Mapping, Union, get_args, get_origin
+from typing import Any, Literal, Mapping, TypeVar, Union, get_args, get_origin
 
 import yaml
 
@@ -419,6 +419,20 @@ class Config:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+_T = TypeVar("_T")
+
+
+def resolved(value: _T | None, key: str) -> _T:
+    """``value`` of a key every validated config has where it is read, though its field is
+    typed ``X | None``: it may be given in another form (``model.eps`` or ``model.physical``,
+    ``time.dt`` or ``time.dt_s``, ``control.force_limit`` or ``control.physical``), or it
+    comes with another key (``rig.cia402`` with ``rig.drive: cia402``); the validation fills
+    it in.  For typed code; a None here is a config built around the checks."""
+    if value is None:
+        raise ConfigError(key, "missing (a config that was not validated)")
+    return value
 
 
 #: Keys a person may give in model units or in SI (with ``model.physical``), exactly one

@@ -21,6 +21,7 @@ import math
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 # entries of the law's state array
 C0, C1, FORCE_LIMIT, MAX_STEP, LAST, FLAGS = range(6)
@@ -30,7 +31,7 @@ SLEW_LIMITED = 2
 
 
 @numba.njit(cache=True)
-def passivity_law_kernel(state, position, velocity):
+def passivity_law_kernel(state: NDArray[np.float64], position: float, velocity: float) -> float:
     """U for (ŵ(1), ŵ_t(1)); updates state[LAST] and state[FLAGS]."""
     return limit_kernel(state, -state[C0] * position - state[C1] * velocity)
 

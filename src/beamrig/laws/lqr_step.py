@@ -20,6 +20,7 @@ import math
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from ..control import LimitedLaw, limit_kernel
 from ..errors import ConfigError
@@ -31,7 +32,8 @@ __all__ = ["LqrLaw", "lqr_command_kernel", "projected_estimate_kernel", "picked_
 
 
 @numba.njit(cache=True)
-def projected_estimate_kernel(grid, dt, proj, xhat):
+def projected_estimate_kernel(grid: NDArray[np.float64], dt: float, proj: NDArray[np.float64],
+                              xhat: NDArray[np.float64]) -> None:
     """x̂ from the shape rows: q = proj·ŵ, q̇ its backward difference, W, W_t."""
     k = proj.shape[0]
     nodes = grid.shape[1]
@@ -49,7 +51,8 @@ def projected_estimate_kernel(grid, dt, proj, xhat):
 
 
 @numba.njit(cache=True)
-def picked_estimate_kernel(grid, vec, dt, pick, xhat):
+def picked_estimate_kernel(grid: NDArray[np.float64], vec: NDArray[np.float64], dt: float,
+                           pick: NDArray[np.int64], xhat: NDArray[np.float64]) -> None:
     """x̂ from the modal observer: q, q̇ = vec[pick], then W and W_t from the shape rows."""
     m = pick.shape[0]
     for i in range(m):
@@ -61,7 +64,8 @@ def picked_estimate_kernel(grid, vec, dt, pick, xhat):
 
 
 @numba.njit(cache=True)
-def lqr_command_kernel(gain, xhat, law):
+def lqr_command_kernel(gain: NDArray[np.float64], xhat: NDArray[np.float64],
+                       law: NDArray[np.float64]) -> float:
     """U = −G x̂, limited (updates law[LAST], law[FLAGS])."""
     u = 0.0
     for i in range(gain.shape[0]):

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from .step import CUR, PREV  # the shape rows, at the same indices as the backstepping grid
 
@@ -36,7 +37,8 @@ V_SCALARS = 5
 
 
 @numba.njit(cache=True)
-def modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0):
+def modal_step_kernel(grid: NDArray[np.float64], dyn: NDArray[np.float64], shape_map: NDArray[np.float64],
+                      vec: NDArray[np.float64], w0: float, phi0: float, base: float, wt0: float) -> None:
     """Advance x by one sample; write ŵ into grid[CUR] (old row into grid[PREV]).
 
     The first call after a reset starts x at rest at the initial shape (for this

@@ -28,6 +28,7 @@ import math
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 # Two arrays only, because numba's dispatch costs ~60 ns per array argument (a
 # quarter of a 41-node step).  Rows of ``grid`` (N each): three time levels, then
@@ -42,7 +43,8 @@ SCALARS = 14
 
 
 @numba.njit(cache=True)
-def observer_step_kernel(grid, scalars, w0, phi0, base, wt0):
+def observer_step_kernel(grid: NDArray[np.float64], scalars: NDArray[np.float64],
+                         w0: float, phi0: float, base: float, wt0: float) -> None:
     """Advance grid[CUR] = ŵ^j, grid[PREV] = ŵ^{j−1} by one level (grid[NEXT] is scratch).
 
     The first call after a reset only records the measurements of level j and

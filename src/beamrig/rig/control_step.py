@@ -20,15 +20,18 @@ at the median after a 1 ms sleep).  Both observers keep ŵ in rows CUR/PREV with
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
-from ..config import Config
-from ..control import FLAGS, LAST, passivity_law_kernel
+from ..config import Config, resolved
+from ..control import FLAGS, LAST, PassivityLaw, passivity_law_kernel
 from ..laws import law_arrays, make_law
 from ..laws.loop import check_stable
-from ..laws.lqr_step import lqr_command_kernel, picked_estimate_kernel, projected_estimate_kernel
+from ..laws.lqr_step import LqrLaw, lqr_command_kernel, picked_estimate_kernel, projected_estimate_kernel
 from ..model.beam import initial_shape
 from ..observer import make_observer
 from ..observers import load, observer_row
@@ -45,10 +48,12 @@ __all__ = ["POSITION", "VELOCITY", "FORCE", "FORCE_N", "FINITE", "LENGTH_M", "TI
 
 #: entries of the kernels' in/out array: outputs first, then the constants of the SI conversion
 POSITION, VELOCITY, FORCE, FORCE_N, FINITE, LENGTH_M, TIME_S, NEWTONS, WIRE_LIMIT_N = range(9)
+_Array = NDArray[np.float64]
 
 
 @numba.njit(cache=True)
-def backstepping_control_kernel(grid, scalars, law, io, w0_m, phi0, base_m, wt0_mps, active):
+def backstepping_control_kernel(grid: _Array, scalars: _Array, law: _Array, io: _Array, w0_m: float,
+                                phi0: float, base_m: float, wt0_mps: float, active: bool) -> float:
     """Observer step, then U from ŵ(1), ŵ_t(1) (0 when not ``active``): returns U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     observer_step_kernel(grid, scalars, w0, phi0, base, wt0)
@@ -56,7 +61,8 @@ def backstepping_control_kernel(grid, scalars, law, io, w0_m, phi0, base_m, wt0_
 
 
 @numba.njit(cache=True)
-def modal_control_kernel(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m, wt0_mps, active):
+def modal_control_kernel(grid: _Array, dyn: _Array, shape_map: _Array, vec: _Array, law: _Array, io: _Array,
+                         w0_m: float, phi0: float, base_m: float, wt0_mps: float, active: bool) -> float:
     """As :func:`backstepping_control_kernel` with the modal observer's step."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
@@ -64,8 +70,9 @@ def modal_control_kernel(grid, dyn, shape_map, vec, law, io, w0_m, phi0, base_m,
 
 
 @numba.njit(cache=True)
-def backstepping_lqr_control_kernel(grid, scalars, law, gain, proj, xhat, io, w0_m, phi0, base_m,
-                                    wt0_mps, active):
+def backstepping_lqr_control_kernel(grid: _Array, scalars: _Array, law: _Array, gain: _Array, proj: _Array,
+                                    xhat: _Array, io: _Array, w0_m: float, phi0: float, base_m: float,
+                                    wt0_mps: float, active: bool) -> float:
     """Observer step, then the LQR law on the estimate projected on its modes: U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     observer_step_kernel(grid, scalars, w0, phi0, base, wt0)
@@ -74,8 +81,9 @@ def backstepping_lqr_control_kernel(grid, scalars, law, gain, proj, xhat, io, w0
 
 
 @numba.njit(cache=True)
-def modal_lqr_control_kernel(grid, dyn, shape_map, vec, law, gain, pick, xhat, io, w0_m, phi0,
-                             base_m, wt0_mps, active):
+def modal_lqr_control_kernel(grid: _Array, dyn: _Array, shape_map: _Array, vec: _Array, law: _Array, gain: _Array,
+                             pick: NDArray[np.int64], xhat: _Array, io: _Array, w0_m: float, phi0: float,
+                             base_m: float, wt0_mps: float, active: bool) -> float:
     """The modal observer's step, then the LQR law on its own states: U in N."""
     w0, base, wt0 = _from_si(io, w0_m, base_m, wt0_mps)
     modal_step_kernel(grid, dyn, shape_map, vec, w0, phi0, base, wt0)
@@ -86,7 +94,8 @@ def modal_lqr_control_kernel(grid, dyn, shape_map, vec, law, gain, pick, xhat, i
 #: ``control.law: lqr``'s fused kernels by observer kind (the passivity law's are the
 #: ``fused_step`` of :data:`beamrig.observers.OBSERVER_KINDS`); called as
 #: ``f(*observer.arrays, *law.fused_arrays, io, …)``
-LQR_FUSED_STEPS = {"backstepping": backstepping_lqr_control_kernel, "modal": modal_lqr_control_kernel}
+LQR_FUSED_STEPS: dict[str, Callable[..., float]] = {"backstepping": backstepping_lqr_control_kernel,
+                                                    "modal": modal_lqr_control_kernel}
 
 
 _length_from_si = numba.njit(cache=True)(units.length_from_si)
@@ -95,7 +104,7 @@ _force_to_si = numba.njit(cache=True)(units.force_to_si)
 
 
 @numba.njit(cache=True)
-def _from_si(io, w0_m, base_m, wt0_mps):
+def _from_si(io: _Array, w0_m: float, base_m: float, wt0_mps: float) -> tuple[float, float, float]:
     """w(0), W and w_t(0) in model units (a NaN w_t(0), not measured, stays NaN)."""
     length = io[LENGTH_M]
     wt0 = _velocity_from_si(wt0_mps, length, io[TIME_S]) if wt0_mps == wt0_mps else math.nan
@@ -103,7 +112,7 @@ def _from_si(io, w0_m, base_m, wt0_mps):
 
 
 @numba.njit(cache=True)
-def _law_output(grid, dt, law, io, active):
+def _law_output(grid: _Array, dt: float, law: _Array, io: _Array, active: bool) -> float:
     """U from ŵ(1) and its backward difference (0 when not ``active``) into ``io``; U in N."""
     n = grid.shape[1] - 1
     position = grid[CUR, n]
@@ -118,7 +127,8 @@ def _law_output(grid, dt, law, io, active):
 
 
 @numba.njit(cache=True)
-def _lqr_output(grid, dt, law, gain, xhat, io, active):
+def _lqr_output(grid: _Array, dt: float, law: _Array, gain: _Array, xhat: _Array, io: _Array,
+                active: bool) -> float:
     """U = −G x̂, limited (0 when not ``active``), into ``io``; ŵ(1), ŵ_t(1) logged as for
     the passivity law; finite only if x̂'s command is."""
     n = grid.shape[1] - 1
@@ -139,7 +149,7 @@ def _lqr_output(grid, dt, law, gain, xhat, io, active):
 
 
 @numba.njit(cache=True)
-def _command_out(io, position, velocity, u, finite):
+def _command_out(io: _Array, position: float, velocity: float, u: float, finite: bool) -> float:
     """U (model units) to N within the wire range, and this cycle's outputs into ``io``."""
     u_n = _force_to_si(u, io[NEWTONS])
     limit = io[WIRE_LIMIT_N]
@@ -168,20 +178,22 @@ class ControlStep:
     wire-range clamp and the finiteness test run inside the kernel.
     """
 
-    def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1,
+    def __init__(self, cfg: Config, *, kernel_cache_dir: str | Path | None = None, energy_every: int = 1,
                  deferred_energy: bool = False, scale: Scaling | None = None) -> None:
         self.cfg = cfg
         self.scale = Scaling.from_config(cfg) if scale is None else scale  #: the run's, when it has one
         x = np.linspace(0.0, 1.0, cfg.nodes)
-        self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
+        self.initial = cfg.observer.initial_scale * initial_shape(
+            x, resolved(cfg.initial.shape_amplitude, "initial.shape_amplitude"))
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
         self.kind = self.observer.kind
         #: the law (``control.law``, :data:`beamrig.laws.LAWS`) and its fused numba kernel
-        self.law = make_law(cfg, self.observer, cfg.rig.slew_limit, cfg.time.dt)
+        self.law: PassivityLaw | LqrLaw = make_law(cfg, self.observer, cfg.rig.slew_limit,
+                                                   resolved(cfg.time.dt, "time.dt"))
         self.law_name = cfg.control.law
         if self.law_name == "lqr":
             check_stable(cfg)  # refused at start-up: an LQG loop that grows on the plant's model
-            self._step = LQR_FUSED_STEPS[self.kind]
+            self._step: Callable[..., float] = LQR_FUSED_STEPS[self.kind]
         else:
             self._step = load(observer_row(self.kind).fused_step)
         self._law_arrays = law_arrays(self.law)
@@ -267,7 +279,7 @@ class ControlStep:
     @property
     def law_label(self) -> str:
         """``passivity`` or ``lqr (K = 4)``, for start-up lines."""
-        return f"lqr (K = {self.law.k})" if self.law_name == "lqr" else self.law_name
+        return f"lqr (K = {self.law.k})" if isinstance(self.law, LqrLaw) else self.law_name
 
     @property
     def observer_label(self) -> str:

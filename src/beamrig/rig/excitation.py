@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..config import Config
+from ..config import Config, resolved
 from ..errors import ConfigError
 from ..units import Scaling
 
@@ -104,7 +104,7 @@ def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) 
     from ..model.modes import clamped_frequencies
 
     scale = Scaling.from_config(cfg) if scale is None else scale
-    eps, m, dt = cfg.model.eps, cfg.model.base_mass, cfg.time.dt
+    eps, m, dt = _model_numbers(cfg)
     mass = eps + m  # the moving mass in model units (beam ε·∫1, base m)
     omega1 = float(clamped_frequencies(eps, m, cfg.nodes)[0])
     base = max(m, eps / (cfg.nodes - 1)) / dt  # b·Δt/m: the damper's step on the base node
@@ -125,6 +125,12 @@ def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) 
                      scale.damping_to_si(2.0 * ZETA * omega_c * mass))
 
 
+def _model_numbers(cfg: Config) -> tuple[float, float, float]:
+    """ε, m and Δt (one loop period) in model units."""
+    return (resolved(cfg.model.eps, "model.eps"), resolved(cfg.model.base_mass, "model.base_mass"),
+            resolved(cfg.time.dt, "time.dt"))
+
+
 def sampled_radius(cfg: Config, stiffness: float, damping: float) -> float:
     r"""Spectral radius of the sampled hold loop on the element model (model units).
 
@@ -139,8 +145,9 @@ def sampled_radius(cfg: Config, stiffness: float, damping: float) -> float:
     from ..model.fem import assemble
 
     nodes = min(cfg.nodes, MODEL_NODES)
-    mats = assemble(cfg.model.eps, cfg.model.base_mass, nodes)
-    n, dt = nodes, cfg.time.dt
+    eps, m, dt = _model_numbers(cfg)
+    mats = assemble(eps, m, nodes)
+    n = nodes
     minv = np.linalg.inv(mats.mass)
     cont = np.zeros((2 * n + 1, 2 * n + 1))
     cont[:n, n:2 * n] = np.eye(n)
@@ -170,7 +177,7 @@ class Excitation:
         self.spec = spec
         self.gains = hold_gains(cfg, spec, scale)
         self.period_s = 1.0 / cfg.rig.rate_hz
-        self.limit_n = scale.force_to_si(cfg.control.force_limit)
+        self.limit_n = scale.force_to_si(resolved(cfg.control.force_limit, "control.force_limit"))
         self.chirp_cycles = round(spec.duration_s / self.period_s) if spec.kind == "chirp" else 0
         self.amplitude_n = spec.amplitude_n  #: the chirp's, live-tunable (rig/tuning.py)
         self._ref = self._last = math.nan

@@ -44,7 +44,9 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 import can
 import numpy as np
 
@@ -165,8 +167,9 @@ class PlantNode(BusNode):
         self.sensors = sensor_chain(self.cfg)  #: ``plant.sensor``: delay, bias, noise, quantisation
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
-        storage = getattr(self.plant, "storage", None)  # the energy scheme's V_h
-        self.energy_initial = None if storage is None else storage()
+        #: the energy scheme's V_h (the paper scheme has none)
+        self._storage: Callable[[], float] | None = getattr(self.plant, "storage", None)
+        self.energy_initial = None if self._storage is None else self._storage()
 
     # ------------------------------------------------------------------ I/O helpers
 
@@ -257,7 +260,7 @@ class PlantNode(BusNode):
             self.norms.append(float(np.sqrt(w @ w)))
         self.stats.cycles += 1
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         """The plant's own truth: settling of its grid norm (46), energy, drive state."""
         from ..model.beam import settling_time
 
@@ -287,9 +290,9 @@ class PlantNode(BusNode):
             "events": self.event_lines,
             "event_counts": self.eventlog.counts(),
         }
-        if self.energy_initial is not None:
+        if self._storage is not None:
             out["energy_initial"] = self.energy_initial
-            out["energy_final"] = self.plant.storage()
+            out["energy_final"] = self._storage()
         out.update(self.drive.summary())
         return out
 
@@ -316,7 +319,9 @@ class PlantNode(BusNode):
         usable = status in USABLE
         # a REPEATED counter too: a twin master's identical frame is one (rig/masters.py)
         watched = usable or status is FrameStatus.REPEATED
-        if kind is _SYNC and watched and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
+        # (a watched or usable frame has values: the `values is not None` tests below say so to mypy)
+        if (kind is _SYNC and watched and values is not None
+                and self._foreign(self._sync_watch, int(values[0]), "SYNC")):
             self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
             return
         if kind is _ESTOP:
@@ -325,12 +330,13 @@ class PlantNode(BusNode):
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
-            if watched and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
+            if (watched and values is not None
+                    and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND")):
                 self.stats.commands_bad += 1
                 return  # another master's command: never applied
             self.drive.on_frame(kind, values, status, self.drive_time(wall_s))
             self.count_command(usable)
-        elif not usable or (kind is _HEARTBEAT and can_id != _CONTROLLER_HEARTBEAT):
+        elif not usable or values is None or (kind is _HEARTBEAT and can_id != _CONTROLLER_HEARTBEAT):
             return
         elif kind is _SYNC:
             self._on_sync(wall_s, values[0], values[1])

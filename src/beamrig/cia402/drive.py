@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import math
 
+from can.typechecking import CanFilter
+from canopen.emcy import EmcyError
+
+from ..config import Config, resolved
 from ..protocol import frames as F
 from ..protocol.bus import filters_for
-from ..rig.drive_backend import BASE, STATUS, DriveBackend
+from ..rig.drive_backend import BASE, STATUS, DriveBackend, DriveHost
 from ..rig.summary import Cia402DriveSummary
 from . import objects as O
 from . import pdo as P
@@ -35,9 +39,9 @@ class Cia402Drive(DriveBackend):
     cycles, it counts as FAULT ``HEARTBEAT_LOST``.
     """
 
-    def __init__(self, node, clear_fault: bool = False) -> None:
+    def __init__(self, node: DriveHost, clear_fault: bool = False) -> None:
         super().__init__(node)
-        self.settings = settings = node.cfg.rig.cia402
+        self.settings = settings = resolved(node.cfg.rig.cia402, "rig.cia402")
         self.clear_fault = clear_fault
         n = settings.node_id
         ids = O.drive_ids(n)
@@ -51,7 +55,7 @@ class Cia402Drive(DriveBackend):
         # bad inputs before the loop, as errors naming the key (exit 2), not as a failed run
         self._od = load_od(settings)
         interpolation_period(node.period_us)
-        self.master = None
+        self.master: Master | None = None
         self.rated_n = math.nan
         self.motor: str | None = None  #: linear or rotary, once the start-up read 0x6402
         self._max_permille = 0
@@ -72,13 +76,14 @@ class Cia402Drive(DriveBackend):
         self.emcy_count = 0
 
     def start(self) -> list[str]:
-        self.master = Master(self.node.bus, self.settings, self._od)
-        force_limit_n = self.node.scale.force_to_si(self.node.cfg.control.force_limit)
-        setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
-                                      clear_fault=self.clear_fault)
+        self.master = master = Master(self.node.bus, self.settings, self._od)
+        force_limit_n = self.node.scale.force_to_si(resolved(self.node.cfg.control.force_limit,
+                                                             "control.force_limit"))
+        setup = master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
+                                 clear_fault=self.clear_fault)
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
         self.motor = setup.motor
-        self.master.node.emcy.add_callback(self._on_emcy)
+        master.node.emcy.add_callback(self._on_emcy)
         self._set_state(setup.state)
         if setup.state is S.State.FAULT:
             self._open_episode(setup.fault_code)
@@ -86,7 +91,7 @@ class Cia402Drive(DriveBackend):
 
     # ------------------------------------------------------------------ state
 
-    def _set_state(self, state) -> None:
+    def _set_state(self, state: S.State | None) -> None:
         entered = state is not self.state402
         self.state402 = state
         if self._heartbeat_lost:
@@ -129,7 +134,7 @@ class Cia402Drive(DriveBackend):
         episode = self._episode
         return next((c for c in episode if c not in O.EMCY_BUS_WARNINGS), episode[0] if episode else 0)
 
-    def _on_emcy(self, error) -> None:
+    def _on_emcy(self, error: EmcyError) -> None:
         """canopen's decoded EMCY (code, register): always an event; the first code of a
         fault episode names the fault.
 
@@ -179,7 +184,7 @@ class Cia402Drive(DriveBackend):
         if can_id == self._heartbeat:
             self._heartbeat_cycle = self._cycle
         if self.master is not None:  # EMCY, heartbeat, late SDO: decoded by canopen
-            self.master.network.notify(can_id, data, timestamp)
+            self.master.network.notify(can_id, data, timestamp)  # type: ignore[arg-type]  # canopen: bytearray; reads bytes
         return 0
 
     def sync(self, cycle: int) -> None:
@@ -268,12 +273,12 @@ class Cia402Drive(DriveBackend):
             self.master.close()
 
 
-def cia402_filters(cfg) -> list:
+def cia402_filters(cfg: Config) -> list[CanFilter]:
     """The controller's receive filters for a CiA 402 drive's TPDOs, EMCY, heartbeat and SDO replies."""
-    ids = O.drive_ids(cfg.rig.cia402.node_id)
+    ids = O.drive_ids(resolved(cfg.rig.cia402, "rig.cia402").node_id)
     return filters_for(ids[k] for k in ("TPDO1", "TPDO2", "EMCY", "HEARTBEAT", "SDO_TX"))
 
 
-def master_ids(cfg) -> frozenset[int]:
+def master_ids(cfg: Config) -> frozenset[int]:
     """The drive's command frame (RPDO1): only a master sends it (rig/masters.py)."""
-    return frozenset((O.drive_ids(cfg.rig.cia402.node_id)["RPDO1"],))
+    return frozenset((O.drive_ids(resolved(cfg.rig.cia402, "rig.cia402").node_id)["RPDO1"],))

@@ -29,16 +29,22 @@ import threading
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import can
 import canopen
-from canopen.sdo import SdoAbortedError, SdoClient, SdoCommunicationError
+from canopen.objectdictionary import ObjectDictionary
+from canopen.sdo.client import SdoClient
+from canopen.sdo.exceptions import SdoAbortedError, SdoCommunicationError
 
 from ..errors import ConfigError, ProtocolError
 from ..units import torque_to_force
 from . import objects as O
 from . import pdo as P
 from .state import CW_DISABLE_VOLTAGE, CW_FAULT_RESET, CW_SHUTDOWN, State, decode_statusword, next_controlword
+
+if TYPE_CHECKING:
+    from ..config import Cia402Config
 
 # canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
 # line, an event), so they must not reach stderr through logging's last-resort handler
@@ -74,7 +80,7 @@ def interpolation_period(period_us: int) -> tuple[int, int]:
     raise ConfigError(f"rig.rate_hz: a {period_us} us period does not fit 0x60C2 (value 1..255 × 10^index s)")
 
 
-def command_timeout_ms(settings, period_us: int) -> int:
+def command_timeout_ms(settings: Cia402Config, period_us: int) -> int:
     """The RPDO deadline written to 0x1400 sub 5: ``command_timeout_ms``, else max(5 T, 5 ms)
     in whole ms (rounded up: the event timer counts ms)."""
     if settings.command_timeout_ms is not None:
@@ -82,7 +88,7 @@ def command_timeout_ms(settings, period_us: int) -> int:
     return max(DEADLINE_FLOOR_MS, math.ceil(DEADLINE_CYCLES * period_us / 1000 - 1e-9))
 
 
-def eds_path(settings) -> Path:
+def eds_path(settings: Cia402Config) -> Path:
     if settings.eds is None:
         return O.shipped_eds()
     path = Path(settings.eds)
@@ -91,7 +97,7 @@ def eds_path(settings) -> Path:
     return path
 
 
-def load_od(settings):
+def load_od(settings: Cia402Config) -> ObjectDictionary:
     """The drive's object dictionary from its EDS (errors name rig.cia402.eds)."""
     path = eds_path(settings)
     try:
@@ -103,11 +109,13 @@ def load_od(settings):
 class _Named:
     """``node.sdo`` that remembers the object last addressed (for the error message)."""
 
-    def __init__(self, sdo) -> None:
+    def __init__(self, sdo: SdoClient) -> None:
         self._sdo = sdo
         self.at = "NMT"
 
-    def __getitem__(self, index: int):
+    def __getitem__(self, index: int) -> Any:
+        # Any: canopen's SdoVariable | SdoArray | SdoRecord, and each caller knows which it
+        # addressed (narrowing every .raw here is left to a change beyond annotations)
         self.at = f"0x{index:04X}"
         return self._sdo[index]
 
@@ -125,15 +133,16 @@ class _PatientSdoClient(SdoClient):
     retries = 0  #: requests repeated (for the start report)
     stale = 0  #: answers to earlier requests skipped
 
-    def request_response(self, sdo_request):
+    # (canopen's SdoClient leaves these unannotated: hence the type: ignore on its calls)
+    def request_response(self, sdo_request: bytes | bytearray) -> bytes | bytearray:
         while True:
             try:
-                response = super().request_response(sdo_request)
+                response: bytes | bytearray = super().request_response(sdo_request)  # type: ignore[no-untyped-call]
                 # A drive that was stopped (or slow) answers the repeats of earlier requests
                 # late: an initiate answer for another object is not this request's
                 while _initiate(sdo_request) and bytes(response[1:4]) != bytes(sdo_request[1:4]):
                     self.stale += 1
-                    response = self.read_response()
+                    response = self.read_response()  # type: ignore[no-untyped-call]
                 return response
             except SdoCommunicationError:
                 if self.deadline is None or time.monotonic() + self.RESPONSE_TIMEOUT > self.deadline:
@@ -141,7 +150,7 @@ class _PatientSdoClient(SdoClient):
                 self.retries += 1
 
 
-def _initiate(request) -> bool:
+def _initiate(request: bytes | bytearray) -> bool:
     """An initiate upload or download request (it names the object in bytes 1–3, and so does its answer)."""
     return request[0] >> 5 in (1, 2)
 
@@ -149,8 +158,8 @@ def _initiate(request) -> bool:
 class _Drive(canopen.RemoteNode):
     """canopen's remote node with a :class:`_PatientSdoClient`."""
 
-    def add_sdo(self, rx_cobid, tx_cobid):
-        client = _PatientSdoClient(rx_cobid, tx_cobid, self.object_dictionary)
+    def add_sdo(self, rx_cobid: int, tx_cobid: int) -> _PatientSdoClient:
+        client = _PatientSdoClient(rx_cobid, tx_cobid, self.object_dictionary)  # type: ignore[no-untyped-call]
         client.MAX_RETRIES = 1  # the repeats are ours, bounded by time, not by count
         self.sdo_channels.append(client)
         if self.has_network():
@@ -161,7 +170,7 @@ class _Drive(canopen.RemoteNode):
 class Master:
     """canopen's network and :class:`~canopen.RemoteNode` for one drive on ``bus``."""
 
-    def __init__(self, bus: can.BusABC, settings, od=None) -> None:
+    def __init__(self, bus: can.BusABC, settings: Cia402Config, od: ObjectDictionary | None = None) -> None:
         self.settings = settings
         self.network = canopen.Network(bus)
         self.node = _Drive(settings.node_id, od if od is not None else load_od(settings))
@@ -173,7 +182,8 @@ class Master:
 
     def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
         """The start-up sequence of the module docstring; blocks, raises ProtocolError."""
-        notifier = can.Notifier(self.network.bus, self.network.listeners, timeout=0.02)
+        # (canopen types Network.bus Optional: this one was built on a bus)
+        notifier = can.Notifier(self.network.bus, self.network.listeners, timeout=0.02)  # type: ignore[arg-type]
         self.network.notifier = notifier
         limit_s = self.settings.boot_timeout_s
         deadline = time.monotonic() + limit_s
@@ -311,7 +321,8 @@ class Master:
         codec = struct.Struct(fmt)
         self.sdo.at = f"0x{index:04X} sub {subindex}"
         try:
-            return codec.unpack(self.node.sdo.upload(index, subindex)[:codec.size].ljust(codec.size, b"\0"))[0]
+            return codec.unpack(  # type: ignore[no-any-return]  # struct's unpack: tuple[Any, ...]
+                self.node.sdo.upload(index, subindex)[:codec.size].ljust(codec.size, b"\0"))[0]
         except SdoAbortedError as exc:
             return "absent" if exc.code in O.ABSENT_ABORT_CODES else f"unreadable (abort 0x{exc.code:08X})"
 

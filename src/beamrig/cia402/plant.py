@@ -26,6 +26,7 @@ from typing import Any
 
 from can.typechecking import CanFilter
 
+from ..config import resolved
 from ..log.event import EventName
 from ..protocol import frames as F
 from ..protocol.e2e import FrameStatus
@@ -60,7 +61,7 @@ class Cia402PlantDrive:
 
     def __init__(self, host: PlantHost) -> None:
         self._host = host
-        self.sim = SimulatedDrive(host.cfg.rig.cia402, host.send)
+        self.sim = SimulatedDrive(resolved(host.cfg.rig.cia402, "rig.cia402"), host.send)
         self.sim.read_stage = host.stage_si  # homing at start-up reads the stage before any SYNC
         self.own_ids = _own_ids(self.sim.node_id)
         self._fault = F.FaultCode.NONE

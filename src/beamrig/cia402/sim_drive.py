@@ -31,13 +31,20 @@ from __future__ import annotations
 
 import logging
 import struct
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import canopen
+from canopen.objectdictionary import ODVariable
+from canopen.pdo.base import PdoMap
+from canopen.sdo.base import SdoVariable
+from canopen.sdo.exceptions import SdoAbortedError
 
 from ..units import torque_to_force
 from . import objects as O
 from .state import DriveStateTable, State
+
+if TYPE_CHECKING:
+    from ..config import Cia402Config
 
 # canopen logs SDO aborts and timeouts as warnings; beamrig reports them itself (one error
 # line, an event), so they must not reach stderr through logging's last-resort handler
@@ -57,11 +64,11 @@ _NMT_CODES = {"STOPPED": 0x04, "OPERATIONAL": 0x05, "PRE-OPERATIONAL": 0x7F}  #:
 class _Network(canopen.Network):
     """canopen's network whose sends go through the node's own (counted) send."""
 
-    def __init__(self, send) -> None:
+    def __init__(self, send: Callable[[int, bytes], object]) -> None:
         super().__init__(None)
         self._send_frame = send
 
-    def send_message(self, can_id: int, data, remote: bool = False) -> None:
+    def send_message(self, can_id: int, data: bytes | bytearray, remote: bool = False) -> None:
         self._send_frame(can_id, bytes(data))
 
 
@@ -76,17 +83,18 @@ class SimulatedDrive:
         ``send(can_id, data)``: the node's frame output.
     """
 
-    def __init__(self, settings, send) -> None:
+    def __init__(self, settings: Cia402Config, send: Callable[[int, bytes], object]) -> None:
         self.settings = settings
         self.node_id = settings.node_id
         self.network = _Network(send)
         self.node = canopen.LocalNode(self.node_id, canopen.import_od(str(O.shipped_eds()), self.node_id))
         # the heartbeat is produced by poll() on the drive's clock, not by a library thread
         self.node._write_callbacks.remove(self.node.nmt.on_write)
-        self.node.add_write_callback(self._on_write)
-        self.node.add_read_callback(self._on_read)
+        # (canopen's LocalNode leaves its callback registration unannotated)
+        self.node.add_write_callback(self._on_write)  # type: ignore[no-untyped-call]
+        self.node.add_read_callback(self._on_read)  # type: ignore[no-untyped-call]
         self.network.add_node(self.node)
-        self.table = DriveStateTable(self.node.sdo[O.QUICK_STOP_OPTION].raw)
+        self.table = DriveStateTable(self._raw(O.QUICK_STOP_OPTION))
         self.force_n = 0.0  #: force applied now
         self.limited = False  #: 0x6072 clipped the last target
         self.position_m = self.velocity_mps = 0.0  #: the stage, set by the plant before SYNC
@@ -100,8 +108,8 @@ class SimulatedDrive:
         self.faults: list[tuple[int, str]] = []  #: (EMCY code, text) raised, for the plant's events
         self._target_permille = 0
         self._pdo_operational = False
-        self._rpdos: list = []
-        self._tpdos: list = []
+        self._rpdos: list[PdoMap] = []
+        self._tpdos: list[tuple[PdoMap, int]] = []  #: (TPDO, its transmission type: every n-th SYNC)
         self._heartbeat_seen_s: float | None = None  #: the last valid controller heartbeat (None: unsupervised)
         self.ignored_heartbeats = 0  #: frames on 0x701 that were no CiA 301 heartbeat (DLC ≠ 1)
         self._heartbeat_lost = False
@@ -117,7 +125,7 @@ class SimulatedDrive:
 
     # ------------------------------------------------------------------ dictionary hooks
 
-    def _on_read(self, index: int, subindex: int, od):
+    def _on_read(self, index: int, subindex: int, od: ODVariable) -> int | None:
         if index == O.STATUSWORD:
             homed = O.HOMING_ATTAINED | O.TARGET_REACHED if self._homing_done and self._homing_mode() else 0
             return self.table.statusword | (1 << 11 if self.limited else 0) | homed
@@ -126,7 +134,7 @@ class SimulatedDrive:
         if index == O.ERROR_REGISTER:
             return 1 if self.table.fault_code else 0
         if index == O.MODES_DISPLAY:
-            return self.node.sdo[O.MODES_OF_OPERATION].raw  # CST is the only mode it has
+            return self._raw(O.MODES_OF_OPERATION)  # CST is the only mode it has
         if index == O.POSITION_ACTUAL:
             return self._counts()
         if index == O.VELOCITY_ACTUAL:
@@ -140,24 +148,35 @@ class SimulatedDrive:
         key = (index, subindex)
         value = self._params.get(key)
         if value is None:
-            var = self.node.sdo[index] if subindex == 0 else self.node.sdo[index][subindex]
-            value = self._params[key] = var.raw
+            value = self._params[key] = self._raw(index, subindex)
         return value
 
-    def _on_write(self, index: int, subindex: int, od, data: bytes) -> None:
+    def _raw(self, index: int, subindex: int = 0) -> int:
+        """An integer object of the dictionary, read now (≈ 10 µs: :meth:`_param` caches)."""
+        var = self.node.sdo[index]
+        if subindex:
+            if isinstance(var, SdoVariable):
+                raise TypeError(f"0x{index:04X} has no subindex {subindex}")
+            var = var[subindex]
+        value = var.raw if isinstance(var, SdoVariable) else None
+        if not isinstance(value, int):  # the objects read here are all integers (the EDS)
+            raise TypeError(f"0x{index:04X} sub {subindex} is no integer variable of the dictionary")
+        return value
+
+    def _on_write(self, index: int, subindex: int, od: ODVariable, data: bytes) -> None:
         self._params.pop((index, subindex), None)  # called before the value is stored
         if index == O.CONTROLWORD:
             self._controlword(_U16.unpack(data)[0])  # an SDO write acts at once
         elif index == O.QUICK_STOP_OPTION:
             self.table.quick_stop_option = struct.unpack("<h", data)[0]
         elif index == O.MODES_OF_OPERATION and struct.unpack("<b", data)[0] not in (O.MODE_CST, O.MODE_HOMING):
-            raise canopen.sdo.SdoAbortedError(0x06090030)  # value range: CST (and homing, to start)
+            raise SdoAbortedError(0x06090030)  # value range: CST (and homing, to start)
         elif index == O.HOMING_METHOD and struct.unpack("<b", data)[0] not in HOMING_METHODS:
-            raise canopen.sdo.SdoAbortedError(0x06090030)  # a stage without switches: the current position
+            raise SdoAbortedError(0x06090030)  # a stage without switches: the current position
         elif index == O.FAULT_REACTION_OPTION and struct.unpack("<h", data)[0] != O.FAULT_REACTION_TORQUE_OFF:
-            raise canopen.sdo.SdoAbortedError(0x06090030)  # its one fault reaction: torque off
+            raise SdoAbortedError(0x06090030)  # its one fault reaction: torque off
         elif index == O.ABORT_CONNECTION and struct.unpack("<h", data)[0] not in (0, *O.ABORT_CODES.values()):
-            raise canopen.sdo.SdoAbortedError(0x06090030)  # the reactions it has: 0–3
+            raise SdoAbortedError(0x06090030)  # the reactions it has: 0–3
 
     # ------------------------------------------------------------------ values
 
@@ -175,7 +194,7 @@ class SimulatedDrive:
         return max(-2**31, min(2**31 - 1, round((self.position_m - self.home_m) * self.settings.counts_per_m)))
 
     def _homing_mode(self) -> bool:
-        return self.node.sdo[O.MODES_OF_OPERATION].raw == O.MODE_HOMING
+        return self._raw(O.MODES_OF_OPERATION) == O.MODE_HOMING
 
     def _home(self) -> None:
         """Homing methods 35/37: the position now is home (0x6064 reads 0 there)."""
@@ -228,7 +247,7 @@ class SimulatedDrive:
         if can_id == O.HEARTBEAT_BASE + O.CONTROLLER_NODE:
             self._heartbeat_frame(data, now)
             return
-        self.network.notify(can_id, data, now)
+        self.network.notify(can_id, data, now)  # type: ignore[arg-type]  # canopen says bytearray; it reads bytes
         if can_id in self._deadlines:
             self._rpdo_seen_s[can_id] = now  # (re)starts its deadline, as CANopenNode's RPDO timer
             self._rpdo_late.discard(can_id)
@@ -245,15 +264,19 @@ class SimulatedDrive:
 
     def _read_mapping(self) -> None:
         """The mapping the master wrote, from the dictionary (canopen's PdoMap.read)."""
-        self.node.rpdo.read()  # subscribes the enabled RPDOs to the network
-        self.node.tpdo.read()
-        self._rpdos = [m for m in self.node.rpdo.map.values() if m.enabled and m.trans_type <= 240]
-        self._tpdos = [m for m in self.node.tpdo.map.values() if m.enabled and 1 <= m.trans_type <= 240]
+        self.node.rpdo.read()  # type: ignore[no-untyped-call]  # (canopen: unannotated) subscribes the enabled RPDOs
+        self.node.tpdo.read()  # type: ignore[no-untyped-call]
+        rpdo, tpdo = self.node.rpdo.map, self.node.tpdo.map
+        if rpdo is None or tpdo is None:  # (typed Optional: canopen's RPDO and TPDO build theirs)
+            raise RuntimeError("canopen's LocalNode has no PDO maps")
+        self._rpdos = [m for m in rpdo.values() if m.enabled and m.trans_type <= 240]
+        self._tpdos = [(m, m.trans_type) for m in tpdo.values() if m.enabled and 1 <= m.trans_type <= 240]
         # sub 5 by hand: canopen's PdoMap.read takes the event timer only for types 254/255
         self._deadlines = {m.cob_id: self._param(m.com_record.od.index, O.RPDO_EVENT_TIMER) / 1000.0
-                           for m in self._rpdos if self._param(m.com_record.od.index, O.RPDO_EVENT_TIMER)}
+                           for m in self._rpdos
+                           if m.cob_id is not None and self._param(m.com_record.od.index, O.RPDO_EVENT_TIMER)}
 
-    def on_sync(self, now: float, stage=None) -> None:
+    def on_sync(self, now: float, stage: Callable[[], tuple[float, float]] | None = None) -> None:
         """A CANopen SYNC: latch the RPDOs, apply them, send the TPDOs due.
 
         ``stage()``, called between the two, moves the stage (a lockstep model step with
@@ -268,9 +291,9 @@ class SimulatedDrive:
                 if pdo_map.is_received:
                     for var in pdo_map.map:
                         if var.index == O.CONTROLWORD:
-                            self._controlword(var.raw)
+                            self._controlword(int(var.raw))  # (int(): canopen types raw as any value)
                         elif var.index == O.TARGET_TORQUE:
-                            self._target_permille = var.raw
+                            self._target_permille = int(var.raw)
                     pdo_map.is_received = False
         self._apply_torque()
         if stage is not None:
@@ -279,8 +302,8 @@ class SimulatedDrive:
             values = {O.STATUSWORD: table.statusword | (1 << 11 if self.limited else 0),
                       O.POSITION_ACTUAL: self._counts(), O.VELOCITY_ACTUAL: self._velocity_units(),
                       O.TORQUE_ACTUAL: self._torque_permille(), O.MODES_DISPLAY: O.MODE_CST}
-            for pdo_map in self._tpdos:
-                if self.syncs % pdo_map.trans_type == 0:
+            for pdo_map, every in self._tpdos:
+                if self.syncs % every == 0:
                     for var in pdo_map.map:
                         var.raw = values.get(var.index, 0)
                     pdo_map.transmit()

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .config import Config, PhysicalConfig, PhysicalGains
+from .config import Config, PhysicalConfig, PhysicalGains, resolved
 
 
 # The conversions the control kernel needs, as plain functions of the scale constants:
@@ -149,12 +149,13 @@ class Scaling:
         without ``model.physical``, whose scale is the identity).
         """
         scale = cls.from_config(cfg)
-        c0 = cfg.control.c0 if c0 is None else c0
-        c1 = cfg.control.c1 if c1 is None else c1
-        return {"c0": c0, "c1": c1, "force_limit": cfg.control.force_limit,
+        c0 = resolved(cfg.control.c0, "control.c0") if c0 is None else c0
+        c1 = resolved(cfg.control.c1, "control.c1") if c1 is None else c1
+        force_limit = resolved(cfg.control.force_limit, "control.force_limit")
+        return {"c0": c0, "c1": c1, "force_limit": force_limit,
                 "stiffness_N_per_m": scale.stiffness_to_si(c0),
                 "damping_Ns_per_m": scale.damping_to_si(c1),
-                "force_limit_N": scale.force_to_si(cfg.control.force_limit)}
+                "force_limit_N": scale.force_to_si(force_limit)}
 
     @classmethod
     def limits_summary(cls, cfg: Config) -> dict[str, float | None]:
@@ -170,8 +171,9 @@ class Scaling:
     def run_summary(cls, cfg: Config) -> dict[str, float | None]:
         """An offline run's step, duration and initial shape in both forms, and the limits."""
         scale = cls.from_config(cfg)
-        return {"dt_s": scale.time_to_si(cfg.time.dt), "duration": cfg.time.duration,
-                "duration_s": scale.time_to_si(cfg.time.duration),
-                "shape_amplitude": cfg.initial.shape_amplitude,
-                "tip_deflection_m": scale.shape_amplitude_to_tip_m(cfg.initial.shape_amplitude),
+        duration = resolved(cfg.time.duration, "time.duration")
+        amplitude = resolved(cfg.initial.shape_amplitude, "initial.shape_amplitude")
+        return {"dt_s": scale.time_to_si(resolved(cfg.time.dt, "time.dt")), "duration": duration,
+                "duration_s": scale.time_to_si(duration), "shape_amplitude": amplitude,
+                "tip_deflection_m": scale.shape_amplitude_to_tip_m(amplitude),
                 **cls.limits_summary(cfg)}

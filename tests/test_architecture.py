@@ -141,6 +141,18 @@ def test_no_module_subclasses_the_plant_node():
     assert found == []
 
 
+def test_mypy_checks_every_module_of_rig_protocol_log_and_cia402():
+    """pyproject.toml's [tool.mypy] lists each module of the four packages (a new one too),
+    strict, with codes on every ignore (.ci/run runs it)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    block = re.search(r"(?ms)^\[tool\.mypy\]\n(.*?)(?=^\[|\Z)", text).group(1)
+    listed = set(re.findall(r'"(src/beamrig/[^"]+\.py)"', block))
+    modules = {path.relative_to(ROOT).as_posix() for package in ("rig", "protocol", "log", "cia402")
+               for path in (SRC / package).glob("*.py")}
+    assert sorted(modules - listed) == []
+    assert re.search(r"(?m)^strict = true$", block) and "ignore-without-code" in block
+
+
 #: how each bullet of "Rules the graph keeps" starts → the tests above that check it
 RULE_TESTS = {
     "`log/`": [test_log_imports_only_errors_and_lazily_the_version],
@@ -151,6 +163,7 @@ RULE_TESTS = {
     "numba kernels": [test_no_module_imports_a_private_name_of_another],
     "`control.py`": [test_the_leaf_modules_import_nothing_of_beamrig],
     "`observers.py`": [test_the_observer_table_imports_only_the_drive_table_s_lazy_loader],
+    "`mypy --strict`": [test_mypy_checks_every_module_of_rig_protocol_log_and_cia402],
     "`PlantNode`": [test_no_module_subclasses_the_plant_node],
     "kernel arrays": [test_every_kernel_array_offset_has_one_name_in_one_module,
                       test_kernel_parameters_are_read_by_their_names],

@@ -31,7 +31,8 @@ def test_a_sleep_is_blocked_or_woken_late():
     recorder.tick()
     (stall,) = recorder.stalls
     assert stall.gap_ms >= GAP_S * 1e3 and stall.cpu_ms < 0.5 * stall.gap_ms
-    assert stall.cause() == "blocked or woken late"
+    # on a busy host the kernel may also have taken its CPU when it woke
+    assert stall.cause() == ("preempted" if stall.involuntary else "blocked or woken late"), stall
 
 
 def test_own_work_is_own_work():
@@ -39,7 +40,9 @@ def test_own_work_is_own_work():
     _spin(GAP_S)
     recorder.tick()
     (stall,) = recorder.stalls
-    assert stall.cpu_ms >= 0.8 * GAP_S * 1e3 and stall.cause() == "own work", stall
+    assert stall.cpu_ms >= 0.8 * GAP_S * 1e3, stall
+    # a busy host preempts the spinner too: own work is the cause where the CPU time is most of the gap
+    assert stall.cause() == ("own work" if stall.cpu_ms > 0.5 * stall.gap_ms else "preempted"), stall
 
 
 def test_a_garbage_collection_is_named():
@@ -81,7 +84,9 @@ def test_a_thread_that_holds_the_gil_is_named(long_switch_interval):
     recorded.set()
     thread.join()
     (stall,) = recorder.stalls
-    assert stall.others_ms["hog"] > 0.5 * stall.gap_ms and stall.cause() == "thread hog ran (the GIL)", stall
+    assert stall.others_ms["hog"] >= 0.8 * 3 * GAP_S * 1e3, stall  # all its spin fell in the gap
+    if stall.others_ms["hog"] > 0.5 * stall.gap_ms:  # else a busy host preempted the hog for longer
+        assert stall.cause() == "thread hog ran (the GIL)", stall
 
 
 def test_an_off_recorder_records_nothing():

@@ -141,6 +141,78 @@ def test_no_module_subclasses_the_plant_node():
     assert found == []
 
 
+#: Scaling's unit sizes and model.physical's SI data: another module that reads one converts
+#: by hand (an attribute read of any kind; identify's dicts of the SI data are copied and
+#: printed freely, so a key counts where it is an operand of arithmetic)
+_UNIT_FIELDS = {"length_m", "time_s", "force_N", "rho_A", "EI", "kappa_G_A"}
+#: reads that convert nothing: (module, function, field) → why
+_NOT_CONVERSIONS = {
+    # the unit sizes go into the compiled step's io array, whose kernel converts with
+    # units.py's own functions (length_from_si, velocity_from_si, force_to_si)
+    ("rig/control_step.py", "__init__", "length_m"): "kernel input",
+    ("rig/control_step.py", "__init__", "time_s"): "kernel input",
+    ("rig/control_step.py", "__init__", "force_N"): "kernel input",
+}
+
+
+def _unit_reads(tree: ast.AST):
+    """(function, field, line) of each read of a :data:`_UNIT_FIELDS` name in ``tree``."""
+    def walk(node: ast.AST, function: str):
+        for child in ast.iter_child_nodes(node):
+            inner = child.name if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) else function
+            if isinstance(child, ast.Attribute) and isinstance(child.ctx, ast.Load) and child.attr in _UNIT_FIELDS:
+                yield function, child.attr, child.lineno
+            elif isinstance(node, (ast.BinOp, ast.AugAssign)) and isinstance(child, ast.Subscript) \
+                    and isinstance(child.slice, ast.Constant) and child.slice.value in _UNIT_FIELDS:
+                yield function, child.slice.value, child.lineno
+            yield from walk(child, inner)
+    yield from walk(tree, "<module>")
+
+
+def test_units_py_is_the_only_place_that_converts():
+    """No module but units.py reads Scaling's ``length_m``/``time_s``/``force_N`` or
+    ``model.physical``'s ``rho_A``/``EI``/``kappa_G_A``: each conversion is a named
+    function or Scaling method there, called where it is needed."""
+    found, allowed = [], set()
+    for path in sorted(SRC.rglob("*.py")):
+        name = path.relative_to(SRC).as_posix()
+        if name == "units.py":
+            continue
+        for function, attr, line in _unit_reads(ast.parse(path.read_text())):
+            if (name, function, attr) in _NOT_CONVERSIONS:
+                allowed.add((name, function, attr))
+            else:
+                found.append(f"{name}:{line} {function}: {attr}")
+    assert found == []
+    assert allowed == set(_NOT_CONVERSIONS), "an allowed read is gone: drop it from the list"
+
+
+def test_the_conversion_check_sees_a_hand_conversion():
+    """The check above finds the forms a hand conversion takes (attribute or dict key)."""
+    tree = ast.parse("def f(cfg, p, d):\n    e = cfg.scaling.force_N\n"
+                     "    return cfg.scaling.time_s * 2, p.rho_A * p.length, d['EI'] / 2, d['kappa_G_A']\n")
+    assert sorted(attr for _, attr, _ in _unit_reads(tree)) == ["EI", "force_N", "rho_A", "time_s"]
+
+
+def test_only_config_py_builds_a_scaling():
+    """A run's Scaling is its config's ``cfg.scaling`` (computed once, with the config):
+    no module calls ``Scaling(…)`` but units.py (``MODEL_UNITS``), and none but config.py
+    its constructor from ``model.physical``."""
+    found = []
+    for path in sorted(SRC.rglob("*.py")):
+        name = path.relative_to(SRC).as_posix()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Call):
+                continue
+            func = node.func
+            called = func.id if isinstance(func, ast.Name) else \
+                f"{getattr(func.value, 'id', '?')}.{func.attr}" if isinstance(func, ast.Attribute) else ""
+            if called == "Scaling" or called.startswith("Scaling.from_"):
+                found.append(f"{name}:{node.lineno} {called}")
+    assert sorted(f.split(":")[0] + " " + f.split(" ")[1] for f in found) == \
+        ["config.py Scaling.from_physical", "units.py Scaling"], found
+
+
 #: how each bullet of "Rules the graph keeps" starts → the tests above that check it
 RULE_TESTS = {
     "`log/`": [test_log_imports_only_errors_and_lazily_the_version],
@@ -154,6 +226,7 @@ RULE_TESTS = {
     "`PlantNode`": [test_no_module_subclasses_the_plant_node],
     "kernel arrays": [test_every_kernel_array_offset_has_one_name_in_one_module,
                       test_kernel_parameters_are_read_by_their_names],
+    "`units.py`": [test_units_py_is_the_only_place_that_converts, test_only_config_py_builds_a_scaling],
 }
 
 

@@ -34,29 +34,62 @@ def test_the_paper_scheme_refuses_plant_effects_in_one_place():
     assert places == ["plant_config.py"]
 
 
-def test_a_controller_computes_the_run_scaling_once(monkeypatch):
+def test_a_run_computes_its_scaling_once_and_every_part_takes_it(monkeypatch):
+    """The controller's config (rig_config's) is the only one its construction builds, so
+    ``model.physical``'s Scaling is computed once; the control step, the excitation and the
+    recorder take that very object (``cfg.scaling``)."""
     from beamrig import config
     from beamrig.protocol.bus import open_bus
     from beamrig.rig.controller import ControllerNode
+    from beamrig.rig.excitation import ExcitationSpec
     from beamrig.units import Scaling
     from tests.rig.live import unique_bus
 
-    cfg = config.load("embedded:paper-observer", ["rig.rate_hz=100"])
+    cfg = config.load("embedded:bench", ["rig.rate_hz=100"])
+    assert cfg.model.physical is not None and cfg.scaling is cfg.scaling
     calls = []
-    original = Scaling.from_config.__func__
-    monkeypatch.setattr(Scaling, "from_config", classmethod(lambda cls, c: calls.append(c) or original(cls, c)))
+    original = Scaling.from_physical.__func__
+    monkeypatch.setattr(Scaling, "from_physical", classmethod(lambda cls, p: calls.append(p) or original(cls, p)))
     with open_bus(unique_bus()) as bus:
-        node = ControllerNode(cfg, bus, excitation=None)
+        node = ControllerNode(cfg, bus, excitation=ExcitationSpec.parse("chirp:1:20:1:0.1"))
     assert len(calls) == 1
+    assert node.scale is node.cfg.scaling
     assert node.compute.scale is node.scale
+    assert node.excitation.scale is node.scale
+    assert node.recorder.scale is node.scale
+    assert node.scale == cfg.scaling  # the same units as the config it was given
+
+
+def test_a_config_without_physical_data_runs_in_model_units():
+    from beamrig import config
+    from beamrig.units import MODEL_UNITS
+
+    cfg = config.load("embedded:paper-observer")
+    assert cfg.model.physical is None and cfg.scaling is MODEL_UNITS
+    assert (MODEL_UNITS.length_m, MODEL_UNITS.time_s, MODEL_UNITS.force_N) == (1.0, 1.0, 1.0)
+
+
+def test_a_plant_node_takes_its_config_s_scaling():
+    from beamrig import config
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.plant_node import PlantNode
+    from tests.rig.live import unique_bus
+
+    with open_bus(unique_bus()) as bus:
+        plant = PlantNode(config.load("embedded:bench", ["rig.rate_hz=100"]), bus)
+        assert plant.scale is plant.cfg.scaling and plant.cfg.model.physical is not None
 
 
 def test_one_quantity_one_name_force_limit_N():
     """The force limit in newtons is ``force_limit_N`` (the config key's spelling, as
-    ``max_force_N``); ``force_limit_n`` is left only in the CiA 402 master's ``configure`` and
-    its caller, the Cia402Drive backend (another branch moves that code; rename it there)."""
+    ``max_force_N``), also ``Master.configure``'s keyword; ``force_limit_n`` is left only
+    inside the CiA 402 master's ``_configure`` (another branch edits that code; rename it there)."""
+    import inspect
     import re
 
+    from beamrig.cia402.master import Master
+
+    assert "force_limit_N" in inspect.signature(Master.configure).parameters
     left = [name for name, text in _sources() if re.search(r"\bforce_limit_n\b", text)
-            and name != "cia402/master.py" and "class Cia402Drive" not in text]
+            and name != "cia402/master.py"]
     assert left == []

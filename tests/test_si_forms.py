@@ -14,7 +14,7 @@ import pytest
 from beamrig import config
 from beamrig.cli.main import main
 from beamrig.errors import ConfigError
-from beamrig.units import TIP_SHAPE, Scaling
+from beamrig.units import TIP_SHAPE
 
 from .conftest import CONFIGS
 
@@ -28,7 +28,7 @@ def test_the_bench_configs_are_written_in_si(name):
     assert {"travel_limit_m", "slew_limit_N_per_s", "speed_limit_m_per_s"} <= set(raw["rig"])
     assert not {"travel_limit", "slew_limit"} & set(raw["rig"]) and "shape_amplitude" not in raw["initial"]
     cfg = config.load(CONFIGS / name)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     assert scale.time_to_si(cfg.time.dt) == pytest.approx(raw["time"]["dt_s"])
     assert scale.length_to_si(cfg.rig.travel_limit) == pytest.approx(raw["rig"]["travel_limit_m"])
     slew = float(raw["rig"]["slew_limit_N_per_s"])  # YAML 1.1 reads 1.5e4 as text
@@ -87,7 +87,7 @@ def test_si_limits_keep_their_meaning_when_the_beam_changes():
     """identify --write-config changes EI and κGA: the SI limits stay, the model units follow."""
     cfg = config.load(CONFIGS / "bench.yaml")
     stiffer = config.replaced(cfg, {"model.physical.EI": 4.0, "model.physical.kappa_G_A": 80.0})
-    before, after = Scaling.from_config(cfg), Scaling.from_config(stiffer)
+    before, after = cfg.scaling, stiffer.scaling
     assert stiffer.rig.slew_limit != cfg.rig.slew_limit
     assert after.force_rate_to_si(stiffer.rig.slew_limit) == pytest.approx(2.0e4)
     assert before.force_rate_to_si(cfg.rig.slew_limit) == pytest.approx(2.0e4)

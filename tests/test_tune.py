@@ -13,7 +13,6 @@ from beamrig.model.fem import assemble
 from beamrig.model.modes import clamped_frequencies, closed_loop_eigenvalues, mode_list
 from beamrig.model.simulation import simulate
 from beamrig.model.tuning import force_check, slowest_decay, tune, tuned_modes
-from beamrig.units import Scaling
 
 STRIP = "embedded:aluminium-strip"
 # 500 × 30 × 2 mm 6061 aluminium, from the datasheet values (not from the config)
@@ -35,7 +34,7 @@ def test_strip_modes_match_euler_bernoulli():
     At ε = 4e-6 shear and rotary effects are below 0.1 % for these modes; the 41-node
     grid adds its own second-order error (0.7 % on the third)."""
     cfg = config.load(STRIP)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     hz = scale.frequency_to_hz(clamped_frequencies(cfg.model.eps, cfg.model.base_mass, cfg.nodes)[:3])
     euler_bernoulli = (np.array([1.8751, 4.6941, 7.8548]) ** 2 / (2 * np.pi)
                        * np.sqrt(E * B * T**3 / 12 / (RHO * B * T * L**4)))
@@ -188,7 +187,7 @@ def test_tune_labels_the_base_mode():
     cfg = config.load(STRIP)
     loop = SampledLoop(cfg.model.eps, cfg.model.base_mass, cfg.nodes, loop_period(cfg))
     lam_s, lam_c = tuned_sampled(loop, cfg.control.c0, cfg.control.c1, 2)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     base = base_mode_index(cfg.model.eps, cfg.model.base_mass, cfg.nodes, cfg.control.c0,
                            cfg.control.c1, lam_c)
     # the base on its 970 N/m spring: 3.6 Hz, well damped; the beam modes 6.5 and 41.5 Hz

@@ -44,7 +44,6 @@ from beamrig.offline import simulate_configured
 from beamrig.rig.loop_config import rig_config
 from beamrig.study.robustness import RobustnessPoint, boundaries
 from beamrig.study.runner import run_grid
-from beamrig.units import Scaling
 
 DAMPING = {"plant.damping.modal_ratio": 0.005}
 BEAMS = {
@@ -88,7 +87,7 @@ def tap_settling(cfg, steps: int) -> float | None:
     for j in range(steps + 1):
         tip[j] = s[0]
         s = a @ s
-    t = np.arange(steps + 1) * cfg.time.dt * Scaling.from_config(cfg).time_s
+    t = cfg.scaling.time_to_si(np.arange(steps + 1) * cfg.time.dt)
     return tip_settling(t, tip)
 
 
@@ -100,7 +99,7 @@ def mismatch(cfg, stiffness: float, mass: float) -> dict:
     other = replace(loop, ad=ad, bd=bd, c=c, plant_states=ad.shape[0])
     radius = other.spectral_radius()
     stable = radius <= 1.0 + STABILITY_TOLERANCE
-    decay = band_decay(other, band(cfg)) / Scaling.from_config(cfg).time_s if stable else None
+    decay = cfg.scaling.rate_to_si(band_decay(other, band(cfg))) if stable else None
     return {"stable": bool(stable), "slowest_decay_per_s": decay, "spectral_radius": radius}
 
 
@@ -136,12 +135,12 @@ def _scaled_plant(plain, cfg, stiffness: float, mass: float):
 
 def law_row(cfg, grids: dict, workers: int) -> dict:
     """Every column of one law's row (``cfg`` at the loop's Δt, its gains or weights set)."""
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     run = simulate_configured(cfg)
-    t_s = run.t * scale.time_s
+    t_s = scale.time_to_si(run.t)
     loop = linear_loop(cfg)
     m = loop.margins()
-    decay = band_decay(loop, band(cfg)) / scale.time_s
+    decay = scale.rate_to_si(band_decay(loop, band(cfg)))
     out = {
         "slowest_decay_2pct_s": math.log(1.0 / FRACTION) / decay if decay > 0 else None,
         "tip_settling_initial_shape_s": tip_settling(t_s, run.tip),
@@ -177,7 +176,7 @@ def beam_rows(name: str, workers: int) -> dict:
     # the weights are per force_limit² (R = r/F²): the LQR keeps the budget as its limit, which
     # its unsaturated command from the initial shape stays within (the tuning's constraint)
     lqr = replaced(lqr_cfg, {"control.lqr.r": weights.r, "control.lqr.q_base": weights.q_base})
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     rows = {}
     for label, law_cfg in (("passivity", passivity), ("lqr", lqr)):
         print(f"{name}: {label} row", file=sys.stderr, flush=True)
@@ -197,22 +196,22 @@ def observer_difference(results: dict) -> dict:
     source, sets, _ = BEAMS["paper beam"]
     weights = r["lqr_weights"]
     base = config.load(source)
-    budget = Scaling.from_config(base).force_from_si(r["force_budget_N"])  # r is per limit²
+    budget = base.scaling.force_from_si(r["force_budget_N"])  # r is per limit²
     cfg = rig_config(replaced(base, {
         **DAMPING, **sets, "control.law": "lqr", "control.lqr.r": weights["r"],
         "control.lqr.q_base": weights["q_base"], "control.lqr.modes": weights["modes"],
         "control.force_limit": budget}))
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     out = {}
     for kind, kind_sets in (("backstepping", {"observer.kind": "backstepping"}),
                             ("modal", {"observer.kind": "modal", "observer.modes": weights["modes"]})):
         c = replaced(cfg, kind_sets)
         loop = linear_loop(c)
         m = loop.margins()
-        decay = band_decay(loop, band(c)) / scale.time_s
+        decay = scale.rate_to_si(band_decay(loop, band(c)))
         run = simulate_configured(c)
         out[kind] = {"slowest_decay_2pct_s": math.log(1.0 / FRACTION) / decay if decay > 0 else None,
-                     "tip_settling_initial_shape_s": tip_settling(run.t * scale.time_s, run.tip),
+                     "tip_settling_initial_shape_s": tip_settling(scale.time_to_si(run.t), run.tip),
                      "max_abs_force_N": scale.force_to_si(float(np.max(np.abs(run.force)))),
                      "gain_margin": m.gain_upper,
                      "delay_margin_s": None if m.delay is None else scale.time_to_si(m.delay),

@@ -7,7 +7,7 @@ block is current, and that the graph keeps the rules the document states).
 
 A node is a subpackage (``rig``) or a root module (``config``); an edge is any import of
 one by another, also inside a function; ``*`` marks an edge that exists only as a
-function-local (lazy) import.  ``__version__`` stands for the package root's version.
+function-local (lazy) import or one under ``if TYPE_CHECKING:``.  ``__version__`` stands for the package root's version.
 """
 
 from __future__ import annotations
@@ -46,6 +46,13 @@ def _targets(node: ast.ImportFrom | ast.Import, path: Path) -> set[str]:
     return {a.name for a in node.names}
 
 
+def _type_checking_only(stmt: ast.stmt) -> bool:
+    """``if TYPE_CHECKING:``: its imports never run (the type checker's only), so they count
+    as lazy edges, like a function-local import."""
+    return isinstance(stmt, ast.If) and isinstance(stmt.test, ast.Name) and stmt.test.id == "TYPE_CHECKING" \
+        and not stmt.orelse
+
+
 def graph() -> dict[str, dict[str, bool]]:
     """node → {imported node: lazy only}."""
     edges: dict[str, dict[str, bool]] = {}
@@ -54,7 +61,7 @@ def graph() -> dict[str, dict[str, bool]]:
         tree = ast.parse(path.read_text())
         top = {id(n) for n in tree.body}
         top |= {id(n) for stmt in tree.body if isinstance(stmt, (ast.If, ast.Try))
-                for n in ast.walk(stmt)}
+                and not _type_checking_only(stmt) for n in ast.walk(stmt)}
         for node in ast.walk(tree):
             if not isinstance(node, (ast.Import, ast.ImportFrom)):
                 continue

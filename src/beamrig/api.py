@@ -110,12 +110,11 @@ def run_demo(cfg: Config | str = "embedded:paper-observer", *, log: str | Path,
     """
     from .rig.session import run_demo_in_process
     from .rig.verdict import judge_into
-    from .units import Scaling
 
     cfg = load_config(cfg) if not isinstance(cfg, Config) else cfg
     cfg = _config.replaced(cfg, {"sim.scheme": "energy", "rig.lockstep": True})
     if duration_s is None:
-        duration_s = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
+        duration_s = cfg.scaling.time_to_si(cfg.time.duration)
     summary, plant = run_demo_in_process(cfg, rate_hz, duration_s, Path(log), overwrite=overwrite,
                                          announce=(lambda text: None) if quiet else print)
     summary["plant"] = plant

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 import types
 import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Mapping, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Any, Literal, Mapping, Union, get_args, get_origin
 
 import yaml
 
@@ -33,6 +34,9 @@ from .config_version import CONFIG_VERSION, migrate
 from .errors import ConfigError
 from .stability import cfl_bound, within_cfl
 from .plant_config import PlantConfig, validate as _validate_plant
+
+if TYPE_CHECKING:
+    from .units import Scaling
 
 
 @dataclass(frozen=True)
@@ -51,14 +55,14 @@ class PhysicalConfig:
         for f in dataclasses.fields(self):
             if not getattr(self, f.name) > 0:
                 raise ConfigError(f"{f.name}: must be > 0, got {getattr(self, f.name)}")
+        self.scaling.check()
+
+    @functools.cached_property
+    def scaling(self) -> Scaling:
+        """The units these data fix (:class:`beamrig.units.Scaling`), computed once."""
         from .units import Scaling  # units imports this module
 
-        scale = Scaling.from_physical(self)
-        for key, name, unit in (("length", "length unit L", scale.length_m),
-                                ("EI", "time unit L²√(ρA/EI)", scale.time_s),
-                                ("kappa_G_A", "force unit κGA", scale.force_n)):
-            if not (0 < unit < math.inf and 0 < 1 / unit < math.inf):
-                raise ConfigError(f"{key}: gives a {name} of {unit:g}, not a usable scale")
+        return Scaling.from_physical(self)
 
 
 @dataclass(frozen=True)
@@ -77,10 +81,12 @@ class ModelConfig:
             return
         if self.eps is not None or self.base_mass is not None:
             raise ConfigError("model: give either eps/base_mass or physical, not both")
+        from .units import mass_from_si, shear_parameter  # units imports this module
+
         p = self.physical
         try:
-            eps = p.EI / (p.kappa_G_A * p.length**2)
-            base_mass = eps * p.base_mass / (p.rho_A * p.length)
+            eps = shear_parameter(p)
+            base_mass = mass_from_si(p.base_mass, p)
         except (ZeroDivisionError, OverflowError):  # extreme data: refused by the validation
             eps = base_mass = math.inf
         object.__setattr__(self, "eps", eps)
@@ -374,9 +380,7 @@ class Config:
         if self.model.physical is None:
             raise ConfigError("control.physical: SI gains need model.physical (the beam's units); "
                               "without it give control.c0, c1, force_limit in model units")
-        from .units import Scaling  # units imports this module
-
-        c0, c1, limit = Scaling.from_physical(self.model.physical).gains_from_si(gains)
+        c0, c1, limit = self.scaling.gains_from_si(gains)
         control = copy.copy(self.control)  # own copy: the derived gains belong to this model
         for key, value in (("c0", c0), ("c1", c1), ("force_limit", limit)):
             object.__setattr__(control, key, value)
@@ -385,10 +389,7 @@ class Config:
     def _derive_si_forms(self) -> None:
         """The model-unit value of each key given in its SI form (:data:`SI_FORMS`); the
         required ones, given in neither form, are missing."""
-        from .units import Scaling  # units imports this module
-
-        physical = self.model.physical
-        scale = None if physical is None else Scaling.from_physical(physical)
+        scale = None if self.model.physical is None else self.scaling
         copies: dict[str, Any] = {}
         for model_key, si_key in SI_FORMS:
             section, name = model_key.split(".")
@@ -407,6 +408,15 @@ class Config:
             object.__setattr__(block, name, getattr(scale, _FROM_SI[si_key])(si_value))
         for section, block in copies.items():
             object.__setattr__(self, section, block)
+
+    @functools.cached_property
+    def scaling(self) -> Scaling:
+        """The run's SI ⇄ model-unit scale (:class:`beamrig.units.Scaling`): ``model.physical``'s,
+        computed once with it, or the identity.  Every part of a run takes this one."""
+        from .units import MODEL_UNITS  # units imports this module
+
+        p = self.model.physical
+        return MODEL_UNITS if p is None else p.scaling
 
     @property
     def nodes(self) -> int:

@@ -153,9 +153,7 @@ def validate(cfg) -> None:
         raise ConfigError("plant.tip_mass_kg: needs model.physical (or give plant.tip_mass in model units)")
     if cfg.sim.scheme == "paper":
         refuse_paper_scheme(plant)
-    from .units import Scaling  # units imports config, which imports this module
-
-    step_s = min(1.0 / cfg.rig.rate_hz, Scaling.from_config(cfg).time_to_si(cfg.time.dt))
+    step_s = min(1.0 / cfg.rig.rate_hz, cfg.scaling.time_to_si(cfg.time.dt))
     for key in ("actuator.delay_s", "sensor.delay_s"):  # the plant keeps this much history
         value = _get(plant, key)
         if value / step_s > MAX_DELAY_STEPS:

@@ -92,5 +92,5 @@ def test_no_drive_on_the_bus_ends_the_run_naming_the_object():
         t0 = time.monotonic()
         with pytest.raises(ProtocolError, match="drive 16: no boot-up or heartbeat on 0x710 and no answer "
                                                 "to an SDO read of 0x1000"):
-            master.configure(period_us=20000, force_limit_n=1.0)
+            master.configure(period_us=20000, force_limit_N=1.0)
         assert time.monotonic() - t0 < 2.0

@@ -34,7 +34,6 @@ from scipy.optimize import brentq
 
 from beamrig.config import Config
 from beamrig.rig.loop_config import rig_config
-from beamrig.units import Scaling
 
 from .simulated import PHI_NOISE_RAD, W_NOISE_M, write_log
 
@@ -132,7 +131,7 @@ def tap_log(path, cfg: Config, *, zetas, seconds: float, tip_kg: float = 0.0, ho
     ``silent``: mode numbers (1-based) the sensor does not see (at a node of theirs).
     """
     cfg = rig_config(cfg)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     b = cached_beam(cfg.model.eps, tip_mass_ratio(cfg, tip_kg) if tip_kg else 0.0, modes)
     seen = np.ones(b.omega.size)
     seen[[k - 1 for k in silent]] = 0.0

@@ -31,7 +31,6 @@ from beamrig.protocol.frames import DriveState
 from beamrig.rig.excitation import Excitation, ExcitationSpec
 from beamrig.rig.loop_config import rig_config
 from beamrig.rig.phase import Phase
-from beamrig.units import Scaling
 
 W_NOISE_M, PHI_NOISE_RAD = 1e-6, 10e-6  #: sensor noise σ (1 µm, 10 µrad)
 
@@ -47,7 +46,7 @@ def clamped_modes(eps: float, nodes: int = FIT_NODES):
 def tap_test(path, cfg: Config, *, zetas, seconds: float, seed: int = 1, tip_mm: float = 1.0) -> None:
     """A tap-test log of ``seconds`` at ``rig.rate_hz`` (base held exactly, W ≡ 0)."""
     cfg = rig_config(cfg)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     omega, shapes, phi_row = clamped_modes(cfg.model.eps)
     count = len(zetas)
     omega, shapes = omega[:count], shapes[:, :count]
@@ -71,7 +70,7 @@ def chirp_test(path, cfg: Config, spec: str, *, zetas, seconds: float, seed: int
                nodes: int = FIT_NODES) -> Excitation:
     """A chirp log: ``spec``'s chirp, then its hold, ``seconds`` in all."""
     cfg = rig_config(cfg)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     excitation = Excitation(cfg, ExcitationSpec.parse(spec))
     eps, m = cfg.model.eps, cfg.model.base_mass
     mats = assemble(eps, m, nodes)
@@ -110,7 +109,7 @@ def chirp_test(path, cfg: Config, spec: str, *, zetas, seconds: float, seed: int
 
 def write_log(path, cfg: Config, t_model, w0_m, phi0_rad, base_m, u_n, metadata) -> None:
     """``/step`` records (RUNNING) of given measurements and commands, as a beamrig log."""
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     start_ns = time.time_ns()
     with atomic_output(path, overwrite=True) as tmp:
         sink = McapSink(SinkSetup(path=str(tmp), config_json=json.dumps(config_dict(cfg)),

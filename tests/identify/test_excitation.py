@@ -12,7 +12,6 @@ from beamrig.errors import ConfigError
 from beamrig.model.modes import clamped_frequencies
 from beamrig.rig.excitation import Excitation, ExcitationSpec, hold_gains, sampled_radius
 from beamrig.rig.loop_config import rig_config
-from beamrig.units import Scaling
 
 
 def _bench():
@@ -38,9 +37,9 @@ def test_a_bad_excite_is_exit_2_before_the_bus_opens(capsys):
 def test_the_hold_is_stiff_and_its_sampled_loop_stable():
     cfg = _bench()
     gains = hold_gains(cfg, ExcitationSpec.parse("hold"))
-    scale = Scaling.from_config(cfg)
-    k = gains.hold_n_per_m * scale.length_m / scale.force_n  # back to model units
-    b = gains.hold_ns_per_m * scale.length_m / (scale.force_n * scale.time_s)
+    scale = cfg.scaling
+    k = gains.hold_n_per_m * scale.length_m / scale.force_N  # back to model units
+    b = gains.hold_ns_per_m * scale.length_m / (scale.force_N * scale.time_s)
     assert sampled_radius(cfg, k, b) <= 1.0 + 1e-3
     # at 1 kHz bench.yaml gets the full hold, (ε + m)(10 Ω1)²; a much stiffer one is unstable
     omega1 = clamped_frequencies(cfg.model.eps, cfg.model.base_mass, cfg.nodes)[0]

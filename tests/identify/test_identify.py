@@ -16,7 +16,6 @@ from beamrig.identify import identify
 from beamrig.model.modes import clamped_frequencies
 from beamrig.protocol.bus import open_bus
 from beamrig.rig.plant_node import PlantNode
-from beamrig.units import Scaling
 from tests.identify.simulated import chirp_test, tap_test
 from tests.rig.live import unique_bus
 
@@ -28,7 +27,7 @@ def _bench(*sets):
 
 
 def _true_hz(cfg, count=4):
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     return [scale.frequency_to_hz(w) for w in clamped_frequencies(cfg.model.eps, 0.0, 161)[:count]]
 
 
@@ -47,7 +46,7 @@ def test_a_tap_test_recovers_f1_eps_and_zeta(tmp_path):
     tap_test(tmp_path / "tap.mcap", cfg, zetas=ZETAS, seconds=12.0)
     s = _check(identify(tmp_path / "tap.mcap"), cfg, 0.2)
     assert len(s["modes"]) == 4 and s["base_mass"] is None  # no chirp: no mass
-    assert abs(s["time_unit_s"] / Scaling.from_config(cfg).time_s - 1) < 0.01
+    assert abs(s["time_unit_s"] / cfg.scaling.time_s - 1) < 0.01
     assert abs(s["physical"]["EI"] / 2.0 - 1) < 0.02 and abs(s["physical"]["kappa_G_A"] / 40.0 - 1) < 0.04
 
 

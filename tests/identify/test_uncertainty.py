@@ -15,7 +15,6 @@ import pytest
 from beamrig import config
 from beamrig.identify.era import free_decay_modes
 from beamrig.identify.fit import fit_eps_time
-from beamrig.units import Scaling
 from tests.identify.analytic import cached_beam
 
 SEEDS = 50
@@ -27,7 +26,7 @@ COVERAGE = (0.55, 0.80)
 def _decays():
     """(truth hz, truth ε, one (outputs × samples) decay per seed)."""
     cfg = config.load("embedded:bench")
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     beam = cached_beam(cfg.model.eps, 0.0, ZETAS.size)
     hz = np.array([scale.frequency_to_hz(o) for o in beam.omega])
     t = np.arange(round(SECONDS * RATE_HZ)) / RATE_HZ

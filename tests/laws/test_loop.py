@@ -11,7 +11,6 @@ from beamrig.errors import ConfigError
 from beamrig.laws import make_law, offline_command
 from beamrig.laws.loop import STABILITY_TOLERANCE, check_stable, linear_loop
 from beamrig.observer import make_observer
-from beamrig.units import Scaling
 
 from ..conftest import CONFIGS
 
@@ -74,7 +73,7 @@ def test_gain_margin_is_where_the_loop_turns_unstable_and_the_delay_margin_is_a_
 def test_the_paper_beams_lqr_delay_margin_matches_the_plants_delay():
     cfg = _cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED)
     m = linear_loop(cfg).margins()
-    time_s = Scaling.from_config(cfg).time_s
+    time_s = cfg.scaling.time_s
     for factor, stable in ((0.8, True), (1.2, False)):  # the plant's own delay at the actuator
         delayed = linear_loop(_cfg("paper", "control.law=lqr", "control.lqr.modes=2", *DAMPED,
                                    f"plant.actuator.delay_s={factor * m.delay * time_s}"))

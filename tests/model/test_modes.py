@@ -24,6 +24,7 @@ def test_closed_loop_is_stable_and_damps_the_first_mode():
 
 def test_mode_table_quantities():
     from beamrig.model.modes import damping_ratios, decay_times, describe, mode_list
+    from beamrig.units import Scaling
 
     lam = np.array([-0.5 - 3j, -0.5 + 3j, -2.0 + 0j, -0.0 + 7j])
     modes = mode_list(lam)
@@ -31,7 +32,7 @@ def test_mode_table_quantities():
     np.testing.assert_allclose(damping_ratios(modes), [1.0, 0.5 / np.hypot(0.5, 3), 0.0])
     np.testing.assert_allclose(decay_times(modes)[:2], np.log(50) / np.array([2.0, 0.5]))
     assert np.isinf(decay_times(modes)[2])
-    rows = describe(modes, time_unit_s=0.1)  # model time unit 0.1 s
+    rows = describe(modes, Scaling(time_s=0.1))  # model time unit 0.1 s
     assert rows[1]["hz"] == pytest.approx(3 / (2 * np.pi * 0.1))
     assert rows[1]["decay_time_s"] == pytest.approx(0.1 * np.log(50) / 0.5)
     assert rows[2]["decay_time_s"] is None

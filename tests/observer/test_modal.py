@@ -16,7 +16,6 @@ from beamrig.observer import ModalObserver, make_observer, observer_kind
 from beamrig.observer.modal_design import discretise, modal_model, process_covariance
 from beamrig.offline.observed import simulate_observed
 from beamrig.rig.loop_config import rig_config
-from beamrig.units import Scaling
 from tests.conftest import CONFIGS
 from tests.reference.modal_reference import ReferenceModalObserver, integrate_step
 
@@ -32,7 +31,7 @@ def strip_config(*overrides: str, seconds: float = 2.0, rate_hz: float = 1000.0)
         "control.c0=null", "control.c1=null", "control.force_limit=null",
         "control.physical={stiffness_N_per_m: 80, damping_Ns_per_m: 5, force_limit_N: 20}",
         "time.dt=0.01", "time.duration=0.01", *overrides])
-    s = Scaling.from_config(cfg)
+    s = cfg.scaling
     return config.replaced(cfg, {"time.dt": s.time_from_si(1.0 / rate_hz),
                                  "time.duration": s.time_from_si(seconds)})
 
@@ -167,7 +166,7 @@ def test_strip_error_reaches_its_noise_floor():
     Measured: RMS error over the last second 7.8e-6.
     """
     cfg = strip_config("initial.shape_amplitude=0")
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     sigma = np.array([scale.length_from_si(1e-6), 1e-5, scale.length_from_si(1e-6)])
     x = np.linspace(0.0, 1.0, cfg.nodes)
     obs = ModalObserver(eps=cfg.model.eps, nodes=cfg.nodes, dt=cfg.time.dt,

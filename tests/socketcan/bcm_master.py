@@ -78,7 +78,7 @@ def main(iface: str, attempts: int) -> int:
     rpdo1 = O.RPDO1_BASE + settings.node_id
     with open_bus(iface, filters=None) as bus:
         master = Master(bus, settings)
-        setup = master.configure(period_us=PERIOD_US, force_limit_n=FORCE_LIMIT_N)
+        setup = master.configure(period_us=PERIOD_US, force_limit_N=FORCE_LIMIT_N)
         master.close()
     _say("; ".join(setup.lines))
     for attempt in range(attempts):

@@ -28,7 +28,6 @@ from beamrig.protocol import frames as F
 from beamrig.protocol.codec import Decoder, Encoder
 from beamrig.rig.control_step import ControlStep
 from beamrig.rig.loop_config import rig_config
-from beamrig.units import Scaling
 
 #: The simulated plant's default discretisation (``beamrig plant --scheme``).
 PLANT_SCHEME = "energy"
@@ -91,7 +90,7 @@ def offline_reference(cfg: Config, rate_hz: float, active: np.ndarray, *,
     """
     steps = len(active) - 1
     rig = reference_config(cfg, rate_hz, steps)
-    scale = Scaling.from_config(rig)
+    scale = rig.scaling
     compute = ControlStep(rig)
     wire = _Wire() if through_codec else None
 
@@ -121,7 +120,7 @@ def replay_commands(cfg: Config, rate_hz: float, commands_n: np.ndarray) -> Simu
     """
     steps = len(commands_n) - 1
     rig = reference_config(cfg, rate_hz, steps)
-    scale = Scaling.from_config(rig)
+    scale = rig.scaling
     wire = _Wire()
 
     def controller(plant) -> float:

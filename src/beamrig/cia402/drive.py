@@ -73,8 +73,8 @@ class Cia402Drive(DriveBackend):
 
     def start(self) -> list[str]:
         self.master = Master(self.node.bus, self.settings, self._od)
-        force_limit_n = self.node.scale.force_to_si(self.node.cfg.control.force_limit)
-        setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
+        force_limit_N = self.node.scale.force_to_si(self.node.cfg.control.force_limit)
+        setup = self.master.configure(period_us=self.node.period_us, force_limit_N=force_limit_N,
                                       clear_fault=self.clear_fault)
         self.rated_n, self._max_permille = setup.rated_force_n, setup.max_force_permille
         self.motor = setup.motor

@@ -171,7 +171,7 @@ class Master:
         self._heard = threading.Event()  #: a boot-up or heartbeat of the drive came
         self.node.nmt.add_heartbeat_callback(lambda state: self._heard.set())
 
-    def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
+    def configure(self, *, period_us: int, force_limit_N: float, clear_fault: bool = False) -> DriveSetup:
         """The start-up sequence of the module docstring; blocks, raises ProtocolError."""
         notifier = can.Notifier(self.network.bus, self.network.listeners, timeout=0.02)
         self.network.notifier = notifier
@@ -180,7 +180,7 @@ class Master:
         try:
             found = self._wait_for_drive(deadline)
             self.node.sdo.deadline = deadline
-            setup = self._configure(period_us, force_limit_n, clear_fault)
+            setup = self._configure(period_us, force_limit_N, clear_fault)
         except (SdoCommunicationError, SdoAbortedError) as exc:
             retried = (f" (repeated within rig.cia402.boot_timeout_s = {limit_s:g} s)"
                        if isinstance(exc, SdoCommunicationError) else "")

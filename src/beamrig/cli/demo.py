@@ -99,7 +99,6 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
     from .. import config
     from ..log.output import check_writable, refuse_busy, refuse_existing
     from .report import report_path
-    from ..units import Scaling
 
     sets = [*args.set, *drive_sets(args)]
     cfg = config.load(args.config, sets)
@@ -110,7 +109,7 @@ def _run(args: argparse.Namespace, request: StopRequest) -> int:
         cfg = config.replaced(cfg, {"rig.lockstep": True})
     duration = args.duration
     if duration is None:
-        duration = Scaling.from_config(cfg).time_to_si(cfg.time.duration)
+        duration = cfg.scaling.time_to_si(cfg.time.duration)
     log_file = Path(args.log) if args.log else fresh_log_name(Path("runs"), "demo")
     refuse_existing(log_file, args.force)  # before the plant starts, not after
     refuse_busy(log_file)  # --force replaces a finished log, never one another run writes

@@ -40,7 +40,6 @@ def _run(args: argparse.Namespace) -> int:
     from ..laws.loop import linear_loop, margins_or_reason
     from ..model import modes as M
     from ..rig.loop_config import rig_config
-    from ..units import Scaling
     from .tune import print_margins
 
     cfg = load_config(args)
@@ -50,9 +49,9 @@ def _run(args: argparse.Namespace) -> int:
     model_omega = M.clamped_frequencies(eps, m, n)
     plant = cfg.plant is not None and bool(cfg.plant.beam_keys or cfg.plant.sensor.delay_s)
     lqr = cfg.control.law == "lqr"
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     try:
-        loop, margins = margins_or_reason(rig_config(cfg), scale)  # the sampled loop as the rig runs it
+        loop, margins = margins_or_reason(rig_config(cfg))  # the sampled loop as the rig runs it
     except BeamrigError as exc:  # a rate the loop cannot run at: modes goes on without margins
         loop, margins = None, {"error": str(exc)}
     if plant:  # the plant's modes (μ, tip mass, damping, drive lag, Padé delay); Coulomb left out
@@ -65,9 +64,8 @@ def _run(args: argparse.Namespace) -> int:
         loop = linear_loop(rig_config(cfg)) if loop is None else loop  # (raises the reason)
         lam = loop.continuous()
         lam = lam[np.lexsort((lam.real, np.abs(lam.imag)))]
-    scale = Scaling.from_config(cfg)
     modes = M.mode_list(lam)
-    rows = M.describe(modes, scale.time_s)
+    rows = M.describe(modes, scale)
     nyquist_hz = 0.5 * cfg.rig.rate_hz  # the loop's period is 1/rate s (model time × scale)
     checked = M.refined_nodes(n) <= MAX_NODES and not plant and not lqr
     ok = M.converged(eps, m, n, c0, c1, modes) if checked else np.zeros(modes.size, dtype=bool)

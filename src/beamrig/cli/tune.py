@@ -31,12 +31,11 @@ def _margins(cfg, overrides: dict) -> dict:
     from ..config import replaced
     from ..laws.loop import margins_or_reason
     from ..rig.loop_config import rig_config
-    from ..units import Scaling
 
     from ..errors import BeamrigError
 
     try:
-        return margins_or_reason(rig_config(replaced(cfg, overrides)), Scaling.from_config(cfg))[1]
+        return margins_or_reason(rig_config(replaced(cfg, overrides)))[1]
     except BeamrigError as exc:
         return {"error": str(exc)}
 
@@ -51,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if (args.law or cfg.control.law) == "lqr":
         return _run_lqr(args, cfg)
     result = tune(cfg, args.modes)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     loop = SampledLoop(cfg.model.eps, cfg.model.base_mass, cfg.nodes, result.period)
 
     def rows(c0: float, c1: float) -> list[dict]:
@@ -59,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         lam_s, lam_c = tuned_sampled(loop, c0, c1, args.modes)
         base = base_mode_index(cfg.model.eps, cfg.model.base_mass, cfg.nodes, c0, c1, lam_c)
         out, beam = [], 0
-        for k, row in enumerate(describe(lam_s, scale.time_s)):
+        for k, row in enumerate(describe(lam_s, scale)):
             if k == base or (lam_c[k].imag == 0.0 and lam_c[base].imag == 0.0):
                 row["mode"] = "base"
             else:
@@ -77,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
            "excluded_modes": list(result.excluded_modes), "sampled": True,
            "sampled_spectral_radius": loop.spectral_radius(result.c0, result.c1),
            "modes": result.modes, "objective": "slowest decay rate",
-           "slowest_decay_rate_per_s_before": result.decay_rate_before / scale.time_s,
-           "slowest_decay_rate_per_s": result.decay_rate / scale.time_s,
+           "slowest_decay_rate_per_s_before": scale.rate_to_si(result.decay_rate_before),
+           "slowest_decay_rate_per_s": scale.rate_to_si(result.decay_rate),
            "max_abs_force": result.force.max_abs_force,
            "max_abs_force_N": scale.force_to_si(result.force.max_abs_force),
            "force_bound_N": scale.force_to_si(result.force.bound),
@@ -136,13 +135,12 @@ def _run_lqr(args: argparse.Namespace, cfg) -> int:
     from ..laws.tuning import tune_lqr
     from ..model.modes import describe, mode_list
     from ..rig.loop_config import rig_config
-    from ..units import Scaling
 
     from ..config import replaced
 
     rig = rig_config(replaced(cfg, {"control.law": "lqr"}))
     result = tune_lqr(rig, args.modes)
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     lam = result.loop.continuous()
     band = lam[np.abs(lam.imag) <= np.pi / rig.time.dt]
     before = result.decay_rate_before
@@ -150,13 +148,13 @@ def _run_lqr(args: argparse.Namespace, cfg) -> int:
            "lqr_modes": result.lqr_modes, "modes": result.modes, "objective": "slowest decay rate",
            "rate_hz": rig.rig.rate_hz, "sampled": True,
            "sampled_spectral_radius": result.spectral_radius,
-           "slowest_decay_rate_per_s_before": None if not np.isfinite(before) else before / scale.time_s,
-           "slowest_decay_rate_per_s": result.decay_rate / scale.time_s,
+           "slowest_decay_rate_per_s_before": None if not np.isfinite(before) else scale.rate_to_si(before),
+           "slowest_decay_rate_per_s": scale.rate_to_si(result.decay_rate),
            "max_abs_force": result.max_abs_force,
            "max_abs_force_N": scale.force_to_si(result.max_abs_force),
            "force_limit_N": scale.force_to_si(cfg.control.force_limit),
            "force_max_exact": False, "evaluations": result.evaluations,
-           "after": describe(mode_list(band), scale.time_s)[: 2 * args.modes + 4],
+           "after": describe(mode_list(band), scale)[: 2 * args.modes + 4],
            "margins": margins_summary(result.loop, result.margins, scale)}
     if args.json:
         print_json(out)
@@ -164,7 +162,7 @@ def _run_lqr(args: argparse.Namespace, cfg) -> int:
     print(f"LQR weights for the sampled loop at rig.rate_hz = {out['rate_hz']:g} Hz "
           f"(K = {result.lqr_modes} modes in the design, the first {result.modes} in the objective):")
     print(f"  control.lqr.q_modes = {result.q_modes:.4g}, q_base = {result.q_base:.4g}, r = {result.r:.4g}")
-    decay = result.decay_rate / scale.time_s
+    decay = scale.rate_to_si(result.decay_rate)
     print(f"  slowest decay rate {decay:.4g}/s (2 % in {np.log(50.0) / decay:.4g} s); before: "
           + ("a growing mode" if out["slowest_decay_rate_per_s_before"] is None
              else f"{out['slowest_decay_rate_per_s_before']:.4g}/s"))

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import BeamrigError, LogFormatError
 from ..rig.phase import Phase
+from ..units import beam_masses, compliance_unit, kg_per_mass_unit, stiffnesses_from_fit
 from .era import Mode, free_decay_modes
 from .fit import (
     DETERMINED,
@@ -108,11 +109,10 @@ class Identification:
         if self.physical is None:
             return None
         length, rho_a = self.physical["length"], self.physical["rho_A"]
-        ei = rho_a * length ** 4 / self.beam.time_unit_s ** 2
-        kga = ei / (self.beam.eps * length ** 2)
+        ei, kga = stiffnesses_from_fit(length, rho_a, self.beam.eps, self.beam.time_unit_s)
         if self.mass is None:
             return ei, kga, None, None
-        per = rho_a * length / self.beam.eps
+        per = kg_per_mass_unit(length, rho_a, self.beam.eps)
         return ei, kga, self.mass.base_mass * per, self.mass.base_mass_std * per
 
     def summary(self) -> dict[str, Any]:
@@ -240,7 +240,7 @@ def _base(base_config) -> dict[str, float] | None:
     if p is None:
         raise BeamrigError(f"--base-config {base_config}: has no model.physical block "
                            "(kappa_G_A and base_mass in SI)")
-    return {"length": p.length, "rho_A": p.rho_A, "kappa_G_A": p.kappa_G_A, "base_mass": p.base_mass}
+    return {k: v for k, v in asdict(p).items() if k != "EI"}  # the data EI is fitted beside
 
 
 def _identify(path, modes, tip_mass_kg, start_s, end_s, base_config) -> Identification:
@@ -268,14 +268,14 @@ def _identify(path, modes, tip_mass_kg, start_s, end_s, base_config) -> Identifi
     physical = None
     if cfg.model.physical is not None:
         p = cfg.model.physical
-        physical = {"length": p.length, "rho_A": p.rho_A, "base_mass": p.base_mass}
+        physical = {k: v for k, v in asdict(p).items() if k in ("length", "rho_A", "base_mass")}
     tip = 0.0
     if tip_mass_kg:
         ref = physical or base
         if ref is None:
             raise BeamrigError("--tip-mass-kg: needs L and rho_A (model.physical in the log's "
                                "config, or --base-config)")
-        tip = tip_mass_kg / (ref["rho_A"] * ref["length"])
+        tip = beam_masses(tip_mass_kg, ref["length"], ref["rho_A"])
     first = 0
     if chirp is not None:
         n_chirp = round(chirp[2] / dt)
@@ -305,7 +305,8 @@ def _identify(path, modes, tip_mass_kg, start_s, end_s, base_config) -> Identifi
     if chirp is not None:
         f0, f1, _, _ = chirp
         bands, mag = frf_bands(running["base_w_m"][:n_chirp], running["u_n"][:n_chirp], dt, f0, f1)
-        s = None if physical is None else beam.eps * beam.time_unit_s ** 2 / (physical["rho_A"] * physical["length"])
+        s = None if physical is None else compliance_unit(physical["length"], physical["rho_A"], beam.eps,
+                                                          beam.time_unit_s)
         zeta = float(np.mean([m.zeta for m in found]))
         mass = fit_base_mass(bands, mag, beam.eps, beam.time_unit_s, zeta, s, cfg.model.base_mass, tip)
     return Identification(path=Path(path), excitation=spec, modes=found, beam=beam, mass=mass,

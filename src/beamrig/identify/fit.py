@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import BeamrigError
 from ..model.fem import assemble
+from ..units import angular_frequency_from_hz, frequency_to_hz
 
 FIT_NODES = 161  #: nodes of the model the frequencies are fitted on (and 81, extrapolated)
 EPS_RANGE = (1e-7, 10.0)  #: the ε searched
@@ -209,7 +210,7 @@ def fit_eps_time(hz: np.ndarray, hz_std: np.ndarray, eps_guess: float, tip_mass:
     t_rel = math.sqrt(1.0 / float(np.sum(weight)))  # the mean's σ, relative
     if k > 1 and math.isfinite(eps_std):  # T shares the fit with ε: its marginal σ
         t_rel = math.sqrt(max(cov[1, 1], t_rel ** 2))
-    model = np.exp(_log_omegas(eps, n_model, tip_mass)[list(combo)]) / (2 * math.pi * time_unit)
+    model = frequency_to_hz(np.exp(_log_omegas(eps, n_model, tip_mass)[list(combo)]), time_unit)
     return BeamFit(eps=eps, time_unit_s=time_unit, eps_std=eps_std,
                    time_unit_std_s=time_unit * t_rel, residual=float(np.sqrt(np.mean(r * r))),
                    model_hz=tuple(float(v) for v in model), numbers=tuple(c + 1 for c in combo),
@@ -263,7 +264,7 @@ def fit_base_mass(hz: np.ndarray, mag: np.ndarray, eps: float, time_unit_s: floa
     """m (and s when ``compliance_unit`` is None) from the band magnitudes |W/U|."""
     from scipy.optimize import least_squares
 
-    omega = 2 * math.pi * hz * time_unit_s
+    omega = angular_frequency_from_hz(hz, time_unit_s)
     log_mag = np.log(mag)
     fixed = compliance_unit is not None
 

@@ -196,7 +196,6 @@ def plant_discrete(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from ..model.fem import assemble
     from ..model.modes import plant_system
     from ..model.plant import plant_matrices
-    from ..units import Scaling
 
     n = cfg.nodes
     delay = 0.0
@@ -215,7 +214,7 @@ def plant_discrete(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         else:
             phi0[:n] = plant_matrices(cfg)[0].phi0_row
         p = cfg.plant
-        delay = Scaling.from_config(cfg).time_from_si(p.actuator.delay_s + p.sensor.delay_s)
+        delay = cfg.scaling.time_from_si(p.actuator.delay_s + p.sensor.delay_s)
     size = a.shape[0]
     c = np.zeros((3, size))
     c[0, 0], c[1], c[2, n - 1] = 1.0, phi0, 1.0
@@ -341,17 +340,15 @@ def check_stable(cfg, loop: LinearLoop | None = None) -> LinearLoop:
     z = loop.eigenvalues()
     worst = z[int(np.argmax(np.abs(z)))]
     if abs(worst) > 1.0 + STABILITY_TOLERANCE:
-        from ..units import Scaling
-
         lam = complex(np.log(complex(worst)) / loop.dt)
-        scale = Scaling.from_config(cfg)
+        scale = cfg.scaling
         model = "plant's model (the plant: block)" if cfg.plant is not None else "element model"
         raise ConfigError(
             f"control.lqr: the LQG loop is not stable on the {model}: closed-loop eigenvalue "
             f"z = {worst.real:.6g}{worst.imag:+.6g}j (|z| = {abs(worst):.6g}; λ = ln z/Δt = "
             f"{lam.real:.4g}{lam.imag:+.4g}j model units, "
-            f"{abs(lam.imag) / (2 * math.pi * scale.time_s):.4g} Hz growing at "
-            f"{lam.real / scale.time_s:.4g}/s; modes above the design's K grow: spillover); give the "
+            f"{scale.frequency_to_hz(abs(lam.imag)):.4g} Hz growing at "
+            f"{scale.rate_to_si(lam.real):.4g}/s; modes above the design's K grow: spillover); give the "
             "plant's damping (plant.damping.*), fewer control.lqr.modes or a larger control.lqr.r")
     return loop
 
@@ -371,8 +368,8 @@ def margins_summary(loop: LinearLoop, margins: Margins, scale) -> dict:
     }
 
 
-def margins_or_reason(cfg, scale) -> tuple[LinearLoop | None, dict]:
-    """(loop, :func:`margins_summary`) of ``cfg`` (at the loop's Δt), or (None, {"error": why})
+def margins_or_reason(cfg) -> tuple[LinearLoop | None, dict]:
+    """(loop, :func:`margins_summary`) of ``cfg`` (at the loop's Δt, in its ``scaling``'s SI), or (None, {"error": why})
     when its observer cannot run at that Δt (the passivity law's reports go on without them)."""
     from ..errors import BeamrigError
 
@@ -380,4 +377,4 @@ def margins_or_reason(cfg, scale) -> tuple[LinearLoop | None, dict]:
         loop = linear_loop(cfg)
     except BeamrigError as exc:
         return None, {"error": str(exc)}
-    return loop, margins_summary(loop, loop.margins(), scale)
+    return loop, margins_summary(loop, loop.margins(), cfg.scaling)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..units import frequency_to_hz
+from ..units import MODEL_UNITS, Scaling
 from .fem import assemble
 
 __all__ = ["clamped_frequencies", "closed_loop_eigenvalues", "closed_loop_matrix", "DECAY_FRACTION",
@@ -105,16 +105,17 @@ def converged(eps: float, base_mass: float, nodes: int, c0: float, c1: float,
     return ok
 
 
-def describe(modes: np.ndarray, time_unit_s: float = 1.0) -> list[dict]:
+def describe(modes: np.ndarray, scale: Scaling | None = None) -> list[dict]:
     """One row per mode: ``hz`` (damped, Im λ/2π), ``zeta``, ``decay_rate_per_s``, ``decay_time_s``.
 
-    ``time_unit_s`` is one model time unit in seconds (:class:`beamrig.units.Scaling`);
-    1 gives model units.  ``decay_time_s`` is the 2 % time (None if not decaying).
+    ``scale``: the run's :class:`beamrig.units.Scaling` (``cfg.scaling``); None gives model
+    units.  ``decay_time_s`` is the 2 % time (None if not decaying).
     """
+    scale = MODEL_UNITS if scale is None else scale
     zeta, sigma, times = damping_ratios(modes), decay_rates(modes), decay_times(modes)
-    return [{"hz": float(frequency_to_hz(z.imag, time_unit_s)), "zeta": float(zt),
-             "decay_rate_per_s": float(s / time_unit_s),
-             "decay_time_s": float(t * time_unit_s) if np.isfinite(t) else None}
+    return [{"hz": float(scale.frequency_to_hz(z.imag)), "zeta": float(zt),
+             "decay_rate_per_s": float(scale.rate_to_si(s)),
+             "decay_time_s": float(scale.time_to_si(t)) if np.isfinite(t) else None}
             for z, zt, s, t in zip(modes, zeta, sigma, times)]
 
 
@@ -155,10 +156,9 @@ def plant_system(cfg, c0: float, c1: float, *, clamped: bool = False, delay: flo
     Coulomb friction and quantisation are not linear and are left out.
     ``clamped``: the base held (W ≡ 0), no law, no drive.
     """
-    from ..units import Scaling
     from .plant import modal_damping, plant_matrices
 
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     p = cfg.plant
     mats, rot, _ = plant_matrices(cfg)
     n = cfg.nodes

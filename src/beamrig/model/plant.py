@@ -50,7 +50,7 @@ import numpy as np
 from scipy.linalg import cho_solve_banded
 
 from ..config import Config
-from ..units import Scaling
+from ..units import mass_from_si
 from .actuator import D_ACTIVE, D_MEAN, Drive, drive_mean_kernel
 from .beam import initial_shape, initial_velocity
 from .energy_scheme import (A_D, A_O, FREE_PHI, FREE_V, G_D, G_L, G_U, K_D, K_O, LOAD, M_D, M_O, OPS_ROWS,
@@ -208,8 +208,7 @@ def tip_mass(cfg: Config) -> float:
     if p.tip_mass is not None:
         return p.tip_mass
     if p.tip_mass_kg is not None:
-        ph = cfg.model.physical
-        return cfg.model.eps * p.tip_mass_kg / (ph.rho_A * ph.length)
+        return mass_from_si(p.tip_mass_kg, cfg.model.physical)
     return 0.0
 
 
@@ -248,7 +247,7 @@ class NonIdealPlant(StateViews):
         self.dt = cfg.time.dt
         self.dx = cfg.grid.dx
         p = cfg.plant
-        scale = Scaling.from_config(cfg)
+        scale = cfg.scaling
         n = self._n = cfg.nodes
         self.matrices, self._rot, _ = plant_matrices(cfg)
         self.x = self.matrices.x

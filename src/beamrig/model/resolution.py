@@ -28,7 +28,6 @@ import numpy as np
 
 from ..config import Config
 from ..errors import NumericsError
-from ..units import Scaling
 from .fem import assemble
 
 __all__ = ["PHASE_TOLERANCE", "frequency_ratio", "omega_dt_bound", "undamped_frequencies",
@@ -90,7 +89,7 @@ def under_resolved(cfg: Config, base: str | None = None, scheme: str | None = No
     bad = np.nonzero(omega * dt > bound)[0]
     if bad.size == 0:
         return []
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     physical = cfg.model.physical is not None
 
     def freq(w: float) -> str:

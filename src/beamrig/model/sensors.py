@@ -16,7 +16,6 @@ import math
 import numpy as np
 
 from ..config import Config
-from ..units import Scaling
 
 __all__ = ["SensorChain", "sensor_chain"]
 
@@ -26,8 +25,8 @@ class SensorChain:
 
     def __init__(self, cfg: Config, step: float | None = None) -> None:
         s = cfg.plant.sensor
-        scale = Scaling.from_config(cfg)
-        length = 1.0 / scale.length_m  # SI metres → model length
+        scale = cfg.scaling
+        length = scale.length_per_metre()
         factors = np.array([length, 1.0, length])
         self.sigma = factors * [s.noise.w0, s.noise.phi0, s.noise.W]
         self.bias = factors * [s.bias.w0, s.bias.phi0, s.bias.W]

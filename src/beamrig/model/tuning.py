@@ -107,9 +107,7 @@ def sampled_decay(loop: SampledLoop, c0: float, c1: float, count: int) -> float:
 
 def loop_period(cfg: Config) -> float:
     """The rig's period 1/``rig.rate_hz`` in model time."""
-    from ..units import Scaling
-
-    return Scaling.from_config(cfg).time_from_si(1.0 / cfg.rig.rate_hz)
+    return cfg.scaling.time_from_si(1.0 / cfg.rig.rate_hz)
 
 
 def reference_gains(cfg: Config) -> tuple[float, float]:
@@ -256,18 +254,14 @@ def _gains_text(cfg: Config, c0: float, c1: float) -> str:
     """Gains as the config gives them: N/m and N s/m for a physical config."""
     if cfg.model.physical is None:
         return f"c0 = {c0:.3g}, c1 = {c1:.3g}"
-    from ..units import Scaling
-
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     return f"{scale.stiffness_to_si(c0):.3g} N/m, {scale.damping_to_si(c1):.3g} N s/m"
 
 
 def _force_text(cfg: Config, force: float) -> str:
     if cfg.model.physical is None:
         return f"{force:.3g}"
-    from ..units import Scaling
-
-    return f"{Scaling.from_config(cfg).force_to_si(force):.3g} N"
+    return f"{cfg.scaling.force_to_si(force):.3g} N"
 
 
 def _limit_key(cfg: Config) -> str:

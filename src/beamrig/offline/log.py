@@ -30,7 +30,6 @@ from ..log.sink import RECORD_HEADER, McapSink, SinkSetup
 from ..model.simulation import SimulationResult, make_plant
 from ..protocol.frames import DriveState
 from ..rig.phase import Phase
-from ..units import Scaling
 
 _BATCH_LEVELS = 1000  #: levels framed per batch handed to the sink
 
@@ -72,7 +71,7 @@ def write_simulation_log(result: SimulationResult, path: str | Path, *,
     unless ``overwrite``.
     """
     cfg = result.config
-    scale = Scaling.from_config(cfg)
+    scale = cfg.scaling
     first, meas = plant_measurements(result)
     w_hat = result.extra.get("observer_w_hat")
     v_hat = result.extra.get("observer_energy")

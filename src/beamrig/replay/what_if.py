@@ -15,7 +15,7 @@ import numpy as np
 from ..config import SI_FORMS, ChannelNoise, Config, RigConfig, from_dict, parse_sets, replaced
 from ..errors import ConfigError, LogFormatError
 from ..plant_config import PlantConfig
-from ..units import Scaling
+
 
 def _plant_leaves(tree: Mapping[str, Any] | None = None, prefix: str = "") -> list[str]:
     """The dotted leaf keys of the ``plant:`` block."""
@@ -169,7 +169,7 @@ def loop_rate(cfg: Config, t: np.ndarray) -> tuple[float, str]:
         return rate, "config"
     # an offline run steps the config's own Δt, which need not be a whole number of ns:
     # re-deriving Δt from the rounded spacing would replay another (nearby) observer
-    dt_s = Scaling.from_config(cfg).time_to_si(cfg.time.dt)
+    dt_s = cfg.scaling.time_to_si(cfg.time.dt)
     if abs(round(dt_s * 1e9) - period_ns) <= 1:
         return 1.0 / dt_s, "time.dt"
     whole = round(1e9 / period_ns)

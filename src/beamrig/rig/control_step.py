@@ -37,7 +37,6 @@ from ..observer.modal_step import modal_step_kernel
 from ..observer.step import CUR, DT, PREV, observer_step_kernel
 from ..protocol import frames as F
 from .. import units
-from ..units import Scaling
 
 __all__ = ["POSITION", "VELOCITY", "FORCE", "FORCE_N", "FINITE", "LENGTH_M", "TIME_S", "NEWTONS",
            "WIRE_LIMIT_N", "ControlStep", "backstepping_control_kernel", "modal_control_kernel",
@@ -169,9 +168,9 @@ class ControlStep:
     """
 
     def __init__(self, cfg: Config, *, kernel_cache_dir=None, energy_every: int = 1,
-                 deferred_energy: bool = False, scale: Scaling | None = None) -> None:
+                 deferred_energy: bool = False) -> None:
         self.cfg = cfg
-        self.scale = Scaling.from_config(cfg) if scale is None else scale  #: the run's, when it has one
+        self.scale = cfg.scaling  #: the run's
         x = np.linspace(0.0, 1.0, cfg.nodes)
         self.initial = cfg.observer.initial_scale * initial_shape(x, cfg.initial.shape_amplitude)
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
@@ -192,7 +191,7 @@ class ControlStep:
         self._arrays = self.observer.arrays
         s = self.scale
         io = np.zeros(9)
-        io[LENGTH_M], io[TIME_S], io[NEWTONS] = s.length_m, s.time_s, s.force_n
+        io[LENGTH_M], io[TIME_S], io[NEWTONS] = s.length_m, s.time_s, s.force_N
         io[WIRE_LIMIT_N] = F.FORCE_LIMIT_N
         io[FINITE] = 1.0
         self._io = io

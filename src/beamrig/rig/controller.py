@@ -36,7 +36,6 @@ from ..config import Config
 from ..errors import ConfigError, ProtocolError, RealtimeRefusedError
 from ..protocol import frames as F
 from ..protocol.codec import Encoder
-from ..units import Scaling
 from .control_step import ControlStep
 from .cycle_stats import CycleStats
 from .drive_backend import make_drive
@@ -84,8 +83,8 @@ class ControllerNode(BusNode):
     def __init__(self, cfg: Config, bus: can.BusABC, *, rate_hz: float | None = None,
                  duration_s: float | None = None, log: Any = None, kernel_cache_dir: Any = None,
                  excitation: Any = None, clear_fault: bool = False) -> None:
-        self.scale = Scaling.from_config(cfg)  # the run's, computed once (model.physical only)
-        self.cfg = cfg = rig_config(cfg, rate_hz, self.scale)
+        self.cfg = cfg = rig_config(cfg, rate_hz)
+        self.scale = cfg.scaling  # the run's, computed once with its config: every part takes it
         rt = cfg.rig
         self.duration_s = duration_s
         self.rate_hz = rt.rate_hz
@@ -99,8 +98,7 @@ class ControllerNode(BusNode):
         # V̂ is for people (status line, log), not for the law: ~100 Hz is plenty
         self.compute = ControlStep(cfg, kernel_cache_dir=kernel_cache_dir,
                                    energy_every=max(1, round(self.rate_hz / 100)),
-                                   deferred_energy=True,  # refreshed after the command is sent
-                                   scale=self.scale)
+                                   deferred_energy=True)  # refreshed after the command is sent
         self.encoder = Encoder(F.Node.CONTROLLER)
         self.drive = make_drive(self, clear_fault)  # native frames or CiA 402 (rig/drive_backend.py)
         self._cycle = 0  #: the SYNC cycle in progress
@@ -144,7 +142,7 @@ class ControllerNode(BusNode):
         self.late_commands = 0  #: FORCE_COMMANDs queued after COMMAND_DEADLINE·T
         self._heartbeat_every = max(1, round(F.HEARTBEAT_PERIOD_S * self.rate_hz))
         #: ``--excite`` (an ExcitationSpec): rig/excitation.py's command replaces the law's
-        self.excitation = None if excitation is None else Excitation(cfg, excitation, self.scale)
+        self.excitation = None if excitation is None else Excitation(cfg, excitation)
         #: live tuning (``--allow-tuning``): (gain, value, client) queued by the command's
         #: main thread, applied by the loop at its next cycle boundary (deque: no lock)
         self._tuning_requests: collections.deque[tuple[str, float, str]] = collections.deque()

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 from ..config import Config
 from ..errors import ConfigError
-from ..units import Scaling
 
 __all__ = ["Excitation", "ExcitationSpec", "HoldGains", "hold_gains", "sampled_radius"]
 
@@ -94,7 +93,7 @@ class HoldGains:
     centre_ns_per_m: float
 
 
-def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) -> HoldGains:
+def hold_gains(cfg: Config, spec: ExcitationSpec) -> HoldGains:
     """The hold and centring gains for a rig config (``time.dt`` = one loop period).
 
     The stiffness starts at (ε + m)(10 Ω₁)² and is halved until, with one of the
@@ -103,7 +102,7 @@ def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) 
     """
     from ..model.modes import clamped_frequencies
 
-    scale = Scaling.from_config(cfg) if scale is None else scale
+    scale = cfg.scaling
     eps, m, dt = cfg.model.eps, cfg.model.base_mass, cfg.time.dt
     mass = eps + m  # the moving mass in model units (beam ε·∫1, base m)
     omega1 = float(clamped_frequencies(eps, m, cfg.nodes)[0])
@@ -119,7 +118,7 @@ def hold_gains(cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) 
     else:
         raise ConfigError("--excite: no stable hold found for this beam at rig.rate_hz "
                           f"{cfg.rig.rate_hz:g} (raise the rate)")
-    omega_c = CENTRE_RATIO * min(omega1, 2.0 * math.pi * scale.time_to_si(spec.f0_hz or math.inf))
+    omega_c = CENTRE_RATIO * min(omega1, scale.angular_frequency_from_hz(spec.f0_hz or math.inf))
     return HoldGains(scale.stiffness_to_si(stiffness), scale.damping_to_si(damping),
                      scale.stiffness_to_si(mass * omega_c ** 2),
                      scale.damping_to_si(2.0 * ZETA * omega_c * mass))
@@ -165,12 +164,12 @@ class Excitation:
     before the loop (the mode solve is here), plain float arithmetic on the loop.
     """
 
-    def __init__(self, cfg: Config, spec: ExcitationSpec, scale: Scaling | None = None) -> None:
-        scale = Scaling.from_config(cfg) if scale is None else scale
+    def __init__(self, cfg: Config, spec: ExcitationSpec) -> None:
         self.spec = spec
-        self.gains = hold_gains(cfg, spec, scale)
+        self.scale = cfg.scaling  #: the run's (its config's)
+        self.gains = hold_gains(cfg, spec)
         self.period_s = 1.0 / cfg.rig.rate_hz
-        self.limit_n = scale.force_to_si(cfg.control.force_limit)
+        self.limit_n = self.scale.force_to_si(cfg.control.force_limit)
         self.chirp_cycles = round(spec.duration_s / self.period_s) if spec.kind == "chirp" else 0
         self.amplitude_n = spec.amplitude_n  #: the chirp's, live-tunable (rig/tuning.py)
         self._ref = self._last = math.nan

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from ..config import Config, replaced
 from ..errors import ConfigError
-from ..units import Scaling
 
 __all__ = ["rig_config"]
 
@@ -19,14 +18,14 @@ __all__ = ["rig_config"]
 _FROM_THE_RATE = {"time.dt": "; raise the rate or coarsen grid.dx", "time.duration": ""}
 
 
-def rig_config(cfg: Config, rate_hz: float | None = None, scale: Scaling | None = None) -> Config:
+def rig_config(cfg: Config, rate_hz: float | None = None) -> Config:
     """The config with ``time.dt`` set to one loop period in model units (and validated).
 
-    ``scale``: the run's :class:`~beamrig.units.Scaling` when the caller has it (the rate
-    and Δt do not change it: it depends on ``model.physical`` only).
+    The loop's parts take the result's ``scaling`` (one object per run; the rate and Δt
+    do not change it: it depends on ``model.physical`` only).
     """
     rate = rate_hz or cfg.rig.rate_hz
-    dt = (Scaling.from_config(cfg) if scale is None else scale).time_from_si(1.0 / rate)
+    dt = cfg.scaling.time_from_si(1.0 / rate)
     try:
         # time.duration is derived (never None) once a config is validated
         return replaced(cfg, {"time.dt": dt, "time.duration": max(cfg.time.duration or 0.0, dt),

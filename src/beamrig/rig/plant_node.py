@@ -56,7 +56,6 @@ from ..model.simulation import PlantModel, make_plant
 from ..protocol import frames as F
 from ..protocol.codec import Decoder, Encoder
 from ..protocol.e2e import USABLE, FrameStatus
-from ..units import Scaling
 from .faults import FaultInjector, FaultPlan
 from .lifeline import ParentWatch
 from .masters import Seen, StreamWatch
@@ -157,7 +156,7 @@ class PlantNode(BusNode):
     def _build(self, rate_hz: float | None) -> None:
         """The model at ``rate_hz`` (validated: the CFL bound limits the period)."""
         self.cfg = rig_config(self._base_cfg, rate_hz)
-        self.scale = Scaling.from_config(self.cfg)
+        self.scale = self.cfg.scaling
         self.period_s = 1.0 / self.cfg.rig.rate_hz
         self.period_us = round(self.period_s * 1e6)
         make_plant(self.cfg, base="controlled", scheme=self.scheme).step(0.0)  # JIT before serving

@@ -37,7 +37,6 @@ import numpy as np
 
 from ..config import Config, replaced
 from ..errors import DivergenceError
-from ..units import Scaling
 from .points import error_line
 
 GROWTH_LIMIT = 1.2  #: growth of the largest energy, last quarter over third quarter, still called stable
@@ -70,7 +69,7 @@ def point_metrics(cfg: Config) -> dict[str, Any]:
     stable = (bounded and e0 > 0 and not saturated and (last <= GROWTH_LIMIT * third or last <= FLOOR * e0)
               and (ratio < 1.0 or linear_stable))
     settle = result.settling_time
-    out.update(settling_time_s=Scaling.from_config(cfg).time_to_si(settle) if math.isfinite(settle) else None,
+    out.update(settling_time_s=cfg.scaling.time_to_si(settle) if math.isfinite(settle) else None,
                max_abs_force=float(np.max(np.abs(result.force))), energy_ratio=ratio, stable=bool(stable))
     return out
 

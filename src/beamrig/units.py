@@ -37,8 +37,13 @@ def frequency_to_hz(omega: float, time_s: float) -> float:
 
 
 def angular_frequency_from_hz(hz: float, time_s: float) -> float:
-    """A frequency in Hz → angular frequency in model units (per ``time_s`` seconds), 2π f T."""
-    return 2.0 * math.pi * (hz * time_s)
+    """A frequency in Hz → angular frequency in model units (per ``time_s`` seconds), 2π f T.
+
+    Rounded as (2π f) T; :meth:`Scaling.angular_frequency_from_hz` rounds 2π (f T).  Each
+    is the order its caller always had: identify's least-squares fits move by up to 1e-6
+    with the last bit of their band frequencies, and the live loop's hold gains stay bit for bit.
+    """
+    return 2.0 * math.pi * hz * time_s
 
 
 # A rotary motor on a screw or belt (a CiA 402 drive's 0x6402): its "torque" objects are motor
@@ -173,8 +178,9 @@ class Scaling:
         return frequency_to_hz(omega, self.time_s)
 
     def angular_frequency_from_hz(self, hz: float) -> float:
-        """A frequency in Hz → angular frequency in model units, 2π f T."""
-        return angular_frequency_from_hz(hz, self.time_s)
+        """A frequency in Hz → angular frequency in model units, 2π (f T) (cycles per model
+        time unit, times 2π; see the module function :func:`angular_frequency_from_hz`)."""
+        return 2.0 * math.pi * self.time_to_si(hz)
 
     def time_constant_from_bandwidth(self, hz: float) -> float:
         """A first-order lag's time constant 1/(2π f) for a bandwidth in Hz, in model time."""

@@ -4,7 +4,9 @@ The numerics run in the paper's nondimensional units (length L, time
 T = L²√(ρA/EI), force κGA).  The CAN protocol carries SI (and a rotary CiA 402
 drive motor torque: :func:`torque_to_force`).  Without a
 ``model.physical`` block the scale is the identity (1 m, 1 s, 1 N per unit), so a
-purely numerical config still runs on the rig.
+purely numerical config still runs on the rig.  A run's :class:`Scaling` is its
+config's ``cfg.scaling``, computed once with the config; every other module converts
+by calling this one (tests/test_architecture.py checks that none reads the unit sizes).
 """
 
 from __future__ import annotations

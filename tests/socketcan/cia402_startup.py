@@ -27,7 +27,7 @@ def main(iface: str, overrides: list[str]) -> int:
     with open_bus(iface, filters=None) as bus:
         master = Master(bus, settings)
         try:
-            setup = master.configure(period_us=PERIOD_US, force_limit_n=FORCE_LIMIT_N)
+            setup = master.configure(period_us=PERIOD_US, force_limit_N=FORCE_LIMIT_N)
         except BeamrigError as exc:
             print(f"cia402-startup: refused: {exc}", file=sys.stderr, flush=True)
             return 1

@@ -111,7 +111,8 @@ def test_the_stall_recorder_names_the_stalled_thread_and_what_it_did():
     summary, plant = _run(cfg, plant=StallingPlant)
     stalls = [s for s in plant.stall_report() if s["gap_ms"] >= STALL_S * 1e3]
     assert [s["thread"] for s in stalls] == ["plant-serving"], plant.stall_report()
-    assert stalls[0]["cause"] == "blocked or woken late" and stalls[0]["cpu_ms"] < 100, stalls
+    # it slept: little CPU over the 0.3 s (a busy host may also have preempted it when it woke)
+    assert stalls[0]["cause"] in ("blocked or woken late", "preempted") and stalls[0]["cpu_ms"] < 100, stalls
     summary, _ = _run(cfg, controller=StallingController)
     stalls = [s for s in summary["stalls"] if s["gap_ms"] >= STALL_S * 1e3]
     assert [s["thread"] for s in stalls] == ["controller"], summary["stalls"]

@@ -68,6 +68,16 @@ def test_missing_key_is_named(raw, section, key):
         config.from_dict(raw)
 
 
+def test_resolved_gives_a_derived_key_and_names_one_that_is_absent(paper_config_path):
+    # typed code reads time.dt, model.eps … (typed X | None: another form may give them)
+    # through config.resolved: a validated config has them; a None names its key
+    cfg = config.load(paper_config_path)
+    assert config.resolved(cfg.time.dt, "time.dt") == cfg.time.dt
+    with pytest.raises(ConfigError, match=r"^model\.eps: missing") as caught:
+        config.resolved(None, "model.eps")
+    assert caught.value.key == "model.eps"
+
+
 def test_missing_section_is_named(raw):
     del raw["time"]
     with pytest.raises(ConfigError, match=r"^time: missing"):

@@ -23,7 +23,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Mapping, TypeVar, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Any, Literal, Mapping, TypeVar, Union, get_args, get_origin
 
 import yaml
 
@@ -33,6 +33,9 @@ from .config_version import CONFIG_VERSION, migrate
 from .errors import ConfigError
 from .stability import cfl_bound, within_cfl
 from .plant_config import PlantConfig, validate as _validate_plant
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 
 @dataclass(frozen=True)
@@ -163,6 +166,9 @@ class ChannelNoise:
     W: float = 0.0
 
 
+_OBSERVER_CHOICES = (AUTO, *OBSERVER_NAMES)  #: observer.kind's (a name: Literal[(a, *b)] is 3.11 syntax)
+
+
 @dataclass(frozen=True)
 class ObserverConfig:
     c0_tilde: float
@@ -179,7 +185,7 @@ class ObserverConfig:
     #: ``modes`` modes, any ε) or ``auto``: backstepping when its kernel is admissible
     #: under ``max_gain`` and Δt ≤ Δx√ε, else modal (:mod:`beamrig.observer.select`);
     #: the choices are observers.py's table and ``auto``
-    kind: Literal[(AUTO, *OBSERVER_NAMES)] = "auto"  # type: ignore[valid-type]
+    kind: Literal[_OBSERVER_CHOICES] = "auto"  # type: ignore[valid-type]  # (from a table: mypy reads no such Literal)
     modes: int | None = None  #: modal: K; default all modes below half the Nyquist frequency
     process_noise: float = 1.0e-5  #: modal: σ of white accelerations of the unit-L² modes (model units)
 
@@ -320,21 +326,24 @@ class RigConfig:
     max_missed_fraction: float = 0.01
     #: the stage drive: ``beamrig`` (PROTOCOL.md's native frames) or ``cia402`` (CANopen, ``cia402``);
     #: the choices are drives.py's table
-    drive: Literal[DRIVE_NAMES] = "beamrig"  # type: ignore[valid-type]
+    drive: Literal[DRIVE_NAMES] = "beamrig"  # type: ignore[valid-type]  # (from a table: mypy reads no such Literal)
     cia402: Cia402Config | None = None  #: with ``drive: cia402`` (default settings if absent)
     #: live tuning bounds (``--allow-tuning``): ``rig.tuning.c0: [min, max]``
     tuning: TuningConfig = field(default_factory=TuningConfig)
 
     def __post_init__(self) -> None:
-        if self.drive == "cia402" and self.cia402 is None:
-            object.__setattr__(self, "cia402", Cia402Config())
-        if self.drive == "cia402" and self.cia402.command_timeout_ms is not None:
+        cia402 = self.cia402
+        if self.drive == "cia402" and cia402 is None:
+            cia402 = Cia402Config()
+            object.__setattr__(self, "cia402", cia402)
+        timeout_ms = None if cia402 is None else cia402.command_timeout_ms
+        if self.drive == "cia402" and timeout_ms is not None:
             period_ms = 1000.0 / self.rate_hz
-            if self.cia402.command_timeout_ms < 2 * period_ms:  # one late command must not stop the drive
-                raise ConfigError(f"cia402.command_timeout_ms: {self.cia402.command_timeout_ms} ms is "
+            if timeout_ms < 2 * period_ms:  # one late command must not stop the drive
+                raise ConfigError(f"cia402.command_timeout_ms: {timeout_ms} ms is "
                                   f"shorter than two loop periods ({2 * period_ms:g} ms at rate_hz "
                                   f"{self.rate_hz:g})")
-        elif self.drive == "beamrig" and self.cia402 is not None:
+        elif self.drive == "beamrig" and cia402 is not None:
             raise ConfigError("cia402: settings for a CiA 402 drive, but rig.drive is beamrig "
                               "(set rig.drive: cia402, or remove rig.cia402)")
 
@@ -415,7 +424,7 @@ class Config:
 
     @property
     def steps(self) -> int:
-        return round(self.time.duration / self.time.dt)
+        return round(resolved(self.time.duration, "time.duration") / resolved(self.time.dt, "time.dt"))
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -528,10 +537,12 @@ def _validate(cfg: Config) -> None:
         raise ConfigError(f"grid.dx: 1/dx must be an integer >= 4, got 1/{cfg.grid.dx} = {cells:g}")
     # Only the explicit paper scheme has a stability bound; the implicit energy scheme
     # takes any Δt (model.resolution reports the modes a large one under-resolves).
-    if cfg.sim.scheme == "paper" and not within_cfl(cfg.time.dt, cfg.grid.dx, cfg.model.eps):
+    dt, duration = resolved(cfg.time.dt, "time.dt"), resolved(cfg.time.duration, "time.duration")
+    eps = resolved(cfg.model.eps, "model.eps")
+    if cfg.sim.scheme == "paper" and not within_cfl(dt, cfg.grid.dx, eps):
         raise ConfigError(
-            f"time.dt: {cfg.time.dt} exceeds the paper scheme's stability bound "
-            f"dx*sqrt(eps) = {cfl_bound(cfg.grid.dx, cfg.model.eps):.6g} (sim.scheme: energy takes any time.dt)"
+            f"time.dt: {dt} exceeds the paper scheme's stability bound "
+            f"dx*sqrt(eps) = {cfl_bound(cfg.grid.dx, eps):.6g} (sim.scheme: energy takes any time.dt)"
         )
     for key, modes in (("observer.modes", cfg.observer.modes), ("control.lqr.modes", cfg.control.lqr.modes)):
         if modes is not None and modes > cfg.nodes - 1:
@@ -542,24 +553,25 @@ def _validate(cfg: Config) -> None:
                           f"got {cfg.rig.max_missed_fraction}")
     if cfg.rig.collect_window >= 1.0:
         raise ConfigError(f"rig.collect_window: must be < 1 (a fraction of the period), got {cfg.rig.collect_window}")
-    if cfg.time.duration < cfg.time.dt:
-        raise ConfigError(f"time.duration: must be >= time.dt ({cfg.time.dt}), got {cfg.time.duration}")
-    values = (cfg.time.duration / cfg.time.dt + 1) * cfg.nodes
+    if duration < dt:
+        raise ConfigError(f"time.duration: must be >= time.dt ({dt}), got {duration}")
+    values = (duration / dt + 1) * cfg.nodes
     if values > MAX_HISTORY:
-        raise ConfigError(f"time.duration: {cfg.time.duration:g} / time.dt {cfg.time.dt:g} steps × "
+        raise ConfigError(f"time.duration: {duration:g} / time.dt {dt:g} steps × "
                           f"{cfg.nodes} nodes = {values:.3g} values per history, more than "
                           f"{MAX_HISTORY:.3g}: shorten time.duration or coarsen grid.dx")
     _validate_plant(cfg)
-    for bound, value in (("c0", cfg.control.c0), ("c1", cfg.control.c1), ("c0_tilde", cfg.observer.c0_tilde)):
-        bounds = getattr(cfg.rig.tuning, bound)
-        key = "observer.c0_tilde" if bound == "c0_tilde" else f"control.{bound}"
+    for name, value in (("c0", resolved(cfg.control.c0, "control.c0")),
+                        ("c1", resolved(cfg.control.c1, "control.c1")), ("c0_tilde", cfg.observer.c0_tilde)):
+        bounds = getattr(cfg.rig.tuning, name)
+        key = "observer.c0_tilde" if name == "c0_tilde" else f"control.{name}"
         if bounds is not None and not (bounds[0] > 0 and bounds[0] <= value <= bounds[1]):
-            raise ConfigError(f"rig.tuning.{bound}: [{bounds[0]:g}, {bounds[1]:g}] must be > 0 and "
+            raise ConfigError(f"rig.tuning.{name}: [{bounds[0]:g}, {bounds[1]:g}] must be > 0 and "
                               f"hold {key} = {value:g}")
     amplitude = cfg.rig.tuning.excite_amplitude_N
     if amplitude is not None and not amplitude[0] >= 0:  # the excitation saturates at the force limit
         raise ConfigError(f"rig.tuning.excite_amplitude_N: [{amplitude[0]:g}, {amplitude[1]:g}] must be >= 0")
-    shape = abs(cfg.initial.shape_amplitude) * max(1.0, cfg.observer.initial_scale)
+    shape = abs(resolved(cfg.initial.shape_amplitude, "initial.shape_amplitude")) * max(1.0, cfg.observer.initial_scale)
     if not math.isfinite(shape):
         raise ConfigError("initial.shape_amplitude: times observer.initial_scale "
                           f"({cfg.observer.initial_scale}) overflows")
@@ -588,7 +600,7 @@ def _build(tp: Any, value: Any, key: str) -> Any:
         if value not in choices:
             raise ConfigError(f"{key}: must be one of {', '.join(map(str, choices))}; got {quote(value)}")
         return value
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         return _build_dataclass(tp, value, key)
     if tp is bool:
         if not isinstance(value, bool):
@@ -622,7 +634,10 @@ def _build(tp: Any, value: Any, key: str) -> Any:
     raise TypeError(f"config type {tp!r} at {key} is not supported")  # programming error
 
 
-def _build_dataclass(cls: type, data: Any, key: str) -> Any:
+_Section = TypeVar("_Section", bound="DataclassInstance")
+
+
+def _build_dataclass(cls: type[_Section], data: Any, key: str) -> _Section:
     where = f"{key}: " if key else ""
     if not isinstance(data, dict):
         raise ConfigError(f"{where}must be a mapping, got {type(data).__name__}")
@@ -654,14 +669,14 @@ def _build_dataclass(cls: type, data: Any, key: str) -> Any:
 MAX_CONFIG_BYTES = 1 << 16
 
 
-class _TreeLoader(yaml.SafeLoader):
+class _TreeLoader(yaml.SafeLoader):  # type: ignore[misc]  # PyYAML ships no types (Any)
     """SafeLoader without anchors and aliases.
 
     A config is a plain tree; aliases would let a few hundred bytes expand to
     gigabytes (the "billion laughs"), so they are refused where they appear.
     """
 
-    def compose_node(self, parent, index):
+    def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             raise yaml.composer.ComposerError(
@@ -669,7 +684,7 @@ class _TreeLoader(yaml.SafeLoader):
                 event.start_mark)
         return super().compose_node(parent, index)
 
-    def construct_mapping(self, node, deep=False):
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
         """A key given twice is an error (YAML's default keeps the last one, silently)."""
         if isinstance(node, yaml.MappingNode):
             seen: dict[Any, Any] = {}
@@ -876,7 +891,7 @@ def embedded_names() -> list[str]:
 def _read_text(path: str | Path) -> str:
     name = str(path)
     if name.startswith("embedded:"):
-        res = resources.files("beamrig").joinpath("configs", name[len("embedded:"):] + ".yaml")
+        res = resources.files("beamrig").joinpath("configs").joinpath(name[len("embedded:"):] + ".yaml")
         if not res.is_file():
             raise ConfigError(f"{cut(name)}: no such embedded config (have: {', '.join(embedded_names())})")
         return res.read_text()

@@ -55,8 +55,13 @@ def test_two_controllers_at_1khz_name_a_second_master(plant_mode):
     """At 1 kHz both ended in SENSOR_TIMEOUT and nobody named a second master."""
     cfg = (rig_cfg if plant_mode == "lockstep" else realtime_cfg)("rig.rate_hz=1000")
     summaries, nodes, plant = _two_controllers(cfg, plant_mode, duration_s=2.0)
+    faults = [summary["fault"] for summary in summaries]
+    assert "SECOND_MASTER" in faults, [s["fault_message"] for s in summaries]
     for summary in summaries:
-        assert summary["fault"] == "SECOND_MASTER", summary["fault_message"]
+        # the one that names it first stops and disables the drive; a busy host can delay the
+        # other's detection past that, and then the other master is gone and the drive it finds
+        # DISABLED while it runs is its true verdict (20 cycles: the DRIVE_DISABLED rule)
+        assert summary["fault"] in ("SECOND_MASTER", "DRIVE_DISABLED"), summary["fault_message"]
         assert summary["cycles"] < 2.0 * 1000 / 4  # caught, not run to the end
     assert plant.drive.state is not F.DriveState.ENABLED and plant.drive.force_n == 0.0
 

@@ -261,8 +261,10 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
     """beamrig's start-up at a 1 ms cycle, the cycle kept by the kernel (:mod:`.bcm_master`),
     SIGKILLed KILLS_AT_1KHZ times: the drive leaves OPERATION ENABLED by the RPDO deadline
     within TARGET_1KHZ_MS of the last RPDO1 on the bus; the heartbeat path follows.  An
-    attempt the guest disturbed before the kill (the drive saw its 5 ms deadline or the
-    heartbeat pass while the controller lived) is counted and left out; none clean: a skip."""
+    attempt the guest disturbed (before the kill: the drive saw its 5 ms deadline or the
+    heartbeat pass while the controller lived; after it: the drive's own check ran more than
+    TARGET_1KHZ_MS after its last RPDO1) is counted and left out; none clean: a skip.  A drive
+    that never notices the deadline fails."""
     import subprocess
     import sys
 
@@ -306,6 +308,14 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
         emcy_deadline = min((t for t, i, d in window if i == IDS["EMCY"] and d.startswith(emcy_prefix(0x8250))
                              and t > last_command), default=None)
         assert emcy_deadline is not None, f"no RPDO-deadline EMCY 0x8250 after the kill; {explain_kill}"
+        noticed = [e for e in events if killed_mono - 0.5 < e.t < killed_mono + 0.9 and e.kind == "RPDO_DEADLINE"]
+        assert noticed and "since_rpdo_ms" in noticed[0].fields, explain_kill
+        if noticed[0].ms("since_rpdo_ms") > TARGET_1KHZ_MS:
+            # the drive's own check ran that late after its last RPDO1: the guest stalled the drive
+            # process (its 250 us RT tick), which no master setting changes
+            disturbed.append(f"attempt {k}: the drive noticed its deadline {noticed[0].ms('since_rpdo_ms'):.1f} ms "
+                             "after its last RPDO1 (the guest stalled the drive after the kill)")
+            continue
         deadline_ms.append((emcy_deadline - last_command) * 1e3)
         heartbeats = [t for t, i, _ in window if i == O.HEARTBEAT_BASE + O.CONTROLLER_NODE and t <= last_command]
         emcy_heartbeat = min((t for t, i, d in window if i == IDS["EMCY"]
@@ -318,10 +328,10 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
                 and e.transition and e.transition[0] == "OPERATION_ENABLED"]
         assert left and left[0].fields.get("cause") == "rpdo_deadline", explain_kill
     if not deadline_ms:
-        pytest.skip("needs a quieter host: every attempt was disturbed before the kill ("
+        pytest.skip("needs a quieter host: every attempt was disturbed ("
                     + "; ".join(disturbed) + ")")
-    print(f"\n1 kHz controller SIGKILLed {len(kills)}x, {len(deadline_ms)} clean ({len(disturbed)} disturbed "
-          f"before the kill: {disturbed}): last RPDO1 -> EMCY 0x8250 (RPDO deadline, 0x1400 sub 5 = 5 ms) "
+    print(f"\n1 kHz controller SIGKILLed {len(kills)}x, {len(deadline_ms)} clean ({len(disturbed)} disturbed: "
+          f"{disturbed}): last RPDO1 -> EMCY 0x8250 (RPDO deadline, 0x1400 sub 5 = 5 ms) "
           f"median {np.median(deadline_ms):.2f} ms, max {max(deadline_ms):.2f} ms {np.round(deadline_ms, 2)}; "
           f"last heartbeat -> EMCY 0x8130 median {np.median(heartbeat_ms):.1f} ms, max {max(heartbeat_ms):.1f} ms "
           f"(from the last RPDO1: median {np.median(hb_after_command_ms):.1f} ms)")

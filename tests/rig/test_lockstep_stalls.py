@@ -102,3 +102,53 @@ def test_the_same_controller_stall_trips_the_wall_clock_watchdog():
     assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
     assert summary["fault"] == "DRIVE_FAULT"
 
+
+
+def test_the_stall_recorder_names_the_stalled_thread_and_what_it_did():
+    """``rig.stall_record_ms``: the plant's 0.3 s stall is one record of its serving thread
+    (it slept: no CPU, no other thread ran), the controller's one of the loop thread."""
+    cfg = rig_cfg("rig.stall_record_ms=50")
+    summary, plant = _run(cfg, plant=StallingPlant)
+    stalls = [s for s in plant.stall_report() if s["gap_ms"] >= STALL_S * 1e3]
+    assert [s["thread"] for s in stalls] == ["plant-serving"], plant.stall_report()
+    assert stalls[0]["cause"] == "blocked or woken late" and stalls[0]["cpu_ms"] < 100, stalls
+    summary, _ = _run(cfg, controller=StallingController)
+    stalls = [s for s in summary["stalls"] if s["gap_ms"] >= STALL_S * 1e3]
+    assert [s["thread"] for s in stalls] == ["controller"], summary["stalls"]
+
+
+def test_no_stall_is_recorded_unless_asked():
+    summary, plant = _run(rig_cfg(), plant=StallingPlant)
+    assert summary["stalls"] == [] and plant.stall_report() == []
+
+
+def test_the_plant_says_it_serves_only_after_its_realtime_entry(monkeypatch):
+    """``PlantNode.serving`` (what ``beamrig plant`` waits for before "plant: ready", and
+    PlantThread before it returns): set after the real-time entry, however long that takes."""
+    import threading
+
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig import scheduler
+    from beamrig.rig.session import PlantThread
+    from tests.rig.live import unique_bus
+
+    entry_s = 0.3
+    enter = scheduler.RealtimeScope.enter
+
+    def slow_enter(self):
+        time.sleep(entry_s)  # a full collection and mlockall of a large process, exaggerated
+        return enter(self)
+
+    monkeypatch.setattr(scheduler.RealtimeScope, "enter", slow_enter)
+    with open_bus(unique_bus()) as bus:
+        node = PlantNode(rig_cfg(), bus)
+        thread = threading.Thread(target=node.run, daemon=True)
+        started = time.monotonic()
+        thread.start()
+        assert not node.serving.is_set()
+        assert node.serving.wait(5.0) and time.monotonic() - started >= entry_s
+        node.stop()
+        thread.join(5.0)
+    started = time.monotonic()
+    with PlantThread(rig_cfg(), unique_bus()) as plant:
+        assert plant.node.serving.is_set() and time.monotonic() - started >= entry_s

@@ -43,6 +43,14 @@ class Series:
     def __len__(self) -> int:
         return len(self.log_time_ns)
 
+    @property
+    def fields(self) -> tuple[str, ...]:
+        """The record's field names (steps, frames: the reader builds a structured array)."""
+        names = self.data.dtype.names
+        if names is None:
+            raise LogFormatError("these records have no fields (a 2-D array, not a record series)")
+        return names
+
 
 @dataclass
 class LogContents:
@@ -326,7 +334,7 @@ def recover(src: str | Path, dst: str | Path, *, overwrite: bool = False) -> Log
             writer.add_metadata("beamrig.recovery", {
                 "source": str(src), "source_clean": str(scan.clean),
                 "stopped_because": scan.stopped_because or "", "messages": str(messages)})
-            writer.finish()
+            writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is unannotated
         try:  # a recovered file must read back, or it is not written
             contents = read_log(tmp)
         except LogFormatError as exc:  # what is wrong came from the source: name it

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..config import Config
+from ..config import Config, resolved
 from ..errors import ConfigError
 
 __all__ = ["Excitation", "ExcitationSpec", "HoldGains", "hold_gains", "sampled_radius"]
@@ -103,7 +103,7 @@ def hold_gains(cfg: Config, spec: ExcitationSpec) -> HoldGains:
     from ..model.modes import clamped_frequencies
 
     scale = cfg.scaling
-    eps, m, dt = cfg.model.eps, cfg.model.base_mass, cfg.time.dt
+    eps, m, dt = _model_numbers(cfg)
     mass = eps + m  # the moving mass in model units (beam ε·∫1, base m)
     omega1 = float(clamped_frequencies(eps, m, cfg.nodes)[0])
     base = max(m, eps / (cfg.nodes - 1)) / dt  # b·Δt/m: the damper's step on the base node
@@ -124,6 +124,12 @@ def hold_gains(cfg: Config, spec: ExcitationSpec) -> HoldGains:
                      scale.damping_to_si(2.0 * ZETA * omega_c * mass))
 
 
+def _model_numbers(cfg: Config) -> tuple[float, float, float]:
+    """ε, m and Δt (one loop period) in model units."""
+    return (resolved(cfg.model.eps, "model.eps"), resolved(cfg.model.base_mass, "model.base_mass"),
+            resolved(cfg.time.dt, "time.dt"))
+
+
 def sampled_radius(cfg: Config, stiffness: float, damping: float) -> float:
     r"""Spectral radius of the sampled hold loop on the element model (model units).
 
@@ -138,8 +144,9 @@ def sampled_radius(cfg: Config, stiffness: float, damping: float) -> float:
     from ..model.fem import assemble
 
     nodes = min(cfg.nodes, MODEL_NODES)
-    mats = assemble(cfg.model.eps, cfg.model.base_mass, nodes)
-    n, dt = nodes, cfg.time.dt
+    eps, m, dt = _model_numbers(cfg)
+    mats = assemble(eps, m, nodes)
+    n = nodes
     minv = np.linalg.inv(mats.mass)
     cont = np.zeros((2 * n + 1, 2 * n + 1))
     cont[:n, n:2 * n] = np.eye(n)
@@ -169,7 +176,7 @@ class Excitation:
         self.scale = cfg.scaling  #: the run's (its config's)
         self.gains = hold_gains(cfg, spec)
         self.period_s = 1.0 / cfg.rig.rate_hz
-        self.limit_n = self.scale.force_to_si(cfg.control.force_limit)
+        self.limit_n = self.scale.force_to_si(resolved(cfg.control.force_limit, "control.force_limit"))
         self.chirp_cycles = round(spec.duration_s / self.period_s) if spec.kind == "chirp" else 0
         self.amplitude_n = spec.amplitude_n  #: the chirp's, live-tunable (rig/tuning.py)
         self._ref = self._last = math.nan

@@ -141,6 +141,18 @@ def test_no_module_subclasses_the_plant_node():
     assert found == []
 
 
+def test_mypy_checks_every_module_of_rig_protocol_log_and_cia402():
+    """pyproject.toml's [tool.mypy] lists each module of the four packages (a new one too),
+    strict, with codes on every ignore (.ci/run runs it)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    block = re.search(r"(?ms)^\[tool\.mypy\]\n(.*?)(?=^\[|\Z)", text).group(1)
+    listed = set(re.findall(r'"(src/beamrig/[^"]+\.py)"', block))
+    modules = {path.relative_to(ROOT).as_posix() for package in ("rig", "protocol", "log", "cia402")
+               for path in (SRC / package).glob("*.py")}
+    assert sorted(modules - listed) == []
+    assert re.search(r"(?m)^strict = true$", block) and "ignore-without-code" in block
+
+
 #: Scaling's unit sizes and model.physical's SI data: another module that reads one converts
 #: by hand (an attribute read of any kind; identify's dicts of the SI data are copied and
 #: printed freely, so a key counts where it is an operand of arithmetic)
@@ -211,18 +223,6 @@ def test_only_config_py_builds_a_scaling():
                 found.append(f"{name}:{node.lineno} {called}")
     assert sorted(f.split(":")[0] + " " + f.split(" ")[1] for f in found) == \
         ["config.py Scaling.from_physical", "units.py Scaling"], found
-
-
-def test_mypy_checks_every_module_of_rig_protocol_log_and_cia402():
-    """pyproject.toml's [tool.mypy] lists each module of the four packages (a new one too),
-    strict, with codes on every ignore (.ci/run runs it)."""
-    text = (ROOT / "pyproject.toml").read_text()
-    block = re.search(r"(?ms)^\[tool\.mypy\]\n(.*?)(?=^\[|\Z)", text).group(1)
-    listed = set(re.findall(r'"(src/beamrig/[^"]+\.py)"', block))
-    modules = {path.relative_to(ROOT).as_posix() for package in ("rig", "protocol", "log", "cia402")
-               for path in (SRC / package).glob("*.py")}
-    assert sorted(modules - listed) == []
-    assert re.search(r"(?m)^strict = true$", block) and "ignore-without-code" in block
 
 
 #: how each bullet of "Rules the graph keeps" starts → the tests above that check it

@@ -51,8 +51,10 @@ rig:
   slew_limit_N_per_s: 2.0e4  # |dU/dt|: 20 N in 1 ms (SI limits keep their meaning when EI, kGA change)
   travel_limit_m: 0.1   # |W - W_ref| beyond this is a TRAVEL_LIMIT stop: 0.1 m either side of W_ref
   speed_limit_m_per_s: 1.0  # |W_t| beyond this is a stop (simulate: max |W_t| 0.17 m/s)
-  reference: at_enable  # W_ref = the mean encoder reading while arming (absolute: encoder zero)
-  start_window_m: 0.005 # enabling is refused when the stage moves more than this while arming
+  reference: at_enable  # W_ref = the first encoder reading while arming (absolute: encoder zero)
+  reference_limit_m: 0.1 # enabling is refused when W_ref is farther than this from encoder zero
+  start_window_m: 0.005 # enabling is refused when the stage moves more than this while arming,
+  arming_s: 0.2         # judged over at least this long (ENABLE waits for it)
   realtime_priority: 80 # SCHED_FIFO for the loop thread (needs root or CAP_SYS_NICE)
   cpu: 1                # pin the loop to a core of its own (isolcpus=1 on the kernel line helps)
   lock_memory: true     # mlockall: no page faults in the loop

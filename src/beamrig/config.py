@@ -302,6 +302,14 @@ class RigConfig:
     reference: Literal["at_enable", "absolute"] = "at_enable"
     #: enabling is refused when the stage moves more than this [m] while arming (peak to peak)
     start_window_m: float = 0.005
+    #: with ``at_enable``: enabling is refused when W_ref itself is farther than this [m] from
+    #: encoder zero, so the stage stays within reference_limit_m + travel_limit_m of it (null:
+    #: the travel limit in m: at most twice the travel limit from encoder zero)
+    reference_limit_m: float | None = None
+    #: arming (zero force, the stage watched, W_ref taken) lasts at least this long [s], so the
+    #: start window judges that long a stretch at any rate (0: the drive's arming cycles only,
+    #: 12 ms at 1 kHz); the enable timeout is never shorter than it
+    arming_s: float = 0.2
     realtime_priority: int | None = None  #: SCHED_FIFO priority of the loop thread (needs root)
     cpu: int | None = None  #: pin the loop thread to this CPU
     lock_memory: bool = False  #: mlockall before the loop starts
@@ -458,7 +466,7 @@ _POSITIVE = (
     "control.physical.stiffness_N_per_m", "control.physical.damping_Ns_per_m",
     "control.physical.force_limit_N",  # before control.c0 …: the error names what was given
     "time.dt_s", "time.duration_s", "rig.travel_limit_m", "rig.slew_limit_N_per_s",
-    "rig.speed_limit_m_per_s", "rig.start_window_m",
+    "rig.speed_limit_m_per_s", "rig.start_window_m", "rig.reference_limit_m",
     "grid.dx", "time.dt", "time.duration", "control.c0", "control.c1",
     "control.force_limit", "observer.c0_tilde",
     "observer.max_gain", "observer.modes", "rig.rate_hz", "rig.collect_window", "rig.sensor_timeout_cycles",
@@ -471,10 +479,11 @@ _NON_NEGATIVE = (
     "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
-    "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us",
+    "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us", "rig.arming_s",
 )
 # Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
-_AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99, "rig.cpu_dma_latency_us": 1_000_000}
+_AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99, "rig.cpu_dma_latency_us": 1_000_000,
+            "rig.arming_s": 60.0}  # arming: a person waits for it
 
 
 def _lookup(cfg: Any, dotted: str) -> Any:

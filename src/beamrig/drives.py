@@ -11,7 +11,9 @@ free of canopen and numba):
   :class:`~beamrig.rig.plant_drive.PlantDrive` (``beamrig plant``, ``demo``);
 * ``master_ids``: ``f(cfg)`` → the drive's frames only a master sends (a second
   master's show up there; None: the native FORCE_COMMAND and DRIVE_CONTROL);
-* ``config_block``: the ``rig.`` block its settings live in (None: none).
+* ``config_block``: the ``rig.`` block its settings live in (None: none);
+* ``applies``: when the drive applies a command, for the start report (None: as
+  ``drive.apply`` says, the native drive's setting).
 
 ``rig.drive``'s choices (config and ``--drive``) are this table's keys.  A new drive is
 one entry here and its package (see docs/architecture.md, "A new drive backend").
@@ -39,6 +41,7 @@ class DriveKind:
     plant_filters: str | None = None
     master_ids: str | None = None
     config_block: str | None = None
+    applies: str | None = None
 
     @property
     def needs_every_id(self) -> bool:
@@ -58,7 +61,8 @@ DRIVE_KINDS: dict[str, DriveKind] = {
         controller_filters="beamrig.cia402.drive:cia402_filters",
         plant_filters="beamrig.cia402.plant:plant_filters",
         master_ids="beamrig.cia402.drive:master_ids",
-        config_block="rig.cia402"),
+        config_block="rig.cia402",
+        applies="synchronous (CiA 402: RPDO1 acts at the next SYNC; drive.apply is the native drive's)"),
 }
 DRIVE_NAMES: tuple[str, ...] = tuple(DRIVE_KINDS)
 

@@ -46,6 +46,13 @@ class ProtocolError(BeamrigError):
     """A CAN frame or bus specification is invalid."""
 
 
+class StartupStopped(BeamrigError):
+    """A stop was asked for (Ctrl-C, the run's stop request) while a node started up (a CiA
+    402 drive homing): the start-up was aborted, the drive left disabled; no cycle ran."""
+
+    exit_status = 1
+
+
 class LogFormatError(BeamrigError):
     """A log file is corrupt, truncated beyond use or not a beamrig log."""
 

@@ -20,11 +20,13 @@ from tests.rig.live import rig_cfg
 BOUND_STEPS = 1.0  #: B: the command difference in units of the 0x6071 step q
 NORM_BOUND_PER_N = 0.5  #: |‖w‖_cia402 − ‖w‖_native| ≤ this × q (q in N)
 ENABLE_LAG = 3  #: cycles from the first ENABLE request to OPERATION ENABLED in the statusword
+#: the enable is timed by the drive's "armed" alone (armed_from), not by rig.arming_s's samples
+ARMING = "rig.arming_s=0"
 
 
 @pytest.fixture(scope="module")
 def native():
-    summary, node, plant, commands = run_loop(rig_cfg(), duration_s=4.0)
+    summary, node, plant, commands = run_loop(rig_cfg(ARMING), duration_s=4.0)
     assert summary["fault"] is None, summary["fault_message"]
     return commands, plant, node.run_start_cycle
 
@@ -32,7 +34,7 @@ def native():
 @pytest.mark.parametrize("rated_n", [2.0, 20.0])
 def test_cia402_run_equals_native_within_the_quantisation(native, rated_n):
     native_commands, native_plant, native_start = native
-    cfg = rig_cfg("rig.drive=cia402", f"rig.cia402.rated_force_N={rated_n}")
+    cfg = rig_cfg(ARMING, "rig.drive=cia402", f"rig.cia402.rated_force_N={rated_n}")
     # the enable sequence (shutdown, switch on, enable operation) takes ENABLE_LAG cycles
     # after "armed": start controlling at the native run's cycle, on the same beam state
     summary, node, plant, commands = run_loop(cfg, duration_s=4.0, armed_from=native_start - ENABLE_LAG)

@@ -262,3 +262,26 @@ def test_on_sync_never_applies_a_command_after_a_disable():
 def test_an_unknown_apply_mode_is_refused():
     with pytest.raises(ProtocolError, match="apply: must be one of on_arrival, on_sync"):
         DriveStateMachine(apply="later")
+
+
+def test_on_sync_applies_only_a_command_that_answers_the_latest_sync():
+    """FORCE_COMMAND's cycle names the SYNC it answers: a late one (it answers an earlier
+    SYNC) would act a cycle late; it is counted and the force holds, as for a missing one."""
+    rig = Rig()
+    rig.drive = DriveStateMachine(100.0, apply="on_sync")
+    rig.enabled_rig()
+    sync = lambda: rig.drive.on_sync(rig.now, rig.k, round(T * 1e6))  # noqa: E731
+    sync()
+    rig.drive.on_command(rig.now + 0.3 * T, OK, 5.0, cycle=rig.k & 0xFFFF)  # answers this SYNC
+    rig.k += 1
+    sync()
+    assert rig.drive.force_n == 5.0 and rig.drive.applied_at_sync and rig.drive.stale_commands == 0
+    rig.drive.on_command(rig.now + 0.1 * T, OK, 7.0, cycle=(rig.k - 1) & 0xFFFF)  # the previous SYNC's: late
+    rig.k += 1
+    sync()
+    assert rig.drive.force_n == 5.0 and not rig.drive.applied_at_sync and rig.drive.stale_commands == 1
+    assert rig.drive.state is F.DriveState.ENABLED  # a late command still feeds the watchdog
+    rig.drive.on_command(rig.now + 0.3 * T, OK, 9.0, cycle=(rig.k + 65536) & 0xFFFF)  # the counter wraps
+    rig.k += 1
+    sync()
+    assert rig.drive.force_n == 9.0 and rig.drive.stale_commands == 1

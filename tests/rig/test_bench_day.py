@@ -15,7 +15,7 @@ from beamrig.protocol.drive import DriveStateMachine
 from beamrig.replay import replay
 from beamrig.rig.controller import open_controller_log
 from beamrig.rig.loop_config import rig_config
-from tests.rig.live import rig_cfg, run_pair
+from tests.rig.live import rig_cfg, run_pair, unique_bus
 
 OFFSET = "plant={encoder_offset_m: 0.03}"  # the stage powers up 30 mm off encoder zero
 
@@ -120,3 +120,84 @@ def test_the_drive_applies_the_command_when_configured(apply):
         assert s["apply_delay_p50_us"] == pytest.approx(20_000, rel=0.25)
     else:
         assert s["apply_delay_p50_us"] < 10_000
+    assert s["stale_commands"] == 0  # lockstep: every command answers the SYNC before it
+
+
+@pytest.mark.parametrize("apply", ["on_arrival", "on_sync"])
+def test_on_sync_never_applies_a_command_that_answers_an_earlier_sync(apply):
+    """Every 10th command of the run goes out a cycle late, after the next SYNC (just before
+    that cycle's own): on_sync counts it and holds the force; on_arrival has no SYNC to judge
+    it by and applies it."""
+    late: list[int] = []
+
+    def during(node, plant):
+        send = node.drive.command
+        held: list[tuple[float, int]] = []
+
+        def command(force_n: float, cycle: int) -> None:
+            while held:
+                send(*held.pop())
+            if node.status.phase.name == "RUNNING" and cycle % 10 == 0:
+                late.append(cycle)
+                held.append((force_n, cycle))
+                return
+            send(force_n, cycle)
+
+        node.drive.command = command
+
+    summary, node, plant = run_pair(rig_cfg(f"drive.apply={apply}"), duration_s=1.0, during=during)
+    s = plant.summary()
+    assert summary["fault"] is None, summary["fault_message"]
+    if apply == "on_sync":
+        assert len(late) >= 4 and len(late) - 1 <= s["stale_commands"] <= len(late)
+    else:
+        assert s["stale_commands"] == 0
+
+
+def test_a_reference_beyond_its_bound_is_a_refused_enable():
+    """rig.reference_limit_m bounds W_ref itself: a stage resting 30 mm off encoder zero with
+    a 20 mm bound is not enabled, and the message names both numbers."""
+    summary, node, plant = run_pair(rig_cfg(OFFSET, "rig.reference_limit_m=0.02"), duration_s=2.0)
+    assert summary["fault"] == "ENABLE_REJECTED" and summary["running_cycles"] == 0, summary["fault_message"]
+    assert "W_ref +0.030000 m" in summary["fault_message"]
+    assert "rig.reference_limit_m 0.020000 m" in summary["fault_message"]
+    assert plant.drive.state is not F.DriveState.ENABLED and plant.drive.force_n == 0.0
+
+
+def test_the_reference_bound_defaults_to_the_travel_limit():
+    summary, node, plant = run_pair(rig_cfg(OFFSET, "rig.travel_limit=0.025"), duration_s=2.0)
+    assert summary["fault"] == "ENABLE_REJECTED", summary["fault_message"]
+    assert "rig.reference_limit_m 0.025000 m (unset: the travel limit)" in summary["fault_message"]
+    summary, node, plant = run_pair(rig_cfg(OFFSET, "rig.travel_limit=0.025", "rig.reference_limit_m=0.04"),
+                                    duration_s=0.5)
+    assert summary["fault"] is None and summary["running_cycles"] > 0, summary["fault_message"]
+
+
+def test_the_start_window_is_judged_over_rig_arming_s_at_any_rate():
+    """At 1 kHz the drive's arming cycles are 12 ms: the deflected beam's slow push on the
+    unheld stage (2.6 mm in 0.2 s) moved it 1 µm in them and passed a 1 mm window."""
+    fast = ("rig.rate_hz=1000", "rig.start_window_m=0.001")
+    summary, node, plant = run_pair(rig_cfg(*fast, "rig.arming_s=0"), duration_s=0.3)
+    assert summary["fault"] is None and summary["arming_span_m"] < 1e-4  # what the 12 cycles saw
+    summary, node, plant = run_pair(rig_cfg(*fast), duration_s=0.3)  # rig.arming_s: 0.2 s by default
+    assert summary["fault"] == "ENABLE_REJECTED" and summary["running_cycles"] == 0, summary["fault_message"]
+    assert summary["arming_span_m"] > 0.001 and "rig.start_window_m 1 mm" in summary["fault_message"]
+    summary, node, plant = run_pair(rig_cfg("rig.rate_hz=1000"), duration_s=0.3)
+    assert summary["fault"] is None and node.state.arming_samples >= 200
+    assert node.sequencer.run_start_cycle > 200  # ENABLE only after 0.2 s of samples
+
+
+@pytest.mark.parametrize("drive, said, unsaid", [
+    ("beamrig", "drive.apply on_sync", "CiA 402"),
+    ("cia402", "commands applied synchronous (CiA 402: RPDO1 acts at the next SYNC", "drive.apply on_sync;")])
+def test_the_start_report_gives_drive_apply_for_the_native_drive_only(drive, said, unsaid):
+    """drive.apply is the native drive's: a CiA 402 drive's RPDO is synchronous whatever it says."""
+    from beamrig.rig.session import PlantThread, run_controller
+
+    cfg = rig_cfg(f"rig.drive={drive}", "drive.apply=on_sync")
+    bus, lines = unique_bus(), []
+    with PlantThread(cfg, bus, mode="lockstep"):
+        result = run_controller(cfg, bus, duration=0.2, announce=lines.append)
+    assert result.run.fault is None, result.run.fault_message
+    report = "\n".join(lines)
+    assert said in report and unsaid not in report, report

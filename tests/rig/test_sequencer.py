@@ -1,5 +1,7 @@
 """The phase sequencer and the intake's cycle tally on hand-made states: no bus."""
 
+import pytest
+
 from beamrig.protocol import frames as F
 from beamrig.rig.intake import ALL_FRAMES, BASE, DUPLICATE_WARN_CYCLES, STATUS, TIP, Intake
 from beamrig.rig.phase import Phase
@@ -92,6 +94,19 @@ def test_a_disable_never_confirmed_is_reported_once_and_the_stop_ends():
     assert [e[1] for e in events] == ["DISABLE_UNCONFIRMED"]
 
 
+@pytest.mark.parametrize("rate_hz, requests", [(50.0, 10), (500.0, 10), (1000.0, 20), (5000.0, 100)])
+def test_estop_waits_max_10_disable_requests_or_20_ms(rate_hz, requests):
+    """At 5 kHz 10 cycles are 2 ms, less than a drive's reaction: 20 ms of requests first."""
+    seq, drive, events = _sequencer(rate_hz=rate_hz)
+    state = CycleState(LIMITS, drive_state=F.DriveState.ENABLED)
+    assert seq.disable_confirm_cycles == requests and seq.stop_cycles == requests + 10
+    phases = [seq.advance(Phase.STOPPING, c, state)[0] for c in range(1, seq.stop_cycles + 1)]
+    assert phases[-1] is Phase.DONE and Phase.DONE not in phases[:-1]
+    assert drive.requests == [F.DriveRequest.DISABLE] * requests
+    assert [e[1] for e in events] == ["DISABLE_UNCONFIRMED"]
+    assert f"after {requests} DISABLE requests (one a cycle, {requests / rate_hz * 1e3:.3g} ms)" in events[0][2]
+
+
 def _intake():
     class Node:
         rx_failing = 0
@@ -130,3 +145,18 @@ def test_repeated_frames_in_a_row_are_counted_and_warned_once():
     assert [e[1] for e in node.events] == ["DUPLICATE_FRAMES"]
     intake.close_cycle(ALL_FRAMES)  # a clean cycle ends the run of repeats
     assert state.duplicate_cycles == 0
+
+
+def test_enable_waits_for_rig_arming_s_of_samples():
+    drive = _Drive()
+    seq = PhaseSequencer(drive, lambda *e: None, rate_hz=1000.0, duration_s=1.0, arming_s=0.2)
+    assert seq.arming_samples == 200 and seq.enable_timeout_cycles == 1000
+    state = CycleState(LIMITS, drive_state=F.DriveState.DISABLED, sampling=True, drive_armed=True,
+                       arming_samples=199)
+    seq.advance(Phase.ARMING, 199, state)
+    assert drive.requests == []
+    state.arming_samples = 200
+    seq.advance(Phase.ARMING, 200, state)
+    assert drive.requests == [F.DriveRequest.ENABLE]
+    short = PhaseSequencer(drive, lambda *e: None, rate_hz=1000.0, duration_s=0.1, arming_s=0.2)
+    assert short.enable_timeout_cycles == 200 + 3 * F.ARM_CYCLES  # the arming fits in the enable timeout

@@ -10,7 +10,7 @@ from beamrig.rig.phase import Phase
 from beamrig.rig.supervisor import CycleState, Fault, Limits, RULES, supervise
 
 LIMITS = Limits(sensor_timeout=20, status_timeout=20, travel_limit_m=0.01, duplicate_node_cycles=10,
-                speed_limit_mps=0.5, start_window_m=0.005)
+                speed_limit_mps=0.5, start_window_m=0.005, reference_limit_m=0.05)
 
 
 def _state(**fields) -> CycleState:
@@ -39,6 +39,9 @@ BROKEN = [
     ("start_window", dict(arming_span_m=0.0061), F.FaultCode.ENABLE_REJECTED,
      "enabling refused: the stage moved 6.100 mm while arming (the force zero), more than "
      "rig.start_window_m 5 mm"),
+    ("reference_limit", dict(reference_m=0.0601, base_m=0.0601), F.FaultCode.ENABLE_REJECTED,
+     "enabling refused: W_ref +0.060100 m (where the stage rests, rig.reference: absolute) is farther "
+     "from encoder zero than rig.reference_limit_m 0.050000 m"),
     ("drive_fault", dict(drive_state=F.DriveState.FAULT, drive_fault=F.FaultCode.COMMAND_TIMEOUT,
                          drive_fault_detail=" (more)"), F.FaultCode.DRIVE_FAULT, "FAULT COMMAND_TIMEOUT (more)"),
     ("drive_status_timeout", dict(status_age=20), F.FaultCode.DRIVE_FAULT, "no drive status for 20"),
@@ -81,7 +84,7 @@ def test_each_rule_guards_only_its_phases(name, fields, code, words):
 def test_the_latched_rules_also_guard_stopping_and_the_others_not():
     latched = {rule.name for rule in RULES if rule.until is Phase.STOPPING}
     assert latched == {"emergency_stop", "sensor_at_range"}
-    assert {rule.name for rule in RULES if rule.until is Phase.ARMING} == {"start_window"}
+    assert {rule.name for rule in RULES if rule.until is Phase.ARMING} == {"start_window", "reference_limit"}
     assert all(rule.until in (Phase.ARMING, Phase.RUNNING, Phase.STOPPING) for rule in RULES)
 
 

@@ -73,6 +73,7 @@ class Cia402Drive(DriveBackend):
 
     def start(self) -> list[str]:
         self.master = Master(self.node.bus, self.settings, self._od)
+        self.master.stop_requested = lambda: self.node.stop_requested  # Ctrl-C while the drive homes
         force_limit_n = self.node.scale.force_to_si(self.node.cfg.control.force_limit)
         setup = self.master.configure(period_us=self.node.period_us, force_limit_n=force_limit_n,
                                       clear_fault=self.clear_fault)

@@ -4,12 +4,13 @@
 for the drive (a boot-up or heartbeat, else an SDO answer; an unanswered SDO request is
 repeated until the limit), then the drive to PRE-OPERATIONAL,
 checks of 0x1000 (a 402 device) and 0x6502 (CST supported), the cycle (0x1006, 0x60C2),
-0x6060 = 10 read back in 0x6061, the motor (0x6402: linear, or rotary with
+the motor (0x6402: linear, or rotary with
 ``feed_m_per_rev``/``gear_ratio``, 0x6091/0x6092 shown), the rated force (0x6076 unless
 configured; a rotary motor's rated torque through the screw), the safety
 objects (0x6072 max torque, 0x6080 max speed; the reaction to a lost controller: 0x6007
 abort connection, read back, and where the drive has them 0x605A quick stop and 0x605E
-fault reaction), heartbeats both ways (0x1017 producer; 0x1016 consumer of the
+fault reaction), the drive's homing when ``homing_method`` is set (only now: it enables
+the drive), 0x6060 = 10 read back in 0x6061, heartbeats both ways (0x1017 producer; 0x1016 consumer of the
 controller's CiA 301 heartbeat), the PDO mapping of :mod:`.pdo` (transmission type 1,
 every other PDO disabled) with RPDO1's deadline (0x1400 sub 5 = ``command_timeout_ms``,
 read back), an optional fault reset (a person asked: ``--clear-fault``), then NMT
@@ -29,12 +30,13 @@ import threading
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Callable
 
 import can
 import canopen
 from canopen.sdo import SdoAbortedError, SdoClient, SdoCommunicationError
 
-from ..errors import ConfigError, ProtocolError
+from ..errors import ConfigError, ProtocolError, StartupStopped
 from ..units import torque_to_force
 from . import objects as O
 from . import pdo as P
@@ -169,6 +171,8 @@ class Master:
         self.network.add_node(self.node)
         self.sdo = _Named(self.node.sdo)
         self._heard = threading.Event()  #: a boot-up or heartbeat of the drive came
+        #: polled while the start-up waits on the drive (homing): True aborts it (the run's stop)
+        self.stop_requested: Callable[[], bool] = lambda: False
         self.node.nmt.add_heartbeat_callback(lambda state: self._heard.set())
 
     def configure(self, *, period_us: int, force_limit_n: float, clear_fault: bool = False) -> DriveSetup:
@@ -235,12 +239,6 @@ class Master:
         value, index = interpolation_period(period_us)
         sdo[O.INTERPOLATION_PERIOD][1].raw = value
         sdo[O.INTERPOLATION_PERIOD][2].raw = index
-        if s.homing_method is not None:  # before CST: the drive finds its home, then 0x6064 reads from it
-            lines.append(self._home(s.homing_method, modes))
-        sdo[O.MODES_OF_OPERATION].raw = O.MODE_CST
-        shown = sdo[O.MODES_DISPLAY].raw
-        if shown != O.MODE_CST:
-            raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 10 (CST)")
         motor, n_per_unit, line = self._motor()
         lines.append(line)
         if s.rated_force_N is not None:  # 0x6071 is per mille of 0x6076: the two must agree
@@ -261,6 +259,14 @@ class Master:
                      f"({max_permille * rated / 1000:g} N), 0x6080 "
                      f"{'unchanged' if s.max_speed is None else s.max_speed}")
         lines.append(self._reaction())
+        # homing enables the drive: only once 0x6072 limits its force and 0x6007 says what a
+        # lost controller does; before CST, so that 0x6064 reads from the home found
+        if s.homing_method is not None:
+            lines.append(self._home(s.homing_method, modes))
+        sdo[O.MODES_OF_OPERATION].raw = O.MODE_CST
+        shown = sdo[O.MODES_DISPLAY].raw
+        if shown != O.MODE_CST:
+            raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 10 (CST)")
         sdo[O.PRODUCER_HEARTBEAT].raw = O.HEARTBEAT_PERIOD_MS
         sdo[O.CONSUMER_HEARTBEAT][1].raw = O.CONTROLLER_NODE << 16 | s.heartbeat_ms
         sdo.at = "PDO mapping (0x1400-0x1A03)"
@@ -386,9 +392,16 @@ class Master:
 
     def _home(self, method: int, modes: int) -> str:
         """The drive's own homing (CiA 402-2 homing mode): 0x6098 = ``method``, 0x6060 = 6,
-        OPERATION ENABLED, controlword bit 4 (start), until the statusword says homing attained
-        and target reached (bits 12, 10) or a homing error (bit 13); then back to READY TO
-        SWITCH ON (no torque) for the CST configuration.  Returns the report line."""
+        OPERATION ENABLED, controlword bit 4 (start), until the statusword says homing
+        attained and target reached (bits 12, 10) or a homing error (bit 13); then back to
+        READY TO SWITCH ON (no torque) for the CST configuration.  Returns the report line.
+
+        An attained bit already set before the start (an earlier homing's: a drive keeps it
+        until a homing starts) is taken only once it was seen clear after the start (the
+        homing in progress: bits 13, 12, 10 all clear), so a start the drive ignored is not
+        a home.  A stop request (:attr:`stop_requested`: Ctrl-C) is polled while homing
+        waits and aborts it; whatever ends the homing other than success — the stop, an
+        error, a failed SDO, KeyboardInterrupt — leaves the drive disabled (:meth:`_disable`)."""
         sdo, n = self.sdo, self.settings.node_id
         if not modes & O.HOMING_SUPPORTED_BIT:
             raise ConfigError(f"rig.cia402.homing_method: drive {n}'s 0x6502 supported modes 0x{modes:08X} "
@@ -404,29 +417,62 @@ class Master:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6061 shows mode {shown} after 0x6060 = 6 (homing)")
         t0 = time.monotonic()
         t_end = t0 + HOMING_TIMEOUT_S
-        while (state := self._state()[0]) is not State.OPERATION_ENABLED:
-            if state is State.FAULT or time.monotonic() > t_end:
-                raise ProtocolError(f"CiA 402 drive {n}: not OPERATION ENABLED for homing (state "
-                                    f"{getattr(state, 'label', 'unknown')})")
-            sdo[O.CONTROLWORD].raw = next_controlword(state, State.OPERATION_ENABLED)
-            time.sleep(0.005)
-        enabled = next_controlword(State.OPERATION_ENABLED, State.OPERATION_ENABLED)
-        sdo[O.CONTROLWORD].raw = enabled | O.HOMING_START  # the rising edge of bit 4
+        homed = False
         try:
+            while (state := self._state()[0]) is not State.OPERATION_ENABLED:
+                if state is State.FAULT or time.monotonic() > t_end:
+                    raise ProtocolError(f"CiA 402 drive {n}: not OPERATION ENABLED for homing (state "
+                                        f"{getattr(state, 'label', 'unknown')})")
+                self._stop_point(method)
+                sdo[O.CONTROLWORD].raw = next_controlword(state, State.OPERATION_ENABLED)
+                time.sleep(0.005)
+            stale = bool(sdo[O.STATUSWORD].raw & O.HOMING_ATTAINED)  # before the start: not ours
+            enabled = next_controlword(State.OPERATION_ENABLED, State.OPERATION_ENABLED)
+            sdo[O.CONTROLWORD].raw = enabled | O.HOMING_START  # the rising edge of bit 4
             while True:
                 status = sdo[O.STATUSWORD].raw
                 if status & O.HOMING_ERROR:
                     raise ProtocolError(f"CiA 402 drive {n}: homing error (0x6041 = 0x{status:04X}, "
                                         f"method {method})")
-                if status & O.HOMING_ATTAINED and status & O.TARGET_REACHED:
+                stale = stale and bool(status & O.HOMING_ATTAINED)
+                if not stale and status & O.HOMING_ATTAINED and status & O.TARGET_REACHED:
                     break
                 if time.monotonic() > t_end:
+                    why = (" (0x6041 bit 12 'homing attained' was set before the start and never seen "
+                           "clear since: the drive did not start a homing)" if stale else "")
                     raise ProtocolError(f"CiA 402 drive {n}: homing (method {method}) not attained within "
-                                        f"{HOMING_TIMEOUT_S:g} s")
+                                        f"{HOMING_TIMEOUT_S:g} s{why} (0x6041 = 0x{status:04X})")
+                self._stop_point(method)
                 time.sleep(0.01)
+            sdo[O.CONTROLWORD].raw = CW_SHUTDOWN  # READY TO SWITCH ON: no torque, for the CST set-up
+            homed = True
         finally:
-            sdo[O.CONTROLWORD].raw = CW_SHUTDOWN  # READY TO SWITCH ON: no torque, whatever happened
+            if not homed:
+                self._disable()
         return f"homed (0x6098 method {method}) in {time.monotonic() - t0:.2f} s"
+
+    def _stop_point(self, method: int) -> None:
+        """A stop request (Ctrl-C) while the drive homes: :class:`StartupStopped` (the caller's
+        ``finally`` disables the drive)."""
+        if self.stop_requested():
+            raise StartupStopped(f"CiA 402 drive {self.settings.node_id}: homing (method {method}) "
+                                 "aborted by a stop request; drive disabled")
+
+    def _disable(self) -> None:
+        """The drive must not stay enabled after a failed or aborted homing: controlword
+        disable voltage, else shutdown (each SDO may fail on its own: the bus may be what
+        failed), else NMT Stop (the drive's 0x6007 reaction: OPERATION ENABLED without a
+        controller).  Never raises: the caller's exception is the cause."""
+        for controlword in (CW_DISABLE_VOLTAGE, CW_SHUTDOWN):
+            try:
+                self.node.sdo[O.CONTROLWORD].raw = controlword
+                return
+            except Exception:  # noqa: BLE001 - the next attempt; the caller's exception stays the cause
+                continue
+        try:
+            self.node.nmt.send_command(0x02)  # NMT Stop
+        except Exception:  # noqa: BLE001 - nothing else can be sent; the drive's heartbeat consumer remains
+            pass
 
     def _state(self) -> tuple[State | None, int]:
         return decode_statusword(self.sdo[O.STATUSWORD].raw), self.sdo[O.ERROR_CODE].raw

@@ -15,6 +15,9 @@ What a master sees (the shipped EDS, ``firmware-protocol/cia402/beamrig-sim-driv
   the consumer as CiA 301's: a frame on 0x701 is a heartbeat only with DLC 1, and the
   supervision starts with the first one — and EMCY (0x080+n) with 0x603F/0x1001 on every
   fault and at a fault reset;
+* homing (0x6060 = 6, methods 35/37 of 0x6098: the current position is home) with the
+  homing bits of 0x6041 (10, 12, 13), optionally in progress for a while, with an attained
+  bit left from an earlier homing, or ignoring the start (``homing_*`` attributes);
 * torque: 0x6071 per mille of 0x6076 (mN), limited to ±0x6072, applied only in
   OPERATION ENABLED — so the force is quantised to 0.1 % of the rated force; 0x6402 = 0
   (shipped: non-standard, the simulated linear stage) or a rotary motor code, then 0x6076
@@ -94,7 +97,15 @@ class SimulatedDrive:
         #: for homing during the start-up, before any SYNC moved the stage
         self.read_stage: Callable[[], tuple[float, float]] | None = None
         self.home_m = 0.0  #: where homing put 0x6064's zero (methods 35/37: the position then)
+        # homing as drives differ (tests set these before the start-up): a homing in progress
+        # for this many 0x6041 reads after the start (0: at once, as methods 35/37 are); the
+        # attained bit left set by an earlier homing (until a homing starts); a start ignored
+        self.homing_progress_reads = 0
+        self.homing_stale_attained = False
+        self.homing_start_ignored = False
+        self.homings = 0  #: homings completed
         self._homing_done = False
+        self._homing_left: int | None = None  #: 0x6041 reads until the homing in progress ends
         self._controlword_bits = 0
         self.syncs = 0
         self.faults: list[tuple[int, str]] = []  #: (EMCY code, text) raised, for the plant's events
@@ -119,8 +130,8 @@ class SimulatedDrive:
 
     def _on_read(self, index: int, subindex: int, od):
         if index == O.STATUSWORD:
-            homed = O.HOMING_ATTAINED | O.TARGET_REACHED if self._homing_done and self._homing_mode() else 0
-            return self.table.statusword | (1 << 11 if self.limited else 0) | homed
+            word = self.table.statusword | (1 << 11 if self.limited else 0)
+            return self._homing_statusword(word) if self._homing_mode() else word
         if index == O.ERROR_CODE:
             return self.table.fault_code
         if index == O.ERROR_REGISTER:
@@ -177,12 +188,36 @@ class SimulatedDrive:
     def _homing_mode(self) -> bool:
         return self.node.sdo[O.MODES_OF_OPERATION].raw == O.MODE_HOMING
 
+    def _homing_statusword(self, word: int) -> int:
+        """0x6041 in homing mode: bits 10, 12, 13 are the homing's (CiA 402-2: 0, 0, 0 in
+        progress; 1, 1, 0 attained and target reached), not CST's "target torque used"."""
+        word &= ~(O.HOMING_ATTAINED | O.HOMING_ERROR | O.TARGET_REACHED)
+        if self._homing_left is not None:
+            self._homing_left -= 1
+            if self._homing_left <= 0:
+                self._home()
+            return word
+        done = self._homing_done or self.homing_stale_attained
+        return word | (O.HOMING_ATTAINED | O.TARGET_REACHED if done else 0)
+
+    def _start_homing(self) -> None:
+        """Controlword bit 4's rising edge in homing mode, OPERATION ENABLED."""
+        if self.homing_start_ignored:
+            return
+        self.homing_stale_attained = self._homing_done = False
+        if self.homing_progress_reads > 0:
+            self._homing_left = self.homing_progress_reads
+        else:
+            self._home()
+
     def _home(self) -> None:
         """Homing methods 35/37: the position now is home (0x6064 reads 0 there)."""
         if self.read_stage is not None:
             self.position_m, self.velocity_mps = self.read_stage()
         self.home_m = self.position_m
         self._homing_done = True
+        self._homing_left = None
+        self.homings += 1
 
     def _velocity_units(self) -> int:
         return max(-2**31, min(2**31 - 1, round(self.velocity_mps * self.settings.velocity_units_per_mps)))
@@ -291,7 +326,9 @@ class SimulatedDrive:
         rising = cw & ~self._controlword_bits
         self._controlword_bits = cw
         if rising & O.HOMING_START and self.table.enabled and self._homing_mode():
-            self._home()
+            self._start_homing()
+        elif not self.table.enabled:
+            self._homing_left = None  # a homing in progress is interrupted by leaving OPERATION ENABLED
         if in_fault and self.table.state is not State.FAULT:
             self.faults.append((0, "fault reset"))
             self.node.emcy.reset()

@@ -18,6 +18,8 @@ _DISABLED, _ENABLED, _FAULT = F.DriveState.DISABLED, F.DriveState.ENABLED, F.Dri
 #: When a usable FORCE_COMMAND acts: at once, or at the next SYNC (``drive.apply``).
 APPLY_MODES = ("on_arrival", "on_sync")
 
+_CYCLE16 = 0xFFFF  #: FORCE_COMMAND's ``cycle``: the low 16 bits of the SYNC cycle it answers
+
 #: EMCY detail of an ENABLE_REJECTED warning.
 REJECT_NOT_ARMED = 1
 REJECT_IN_FAULT = 2
@@ -35,8 +37,11 @@ class DriveStateMachine:
         commands beyond it are clamped and reported as ``limited``.
     apply
         When a usable FORCE_COMMAND acts (PROTOCOL.md §7, ``drive.apply``): ``on_arrival``
-        at once; ``on_sync`` the latest one received is applied at the next SYNC (a fixed
-        one-period delay from the sample, as a synchronous CANopen RPDO).
+        at once; ``on_sync`` the latest one received that answers the latest SYNC (its
+        ``cycle`` is that SYNC's) is applied at the next SYNC (a fixed one-period delay
+        from the sample, as a synchronous CANopen RPDO); one answering an earlier SYNC
+        (late) is counted in :attr:`stale_commands` and never applied: the force holds, as
+        for a missing command.
     """
 
     def __init__(self, force_limit_N: float = F.FORCE_LIMIT_N, apply: str = "on_arrival") -> None:
@@ -49,6 +54,8 @@ class DriveStateMachine:
         self._on_sync = apply == "on_sync"
         self._pending: float | None = None  #: on_sync: the latest usable command, for the next SYNC
         self.applied_at_sync = False  #: on_sync: the last SYNC applied a pending command
+        #: on_sync: usable commands not applied because they answered an earlier SYNC (late)
+        self.stale_commands = 0
         self.state = _DISABLED
         self.fault = F.FaultCode.NONE
         self.force_n = 0.0  #: force to apply now
@@ -91,8 +98,9 @@ class DriveStateMachine:
         self._period_s = period_us * 1e-6
         self.cycle = cycle
 
-    def on_command(self, now_s: float, status: FrameStatus, force_n: float) -> None:
-        """A FORCE_COMMAND with its receiver status (values ignored unless usable)."""
+    def on_command(self, now_s: float, status: FrameStatus, force_n: float, cycle: int | None = None) -> None:
+        """A FORCE_COMMAND with its receiver status (values ignored unless usable) and its
+        ``cycle`` (the low 16 bits of the SYNC it answers; None: not judged)."""
         if self.state is _FAULT:
             return
         if status is FrameStatus.OUT_OF_RANGE:
@@ -111,11 +119,13 @@ class DriveStateMachine:
             elif status is not FrameStatus.OK or force_n != 0.0:
                 self._arm_count = 0
             return
-        self._last_command_s = now_s
-        if self._on_sync:
-            self._pending = force_n  # the latest usable one wins
-        else:
+        self._last_command_s = now_s  # the watchdog is fed by a late command too (§7)
+        if not self._on_sync:
             self._set_force(force_n)
+        elif cycle is not None and cycle != self.cycle & _CYCLE16:
+            self.stale_commands += 1  # late: applied at the next SYNC it would act a cycle late
+        else:
+            self._pending = force_n  # the latest usable one wins
 
     def _set_force(self, force_n: float) -> None:
         limit = self.force_limit_N

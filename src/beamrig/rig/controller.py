@@ -33,7 +33,7 @@ from typing import Any
 import can
 
 from ..config import Config
-from ..errors import ConfigError, ProtocolError, RealtimeRefusedError
+from ..errors import ConfigError, ProtocolError, RealtimeRefusedError, StartupStopped
 from ..protocol import frames as F
 from ..protocol.codec import Encoder
 from ..units import Scaling
@@ -106,13 +106,16 @@ class ControllerNode(BusNode):
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(rt.spin_us * 1000))
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
+        travel_limit_m = self.scale.length_to_si(rt.travel_limit)
+        reference_limit_m = (math.inf if rt.reference != "at_enable" else
+                             travel_limit_m if rt.reference_limit_m is None else rt.reference_limit_m)
         self.state = CycleState(Limits(
             sensor_timeout=F.timeout_cycles(rt.sensor_timeout_cycles, period_s),
             status_timeout=F.timeout_cycles(F.STATUS_TIMEOUT_CYCLES, period_s),
-            travel_limit_m=self.scale.length_to_si(rt.travel_limit),
+            travel_limit_m=travel_limit_m,
             duplicate_node_cycles=DUPLICATE_NODE_CYCLES,
             speed_limit_mps=math.inf if rt.speed_limit_m_per_s is None else rt.speed_limit_m_per_s,
-            start_window_m=rt.start_window_m, reference=rt.reference))
+            start_window_m=rt.start_window_m, reference=rt.reference, reference_limit_m=reference_limit_m))
         self.stage = StageReference(rt.reference, self.rate_hz)  # W_ref and the base speed
         self.supervisor = Supervisor()  # rig/supervisor.py's RULES
         # one master per bus (rig/masters.py): the master frames this node sends, and foreign ones
@@ -122,12 +125,13 @@ class ControllerNode(BusNode):
                              lockstep=rt.lockstep, busy_poll=rt.busy_poll)
         self.counters = self.intake.counters
         self.sequencer = PhaseSequencer(self.drive, self.event, rate_hz=self.rate_hz,
-                                        duration_s=duration_s, estop=self._assert_estop)
+                                        duration_s=duration_s, estop=self._assert_estop,
+                                        arming_s=rt.arming_s)
         self.estop_sent = 0  #: ESTOP frames this controller sent (PROTOCOL.md §8: faults disabling cannot end)
         self._estop_asserted = False
         self._estop_every = max(1, round(ESTOP_REPEAT_S * self.rate_hz))
         cycles = ((duration_s or 600.0) * self.rate_hz + self.sequencer.enable_timeout_cycles
-                  + STOP_CYCLES)
+                  + self.sequencer.stop_cycles)
         self.stats = CycleStats(int(min(cycles, 10 * 60 * self.rate_hz)))
         self.status = LiveStatus()
         self.recorder = CycleRecorder(self.compute, self.state, self.counters, self.status,
@@ -191,6 +195,11 @@ class ControllerNode(BusNode):
         """Request a safe stop (zero force, disable); safe to call from any thread."""
         self._stop.set()
 
+    @property
+    def stop_requested(self) -> bool:
+        """:meth:`stop` was called (a drive's start-up polls it while it waits: homing)."""
+        return self._stop.is_set()
+
     def request_tuning(self, key: str, value: float, client: str = "") -> None:
         """Set a tunable parameter (``rig/tuning.py``: the gains, c̃0, the chirp's amplitude)
         at the next cycle boundary (any thread; the bounds were checked by the live view:
@@ -253,6 +262,10 @@ class ControllerNode(BusNode):
             self._realtime.check_granted()  # before the drive is touched
         try:
             lines = self.drive.start()  # before the heap freeze: SDO configuration may block
+        except StartupStopped as exc:  # Ctrl-C while the drive homed: the drive was left disabled
+            self.event("info", EventName.STOP, f"stop requested during the drive's start-up: {exc}")
+            self.status.phase = _DONE
+            return
         except (ProtocolError, ConfigError) as exc:  # the drive did not take its configuration: no cycle runs
             self._fail(F.FaultCode.DRIVE_FAULT, f"drive start-up failed: {exc}")
             self.status.phase = _DONE
@@ -312,6 +325,7 @@ class ControllerNode(BusNode):
         if self.status.phase is _ARMING:
             stage.arming_sample(state.base_m)
             state.reference_m, state.arming_span_m = stage.reference_m, stage.span_m
+            state.arming_samples = stage.samples
         # the encoder's own W_t (BASE_ENCODER, 0x606C): a backward difference only without it
         state.base_speed_mps = stage.speed(cycle, state.base_m, state.base_mps)
 

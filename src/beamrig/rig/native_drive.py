@@ -74,9 +74,11 @@ class NativePlantDrive:
         if kind is _ESTOP:
             machine.on_estop(now)
         elif kind is _COMMAND:  # the state machine judges unusable commands itself (watchdog, range)
-            machine.on_command(now, status, values[0] if values is not None else 0.0)
-            if machine.state is _ENABLED and status in USABLE:  # taken: applied now or at the next SYNC
-                self._taken(int(values[1]))
+            stale = machine.stale_commands
+            cycle = int(values[1]) if values is not None else None
+            machine.on_command(now, status, values[0] if values is not None else 0.0, cycle)
+            if machine.state is _ENABLED and status in USABLE and machine.stale_commands == stale:
+                self._taken(int(values[1]))  # taken: applied now or at the next SYNC
         elif kind is _CONTROL:
             machine.on_control(now, status, values[0])
         elif kind is _HEARTBEAT:
@@ -141,11 +143,15 @@ class NativePlantDrive:
         self.machine.on_control(time.monotonic(), FrameStatus.OK, F.DriveRequest.DISABLE)
 
     def summary(self) -> dict[str, Any]:
-        """``drive_apply`` and the sample-to-application delay's p50/p99/max [µs] (NaN: none applied)."""
+        """``drive_apply``, the sample-to-application delay's p50/p99/max [µs] (NaN: none applied)
+        and ``stale_commands`` (on_sync: late commands not applied, the force held)."""
         delays = self._delays_s[:min(self._delay_count, _DELAY_RING)] * 1e6
+        stale = self.machine.stale_commands
         if not delays.size:
             return {"drive_apply": self.apply, "apply_delay_p50_us": float("nan"),
-                    "apply_delay_p99_us": float("nan"), "apply_delay_max_us": float("nan"), "applied_commands": 0}
+                    "apply_delay_p99_us": float("nan"), "apply_delay_max_us": float("nan"), "applied_commands": 0,
+                    "stale_commands": stale}
         p50, p99 = np.percentile(delays, (50, 99))
         return {"drive_apply": self.apply, "apply_delay_p50_us": float(p50), "apply_delay_p99_us": float(p99),
-                "apply_delay_max_us": float(delays.max()), "applied_commands": self._delay_count}
+                "apply_delay_max_us": float(delays.max()), "applied_commands": self._delay_count,
+                "stale_commands": stale}

@@ -267,10 +267,21 @@ def _limits_line(cfg: Any) -> str:
     speed = limits["speed_limit_m_per_s"]
     where = ("W_ref = the first encoder reading while arming (rig.reference: at_enable)"
              if rig.reference == "at_enable" else "encoder zero (rig.reference: absolute)")
+    bound = limits["travel_limit_m"] if rig.reference_limit_m is None else rig.reference_limit_m
+    where += f", |W_ref| ≤ {bound:.4g} m" if rig.reference == "at_enable" else ""
     return (f"travel ±{limits['travel_limit_m']:.4g} m about {where}; start window "
-            f"{rig.start_window_m * 1e3:g} mm; speed limit "
+            f"{rig.start_window_m * 1e3:g} mm over ≥ {rig.arming_s:g} s of arming; speed limit "
             + ("none" if speed is None else f"{speed:g} m/s")
-            + f"; slew {limits['slew_limit_N_per_s']:.4g} N/s; drive.apply {cfg.drive.apply}")
+            + f"; slew {limits['slew_limit_N_per_s']:.4g} N/s; " + _applies(cfg))
+
+
+def _applies(cfg: Any) -> str:
+    """When the drive applies a command: ``drive.apply`` for the native drive, the drive
+    kind's own rule otherwise (a CiA 402 drive's RPDO is always synchronous)."""
+    from ..drives import drive_kind
+
+    applies = drive_kind(cfg.rig.drive).applies
+    return f"drive.apply {cfg.drive.apply}" if applies is None else f"commands applied {applies}"
 
 
 class PlantThread:

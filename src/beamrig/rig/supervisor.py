@@ -54,6 +54,8 @@ class Limits:
     speed_limit_mps: float = float("inf")  #: |W_t| beyond this is TRAVEL_LIMIT (``rig.speed_limit_m_per_s``)
     start_window_m: float = float("inf")  #: arming travel beyond this refuses ENABLE (``rig.start_window_m``)
     reference: str = "absolute"  #: ``rig.reference``, for the messages
+    #: |W_ref| beyond this refuses ENABLE (``rig.reference_limit_m``, unset: the travel limit)
+    reference_limit_m: float = float("inf")
 
 
 @dataclass(slots=True)
@@ -71,6 +73,7 @@ class CycleState:
     reference_m: float = 0.0  #: W_ref (rig/stage.py): the law and the travel limit act on W − W_ref
     base_speed_mps: float = 0.0  #: |W_t| of the latest fresh encoder sample
     arming_span_m: float = 0.0  #: the stage's peak-to-peak travel over the arming samples
+    arming_samples: int = 0  #: fresh encoder samples taken while arming (``rig.arming_s`` counts them)
     # the drive, as its last status (or backend) reported it; None: nothing heard yet
     drive_state: F.DriveState | None = None
     drive_fault: F.FaultCode = F.FaultCode.NONE
@@ -180,6 +183,17 @@ def start_window(s: CycleState) -> Fault | None:
     return None
 
 
+def reference_limit(s: CycleState) -> Fault | None:
+    # guards ARMING only: W_ref is fixed at enable; a stage resting far off encoder zero
+    # would travel ±travel_limit about that far point
+    if abs(s.reference_m) > s.limits.reference_limit_m:
+        return Fault(F.FaultCode.ENABLE_REJECTED,
+                     f"enabling refused: W_ref {s.reference_m:+.6f} m (where the stage rests, rig.reference: "
+                     f"{s.limits.reference}) is farther from encoder zero than rig.reference_limit_m "
+                     f"{s.limits.reference_limit_m:.6f} m (unset: the travel limit)")
+    return None
+
+
 def drive_fault(s: CycleState) -> Fault | None:
     if s.drive_state is _FAULT:  # the drive's own verdict, where it names the cause
         code = _DRIVE_CAUSES.get(s.drive_fault, F.FaultCode.DRIVE_FAULT)
@@ -221,6 +235,7 @@ RULES: tuple[Rule, ...] = (
     Rule("travel_limit", travel_limit),
     Rule("speed_limit", speed_limit, watches="base_speed_mps"),
     Rule("start_window", start_window, Phase.ARMING, "arming_span_m"),
+    Rule("reference_limit", reference_limit, Phase.ARMING, "reference_m"),
     Rule("drive_fault", drive_fault),
     Rule("drive_status_timeout", drive_status_timeout, watches="status_age"),
     Rule("drive_disabled", drive_disabled, watches="disabled_cycles"),

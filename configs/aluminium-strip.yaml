@@ -42,6 +42,7 @@ rig:
                        # CAN at 1 Mbit/s tops out near 1.5 kHz
   collect_window: 0.6
   sensor_timeout_cycles: 5
-  slew_limit_N_per_s: 1.5e4  # |dU/dt|: 20 N in 1.3 ms
+  slew_limit_N_per_s: 1.5e4  # |dU/dt|: 15 N per 1 kHz cycle, 3/4 of the 20 N force limit:
+                             # a full step takes 2 cycles, a reversal 3
   travel_limit_m: 0.05 # 50 mm either side of W_ref (rig.reference: at_enable, the default)
   speed_limit_m_per_s: 0.25  # |W_t| beyond this is a stop (simulate: max |W_t| 0.035 m/s)

@@ -48,7 +48,10 @@ rig:
   rate_hz: 1000.0
   collect_window: 0.6   # PROTOCOL.md: stop collecting at 0.6 T
   sensor_timeout_cycles: 5
-  slew_limit_N_per_s: 2.0e4  # |dU/dt|: 20 N in 1 ms (SI limits keep their meaning when EI, kGA change)
+  slew_limit_N_per_s: 2.0e4  # |dU/dt|: 20 N per 1 kHz cycle, all of force_limit_N in one cycle:
+                        # it slows only a reversal (-20 to +20 N takes 2 cycles), not a step
+                        # (SI limits keep their meaning when EI, kGA change; left out: 1e4 N/s
+                        # and 0.02 m travel apply, and control/plant refuse a hardware bus)
   travel_limit_m: 0.1   # |W - W_ref| beyond this is a TRAVEL_LIMIT stop: 0.1 m either side of W_ref
   speed_limit_m_per_s: 1.0  # |W_t| beyond this is a stop (simulate: max |W_t| 0.17 m/s)
   reference: at_enable  # W_ref = the first encoder reading while arming (absolute: encoder zero)

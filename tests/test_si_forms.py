@@ -114,3 +114,41 @@ def test_summaries_show_both_forms(capsys):
     assert out["slew_limit_N_per_s"] == pytest.approx(1.5e4) and out["speed_limit_m_per_s"] == 0.25
     assert out["tip_deflection_m"] == pytest.approx(-0.00476)
     assert out["shape_amplitude"] == pytest.approx(0.01, rel=1e-3)
+
+
+UNSET_LIMITS = ["rig.travel_limit_m=null", "rig.slew_limit_N_per_s=null"]
+
+
+def test_a_physical_config_without_its_limits_takes_the_si_defaults():
+    """The model-unit defaults (0.5, 1e3) would mean 0.25 m and 4e5 N/s on bench.yaml's beam,
+    and something else after identify changes EI: a physical config takes 0.02 m, 1e4 N/s."""
+    cfg = config.load(CONFIGS / "bench.yaml", UNSET_LIMITS)
+    scale = Scaling.from_config(cfg)
+    assert scale.length_to_si(cfg.rig.travel_limit) == pytest.approx(config.LIMIT_DEFAULTS["rig.travel_limit"][1])
+    assert scale.force_rate_to_si(cfg.rig.slew_limit) == pytest.approx(1.0e4)
+    assert cfg.si_defaults == ("rig.travel_limit_m", "rig.slew_limit_N_per_s")
+    stiffer = config.load(CONFIGS / "bench.yaml", [*UNSET_LIMITS, "model.physical.EI=2.0"])
+    assert Scaling.from_config(stiffer).length_to_si(stiffer.rig.travel_limit) == pytest.approx(0.02)
+    lines = config.si_default_warnings(cfg)
+    assert len(lines) == 2 and lines[0].startswith("rig.travel_limit_m: not given") and "0.02 m" in lines[0]
+    # the loop's config (rate, Δt) keeps the record; giving the key ends it
+    from beamrig.rig.loop_config import rig_config
+    assert rig_config(cfg, 500.0).si_defaults == cfg.si_defaults
+    assert config.replaced(cfg, {"rig.travel_limit_m": 0.05}).si_defaults == ("rig.slew_limit_N_per_s",)
+    assert config.load(CONFIGS / "bench.yaml").si_defaults == ()
+
+
+def test_a_model_unit_config_keeps_the_model_unit_defaults():
+    cfg = config.load(CONFIGS / "paper-observer.yaml")
+    assert (cfg.rig.travel_limit, cfg.rig.slew_limit, cfg.si_defaults) == (0.5, 1.0e3, ())
+
+
+@pytest.mark.parametrize("command", ["control", "plant"])
+def test_a_hardware_bus_refuses_a_default_safety_limit(command, capsys):
+    """Before the bus is opened (can0 does not exist here): exit 2 naming the keys."""
+    no_log = ["--no-log"] if command == "control" else []  # (plant has no log)
+    code = main([command, "--bus", "can0", "--config", str(CONFIGS / "bench.yaml"),
+                 *[arg for s in UNSET_LIMITS for arg in ("--set", s)], *no_log])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "rig.travel_limit_m: not given" in err and "rig.slew_limit_N_per_s" in err and "hardware bus" in err

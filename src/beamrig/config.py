@@ -23,7 +23,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Mapping, Union, get_args, get_origin
+from typing import Any, ClassVar, Literal, Mapping, Union, get_args, get_origin
 
 import yaml
 
@@ -290,10 +290,16 @@ class RigConfig:
     #: core for the collect window; use with ``cpu`` on a core of its own
     busy_poll: bool = False
     sensor_timeout_cycles: int = 5  #: no valid tip or encoder frame for this many cycles → fault
-    slew_limit: float = 1.0e3  #: max |dU/dt| of the command, model force per model time
-    travel_limit: float = 0.5  #: |W − W_ref| beyond this (model length) → fault
+    #: max |dU/dt| of the command, model force per model time (unset: 1e3 in a model-unit
+    #: config; with model.physical the SI default of slew_limit_N_per_s)
+    slew_limit: float | None = None
+    #: |W − W_ref| beyond this (model length) → fault (unset: 0.5 in a model-unit config;
+    #: with model.physical the SI default of travel_limit_m)
+    travel_limit: float | None = None
     #: the same limits in SI (needs model.physical; one form per limit): they keep their
-    #: meaning when EI or κGA change (``identify --write-config``), the model-unit ones do not
+    #: meaning when EI or κGA change (``identify --write-config``), the model-unit ones do not.
+    #: With model.physical and neither form given: 1e4 N/s (10 N per cycle at 1 kHz) and
+    #: 0.02 m, a warning in the start report, and ``control``/``plant`` refuse a hardware bus
     slew_limit_N_per_s: float | None = None
     travel_limit_m: float | None = None  #: |W − W_ref| beyond this [m] → fault
     speed_limit_m_per_s: float | None = None  #: |W_t| beyond this [m/s] → fault (None: no speed limit)
@@ -373,6 +379,8 @@ class Config:
     drive: DriveConfig = field(default_factory=DriveConfig)  #: the native stage drive
     #: the config format's version (:mod:`beamrig.config_version`: older ones are migrated)
     config_version: int = CONFIG_VERSION
+    #: the SI limit keys that took their default (:data:`LIMIT_DEFAULTS`; not a config key)
+    si_defaults: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         self._derive_si_forms()
@@ -392,17 +400,29 @@ class Config:
 
     def _derive_si_forms(self) -> None:
         """The model-unit value of each key given in its SI form (:data:`SI_FORMS`); the
-        required ones, given in neither form, are missing."""
+        required ones, given in neither form, are missing; a limit given in neither form
+        takes its default (:data:`LIMIT_DEFAULTS`: with model.physical the SI one, recorded
+        in :attr:`si_defaults`)."""
         from .units import Scaling  # units imports this module
 
         physical = self.model.physical
         scale = None if physical is None else Scaling.from_physical(physical)
         copies: dict[str, Any] = {}
+        defaulted: list[str] = []
         for model_key, si_key in SI_FORMS:
             section, name = model_key.split(".")
             si_name = si_key.split(".")[1]
             block = copies.get(section, getattr(self, section))
             si_value = getattr(block, si_name)
+            if si_value is None and getattr(block, name) is None and model_key in LIMIT_DEFAULTS:
+                model_default, si_value = LIMIT_DEFAULTS[model_key]
+                if section not in copies:
+                    block = copies[section] = copy.copy(block)
+                if scale is None:  # a model-unit config: the model-unit default
+                    object.__setattr__(block, name, model_default)
+                    continue
+                object.__setattr__(block, si_name, si_value)  # its SI default, in the tree too
+                defaulted.append(si_key)
             if si_value is None:
                 if getattr(block, name) is None:
                     raise ConfigError(f"{model_key}: missing (or give {si_key} in SI, with model.physical)")
@@ -415,6 +435,7 @@ class Config:
             object.__setattr__(block, name, getattr(scale, _FROM_SI[si_key])(si_value))
         for section, block in copies.items():
             object.__setattr__(self, section, block)
+        object.__setattr__(self, "si_defaults", tuple(defaulted))
 
     @property
     def nodes(self) -> int:
@@ -435,6 +456,12 @@ class Config:
 SI_FORMS = (("time.dt", "time.dt_s"), ("time.duration", "time.duration_s"),
             ("initial.shape_amplitude", "initial.tip_deflection_m"),
             ("rig.travel_limit", "rig.travel_limit_m"), ("rig.slew_limit", "rig.slew_limit_N_per_s"))
+#: The limits a config may leave out: model-unit key → (its default in a model-unit config,
+#: the SI default with model.physical).  The model-unit default's meaning changes with EI
+#: and κGA, so a physical config never takes it: it takes the SI one, and says so
+#: (:func:`si_default_warnings`; on a hardware bus ``control`` and ``plant`` refuse it).
+LIMIT_DEFAULTS = {"rig.travel_limit": (0.5, 0.02), "rig.slew_limit": (1.0e3, 1.0e4)}
+
 #: The Scaling method that converts each SI form.
 _FROM_SI = {"time.dt_s": "time_from_si", "time.duration_s": "time_from_si",
             "initial.tip_deflection_m": "shape_amplitude_from_tip_m",
@@ -821,7 +848,12 @@ def replaced(cfg: Config, overrides: Mapping[str, Any]) -> Config:
         # the SI units went with model.physical: keep the same law, in model units
         tree["control"] = {**{k: getattr(cfg.control, k) for k in ("c0", "c1", "force_limit")},
                            "law": cfg.control.law, "lqr": dataclasses.asdict(cfg.control.lqr)}
-    return from_dict(tree)
+    new = from_dict(tree)
+    # the tree gives a defaulted SI limit as a value: it stays a default unless overridden
+    given = {si_key for model_key, si_key in SI_FORMS if model_key in overrides or si_key in overrides}
+    kept = tuple(k for k in cfg.si_defaults if k not in given and new.model.physical is not None)
+    object.__setattr__(new, "si_defaults", tuple(dict.fromkeys((*new.si_defaults, *kept))))
+    return new
 
 
 def _refuse_both_forms(tree: dict[str, Any]) -> None:
@@ -886,3 +918,12 @@ def _read_text(path: str | Path) -> str:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not a text (UTF-8) config: byte {exc.start} is {raw[exc.start]:#04x}") from exc
+
+
+def si_default_warnings(cfg: Config) -> list[str]:
+    """One line per safety limit a ``model.physical`` config left out, which took its SI
+    default (:data:`LIMIT_DEFAULTS`) — for the start report, or a refusal on a real stage."""
+    units = {"rig.travel_limit_m": "m", "rig.slew_limit_N_per_s": "N/s"}
+    return [f"{si_key}: not given (nor {model_key} in model units): its SI default "
+            f"{LIMIT_DEFAULTS[model_key][1]:g} {units[si_key]} applies (model.physical)"
+            for model_key, si_key in SI_FORMS if si_key in cfg.si_defaults]

@@ -10,7 +10,7 @@ from ..rig.session import StopRequest
 from .common import print_json
 from .live_view import add_live_view_argument, add_tuning_argument, live_address
 from .live import (add_drive_argument, add_live_arguments, bus_options, default_log, drive_sets, log_path,
-                   rig_config_path, stop_on_signals, watch_with_status)
+                   refuse_default_limits, rig_config_path, stop_on_signals, watch_with_status)
 
 
 def add_subparser(subparsers) -> None:
@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
             raise BeamrigError("--log and --no-log: give one")
         cfg = config.load(rig_config_path(args), [*args.set, *(["rig.lockstep=true"] if args.lockstep else []),
                                         *drive_sets(args)])
+        refuse_default_limits(cfg, args)
         from ..rig.excitation import ExcitationSpec
         excite = None if args.excite is None else ExcitationSpec.parse(args.excite)
         log_file = log_path(default_log(args))

@@ -47,6 +47,20 @@ def rig_config_path(args) -> str:
                        "apply on virtual:, udp_multicast and vcan* only)")
 
 
+def refuse_default_limits(cfg, args) -> None:
+    """On a hardware bus a ``model.physical`` config must give its safety limits in SI: one
+    that took an SI default (``config.LIMIT_DEFAULTS``) is refused before the bus is opened,
+    naming each key (exit 2); on a simulated bus the start report warns instead."""
+    from .. import config
+    from ..errors import ConfigError
+    from ..protocol.bus import is_simulated
+
+    lines = config.si_default_warnings(cfg)
+    if lines and not is_simulated(args.bus):
+        raise ConfigError(cfg.si_defaults[0], f"{'; '.join(lines)}: on bus {args.bus} (a hardware bus) give "
+                                              "the stage's limits in the config: no default moves a real stage")
+
+
 def default_log(args) -> str | None:
     """``--log``; on a hardware bus without ``--log`` or ``--no-log``, the ``runs/`` directory
     (every bench run is logged unless a person says otherwise)."""

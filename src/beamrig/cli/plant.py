@@ -8,8 +8,8 @@ import sys
 
 from ..rig.session import StopRequest, run_in_thread
 from .common import print_json, warn_under_resolved
-from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, rig_config_path,
-                   stop_on_signals)
+from .live import (add_drive_argument, add_live_arguments, bus_options, drive_sets, refuse_default_limits,
+                   rig_config_path, stop_on_signals)
 
 
 def add_subparser(subparsers) -> None:
@@ -79,6 +79,7 @@ def _run(args: argparse.Namespace, request: StopRequest):
     plan = FaultPlan.parse(args.faults)
     noise = _noise(args.noise)
     cfg = config.load(rig_config_path(args), [*args.set, *drive_sets(args)])
+    refuse_default_limits(cfg, args)
     filters = receive_filters(Node.DRIVE) + receive_filters(Node.TIP_SENSOR)
     kind = drive_kind(cfg.rig.drive)  # the simulated drive of rig.drive (beamrig/drives.py)
     if kind.plant_filters is not None:
@@ -87,6 +88,8 @@ def _run(args: argparse.Namespace, request: StopRequest):
         node = PlantNode(cfg, bus, rate_hz=args.rate, mode=args.mode, faults=plan, noise=noise,
                          scheme=args.scheme, send_tip_rate=args.tip_rate, watchdog=args.watchdog)
         warn_under_resolved(node.cfg, base="controlled", scheme=args.scheme)
+        for line in config.si_default_warnings(cfg):  # the stage's own travel limit took it too
+            print(f"warning: {line}", file=sys.stderr)
         node.check_realtime()  # rig.require_realtime: refused settings end it before "ready"
         print(f"plant: ready on {args.bus} ({args.mode}, {args.scheme} scheme, {cfg.rig.drive} drive, "
               f"{node.cfg.rig.rate_hz:g} Hz)", file=sys.stderr, flush=True)

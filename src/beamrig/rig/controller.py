@@ -106,6 +106,7 @@ class ControllerNode(BusNode):
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(rt.spin_us * 1000))
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
+        assert rt.travel_limit is not None  # a validated Config has one (config.LIMIT_DEFAULTS)
         travel_limit_m = self.scale.length_to_si(rt.travel_limit)
         reference_limit_m = (math.inf if rt.reference != "at_enable" else
                              travel_limit_m if rt.reference_limit_m is None else rt.reference_limit_m)

@@ -195,6 +195,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
     ``watch(thread, node, tick)`` waits for the loop's thread, calling ``tick`` as it goes
     (the CLI: with a status line).
     """
+    from ..config import si_default_warnings
     from ..model.resolution import under_resolved
     from ..protocol.bus import filters_for, open_bus, receive_filters
     from ..protocol.frames import Node
@@ -213,7 +214,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
                                                  live=live, excitation=node.excitation)
         try:
-            for line in under_resolved(node.cfg):
+            for line in [*under_resolved(node.cfg), *si_default_warnings(cfg)]:
                 announce(f"warning: {line}")
             gains = None if node.excitation is None else node.excitation.gains
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "

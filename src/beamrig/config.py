@@ -23,7 +23,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, ClassVar, Literal, Mapping, Union, get_args, get_origin
+from typing import Any, ClassVar, Literal, Mapping, TypeVar, Union, get_args, get_origin
 
 import yaml
 
@@ -326,6 +326,10 @@ class RigConfig:
     #: refuse to start (exit 2, each refusal named) unless every requested setting above
     #: (priority, CPU, mlockall, PM QoS) is granted; off: a refused setting is only reported
     require_realtime: bool = False
+    #: diagnostics: record each loop iteration of the controller and plant threads that comes
+    #: more than this many ms late, with what the kernel counted over it (rig/stall_recorder.py;
+    #: ≈ 1–3 µs a cycle); 0: off
+    stall_record_ms: float = 0.0
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)
     lockstep: bool = False
@@ -450,6 +454,21 @@ class Config:
         return dataclasses.asdict(self)
 
 
+_T = TypeVar("_T")
+
+
+def resolved(value: _T | None, key: str) -> _T:
+    """``value`` of a key every validated config has where it is read, though its field is
+    typed ``X | None``: it may be given in another form (``model.eps`` or ``model.physical``,
+    ``time.dt`` or ``time.dt_s``, ``control.force_limit`` or ``control.physical``, a limit
+    ``rig.travel_limit`` / ``rig.slew_limit`` or its SI form or its default), or it
+    comes with another key (``rig.cia402`` with ``rig.drive: cia402``); the validation fills
+    it in.  For typed code; a None here is a config built around the checks."""
+    if value is None:
+        raise ConfigError(key, "missing (a config that was not validated)")
+    return value
+
+
 #: Keys a person may give in model units or in SI (with ``model.physical``), exactly one
 #: form: (model-unit key, SI key).  The model-unit value of an SI one is derived
 #: (:class:`beamrig.units.Scaling`); a config's tree (:func:`to_tree`) keeps the form given.
@@ -506,7 +525,8 @@ _NON_NEGATIVE = (
     "rig.spin_us", "observer.initial_scale",
     "observer.noise.w0", "observer.noise.phi0", "observer.noise.W",
     "observer.quantisation.w0", "observer.quantisation.phi0", "observer.quantisation.W",
-    "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us", "rig.arming_s",
+    "observer.noise_seed", "rig.cpu", "observer.process_noise", "rig.cpu_dma_latency_us",
+    "rig.stall_record_ms", "rig.arming_s",
 )
 # Integer keys with an upper bound (beyond it the OS call or the RNG refuses).
 _AT_MOST = {"rig.cpu": 1023, "rig.realtime_priority": 99, "rig.cpu_dma_latency_us": 1_000_000,

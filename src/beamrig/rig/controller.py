@@ -32,7 +32,7 @@ from typing import Any
 
 import can
 
-from ..config import Config
+from ..config import Config, resolved
 from ..errors import ConfigError, ProtocolError, RealtimeRefusedError, StartupStopped
 from ..protocol import frames as F
 from ..protocol.codec import Encoder
@@ -50,6 +50,7 @@ from .phase import Phase
 from .recorder import CycleRecorder, LiveStatus
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
 from .summary import ControllerSummary
+from .stall_recorder import StallRecorder
 from .sequencer import ENABLE_MIN_CYCLES, ENABLE_TIMEOUT_S, STOP_CYCLES, PhaseSequencer
 from .stage import StageReference
 from .supervisor import CycleState, Limits, Supervisor
@@ -106,8 +107,7 @@ class ControllerNode(BusNode):
         self._cycle = 0  #: the SYNC cycle in progress
         self.timer = PeriodicTimer(self.period_ns, round(rt.spin_us * 1000))
         # cycle-counted timeouts never drop below the protocol's floor (PROTOCOL.md §7)
-        assert rt.travel_limit is not None  # a validated Config has one (config.LIMIT_DEFAULTS)
-        travel_limit_m = self.scale.length_to_si(rt.travel_limit)
+        travel_limit_m = self.scale.length_to_si(resolved(rt.travel_limit, "rig.travel_limit"))
         reference_limit_m = (math.inf if rt.reference != "at_enable" else
                              travel_limit_m if rt.reference_limit_m is None else rt.reference_limit_m)
         self.state = CycleState(Limits(
@@ -154,6 +154,8 @@ class ControllerNode(BusNode):
         #: main thread, applied by the loop at its next cycle boundary (deque: no lock)
         self._tuning_requests: collections.deque[tuple[str, float, str]] = collections.deque()
         self.tuned: list[dict[str, Any]] = []  #: the changes applied: key, old, new, cycle, client
+        #: ``rig.stall_record_ms``: the loop thread's late cycles and what held it (diagnostics)
+        self.stall_recorder = StallRecorder("controller", rt.stall_record_ms, expected_ms=1e3 / self.rate_hz)
 
     @property
     def log(self) -> Any:
@@ -281,12 +283,14 @@ class ControllerNode(BusNode):
             self.drive.finish()
             raise RealtimeRefusedError([(o.name, o.reason) for o in self._realtime.refused])
         self._t0_ns = self.recorder.t0_ns = self.timer.start()
+        self.stall_recorder.start()
         # one event: the event log keeps only the first of a name within a second
         self.event("info", EventName.REALTIME, "; ".join(self.realtime_report))
 
     def _cycle_once(self) -> bool:
         """One cycle; False once the run is DONE."""
         deadline, late_ns = self.timer.wait()
+        self.stall_recorder.tick()
         cycle = self._cycle + 1
         if self._tuning_requests:  # live tuning: between two numba steps, never inside one
             self._apply_tuning(cycle)
@@ -432,7 +436,7 @@ class ControllerNode(BusNode):
             estop_sent=self.estop_sent, reference=self.stage.mode,
             reference_m=self.stage.reference_m if self.stage.samples or self.stage.mode == "absolute" else None,
             arming_span_m=self.stage.span_m,
-            tuned=list(self.tuned), law=self.compute.law_name)
+            tuned=list(self.tuned), law=self.compute.law_name, stalls=self.stall_recorder.report())
 
 
 def _echoes(bus: can.BusABC) -> int:

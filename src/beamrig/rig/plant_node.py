@@ -44,11 +44,13 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 import can
 import numpy as np
 
-from ..config import Config
+from ..config import Config, resolved
 from ..drives import drive_kind, load
 from ..errors import ConfigError
 from ..model.sensors import sensor_chain
@@ -64,6 +66,7 @@ from .loop_config import rig_config
 from .node import BusNode
 from .plant_drive import PlantDrive
 from .scheduler import PeriodicTimer, RealtimeRequest, RealtimeScope
+from .stall_recorder import StallRecorder
 from .sync_clock import SyncClock
 from .events import EventName
 
@@ -130,7 +133,8 @@ class PlantNode(BusNode):
         self.scheme = scheme
         self._build(rate_hz)
         super().__init__(bus, self.period_s)
-        self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)  # about the stage's own zero
+        # about the stage's own zero
+        self.travel_limit_m = self.scale.length_to_si(resolved(self.cfg.rig.travel_limit, "rig.travel_limit"))
         #: ``plant.encoder_offset_m``: the encoder reads W + this (the drive's travel limit does not)
         self.encoder_offset_m = 0.0 if cfg.plant is None else cfg.plant.encoder_offset_m
         self.sender = FaultInjector(bus, faults or FaultPlan())
@@ -148,6 +152,12 @@ class PlantNode(BusNode):
         self.fault: str | None = None  #: why the node stopped serving (an internal error)
         self.drive_state_at_stop: str | None = None  #: the drive's state when serving ended
         self._stepper_error: Exception | None = None
+        self._serving_stalls: StallRecorder | None = None  #: rig.stall_record_ms (run())
+        #: set when :meth:`run` serves the bus, after its real-time entry (a full garbage collection,
+        #: mlockall: tens of ms): "ready" before it lets a controller start cycling into a plant
+        #: that cannot answer yet (a SENSOR_TIMEOUT at start, seen in the bench)
+        self.serving = threading.Event()
+        self._model_stalls: StallRecorder | None = None
         # one master per bus (rig/masters.py): the SYNC and command streams followed
         self._sync_watch, self._command_watch = StreamWatch(32), StreamWatch(16)
         self.drive: PlantDrive = load(drive_kind(self.cfg.rig.drive).plant_drive)(self)
@@ -165,8 +175,9 @@ class PlantNode(BusNode):
         self.sensors = sensor_chain(self.cfg)  #: ``plant.sensor``: delay, bias, noise, quantisation
         w = self.plant.w
         self.norms: list[float] = [float(np.sqrt(w @ w))]  #: grid norm after every model step
-        storage = getattr(self.plant, "storage", None)  # the energy scheme's V_h
-        self.energy_initial = None if storage is None else storage()
+        #: the energy scheme's V_h (the paper scheme has none)
+        self._storage: Callable[[], float] | None = getattr(self.plant, "storage", None)
+        self.energy_initial = None if self._storage is None else self._storage()
 
     # ------------------------------------------------------------------ I/O helpers
 
@@ -257,7 +268,7 @@ class PlantNode(BusNode):
             self.norms.append(float(np.sqrt(w @ w)))
         self.stats.cycles += 1
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         """The plant's own truth: settling of its grid norm (46), energy, drive state."""
         from ..model.beam import settling_time
 
@@ -286,10 +297,11 @@ class PlantNode(BusNode):
             "fault": self.fault,
             "events": self.event_lines,
             "event_counts": self.eventlog.counts(),
+            "stalls": self.stall_report(),
         }
-        if self.energy_initial is not None:
+        if self._storage is not None:
             out["energy_initial"] = self.energy_initial
-            out["energy_final"] = self.plant.storage()
+            out["energy_final"] = self._storage()
         out.update(self.drive.summary())
         return out
 
@@ -316,7 +328,9 @@ class PlantNode(BusNode):
         usable = status in USABLE
         # a REPEATED counter too: a twin master's identical frame is one (rig/masters.py)
         watched = usable or status is FrameStatus.REPEATED
-        if kind is _SYNC and watched and self._foreign(self._sync_watch, int(values[0]), "SYNC"):
+        # (a watched or usable frame has values: the `values is not None` tests below say so to mypy)
+        if (kind is _SYNC and watched and values is not None
+                and self._foreign(self._sync_watch, int(values[0]), "SYNC")):
             self._foreign_sync(int(values[0]))  # not on this plant's clock, drive's or model's
             return
         if kind is _ESTOP:
@@ -325,12 +339,13 @@ class PlantNode(BusNode):
         if not usable:
             self.stats.frames_bad += 1
         if kind is _COMMAND:  # the drive judges unusable commands itself (watchdog, range)
-            if watched and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND"):
+            if (watched and values is not None
+                    and self._foreign(self._command_watch, int(values[1]), "FORCE_COMMAND")):
                 self.stats.commands_bad += 1
                 return  # another master's command: never applied
             self.drive.on_frame(kind, values, status, self.drive_time(wall_s))
             self.count_command(usable)
-        elif not usable or (kind is _HEARTBEAT and can_id != _CONTROLLER_HEARTBEAT):
+        elif not usable or values is None or (kind is _HEARTBEAT and can_id != _CONTROLLER_HEARTBEAT):
             return
         elif kind is _SYNC:
             self._on_sync(wall_s, values[0], values[1])
@@ -423,11 +438,17 @@ class PlantNode(BusNode):
         # wake at least twice a period so the watchdog fires on time even when nothing arrives
         poll_s = min(0.002, self.period_s / 2)
         stepper = None
+        serving = self._serving_stalls = StallRecorder("plant-serving", self.cfg.rig.stall_record_ms,
+                                                       expected_ms=poll_s * 1e3)
         try:
+            serving.start()
             if self.mode == "realtime":
                 stepper = threading.Thread(target=self._realtime_steps, name="plant-model", daemon=True)
                 stepper.start()
+                serving.watch(stepper)
+            self.serving.set()
             while not self._stop.is_set():
+                serving.tick()
                 now = time.monotonic()
                 if t_end is not None and now >= t_end:
                     break
@@ -456,6 +477,11 @@ class PlantNode(BusNode):
             self.eventlog.flush()
         return self.stats
 
+    def stall_report(self) -> list[dict[str, object]]:
+        """``rig.stall_record_ms``: the serving and model threads' late iterations (after :meth:`run`)."""
+        return [stall for recorder in (self._serving_stalls, self._model_stalls) if recorder is not None
+                for stall in recorder.report()]
+
     def _power_off(self) -> None:
         """The node stops serving: an ENABLED drive is disabled (zero force), as the bench
         drive is when its power goes; what it was at the stop stays in the summary."""
@@ -482,10 +508,14 @@ class PlantNode(BusNode):
         timer = PeriodicTimer(round(self.period_s * 1e9), spin_ns=0)
         timer.start()
         stats = self.stats
+        stalls = self._model_stalls = StallRecorder("plant-model", self.cfg.rig.stall_record_ms,
+                                                    expected_ms=self.period_s * 1e3)
+        stalls.start()
         try:
             while not self._stop.is_set():
                 before = timer.skipped
                 timer.wait()
+                stalls.tick()
                 stats.longest_stall_steps = max(stats.longest_stall_steps, timer.skipped - before)
                 stats.steps_skipped = timer.skipped
                 self.step_model()

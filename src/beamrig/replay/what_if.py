@@ -126,6 +126,9 @@ def what_if_config(logged: Config, override: Mapping[str, Any] | None = None,
     before, after = _leaves(logged.to_dict()), _leaves(cfg.to_dict())
     changed = {k: (before.get(k), after.get(k))
                for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)}
+    for model_key, si_key in SI_FORMS:  # model.physical given or dropped: the SI form comes or
+        if si_key in changed and model_key not in changed:  # goes, the value stays: no change
+            del changed[si_key]
     for key, (a, b) in changed.items():
         why = fixed_reason(key)
         if why is not None:

@@ -9,6 +9,7 @@ position is home, 0x6064 reads 0).
 from __future__ import annotations
 
 import canopen
+import pytest
 
 from beamrig.cia402 import master
 from beamrig.cia402 import objects as O
@@ -130,4 +131,36 @@ def test_a_failed_sdo_after_homing_leaves_the_drive_disabled():
     summary, node, plant, _ = run_loop(rig_cfg(*SETS, "rig.cia402.homing_method=37"), duration_s=1.0,
                                        before=before)
     assert summary["fault"] == "DRIVE_FAULT" and "0x6040" in summary["fault_message"], summary["fault_message"]
+    assert seen["state"] is State.SWITCH_ON_DISABLED
+
+
+def test_a_keyboard_interrupt_while_homing_leaves_the_drive_disabled(monkeypatch):
+    """Where configure runs on the main thread (here run_loop's), Ctrl-C is a KeyboardInterrupt
+    inside the homing's wait: it propagates, and the finally has disabled the drive first."""
+    import threading
+    import time
+
+    real_sleep = time.sleep
+    seen: dict = {}
+
+    def before(node, plant):
+        sim = plant.drive.sim
+        sim.homing_progress_reads = 10**9
+        stop = plant.stop
+
+        def stopping():  # the plant's own stop powers the drive off: look before it
+            seen.setdefault("state", sim.state)
+            stop()
+
+        plant.stop = stopping
+
+        def sleep(seconds):
+            if threading.current_thread() is threading.main_thread() and sim._homing_left is not None:
+                raise KeyboardInterrupt
+            real_sleep(seconds)
+
+        monkeypatch.setattr(time, "sleep", sleep)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_loop(rig_cfg(*SETS, "rig.cia402.homing_method=37"), duration_s=1.0, before=before)
     assert seen["state"] is State.SWITCH_ON_DISABLED

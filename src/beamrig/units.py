@@ -230,8 +230,10 @@ class Scaling:
         ``slew_limit`` (model units), ``travel_limit_m``, ``slew_limit_N_per_s``,
         ``speed_limit_m_per_s`` (None: none) and ``start_window_m`` (SI)."""
         scale, rig = cfg.scaling, cfg.rig
-        return {"travel_limit": rig.travel_limit, "travel_limit_m": scale.length_to_si(rig.travel_limit),
-                "slew_limit": rig.slew_limit, "slew_limit_N_per_s": scale.force_rate_to_si(rig.slew_limit),
+        travel = resolved(rig.travel_limit, "rig.travel_limit")
+        slew = resolved(rig.slew_limit, "rig.slew_limit")
+        return {"travel_limit": travel, "travel_limit_m": scale.length_to_si(travel),
+                "slew_limit": slew, "slew_limit_N_per_s": scale.force_rate_to_si(slew),
                 "speed_limit_m_per_s": rig.speed_limit_m_per_s, "start_window_m": rig.start_window_m}
 
     @classmethod

@@ -77,6 +77,7 @@ class Cia402Drive(DriveBackend):
 
     def start(self) -> list[str]:
         self.master = master = Master(self.node.bus, self.settings, self._od)
+        master.stop_requested = lambda: self.node.stop_requested  # Ctrl-C while the drive homes
         force_limit_N = self.node.scale.force_to_si(resolved(self.node.cfg.control.force_limit,
                                                              "control.force_limit"))
         setup = master.configure(period_us=self.node.period_us, force_limit_N=force_limit_N,

@@ -187,7 +187,7 @@ class ControlStep:
         self.observer = make_observer(cfg, initial_shape=self.initial, cache_dir=kernel_cache_dir)
         self.kind = self.observer.kind
         #: the law (``control.law``, :data:`beamrig.laws.LAWS`) and its fused numba kernel
-        self.law: PassivityLaw | LqrLaw = make_law(cfg, self.observer, cfg.rig.slew_limit,
+        self.law: PassivityLaw | LqrLaw = make_law(cfg, self.observer, resolved(cfg.rig.slew_limit, "rig.slew_limit"),
                                                    resolved(cfg.time.dt, "time.dt"))
         self.law_name = cfg.control.law
         if self.law_name == "lqr":

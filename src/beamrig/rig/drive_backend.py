@@ -54,6 +54,11 @@ class DriveHost(Protocol):
     rate_hz: float
     period_us: int
 
+    @property
+    def stop_requested(self) -> bool:
+        """A stop was asked for (Ctrl-C): a start-up that waits on the drive (homing) polls it."""
+        ...
+
     def send(self, can_id: int, data: bytes) -> bool:
         """Send one frame (counted and reported on failure, never raised)."""
         ...

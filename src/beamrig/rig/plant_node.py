@@ -50,7 +50,7 @@ from typing import Any
 import can
 import numpy as np
 
-from ..config import Config
+from ..config import Config, resolved
 from ..drives import drive_kind, load
 from ..errors import ConfigError
 from ..model.sensors import sensor_chain
@@ -132,7 +132,8 @@ class PlantNode(BusNode):
         self.scheme = scheme
         self._build(rate_hz)
         super().__init__(bus, self.period_s)
-        self.travel_limit_m = self.scale.length_to_si(self.cfg.rig.travel_limit)  # about the stage's own zero
+        # about the stage's own zero
+        self.travel_limit_m = self.scale.length_to_si(resolved(self.cfg.rig.travel_limit, "rig.travel_limit"))
         #: ``plant.encoder_offset_m``: the encoder reads W + this (the drive's travel limit does not)
         self.encoder_offset_m = 0.0 if cfg.plant is None else cfg.plant.encoder_offset_m
         self.sender = FaultInjector(bus, faults or FaultPlan())

@@ -195,6 +195,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
     ``watch(thread, node, tick)`` waits for the loop's thread, calling ``tick`` as it goes
     (the CLI: with a status line).
     """
+    from ..config import si_default_warnings
     from ..model.resolution import under_resolved
     from ..protocol.bus import filters_for, open_bus, receive_filters
     from ..protocol.frames import Node
@@ -213,7 +214,7 @@ def run_controller(cfg: Any, bus_spec: str, *, rate: float | None = None, durati
             log = node.log = open_controller_log(log_file, node.cfg, bus_spec, overwrite=overwrite,
                                                  live=live, excitation=node.excitation)
         try:
-            for line in under_resolved(node.cfg):
+            for line in [*under_resolved(node.cfg), *si_default_warnings(cfg)]:
                 announce(f"warning: {line}")
             gains = None if node.excitation is None else node.excitation.gains
             announce(f"control: {node.rate_hz:g} Hz on {bus_spec}, observer {node.compute.observer_label}, "
@@ -267,10 +268,21 @@ def _limits_line(cfg: Any) -> str:
     speed = limits["speed_limit_m_per_s"]
     where = ("W_ref = the first encoder reading while arming (rig.reference: at_enable)"
              if rig.reference == "at_enable" else "encoder zero (rig.reference: absolute)")
+    bound = limits["travel_limit_m"] if rig.reference_limit_m is None else rig.reference_limit_m
+    where += f", |W_ref| ≤ {bound:.4g} m" if rig.reference == "at_enable" else ""
     return (f"travel ±{limits['travel_limit_m']:.4g} m about {where}; start window "
-            f"{rig.start_window_m * 1e3:g} mm; speed limit "
+            f"{rig.start_window_m * 1e3:g} mm over ≥ {rig.arming_s:g} s of arming; speed limit "
             + ("none" if speed is None else f"{speed:g} m/s")
-            + f"; slew {limits['slew_limit_N_per_s']:.4g} N/s; drive.apply {cfg.drive.apply}")
+            + f"; slew {limits['slew_limit_N_per_s']:.4g} N/s; " + _applies(cfg))
+
+
+def _applies(cfg: Any) -> str:
+    """When the drive applies a command: ``drive.apply`` for the native drive, the drive
+    kind's own rule otherwise (a CiA 402 drive's RPDO is always synchronous)."""
+    from ..drives import drive_kind
+
+    applies = drive_kind(cfg.rig.drive).applies
+    return f"drive.apply {cfg.drive.apply}" if applies is None else f"commands applied {applies}"
 
 
 class PlantThread:

@@ -5,6 +5,7 @@ Stop, whose 0x6007 reaction stops even a drive that ignores its controlword."""
 from __future__ import annotations
 
 import can
+import pytest
 
 from beamrig.cia402 import objects as O
 from beamrig.cia402.sim_drive import SimulatedDrive
@@ -14,6 +15,7 @@ from tests.cia402.helpers import run_loop
 from tests.rig.live import rig_cfg
 
 
+@pytest.mark.long  # the lockstep stop waits out the silenced drive: ≈ 20 s here
 def test_a_cia402_drive_that_will_not_disable_is_stopped_by_nmt_stop(monkeypatch):
     real = SimulatedDrive._controlword
 

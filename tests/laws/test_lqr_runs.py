@@ -99,6 +99,7 @@ def test_simulate_refuses_an_lqg_loop_unstable_on_the_undamped_model(capsys):
     assert "control.lqr" in err and "closed-loop eigenvalue" in err
 
 
+@pytest.mark.long  # LQG closed-loop modes on the grid for both laws: ≈ 8 s here
 def test_modes_lists_the_lqg_loop_and_both_laws_margins(capsys):
     args = ["modes", str(CONFIGS / "aluminium-strip.yaml"), "--json",
             *(a for s in STRIP for a in ("--set", s))]

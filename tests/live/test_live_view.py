@@ -189,6 +189,7 @@ def test_a_live_view_that_cannot_start_leaves_no_log_file(tmp_path):
     assert not path.exists()
 
 
+@pytest.mark.long  # a fresh process importing the live view: ≈ 11 s here
 def test_a_client_sending_garbage_does_not_flood_the_console():
     """The SDK logs one "Invalid message" line per bad client frame: rate-limited (issue 28)."""
     import subprocess

@@ -30,6 +30,7 @@ def settled_pairs():
     return runs
 
 
+@pytest.mark.long  # two 10 s runs to settling: ≈ 21 s here
 def test_an_encoder_offset_is_the_reference_and_the_run_settles_as_without_it(settled_pairs):
     (plain, _, plain_plant), (offset, node, offset_plant) = settled_pairs["plain"], settled_pairs["offset"]
     assert plain["fault"] is None and offset["fault"] is None, offset["fault_message"]

@@ -82,14 +82,12 @@ def test_a_plant_node_takes_its_config_s_scaling():
 
 def test_one_quantity_one_name_force_limit_N():
     """The force limit in newtons is ``force_limit_N`` (the config key's spelling, as
-    ``max_force_N``), also ``Master.configure``'s keyword; ``force_limit_n`` is left only
-    inside the CiA 402 master's ``_configure`` (another branch edits that code; rename it there)."""
+    ``max_force_N``), also ``Master.configure``'s keyword; ``force_limit_n`` is nowhere."""
     import inspect
     import re
 
     from beamrig.cia402.master import Master
 
     assert "force_limit_N" in inspect.signature(Master.configure).parameters
-    left = [name for name, text in _sources() if re.search(r"\bforce_limit_n\b", text)
-            and name != "cia402/master.py"]
+    left = [name for name, text in _sources() if re.search(r"\bforce_limit_n\b", text)]
     assert left == []

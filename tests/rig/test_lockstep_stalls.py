@@ -107,8 +107,12 @@ def test_the_same_controller_stall_trips_the_wall_clock_watchdog():
 def test_the_stall_recorder_names_the_stalled_thread_and_what_it_did():
     """``rig.stall_record_ms``: the plant's 0.3 s stall is one record of its serving thread
     (it slept: no CPU, no other thread ran), the controller's one of the loop thread."""
+    import gc
+
+    callbacks = list(gc.callbacks)
     cfg = rig_cfg("rig.stall_record_ms=50")
     summary, plant = _run(cfg, plant=StallingPlant)
+    assert gc.callbacks == callbacks  # given back when the runs ended
     stalls = [s for s in plant.stall_report() if s["gap_ms"] >= STALL_S * 1e3]
     assert [s["thread"] for s in stalls] == ["plant-serving"], plant.stall_report()
     # it slept: little CPU over the 0.3 s (a busy host may also have preempted it when it woke)

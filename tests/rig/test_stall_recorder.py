@@ -9,11 +9,27 @@ import pytest
 
 from beamrig.rig.stall_recorder import Stall, StallRecorder
 
+_made: list[StallRecorder] = []
+
+
+@pytest.fixture(autouse=True)
+def closed_after_each_test():
+    """Every recorder a test starts is closed after it (as the nodes do in their ``finally``)."""
+    yield
+    while _made:
+        _made.pop().close()
+
+
+def _made_recorder(*args, **kwargs) -> StallRecorder:
+    recorder = StallRecorder(*args, **kwargs)
+    _made.append(recorder)
+    return recorder
+
 GAP_S = 0.03  #: each provoked stall; the threshold below is a third of it
 
 
 def _recorder(name="loop"):
-    recorder = StallRecorder(name, threshold_ms=GAP_S * 1e3 / 3)
+    recorder = _made_recorder(name, threshold_ms=GAP_S * 1e3 / 3)
     recorder.start()
     recorder.tick()
     return recorder
@@ -72,7 +88,7 @@ def test_a_thread_that_holds_the_gil_is_named(long_switch_interval):
         _spin(3 * GAP_S)
         recorded.wait(10)  # alive until the tick: a dead thread's CPU clock cannot be read
 
-    recorder = StallRecorder("loop", threshold_ms=GAP_S * 1e3 / 3)
+    recorder = _made_recorder("loop", threshold_ms=GAP_S * 1e3 / 3)
     thread = threading.Thread(target=hog, name="hog")
     recorder.start()
     thread.start()
@@ -99,9 +115,24 @@ def test_an_off_recorder_records_nothing():
 
 
 def test_the_records_are_bounded_and_json():
-    recorder = StallRecorder("loop", threshold_ms=1e-6)  # every tick is late
+    recorder = _made_recorder("loop", threshold_ms=1e-6)  # every tick is late
     recorder.start()
     for _ in range(1000):
         recorder.tick()
     report = recorder.report()
     assert 0 < len(report) <= 200 and set(report[0]) == {*Stall.__dataclass_fields__, "cause"}
+
+
+def test_the_gc_callback_lives_only_while_a_recorder_is_open():
+    """What a run changes in its process it gives back: the collection counter is installed by
+    the first started recorder and removed with the last one closed (twice: idempotent)."""
+    before = list(gc.callbacks)
+    first, second = StallRecorder("a", threshold_ms=1.0), StallRecorder("b", threshold_ms=1.0)
+    first.start()
+    second.start()
+    assert len(gc.callbacks) == len(before) + 1
+    first.close()
+    first.close()
+    assert len(gc.callbacks) == len(before) + 1  # the second still counts
+    second.close()
+    assert gc.callbacks == before

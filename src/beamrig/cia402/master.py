@@ -232,7 +232,7 @@ class Master:
                 continue
             return f"drive found after {time.monotonic() - t0:.1f} s (SDO answer on 0x{0x580 + n:03X})"
 
-    def _configure(self, period_us: int, force_limit_n: float, clear_fault: bool) -> DriveSetup:
+    def _configure(self, period_us: int, force_limit_N: float, clear_fault: bool) -> DriveSetup:
         s, sdo, n = self.settings, self.sdo, self.settings.node_id
         lines = []
         self.node.nmt.send_command(0x80)  # PRE-OPERATIONAL: SDO only, no PDOs
@@ -259,7 +259,7 @@ class Master:
         rated = sdo[O.RATED_TORQUE].raw * n_per_unit
         if not rated > 0:
             raise ProtocolError(f"CiA 402 drive {n}: 0x6076 rated torque is 0: set rig.cia402.rated_force_N")
-        max_force = s.max_force_N if s.max_force_N is not None else force_limit_n
+        max_force = s.max_force_N if s.max_force_N is not None else force_limit_N
         max_permille = min(0xFFFF, max(1, round(1000.0 * max_force / rated)))
         sdo[O.MAX_TORQUE].raw = max_permille
         if s.max_speed is not None:

@@ -247,6 +247,7 @@ class ControllerNode(BusNode):
             self._internal_error(exc)
         finally:
             self._realtime.exit()  # the caller's scheduling, affinity, memory lock, heap as before
+            self.stall_recorder.close()
         self.drive.finish()
         if self._log is not None:  # the log's head went out before W_ref was known: at its close
             self._log.close_metadata["beamrig.reference"] = {

@@ -471,6 +471,7 @@ class PlantNode(BusNode):
             if self._stepper_error is not None and self.fault is None:
                 self._internal_error(self._stepper_error)
             realtime.exit()
+            serving.close()
             self._power_off()
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
@@ -521,6 +522,8 @@ class PlantNode(BusNode):
         except Exception as exc:  # noqa: BLE001 - handed to the serving thread's guard
             self._stepper_error = exc
             self._stop.set()
+        finally:
+            stalls.close()
         self.stats.steps_skipped = timer.skipped
 
 

@@ -11,9 +11,10 @@ other threads of the process ran meanwhile (their CPU clocks): a thread that hel
 while this one waited shows up with CPU time over the gap.
 
 It costs a ``getrusage`` and one clock read per other thread at every :meth:`tick`
-(≈ 1 µs each on this VM), so it is off unless asked for.  Records go into a preallocated
+(≈ 1 µs each on this VM), so it is off unless asked for.  Records go into a bounded
 list (no disk, no lock, nothing the loop thread waits on); :meth:`report` is read after
-the run.  docs/timing.md "The rig's own stalls" has what it found.
+the run, and :meth:`close` gives the process its garbage-collector callbacks back.
+docs/timing.md "The rig's own stalls" has what it found.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ __all__ = ["Stall", "StallRecorder", "gc_collections"]
 
 _MAX_RECORDS = 200  #: kept per thread: the first ones (a run that stalls this often says so anyway)
 _gc = [0]
+_active = [0]  #: started, not yet closed recorders: the gc callback is installed while any is
 
 
 def _count_collections(phase: str, info: dict[str, int]) -> None:
@@ -96,14 +98,18 @@ class StallRecorder:
         self._last: resource.struct_rusage | None = None
         self._last_gc = 0
         self._others: list[tuple[str, int, int]] = []  #: (name, cpu clock id, last CPU ns)
-        if self.enabled and _count_collections not in gc.callbacks:
-            gc.callbacks.append(_count_collections)
+        self._started = False
 
     def start(self) -> None:
         """From the recorded thread, before its first iteration: the other threads it watches
         are the process's threads alive now (a thread started later is not watched)."""
         if not self.enabled:
             return
+        if not self._started:  # the process's gc callbacks as they were once the last one closes
+            self._started = True
+            _active[0] += 1
+            if _count_collections not in gc.callbacks:
+                gc.callbacks.append(_count_collections)
         me = threading.get_ident()
         self._others = []
         for thread in threading.enumerate():
@@ -157,6 +163,15 @@ class StallRecorder:
         self._last_ns = now
         self._last = usage
         self._last_gc = _gc[0]
+
+    def close(self) -> None:
+        """After the last :meth:`tick` (idempotent): the records stay, the gc callback goes with
+        the last open recorder."""
+        if self._started:
+            self._started = False
+            _active[0] -= 1
+            if _active[0] == 0 and _count_collections in gc.callbacks:
+                gc.callbacks.remove(_count_collections)
 
     def report(self) -> list[dict[str, object]]:
         return [stall.to_json() for stall in self.stalls]

@@ -102,8 +102,11 @@ def test_a_log_without_a_free_decay_is_one_error_line(tmp_path, capsys):
     assert err.startswith("error: ") and err.count("\n") == 1
 
 
+#: the simulated beam starts deflected and swings while the loop arms (force zero, the stage
+#: free): over bench.yaml's 0.2 s of arming it pushes the stage 5.3 mm, past its 5 mm start
+#: window; on the bench the beam rests while arming, so the test arms for 50 ms, as before
 LIVE = ["rig.rate_hz=200", "rig.realtime_priority=null", "rig.cpu=null", "rig.lock_memory=false",
-        "rig.lockstep=true", "rig.collect_window=0.9"]
+        "rig.lockstep=true", "rig.collect_window=0.9", "rig.arming_s=0.05"]
 
 
 def _live_run(tmp_path, excite: str, duration: str, *sets: str):

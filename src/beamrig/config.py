@@ -339,7 +339,7 @@ class RigConfig:
     require_realtime: bool = False
     #: diagnostics: record each loop iteration of the controller and plant threads that comes
     #: more than this many ms late, with what the kernel counted over it (rig/stall_recorder.py;
-    #: ≈ 1–3 µs a cycle); 0: off
+    #: ≈ 1.7–3.8 µs a cycle, tools/bench's stall_recorder_tick_us); 0: off
     stall_record_ms: float = 0.0
     #: controller: wait for each cycle's replies (up to rig/sync_clock.py's stall limit) instead
     #: of the collect window, for runs against a lockstep plant (tests, CI, demo)

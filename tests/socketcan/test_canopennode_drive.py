@@ -31,6 +31,7 @@ tip sensor serves the module.
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -86,18 +87,26 @@ def tip_sensor(can_interface):
         yield tip
 
 
-@pytest.fixture
-def rig(drive_binary, tip_sensor, can_interface, tmp_path):
-    """A fresh drive and the tip sensor on the bus, the bus monitor recording."""
-    monitor = BusMonitor(can_interface, (IDS["RPDO1"], IDS["EMCY"], IDS["HEARTBEAT"], IDS["TPDO1"],
-                                         O.HEARTBEAT_BASE + O.CONTROLLER_NODE, O.SYNC_ID, *SDO_IDS))
-    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log", DRIVE_OPTIONS)
+@contextlib.contextmanager
+def _running_drive(binary, can_interface: str, log, options, monitored):
+    """A fresh drive with ``options`` running, a bus monitor recording the ``monitored`` IDs."""
+    monitor = BusMonitor(can_interface, monitored)
+    drive = Drive(binary, can_interface, log, options)
     try:
         drive.wait_running()
-        yield drive, tip_sensor, monitor
+        yield drive, monitor
     finally:
         drive.stop()
         monitor.stop()
+
+
+@pytest.fixture
+def rig(drive_binary, tip_sensor, can_interface, tmp_path):
+    """A fresh drive and the tip sensor on the bus, the bus monitor recording."""
+    with _running_drive(drive_binary, can_interface, tmp_path / "drive.log", DRIVE_OPTIONS,
+                        (IDS["RPDO1"], IDS["EMCY"], IDS["HEARTBEAT"], IDS["TPDO1"],
+                         O.HEARTBEAT_BASE + O.CONTROLLER_NODE, O.SYNC_ID, *SDO_IDS)) as (drive, monitor):
+        yield drive, tip_sensor, monitor
 
 
 def _control(can_interface, tmp_path, name: str | None, duration_s: float, *extra: str) -> Control:
@@ -341,15 +350,10 @@ def test_reaction_to_a_killed_1khz_controller(rig, can_interface, tmp_path):
 @pytest.fixture
 def rotary_rig(drive_binary, tip_sensor, can_interface, tmp_path):
     """The drive as a rotary motor on a 10 mm screw (0x6402 0x000A, 0x6076 200 mNm)."""
-    monitor = BusMonitor(can_interface, (*SDO_IDS, IDS["HEARTBEAT"]))
-    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log",
-                  ("--motor", "rotary", "--feed-m-per-rev", "0.01", "--rated", "200"))
-    try:
-        drive.wait_running()
-        yield drive, monitor
-    finally:
-        drive.stop()
-        monitor.stop()
+    with _running_drive(drive_binary, can_interface, tmp_path / "drive.log",
+                        ("--motor", "rotary", "--feed-m-per-rev", "0.01", "--rated", "200"),
+                        (*SDO_IDS, IDS["HEARTBEAT"])) as running:
+        yield running
 
 
 def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_heartbeat_ends_it(
@@ -388,14 +392,9 @@ def test_rotary_motor_refused_without_the_feed_runs_with_it_until_a_lost_drive_h
 @pytest.fixture
 def stuck_rig(drive_binary, tip_sensor, can_interface, tmp_path):
     """The drive with its controlword path stuck once enabled (``--stuck-enabled 1``)."""
-    monitor = BusMonitor(can_interface, (IDS["RPDO1"], IDS["TPDO1"], O.SYNC_ID, O.NMT_ID, 0x001))
-    drive = Drive(drive_binary, can_interface, tmp_path / "drive.log", (*DRIVE_OPTIONS, "--stuck-enabled", "1"))
-    try:
-        drive.wait_running()
-        yield drive, monitor
-    finally:
-        drive.stop()
-        monitor.stop()
+    with _running_drive(drive_binary, can_interface, tmp_path / "drive.log", (*DRIVE_OPTIONS, "--stuck-enabled", "1"),
+                        (IDS["RPDO1"], IDS["TPDO1"], O.SYNC_ID, O.NMT_ID, 0x001)) as running:
+        yield running
 
 
 def test_estop_stops_a_drive_that_ignores_its_controlword(stuck_rig, can_interface, tmp_path):

@@ -61,6 +61,31 @@ def test_own_work_is_own_work():
     assert stall.cause() == ("own work" if stall.cpu_ms > 0.5 * stall.gap_ms else "preempted"), stall
 
 
+def test_a_counting_thread_says_how_much_it_handled_over_the_gap():
+    recorder = _made_recorder("serving", threshold_ms=GAP_S * 1e3 / 3, counts_items=True)
+    recorder.start()
+    recorder.tick()
+    recorder.items += 3  # e.g. three frames handled in the late iteration
+    time.sleep(GAP_S)
+    recorder.tick()
+    (stall,) = recorder.stalls
+    assert stall.items == 3
+    assert _recorder("plain").items == 0 and not _recorder("plain").counts_items
+
+
+def test_cpu_time_with_nothing_handled_and_no_sleep_is_the_machines():
+    # what the VM did to the plant's serving loop: 5.8 ms of CPU charged, no frame handled
+    charged = Stall("plant-serving", 0.0, 1, gap_ms=5.6, cpu_ms=5.8, voluntary=0, involuntary=0,
+                    minor_faults=0, major_faults=0, collections=0, items=0)
+    assert charged.cause() == "charged, no work done (the machine)"
+    worked = Stall("plant-serving", 0.0, 1, gap_ms=5.6, cpu_ms=5.8, voluntary=0, involuntary=0,
+                   minor_faults=0, major_faults=0, collections=0, items=40)
+    assert worked.cause() == "own work"
+    uncounted = Stall("controller", 0.0, 1, gap_ms=5.6, cpu_ms=5.8, voluntary=0, involuntary=0,
+                      minor_faults=0, major_faults=0, collections=0)
+    assert uncounted.cause() == "own work"  # a thread that counts nothing: no way to tell
+
+
 def test_a_garbage_collection_is_named():
     recorder = _recorder()
     gc.collect()

@@ -3,6 +3,7 @@ the machine-stall verdict of a faulted run."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -61,13 +62,31 @@ def test_an_empty_histogram_is_an_error():
 
 
 def test_cyclictest_arguments_follow_the_loop_settings():
-    assert Cyclictest(1000).args == ["-q", "-t", "1", "-i", "1000", "-h", "50000", "--policy=other",
-                                     "--latency=0"]
+    assert Cyclictest(1000).args == ["-q", "-t", "1", "-d", "0", "-i", "1000", "-h", "50000",
+                                     "--policy=other", "--latency=0"]
     assert Cyclictest(1000, dma_latency_us=None).args[-1] == "--laptop"  # the loop holds no PM QoS
-    rt = Cyclictest(2000, priority=80, cpu=1, lock_memory=True).args
+    rt = Cyclictest(2000, priority=80, cpus=[1], lock_memory=True).args
     assert rt[rt.index("-i") + 1] == "500"
     assert "--policy=fifo" in rt and rt[rt.index("-p") + 1] == "80"
     assert rt[rt.index("-a") + 1] == "1" and "-m" in rt
+    # one thread on each CPU a node runs on, every one at the loop's interval (no -d spread)
+    both = Cyclictest(1000, priority=80, cpus=[0, 1]).args
+    assert both[both.index("-t") + 1] == "2" and both[both.index("-a") + 1] == "0,1"
+    assert both[both.index("-d") + 1] == "0"
+
+
+def test_the_bench_watches_every_cpu_a_node_may_run_on():
+    import rig as bench_rig  # tools/benchmarks/rig.py
+
+    assert bench_rig.node_cpus(1, 0) == [0, 1]  # the udp_rt pair: the controller's CPU and the plant's
+    assert bench_rig.node_cpus(1, 1) == [1]
+    assert bench_rig.node_cpus(1, None) == sorted(os.sched_getaffinity(0))  # a floating node: every CPU
+
+
+def test_the_histogram_keeps_each_threads_worst_wake_up():
+    text = _histogram({2: 990}, max_us=30).replace("# Max Latencies: 00030", "# Max Latencies: 00030 09400")
+    result = parse_histogram(text)
+    assert result["max_us_per_thread"] == [30.0, 9400.0] and result["max_us"] == 9400.0
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")

@@ -16,6 +16,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 HISTOGRAM_US = 50_000  #: 1 µs buckets up to 50 ms; later wake-ups are counted as overflows
@@ -47,9 +48,11 @@ def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]
     """
     counts: list[tuple[int, int]] = []
     max_us = overflows = 0
+    per_thread_max: list[int] = []
     for line in text.splitlines():
         if line.startswith("# Max Latencies:"):
-            max_us = max(int(v) for v in line.split(":")[1].split())
+            per_thread_max = [int(v) for v in line.split(":")[1].split()]
+            max_us = max(per_thread_max)
         elif line.startswith("# Histogram Overflows:"):
             overflows = sum(int(v) for v in line.split(":")[1].split())
         elif line and line[0].isdigit():
@@ -68,7 +71,8 @@ def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]
         return float(max_us)
 
     out = {"p99_us": percentile(0.99), "p999_us": percentile(0.999), "max_us": float(max_us),
-           "samples": float(n), "overflows": float(overflows)}
+           "samples": float(n), "overflows": float(overflows),
+           "max_us_per_thread": [float(v) for v in per_thread_max]}
     if period_us is not None:
         late = [(bucket, c) for bucket, c in counts if bucket >= period_us]
         late.append((HISTOGRAM_US, overflows))
@@ -78,19 +82,23 @@ def parse_histogram(text: str, period_us: int | None = None) -> dict[str, float]
 
 
 class Cyclictest:
-    """``with Cyclictest(rate_hz, priority, cpu, lock_memory, dma_latency_us) as ct: <run the
+    """``with Cyclictest(rate_hz, priority, cpus, lock_memory, dma_latency_us) as ct: <run the
     loop>``; then ``ct.result`` (:func:`parse_histogram`), or None when cyclictest is
-    unavailable (``ct.problem`` says why).  ``dma_latency_us`` is the loop's
+    unavailable (``ct.problem`` says why).  ``cpus``: one cyclictest thread pinned to each
+    (the CPUs the rig's nodes run on: a stall of the plant's CPU is invisible to a thread on
+    the controller's), None for one unpinned thread.  ``dma_latency_us`` is the loop's
     ``rig.cpu_dma_latency_us``: cyclictest holds the same PM QoS request (``--latency``),
     or none (``--laptop``) when the loop holds none."""
 
-    def __init__(self, rate_hz: float, priority: int | None = None, cpu: int | None = None,
+    def __init__(self, rate_hz: float, priority: int | None = None, cpus: Sequence[int] | None = None,
                  lock_memory: bool = False, dma_latency_us: int | None = 0) -> None:
         self.interval_us = round(1e6 / rate_hz)
-        self.args = ["-q", "-t", "1", "-i", str(self.interval_us), "-h", str(HISTOGRAM_US)]
+        threads = 1 if cpus is None else len(cpus)
+        # -d 0: every thread at the loop's interval (cyclictest adds 500 µs per thread by default)
+        self.args = ["-q", "-t", str(threads), "-d", "0", "-i", str(self.interval_us), "-h", str(HISTOGRAM_US)]
         self.args += ["--policy=fifo", "-p", str(priority)] if priority else ["--policy=other"]
-        if cpu is not None:
-            self.args += ["-a", str(cpu)]
+        if cpus is not None:
+            self.args += ["-a", ",".join(str(c) for c in cpus)]
         if lock_memory:
             self.args.append("-m")
         self.args.append("--laptop" if dma_latency_us is None else f"--latency={dma_latency_us}")

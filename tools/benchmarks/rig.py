@@ -65,12 +65,20 @@ TARGETS = {
 }
 
 
-def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool) -> dict:
-    """``node.run()``, with cyclictest at the loop's settings for exactly as long."""
+def node_cpus(*pinned: int | None) -> list[int]:
+    """The CPUs the rig's nodes may run on: their ``rig.cpu``s, every CPU when one floats."""
+    if None in pinned:
+        return sorted(os.sched_getaffinity(0))
+    return sorted({cpu for cpu in pinned if cpu is not None})
+
+
+def _run_beside_cyclictest(node: ControllerNode, cyclictest: bool, plant_cpu: int | None = None) -> dict:
+    """``node.run()``, with cyclictest at the loop's settings for exactly as long, one thread on
+    each CPU the controller and the plant (``plant_cpu``) may run on (:func:`node_cpus`)."""
     if not cyclictest:
         return node.run().to_json()
     rt = node.cfg.rig
-    with Cyclictest(node.rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory,
+    with Cyclictest(node.rate_hz, rt.realtime_priority, node_cpus(rt.cpu, plant_cpu), rt.lock_memory,
                     rt.cpu_dma_latency_us) as ct:
         summary = node.run().to_json()
     summary["cyclictest"] = ct.result
@@ -86,7 +94,8 @@ def _cyclictest_alone(rate_hz: float, seconds: float) -> dict | None:
     both cores busy, and a SCHED_OTHER cyclictest beside them measures that contention.
     """
     rt = config.load(CONFIG).rig
-    with Cyclictest(rate_hz, rt.realtime_priority, rt.cpu, rt.lock_memory, rt.cpu_dma_latency_us) as ct:
+    with Cyclictest(rate_hz, rt.realtime_priority, node_cpus(rt.cpu, None), rt.lock_memory,
+                    rt.cpu_dma_latency_us) as ct:
         time.sleep(seconds)
     if ct.problem:
         print(f"bench: {ct.problem}", file=sys.stderr)
@@ -115,7 +124,9 @@ def stall_lines(s: dict, most: int = 4) -> list[str]:
                      + ", ".join(f"{n} {cause}" for cause, n in causes.most_common()) + "); longest: "
                      + "; ".join(f"{st['gap_ms']:.1f} ms {st['cause']} (cpu {st['cpu_ms']:.1f} ms, "
                                  f"{st['voluntary']} vol/{st['involuntary']} invol switches, "
-                                 f"{st['minor_faults']} faults, {st['collections']} gc)" for st in mine[:most]))
+                                 f"{st['minor_faults']} faults, {st['collections']} gc"
+                                 + ("" if st.get("items") is None else f", {st['items']} handled") + ")"
+                                 for st in mine[:most]))
     return lines
 
 
@@ -158,8 +169,10 @@ def _udp_run(seconds: float, extra: list[str] = (), plant_extra: list[str] = ())
             try:
                 _wait_ready(plant, plant_err)
                 cfg = config.load(CONFIG, ["rig.rate_hz=1000", STALL_SET, *extra])
+                plant_cpu = config.load(CONFIG, list(plant_extra)).rig.cpu
                 with open_bus(bus) as control_bus:
-                    summary = _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), True)
+                    summary = _run_beside_cyclictest(ControllerNode(cfg, control_bus, duration_s=seconds), True,
+                                                     plant_cpu)
             finally:
                 plant.terminate()
                 plant.wait(10)
@@ -306,7 +319,7 @@ def _one_khz_set() -> dict[str, dict]:
     runs["udp_rt"] = _udp_run(SECONDS, RT_SETS, PLANT_RT_SETS)  # SCHED_FIFO + own CPU, where permitted
     # the same loop through the simulated CiA 402 drive (SYNC + PDOs), right after it
     runs["cia402"] = _virtual_run(1000, SECONDS, cyclictest=True, drive="cia402")
-    runs["lqr"] = _virtual_run(1000, SECONDS, sets=LQR_SETS)  # the LQR beside the passivity law
+    runs["lqr"] = _virtual_run(1000, SECONDS, cyclictest=True, sets=LQR_SETS)  # the LQR beside the passivity law
     return runs
 
 
@@ -335,6 +348,7 @@ def _one_khz_metrics(runs: dict[str, dict]) -> dict[str, float]:
     out["loop_compute_p50_us_lqr"] = lqr["compute_p50_us"]
     out["lqr_vs_passivity_compute_p99_ratio"] = lqr["compute_p99_us"] / virtual["compute_p99_us"]
     out["faulted_1khz_lqr"] = float(lqr["fault"] is not None)
+    _machine(out, "lqr", lqr)
     return out
 
 

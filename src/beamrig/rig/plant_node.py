@@ -438,7 +438,7 @@ class PlantNode(BusNode):
         poll_s = min(0.002, self.period_s / 2)
         stepper = None
         serving = self._serving_stalls = StallRecorder("plant-serving", self.cfg.rig.stall_record_ms,
-                                                       expected_ms=poll_s * 1e3)
+                                                       expected_ms=poll_s * 1e3, counts_items=True)
         try:
             serving.start()
             if self.mode == "realtime":
@@ -458,6 +458,7 @@ class PlantNode(BusNode):
                 # like a silent controller to the drive's watchdog.
                 while msg is not None:
                     self._handle(msg, time.monotonic())
+                    serving.items += 1
                     msg = self._receive(0.0)
                 now = time.monotonic()
                 self.sender.flush_delayed(now)

@@ -57,6 +57,10 @@ class Stall:
     major_faults: int
     collections: int  #: garbage collections of the process over the gap
     others_ms: dict[str, float] = field(default_factory=dict)  #: other threads' CPU time over the gap
+    #: work items the thread counted over the gap (:attr:`StallRecorder.items`: the plant's
+    #: frames handled), None for a thread that does not count: CPU time with nothing handled
+    #: is time the machine charged to the thread, not work it did (docs/timing.md)
+    items: int | None = None
 
     def cause(self) -> str:
         """The likely cause, from the counts (a reading aid: the numbers are in the record)."""
@@ -65,6 +69,9 @@ class Stall:
         if self.major_faults or self.minor_faults > 50:
             return "page faults"
         if self.cpu_ms > 0.5 * self.gap_ms:
+            # a serving loop that handled nothing and never slept did not run its code that long
+            if self.items == 0 and not self.voluntary:
+                return "charged, no work done (the machine)"
             return "own work"
         busy = max(self.others_ms.items(), key=lambda kv: kv[1], default=("", 0.0))
         if busy[1] > 0.5 * self.gap_ms:
@@ -88,12 +95,16 @@ class StallRecorder:
     test per tick).
     """
 
-    def __init__(self, name: str, threshold_ms: float, expected_ms: float = 0.0) -> None:
+    def __init__(self, name: str, threshold_ms: float, expected_ms: float = 0.0,
+                 counts_items: bool = False) -> None:
         self.name = name
+        self.counts_items = counts_items  #: the thread adds to :attr:`items` (see Stall.items)
         self.enabled = threshold_ms > 0.0
         self._threshold_ns = round((threshold_ms + expected_ms) * 1e6)
         self.stalls: list[Stall] = []
         self.iterations = 0
+        self.items = 0  #: the thread adds its work items here (e.g. frames handled) when it counts them
+        self._last_items = 0
         self._last_ns = 0
         self._last: resource.struct_rusage | None = None
         self._last_gc = 0
@@ -152,7 +163,8 @@ class StallRecorder:
                 round((usage.ru_utime + usage.ru_stime - last.ru_utime - last.ru_stime) * 1e3, 3),
                 usage.ru_nvcsw - last.ru_nvcsw, usage.ru_nivcsw - last.ru_nivcsw,
                 usage.ru_minflt - last.ru_minflt, usage.ru_majflt - last.ru_majflt,
-                _gc[0] - self._last_gc, spent))
+                _gc[0] - self._last_gc, spent,
+                self.items - self._last_items if self.counts_items else None))
         else:
             for k, (name, clock, _) in enumerate(others):
                 try:
@@ -160,6 +172,7 @@ class StallRecorder:
                 except OSError:
                     continue
         self.iterations += 1
+        self._last_items = self.items
         self._last_ns = now
         self._last = usage
         self._last_gc = _gc[0]

@@ -57,6 +57,7 @@ def test_cia402_run_equals_native_within_the_quantisation(native, rated_n):
     assert plant.drive.sim.state.name in ("SWITCH_ON_DISABLED", "QUICK_STOP_ACTIVE")
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_realtime_mode_runs_the_loop_on_the_plants_own_clock():
     """The realtime plant steps on its own timer (SYNC only samples) behind the same drive."""
     import threading

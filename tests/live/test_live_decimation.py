@@ -16,6 +16,8 @@ from beamrig.log.schema import (CDR_HEADER, FRAME_DTYPE, FRAME_STRUCT, STEP_DTYP
 
 from .client import Received, connect, handshake, receive
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 RATE_HZ, SECONDS, TONE_HZ = 1000, 5, 41.0
 T0_NS = 1_700_000_000_000_000_000
 

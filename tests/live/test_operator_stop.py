@@ -17,6 +17,8 @@ from beamrig.log.reader import read_log
 
 from .client import Received, connect, handshake, publish, receive
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 TOKEN = "s3cret-operator-token"
 
 

@@ -12,6 +12,8 @@ from beamrig.log.reader import read_log
 from beamrig.log.schema import DROPPED_EVENT, STEP_NAMES, parse_dropped
 from beamrig.log.writer import LogWriter
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 FIELDS = dict.fromkeys(STEP_NAMES, 0)
 
 

@@ -18,6 +18,8 @@ from beamrig.log.reader import recover
 from beamrig.log.schema import STEP_NAMES
 from beamrig.log.writer import LogWriter
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 NOTICE_S = 1.0  #: the issue's bound: a failed writer is noticed within a second
 
 

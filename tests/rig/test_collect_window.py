@@ -3,12 +3,16 @@ loop thread gets to them complete the cycle; replies that come later do not."""
 
 import time
 
+import pytest
+
 from beamrig import config
 from beamrig.protocol import frames as F
 from beamrig.protocol.bus import frame_message, open_bus
 from beamrig.protocol.codec import Encoder
 from beamrig.rig.controller import ControllerNode
 from tests.rig.live import RIG_CONFIG, unique_bus
+
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
 
 _ALL = 1 | 2 | 4
 

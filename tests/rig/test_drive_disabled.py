@@ -6,9 +6,13 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from beamrig.protocol import frames as F
 from tests.cia402.helpers import run_loop
 from tests.rig.live import rig_cfg
+
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
 
 
 def _after_running(node, action, cycles: int = 25):

@@ -21,6 +21,8 @@ from beamrig.rig.plant_node import PlantNode
 from beamrig.rig.sync_clock import LOCKSTEP_STALL_S
 from tests.rig.live import RIG_CONFIG, StallMeter, realtime_cfg, rig_cfg, run_pair
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 #: not timing tests: a busy host's few overruns would make the verdict (rig/verdict.py) degraded
 RIG_SETS = ["--set", "rig.rate_hz=50", "--set", "rig.collect_window=0.9", "--set", "rig.max_missed_fraction=0.5"]
 

@@ -147,6 +147,7 @@ def test_a_persistently_failing_bus_is_a_fault():
     assert node.stats.count < 10.0 * 50
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_a_stray_udp_datagram_does_not_fault_a_two_node_run():
     """The issue's case on the real transport: not msgpack on the udp_multicast group."""
     bus = f"udp_multicast:{random.randrange(20000, 60000)}"
@@ -238,6 +239,7 @@ def test_a_sync_period_change_after_the_first_step_is_refused():
 
 # ------------------------------------------------------------------ (15) arming bounded by --duration
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_without_a_peer_the_run_ends_within_its_duration():
     with open_bus(unique_bus()) as bus:
         node = ControllerNode(rig_cfg(), bus, duration_s=0.8)

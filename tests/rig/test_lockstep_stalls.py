@@ -85,6 +85,7 @@ def test_a_stalled_lockstep_plant_loses_no_frame():
     assert plant.summary()["drive_state"] == "DISABLED"
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_the_same_plant_stall_is_a_sensor_timeout_in_realtime_semantics():
     summary, _ = _run(realtime_cfg(), plant=StallingPlant, watchdog="wall")
     assert summary["fault"] == "SENSOR_TIMEOUT"
@@ -97,6 +98,7 @@ def test_a_stalled_controller_trips_no_lockstep_drive_watchdog():
     assert plant.summary()["drive_state"] == "DISABLED"
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_the_same_controller_stall_trips_the_wall_clock_watchdog():
     summary, plant = _run(realtime_cfg(), controller=StallingController, watchdog="wall")
     assert plant.drive.fault in (F.FaultCode.COMMAND_TIMEOUT, F.FaultCode.SYNC_TIMEOUT)
@@ -127,6 +129,7 @@ def test_no_stall_is_recorded_unless_asked():
     assert summary["stalls"] == [] and plant.stall_report() == []
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_the_plant_says_it_serves_only_after_its_realtime_entry(monkeypatch):
     """``PlantNode.serving`` (what ``beamrig plant`` waits for before "plant: ready", and
     PlantThread before it returns): set after the real-time entry, however long that takes."""

@@ -88,6 +88,7 @@ def test_the_scope_is_idempotent_and_reports_what_was_refused():
     assert os.sched_getaffinity(0) == affinity
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 @needs_fifo
 @pytest.mark.parametrize("ending", ["normal", "fault", "exception"])
 def test_nothing_leaks_from_a_controller_or_plant_run(ending):

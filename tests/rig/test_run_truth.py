@@ -21,6 +21,7 @@ from tests.conftest import CONFIGS
 from tests.rig.live import realtime_cfg, rig_cfg, run_pair, unique_bus
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_a_killed_log_writer_is_a_log_failed_event_and_the_run_goes_on(tmp_path):
     cfg = rig_cfg()
     log = open_controller_log(tmp_path / "run.mcap", cfg, "virtual")
@@ -45,6 +46,7 @@ def test_a_killed_log_writer_is_a_log_failed_event_and_the_run_goes_on(tmp_path)
     assert 0.0 <= failed[0].t - killed["t"] < 1.0  # noticed within a second
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_the_plant_counts_the_steps_a_stall_made_it_skip():
     cfg = realtime_cfg()
     with open_bus(unique_bus()) as bus:
@@ -206,6 +208,7 @@ def test_a_demo_whose_log_failed_writes_no_figures_from_a_fragment(tmp_path):
     assert summary["figures"] == "not written: the log failed" and summary["figure_files"] == []
 
 
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
 def test_the_console_summary_shows_the_e2e_losses(capsys):
     """``e2e_lost`` was in the JSON only: a run that lost thousands of frames read as clean."""
     from beamrig.cli.control import print_summary

@@ -7,6 +7,8 @@ from beamrig.errors import ConfigError
 from beamrig.rig.faults import FaultInjector, FaultPlan
 from beamrig.rig.scheduler import CpuLatencyHold, PeriodicTimer, RealtimeRequest, apply_realtime
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 
 def test_timer_keeps_absolute_deadlines_and_skips_missed_cycles():
     """Deadlines stay on the grid t0 + k·T and a late wake-up skips, never bursts.

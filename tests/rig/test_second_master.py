@@ -14,6 +14,8 @@ from beamrig.rig.masters import ADOPT_AFTER, StreamWatch
 from beamrig.rig.plant_node import PlantNode
 from tests.rig.live import realtime_cfg, rig_cfg, unique_bus
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 
 def _two_controllers(cfg, plant_mode: str, *, duration_s: float = 3.0, plant_cfg=None):
     """One plant (thread), two controllers (threads) on one virtual bus; both summaries."""

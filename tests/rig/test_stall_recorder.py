@@ -9,6 +9,8 @@ import pytest
 
 from beamrig.rig.stall_recorder import Stall, StallRecorder
 
+pytestmark = pytest.mark.quiet  # wall-clock timing: runs alone under the default run's -n 2 (tests/conftest.py)
+
 _made: list[StallRecorder] = []
 
 

@@ -114,6 +114,7 @@ def _churn(url: str, stop: threading.Event) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.quiet  # compares two runs' missed cycles: runs alone under -n 2 (tests/conftest.py)
 def test_a_stalled_client_and_client_churn_do_not_change_the_missed_cycle_count(tmp_path):
     baseline = _finish(_start_demo(tmp_path, "--duration", "3", name="baseline")[0])
     proc, url = _start_demo(tmp_path, "--duration", "3", "--live", "127.0.0.1:0", name="live")

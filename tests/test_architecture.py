@@ -126,8 +126,8 @@ def test_every_kernel_array_offset_has_one_name_in_one_module():
 
 
 def test_kernel_parameters_are_read_by_their_names():
-    """``par[P_H]``, not ``par[0]``, beside the ``P_*`` constants (model/plant.py's kernel)."""
-    tree = ast.parse((SRC / "model" / "plant.py").read_text())
+    """``par[P_H]``, not ``par[0]``, beside the ``P_*`` constants (model/energy_scheme.py's kernel)."""
+    tree = ast.parse((SRC / "model" / "energy_scheme.py").read_text())
     literal = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Subscript)
                and getattr(n.value, "id", "") == "par" and isinstance(n.slice, ast.Constant)]
     assert literal == []

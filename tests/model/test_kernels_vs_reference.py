@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from beamrig.model.energy_scheme import _midpoint_step, step_operators
+from beamrig.model.actuator import drive_state
+from beamrig.model.energy_scheme import _energy_step, step_operators
 from beamrig.model.fem import assemble
 from beamrig.model.paper_scheme import _paper_step, tip_weights
 from tests.reference import plant_reference as ref
@@ -29,16 +30,20 @@ def test_paper_step_matches_reference(eps, clamped):
 @pytest.mark.parametrize("eps, dt", [(1.0, 0.01), (4.3e-6, 0.0117), (0.05, 0.3)])
 @pytest.mark.parametrize("law, clamped", [(False, False), (True, False), (False, True)])
 def test_midpoint_step_matches_dense_reference(eps, dt, law, clamped):
-    """The banded O(N) step equals the dense midpoint map, slender ε and Δt ≫ Δx√ε included."""
+    """The banded O(N) step (the ideal beam: no plant effects) equals the dense midpoint map,
+    slender ε and Δt ≫ Δx√ε included; φ stays the element solution of εφ_xx − φ + w_x = 0."""
     rng = np.random.default_rng(2)
     n = 41
     mats = assemble(eps, 0.05 * max(eps, 1e-3), n)
     gains = dict(c0=1.3, c1=0.7) if law else {}
-    ops, chol = step_operators(mats, dt, clamped=clamped, **gains)
-    z = rng.normal(size=2 * n)
+    ops, chol, vec, modal, par = step_operators(mats, dt, clamped=clamped, **gains)
+    wv = rng.normal(size=2 * n)
     if clamped:
-        z[n - 1] = z[-1] = 0.0
-    out, scratch = np.empty(2 * n), np.empty(2 * n)
-    _midpoint_step(ops, chol, z, 0.7, 0.5 * dt, scratch, out)
-    expected = ref.midpoint_step(mats, dt, z, 0.7, clamped=clamped, **gains)
-    np.testing.assert_allclose(out, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+        wv[n - 1] = wv[-1] = 0.0
+    z = np.concatenate([wv, mats.phi_of_w @ wv[:n], mats.phi_of_w @ wv[n:]])
+    out = np.empty(4 * n)
+    _energy_step(ops, chol, vec, modal, par, drive_state(dt, None, 0.0, 0.0), z, out, 0.7)
+    expected = ref.midpoint_step(mats, dt, wv, 0.7, clamped=clamped, **gains)
+    np.testing.assert_allclose(out[:2 * n], expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    phi = mats.phi_of_w @ expected[:n]
+    np.testing.assert_allclose(out[2 * n:3 * n], phi, rtol=1e-10, atol=1e-10 * np.abs(phi).max())

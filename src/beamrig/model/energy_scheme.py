@@ -1,4 +1,4 @@
-r"""Structure-preserving plant: P1 elements (w–φ form) with implicit-midpoint stepping.
+r"""Structure-preserving plant: P1 elements (w–φ form) with implicit-midpoint stepping; the one energy stepper.
 
 With the matrices of :mod:`beamrig.model.fem` the semi-discrete system is
 :math:`M\ddot w + K w = e_N U`.  Implicit midpoint,
@@ -18,46 +18,75 @@ Any Δt is stable (the map is a Cayley transform: energy is conserved exactly,
 whatever ωΔt); a large Δt only gets the fast modes' phase wrong, which
 :mod:`beamrig.model.resolution` reports.
 
+One stepper, :class:`EnergyScheme`, and one kernel, ``_energy_step``: the non-ideal plant
+(:class:`beamrig.model.plant.NonIdealPlant`: rotary inertia R = μM1, a tip mass in M,
+Kelvin–Voigt damping η, modal damping D, friction c_v, F_c, a drive between command and
+force) is this stepper with its :class:`Effects` switched on; the ideal beam has them all
+off (R = 0, η = 0, D = 0, no friction, an ideal drive, no tip mass).
+
 Cost per step is O(N): φ is kept as an unknown instead of being eliminated (the
-eliminated stiffness K is dense), so with v̄ = (v^n + v^{n+1})/2, φ̄ the
-midpoint rotation, h = Δt/2 and :math:`K_c = K_1 + c_0 e e^T`,
+eliminated stiffness K is dense).  The state is z = (w, v, φ, ψ) (4N; ψ = φ_t), the
+unknowns the midpoint velocity v̄ and ξ = (h + η) ψ̄, h = Δt/2, and with
+:math:`K_c = K_1 + c_0 e e^T`, :math:`c = c_1 + c_v`
 
 .. math::
 
-    \begin{pmatrix} M + h c_1 e e^T + h^2 K_c & -h G^T \\ -h G & A \end{pmatrix}
-    \begin{pmatrix} \bar v \\ \bar\varphi \end{pmatrix} =
-    \begin{pmatrix} M v^n + h e\,U - h K_c w^n \\ G w^n \end{pmatrix},\qquad
-    w^{n+1} = w^n + \Delta t\,\bar v,\quad v^{n+1} = 2\bar v - v^n,
+    \begin{pmatrix} M + h(h+\eta)K_1 + h^2 c_0 ee^T + h c\, ee^T + hD & -hG^T\\
+                    -hG & R/(h+\eta)^2 + hA/(h+\eta)\end{pmatrix}
+    \begin{pmatrix}\bar v\\ \xi\end{pmatrix} =
+    \begin{pmatrix} Mv^n - hK_c w^n + hG^T\varphi^n + he(\bar F + F_f)\\
+                    (R\psi^n - hA\varphi^n + hGw^n)/(h+\eta)\end{pmatrix},
 
-(K1, G, A the tridiagonal pieces of :mod:`beamrig.model.fem`; the second row is
-A φ̄ = G w̄).  The matrix is symmetric positive definite (congruent to the mass
-plus h² times the potential-energy form) and, with w and φ interleaved node by
-node, banded with half-bandwidth 3: it is Cholesky-factorised once, and each
-step is three tridiagonal products and two banded triangular solves in one
-numba kernel (no allocation).
+:math:`w^{n+1} = w^n + \Delta t\,\bar v`, :math:`v^{n+1} = 2\bar v - v^n`,
+:math:`\varphi^{n+1} = \varphi^n + \Delta t\,\bar\psi`, :math:`\psi^{n+1} = 2\bar\psi - \psi^n`
+(K1, G, A the tridiagonal pieces of :mod:`beamrig.model.fem`; F̄ the drive's mean
+force, F_f friction, both zero-cost when off).  The matrix is symmetric positive
+definite and, with w and φ interleaved node by node, banded with half-bandwidth 3: it
+is Cholesky-factorised once, and each step is tridiagonal products and two banded
+triangular solves in one numba kernel (no allocation).  D is a rank-r term, applied by
+Woodbury with precomputed S⁻¹U.  Friction is the only nonlinearity and acts on the base
+velocity alone: with g = (S⁻¹e)_base the base's midpoint velocity solves the scalar
+equation V̄ = y − h g F_c tanh(V̄/v_s) (strictly monotone: one root, safeguarded Newton),
+then x = y − hF_c tanh(V̄/v_s) S⁻¹e.
+
+The ideal case (R = 0, η = 0): ξ = φ̄ − φⁿ and the second row is the constraint
+A φ̄ = G w̄ (no rotary inertia: φ follows w), kept exactly because it is linear; so
+φⁿ = A⁻¹G wⁿ at every level when it holds initially (φ⁰ = ``phi_of_w`` w⁰), ψⁿ is
+its rate A⁻¹G vⁿ (read by nothing: R ψ = 0; the kernel skips R's products), and the
+plant's energy E = ½vᵀMv + ½(wᵀK1w − 2φᵀGw + φᵀAφ) (:meth:`EnergyScheme.storage`) is
+V_h to round-off.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numba
 import numpy as np
-from scipy.linalg import cholesky_banded
+from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from ..config import Config
 from ..errors import NumericsError
+from .actuator import D_ACTIVE, D_MEAN, Drive, drive_mean_kernel
 from .beam import initial_shape, initial_velocity
 from .fem import BeamMatrices, assemble
 
 __all__ = ["M_D", "M_O", "K_D", "K_O", "G_D", "G_U", "G_L", "A_D", "A_O", "R_D", "R_O", "LOAD", "FREE_V",
            "FREE_PHI", "OPS_ROWS", "BANDWIDTH", "ILL_CONDITIONED", "banded_solve_kernel", "free_masks",
-           "factor_step_matrix", "band_rows", "fill_ops", "step_operators", "StateViews", "EnergyScheme"]
+           "factor_step_matrix", "band_rows", "fill_ops", "P_H", "P_CP", "P_ETA", "P_C0", "P_C1", "P_CV", "P_FC",
+           "P_VS", "P_ENERGY", "P_ROTARY", "P_TERMS", "NEWTON_ITERATIONS", "Effects", "step_operators",
+           "EnergyScheme"]
 
-# rows of the ``ops`` array of both energy steppers (this one and model/plant.py's): tridiagonal
+# rows of the ``ops`` array of the stepper: tridiagonal
 # bands (``_O``/``_U``: entry (i, i+1); ``_L``: (i+1, i)) of M, K1, G, A (the φ stiffness) and
 # R (rotary inertia; the ideal beam has none), the load vector e, and 1/0 masks of the
 # unknowns that are free (φ(1) = 0; clamped W ≡ 0)
 (M_D, M_O, K_D, K_O, G_D, G_U, G_L, A_D, A_O, R_D, R_O, LOAD, FREE_V, FREE_PHI) = range(14)
 OPS_ROWS = 14
+#: ``par`` entries of the kernel: step, 1/(h + η), η, the law's gains, friction (c_v, F_c, v_s),
+#: flags (compute E^{n+1}; R ≠ 0), then the terms of the last step from P_TERMS on
+(P_H, P_CP, P_ETA, P_C0, P_C1, P_CV, P_FC, P_VS, P_ENERGY, P_ROTARY, P_TERMS) = range(11)
+NEWTON_ITERATIONS = 60
 BANDWIDTH = 3  # interleaved (v̄_0, φ̄_0, v̄_1, φ̄_1, …): node i couples to node i+1 only
 #: In model units the shear term (φ − w_x)² and the bending term ε φ_x² of a slender beam
 #: cancel to O(ε): the element matrices keep ~16 + log10(ε) digits (6e-11 relative at
@@ -83,33 +112,127 @@ def banded_solve_kernel(chol, rhs):
 
 
 @numba.njit(cache=True)
-def _midpoint_step(ops, chol, z, force, h, rhs, out):
-    """out = one midpoint step of z = (w, v) under ``force``; ``rhs`` (2N) is scratch.
+def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
+    """One midpoint step of z = (w, v, φ, ψ) (4N) into ``out`` with ``command`` given to the drive.
 
-    ``chol`` is the lower banded Cholesky factor in LAPACK layout,
-    chol[k, j] = L[j + k, j], except chol[0, j] = 1/L[j, j] (a multiply in the
-    solves' dependency chain instead of a divide).
+    ``drive``: the drive's state (:mod:`beamrig.model.actuator`), advanced here; its mean
+    force over the step is the load (``command`` itself when the drive is ideal).
+
+    ``chol``: the lower banded Cholesky factor in LAPACK layout, chol[k, j] = L[j + k, j],
+    except chol[0, j] = 1/L[j, j] (a multiply in the solves' dependency chain instead of a
+    divide); ``vec``: rows S⁻¹e and scratch (2 × 2N); ``modal`` (r × (3N + 2)): the modal
+    damping's Woodbury pieces, columns Ũᵀ (N), (S⁻¹Ũ·cap)ᵀ (2N), c, scratch (r = 0: none);
+    ``par``: the parameters (P_*) then the terms (work, damping loss, friction loss,
+    E^{n+1}) from :data:`P_TERMS`; E only when par[P_ENERGY].  Each effect that is off
+    costs a branch (R ψ: par[P_ROTARY] = 0).  Few arguments: each costs the call ~60 ns.
+    Tridiagonal products index i−1 and min(i+1, N−1) without branches: the off-diagonal
+    rows are 0 in their last entry, which is also what index −1 reads at i = 0.
     """
     n = ops.shape[1]
+    h, cp, eta, c0, c1 = par[P_H], par[P_CP], par[P_ETA], par[P_C0], par[P_C1]
+    cv, fc, vs = par[P_CV], par[P_FC], par[P_VS]
+    rotary = par[P_ROTARY] != 0.0
+    wo, vo, po, so = 0, n, 2 * n, 3 * n  # offsets of w, v, φ, ψ in z
+    col, rhs = vec[0], vec[1]
+    force = drive_mean_kernel(drive, command) if drive[D_ACTIVE] != 0.0 else command
+    drive[D_MEAN] = force
+    mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):
-        mv = ops[M_D, i] * z[n + i]
-        kw = ops[K_D, i] * z[i]
-        gw = ops[G_D, i] * z[i]
-        if i > 0:
-            mv += ops[M_O, i - 1] * z[n + i - 1]
-            kw += ops[K_O, i - 1] * z[i - 1]
-            gw += ops[G_L, i - 1] * z[i - 1]
-        if i < n - 1:
-            mv += ops[M_O, i] * z[n + i + 1]
-            kw += ops[K_O, i] * z[i + 1]
-            gw += ops[G_U, i] * z[i + 1]
-        rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * ops[LOAD, i] * force)
-        rhs[2 * i + 1] = ops[FREE_PHI, i] * gw
+        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+        gtp = ops[G_D, i] * z[po + i] + ops[G_U, a] * z[po + a] + ops[G_L, i] * z[po + b]
+        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
+        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
+        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
+        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
+        rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * gtp + h * ops[LOAD, i] * force)
+        if rotary:
+            rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
+            rhs[2 * i + 1] = ops[FREE_PHI, i] * (rpsi - h * aphi + h * gw) * cp
+        else:
+            rhs[2 * i + 1] = ops[FREE_PHI, i] * (-h * aphi + h * gw) * cp
+    base = 2 * (n - 1)
+    rhs[base] -= ops[FREE_V, n - 1] * h * c0 * z[wo + n - 1]
+    m = 2 * n
     banded_solve_kernel(chol, rhs)
+    r = modal.shape[0]
+    if r > 0:  # Woodbury: x = y − wy (Ũᵀ y)
+        for k in range(r):
+            acc = 0.0
+            for i in range(n):
+                acc += modal[k, i] * rhs[2 * i]
+            modal[k, mt] = acc
+        for k in range(r):
+            t = modal[k, mt]
+            for j in range(m):
+                rhs[j] -= modal[k, n + j] * t
+    friction = 0.0
+    if fc > 0.0:  # scalar Newton on the base's midpoint velocity, bracketed
+        y, g = rhs[base], col[base]
+        other = y - h * g * fc * np.sign(y)
+        lo, hi = min(y, other), max(y, other)
+        vb = y
+        for _ in range(NEWTON_ITERATIONS):
+            t = np.tanh(vb / vs)
+            res = vb - y + h * g * fc * t
+            if res > 0.0:
+                hi = vb
+            else:
+                lo = vb
+            nxt = vb - res / (1.0 + h * g * fc * (1.0 - t * t) / vs)
+            if not lo <= nxt <= hi:
+                nxt = 0.5 * (lo + hi)
+            done = abs(nxt - vb) <= 1e-15 * (abs(vb) + vs)
+            vb = nxt
+            if done:
+                break
+        friction = -fc * np.tanh(vb / vs)
+        for j in range(m):
+            rhs[j] += h * friction * col[j]
+    vbar = rhs[base]
+    damping = 0.0
+    if eta > 0.0:  # η Q(v̄, ψ̄), Q the potential form, ψ̄ = cp ξ
+        for i in range(n):
+            a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+            vi, pi = rhs[2 * i], rhs[2 * i + 1] * cp
+            kv = ops[K_D, i] * vi + ops[K_O, a] * rhs[2 * a] + ops[K_O, i] * rhs[2 * b]
+            gv = ops[G_D, i] * vi + ops[G_L, a] * rhs[2 * a] + ops[G_U, i] * rhs[2 * b]
+            ap = (ops[A_D, i] * rhs[2 * i + 1] + ops[A_O, a] * rhs[2 * a + 1] + ops[A_O, i] * rhs[2 * b + 1]) * cp
+            damping += vi * kv - 2.0 * pi * gv + pi * ap
+        damping *= eta
+    for k in range(r):
+        acc = 0.0
+        for i in range(n):
+            acc += modal[k, i] * rhs[2 * i]
+        damping += modal[k, mc] * acc * acc
     for i in range(n):
-        v_mid = rhs[2 * i]
-        out[i] = z[i] + 2.0 * h * v_mid
-        out[n + i] = 2.0 * v_mid - z[n + i]
+        vm, xi = rhs[2 * i], rhs[2 * i + 1]
+        out[wo + i] = z[wo + i] + 2.0 * h * vm
+        out[vo + i] = 2.0 * vm - z[vo + i]
+        out[po + i] = z[po + i] + 2.0 * h * cp * xi
+        out[so + i] = 2.0 * cp * xi - z[so + i]
+    load = ops[LOAD, n - 1]
+    wbar = z[wo + n - 1] + h * vbar
+    par[P_TERMS] = 2.0 * h * load * (force - c0 * wbar - c1 * vbar) * vbar
+    par[P_TERMS + 1] = 2.0 * h * damping
+    par[P_TERMS + 2] = 2.0 * h * ops[FREE_V, n - 1] * vbar * (cv * vbar - friction)
+    if par[P_ENERGY] != 0.0:
+        par[P_TERMS + 3] = _energy(ops, out, n)
+
+
+@numba.njit(cache=True)
+def _energy(ops, z, n):
+    """E of the state z (module docstring; ½ψᵀRψ is 0 for the ideal beam, R = 0)."""
+    wo, vo, po, so = 0, n, 2 * n, 3 * n
+    e = 0.0
+    for i in range(n):
+        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
+        rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
+        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
+        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
+        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
+        e += z[vo + i] * mv + z[so + i] * rpsi + z[wo + i] * kw - 2.0 * z[po + i] * gw + z[po + i] * aphi
+    return 0.5 * e
 
 
 def free_masks(n: int, clamped: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +254,7 @@ def band_rows(matrix: np.ndarray) -> np.ndarray:
 
 def factor_step_matrix(s_vv: np.ndarray, g: np.ndarray, s_pp: np.ndarray, h: float, free_v: np.ndarray,
                        free_phi: np.ndarray, *, what: str, eps: float) -> np.ndarray:
-    """The lower banded Cholesky factor of both steppers' matrix [[S_vv, −hGᵀ], [−hG, S_φφ]].
+    """The lower banded Cholesky factor of the step matrix [[S_vv, −hGᵀ], [−hG, S_φφ]].
 
     w and φ interleave node by node (half-bandwidth 3); fixed unknowns (the masks) get
     identity rows.  NumericsError (:data:`ILL_CONDITIONED`, naming ``what``) when it is not
@@ -166,42 +289,131 @@ def fill_ops(ops: np.ndarray, tridiagonals: dict[int, np.ndarray], g: np.ndarray
     return ops
 
 
-def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float = 0.0,
-                   clamped: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """``(ops, chol)`` for ``M ẅ + (K + c0 e eᵀ) w + c1 e eᵀ ẇ = e U`` stepped by Δt.
 
-    With ``clamped`` the base node's unknown is fixed (W ≡ 0) and the law's gains
-    are ignored.  The factorisation is O(N) (banded); the dense assembly below
-    is O(N²) memory once at start-up, not per step.
+@dataclass(frozen=True)
+class Effects:
+    """What the plant adds to the ideal beam, in model units; the defaults: nothing (the ideal scheme)."""
+
+    matrices: BeamMatrices | None = None  #: with a tip mass in M (None: the model's matrices)
+    rotary: np.ndarray | None = None  #: R = μ M1 on the free φ, N × N (None: R = 0)
+    kelvin_voigt: float = 0.0  #: η
+    modal: tuple[np.ndarray, np.ndarray] | None = None  #: (U, c) of D = U diag(c) Uᵀ (None: D = 0)
+    viscous: float = 0.0  #: c_v
+    coulomb: float = 0.0  #: F_c
+    regularisation: float = 1.0  #: v_s of F_c tanh(V/v_s)
+    drive: Drive | None = None  #: between command and force (None: ideal)
+
+
+def step_operators(mats: BeamMatrices, dt: float, *, c0: float = 0.0, c1: float = 0.0, clamped: bool = False,
+                   effects: Effects | None = None) -> tuple[np.ndarray, ...]:
+    """``(ops, chol, vec, modal, par)`` of :func:`_energy_step` for ``mats`` stepped by Δt under the
+    law's gains (stepped implicitly; 0: none) with ``effects``.
+
+    With ``clamped`` the base node's unknown is fixed (W ≡ 0) and the law's gains are
+    ignored.  The factorisation is O(N) (banded); the dense assembly below is O(N²) memory
+    once at start-up, not per step.
     """
-    n = mats.x.size
-    h = 0.5 * dt
-    kc = mats.k1.copy()
+    effects = effects or Effects()
+    n, h, eta = mats.x.size, 0.5 * dt, effects.kelvin_voigt
+    rot = np.zeros((n, n)) if effects.rotary is None else effects.rotary
+    u, cm = effects.modal if effects.modal is not None else (np.zeros((n, 0)), np.zeros(0))
+    cp = 1.0 / (h + eta)
     d = np.zeros(n)
     if not clamped:
-        kc[-1, -1] += c0
-        d[-1] = c1
+        d[-1] = c1 + effects.viscous
     free_v, free_phi = free_masks(n, clamped)
     a_phi = np.zeros((n, n))
     a_phi[:-1, :-1] = mats.phi_stiffness
     g = mats.coupling
-    s_vv = mats.mass + np.diag(h * d) + h * h * kc
-    chol = factor_step_matrix(s_vv, g, a_phi, h, free_v, free_phi, what="the energy scheme's step matrix",
-                              eps=mats.eps)
+    s_vv = mats.mass + np.diag(h * d) + h * (h + eta) * mats.k1
+    s_vv[-1, -1] += h * h * (0.0 if clamped else c0)
+    if clamped:
+        u = u.copy()
+        u[-1] = 0.0
+    chol = factor_step_matrix(s_vv, g, rot * cp * cp + h * cp * a_phi, h, free_v, free_phi,
+                              what="the energy scheme's step matrix", eps=mats.eps)
+    v = slice(0, 2 * n, 2)
+    ut_full = np.zeros((2 * n, cm.size))
+    ut_full[v] = u * free_v[:, None]
+    if cm.size:
+        z = cho_solve_banded((chol, True), ut_full)
+        cap = np.linalg.inv(np.diag(1.0 / (h * cm)) + ut_full.T @ z)
+        wy = np.ascontiguousarray(z @ cap)
+    else:
+        wy = np.zeros((2 * n, 0))
+    load = np.zeros(2 * n)
+    load[2 * (n - 1)] = 0.0 if clamped else 1.0
+    col = cho_solve_banded((chol, True), load)
+    if cm.size:
+        col = col - wy @ (ut_full.T @ col)
+    chol = np.ascontiguousarray(chol)
     chol[0] = 1.0 / chol[0]  # the kernel multiplies by the reciprocal diagonal
-    ops = fill_ops(np.zeros((OPS_ROWS, n)), {M_D: mats.mass, K_D: kc}, g, free_v, free_phi, clamped)
-    return ops, np.ascontiguousarray(chol)
+    ops = fill_ops(np.zeros((OPS_ROWS, n)), {M_D: mats.mass, K_D: mats.k1, A_D: a_phi, R_D: rot},
+                   g, free_v, free_phi, clamped)
+    par = np.zeros(P_TERMS + 4)
+    par[:P_TERMS] = (h, cp, eta, c0, c1, effects.viscous, effects.coulomb, effects.regularisation, 0.0,
+                     1.0 if np.any(rot) else 0.0)
+    vec = np.zeros((2, 2 * n))
+    vec[0] = col
+    modal = np.zeros((cm.size, 3 * n + 2))
+    modal[:, :n] = u.T * free_v
+    modal[:, n:3 * n] = wy.T
+    modal[:, 3 * n] = cm
+    return ops, chol, vec, modal, par
 
 
-class StateViews:
-    """w, w_t and their end values of a state vector z = [w (n), w_t (n), …] after ``n`` steps
-    of ``dt``; shared by :class:`EnergyScheme` and :class:`~beamrig.model.plant.NonIdealPlant`
-    (which add φ(0) their own way)."""
+class EnergyScheme:
+    """Energy-conserving plant stepped one Δt at a time; with ``effects``, the non-ideal plant.
 
-    _z: np.ndarray
-    _n: int
-    n: int
-    dt: float
+    Parameters
+    ----------
+    cfg : Config
+        Validated configuration.
+    base : {"controlled", "free", "clamped"}, optional
+        Overrides ``cfg.sim.base``.
+    effects : Effects, optional
+        The plant's effects (:class:`beamrig.model.plant.NonIdealPlant` passes
+        ``cfg.plant``'s); the default, none, is the ideal beam of ``model:``.
+
+    ``step(force)`` takes the *commanded* force, which a non-ideal drive quantises, delays
+    and lags; ``last_force`` is the drive's mean force over the last step.
+    """
+
+    scheme = "energy"
+
+    def __init__(self, cfg: Config, base: str | None = None, *, effects: Effects | None = None) -> None:
+        effects = effects or Effects()
+        self.base = base or cfg.sim.base
+        self.dt = cfg.time.dt
+        self.dx = cfg.grid.dx
+        n = self._n = cfg.nodes
+        self.matrices = (assemble(cfg.model.eps, cfg.model.base_mass, n) if effects.matrices is None
+                         else effects.matrices)
+        self.x = self.matrices.x
+        self.actuator = effects.drive or Drive(self.dt, None, 0.0, 0.0)
+        self._idle = Drive(self.dt, None, 0.0, 0.0).state  # a clamped base and the implicit law
+        clamped = self.base == "clamped"
+        self._c0, self._c1 = cfg.control.c0, cfg.control.c1
+        self._free = step_operators(self.matrices, self.dt, clamped=clamped, effects=effects)
+        # the law is implicit at the midpoint (exact dissipation) only with an ideal drive
+        self._law = (step_operators(self.matrices, self.dt, c0=self._c0, c1=self._c1, clamped=clamped,
+                                    effects=effects) if self.actuator.ideal else None)
+        z = np.zeros(4 * n)
+        z[:n] = initial_shape(self.x, cfg.initial.shape_amplitude)
+        z[n:2 * n] = initial_velocity(cfg, self.x)
+        if clamped:
+            z[n - 1] = z[2 * n - 1] = 0.0
+        z[2 * n:3 * n] = self.matrices.phi_of_w @ z[:n]  # the static rotation of the shape
+        z[3 * n:] = self.matrices.phi_of_w @ z[n:2 * n]
+        self._z, self._next = z, np.zeros(4 * n)
+        self._last = np.zeros(P_TERMS + 4)  # the accepted step's par (initially: E only)
+        self._last[P_TERMS + 3] = self.storage()
+        self._clamped = clamped
+        self.n = 0
+        self.last_force = 0.0  #: the drive's mean force over the last step
+        self.last_command = 0.0
+
+    # ------------------------------------------------------------------ state
 
     @property
     def t(self) -> float:
@@ -214,6 +426,11 @@ class StateViews:
     @property
     def wt(self) -> np.ndarray:
         return self._z[self._n: 2 * self._n]
+
+    @property
+    def phi(self) -> np.ndarray:
+        """The nodal rotations φ (with R = 0 the element solution of εφ_xx − φ + w_x = 0)."""
+        return self._z[2 * self._n: 3 * self._n]
 
     @property
     def base_position(self) -> float:
@@ -231,83 +448,71 @@ class StateViews:
     def tip_velocity(self) -> float:
         return float(self._z[self._n])
 
-
-class EnergyScheme(StateViews):
-    """Energy-conserving plant stepped one Δt at a time.
-
-    Parameters
-    ----------
-    cfg : Config
-        Validated configuration.
-    base : {"controlled", "free", "clamped"}, optional
-        Overrides ``cfg.sim.base``.
-    """
-
-    scheme = "energy"
-
-    def __init__(self, cfg: Config, base: str | None = None) -> None:
-        self.base = base or cfg.sim.base
-        self.dt = cfg.time.dt
-        self.dx = cfg.grid.dx
-        n = cfg.nodes
-        self.matrices = assemble(cfg.model.eps, cfg.model.base_mass, n)
-        self.x = self.matrices.x
-        clamped = self.base == "clamped"
-        self._free = step_operators(self.matrices, self.dt, clamped=clamped)
-        self._c0, self._c1 = cfg.control.c0, cfg.control.c1
-        self._law = step_operators(self.matrices, self.dt, c0=self._c0, c1=self._c1, clamped=clamped)
-        self._h = 0.5 * self.dt
-        self._rhs = np.zeros(2 * n)
-        self._phi0_row = self.matrices.phi0_row.copy()
-        self._z = np.zeros(2 * n)
-        self._next = np.zeros(2 * n)
-        self._z[:n] = initial_shape(self.x, cfg.initial.shape_amplitude)
-        self._z[n:] = initial_velocity(cfg, self.x)
-        if clamped:
-            self._z[n - 1] = self._z[2 * n - 1] = 0.0
-        self._n = n
-        self.n = 0
-        self.last_force = 0.0
-
     @property
     def tip_rotation(self) -> float:
-        """φ(0) from the element solution of εφ_xx − φ + w_x = 0."""
-        return float(self._phi0_row @ self._z[: self._n])
+        """φ(0)."""
+        return float(self._z[2 * self._n])
+
+    @property
+    def drive_force(self) -> float:
+        """The drive's force F at the current time (after its lag)."""
+        return self.actuator.force
 
     def storage(self) -> float:
-        """Discrete storage function V_h of the current state."""
-        w, wt = self.w, self.wt
-        m = self.matrices
-        return float(0.5 * wt @ m.mass @ wt + 0.5 * w @ m.stiffness @ w)
+        """The energy E (kinetic incl. rotary and tip mass, shear and bending); V_h for the ideal beam."""
+        return float(_energy(self._free[0], self._z, self._n))
+
+    # ------------------------------------------------------------------ stepping
+
+    @property
+    def terms(self) -> np.ndarray:
+        """The last step's work, damping loss, friction loss and E^{n+1} (E: with ``track_energy``)."""
+        return self._last[P_TERMS:]
+
+    @property
+    def track_energy(self) -> bool:
+        """Compute E^{n+1} in every step (the offline loop sets it; :attr:`terms`)."""
+        return bool(self._free[4][P_ENERGY])
+
+    @track_energy.setter
+    def track_energy(self, on: bool) -> None:
+        for operators in (self._free, self._law):
+            if operators is not None:
+                operators[4][P_ENERGY] = 1.0 if on else 0.0
 
     def step(self, force: float) -> None:
-        """Advance one Δt with the base force held at ``force`` over the step."""
-        self.last_force = float(force)
-        ops, chol = self._free
-        _midpoint_step(ops, chol, self._z, self.last_force, self._h, self._rhs, self._next)
-        self._z, self._next = self._next, self._z
+        """Advance one Δt with ``force`` commanded (held) over the step."""
+        self.last_command = force
+        drive = self._idle if self._clamped else self.actuator.state
+        ops, chol, vec, modal, par = self._free
+        _energy_step(ops, chol, vec, modal, par, drive, self._z, self._next, force)
+        self._z, self._next, self._last = self._next, self._z, par
         self.n += 1
+        self.last_force = 0.0 if self._clamped else float(drive[D_MEAN])
 
     def step_collocated(self, c0: float, c1: float, limit: float) -> float:
-        """Advance one Δt under U = −c0 W − c1 W_t at the midpoint, saturated at ±limit.
+        """U = −c0 W − c1 W_t: implicit at the midpoint with an ideal drive, else sampled and held.
 
-        The unsaturated law is implicit (dissipation identity exact); when its
-        midpoint force would exceed the limit, the step is redone with U = ±limit.
-        Returns the force applied over the step.
+        Implicit, the dissipation identity is exact; when the midpoint force would exceed the
+        limit, the step is redone with U = ±limit.  A drive with lag, delay or quantisation
+        sits between the law and the beam, so there the law is evaluated on the state at the
+        start of the step, as a digital controller does.  Returns the force applied over the step.
         """
         if (c0, c1) != (self._c0, self._c1):
             raise ValueError("step_collocated gains differ from the config's control gains")
-        w_old, v_old = self.base_position, self.base_velocity
-        ops, chol = self._law
-        _midpoint_step(ops, chol, self._z, 0.0, self._h, self._rhs, self._next)
-        n = self._n
-        u = -c0 * 0.5 * (w_old + self._next[n - 1]) - c1 * 0.5 * (v_old + self._next[-1])
-        if self.base == "clamped":
-            u = 0.0
-        if abs(u) <= limit:
-            self._z, self._next = self._next, self._z
-            self.n += 1
-            self.last_force = u
+        if self._law is None or self._clamped:
+            u = 0.0 if self._clamped else -c0 * self.base_position - c1 * self.base_velocity
+            u = min(max(u, -limit), limit)
+            self.step(u)
             return u
-        self.step(limit if u > 0 else -limit)
+        z, n = self._z, self._n
+        ops, chol, vec, modal, par = self._law
+        _energy_step(ops, chol, vec, modal, par, self._idle, z, self._next, 0.0)
+        u = float(-c0 * 0.5 * (z[n - 1] + self._next[n - 1]) - c1 * 0.5 * (z[2 * n - 1] + self._next[2 * n - 1]))
+        if abs(u) <= limit:
+            self._z, self._next, self._last = self._next, z, par
+            self.n += 1
+            self.last_force = self.last_command = u
+            return u
+        self.step(limit if u > 0 else -limit)  # redo the step with the saturated force
         return self.last_force

@@ -112,6 +112,14 @@ def banded_solve_kernel(chol, rhs):
 
 
 @numba.njit(cache=True)
+def _band(ops, diag, left, right, x, offset, stride, i, a, b):
+    """Entry i of the tridiagonal product with bands ``ops[diag]``, ``ops[left]`` (entry (i, i−1),
+    read at a = i − 1) and ``ops[right]`` (entry (i, i+1)) on x[offset + stride·j]."""
+    return (ops[diag, i] * x[offset + stride * i] + ops[left, a] * x[offset + stride * a]
+            + ops[right, i] * x[offset + stride * b])
+
+
+@numba.njit(cache=True)
 def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
     """One midpoint step of z = (w, v, φ, ψ) (4N) into ``out`` with ``command`` given to the drive.
 
@@ -139,14 +147,14 @@ def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
     mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):
         a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
-        gtp = ops[G_D, i] * z[po + i] + ops[G_U, a] * z[po + a] + ops[G_L, i] * z[po + b]
-        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
-        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
-        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
-        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
+        gtp = _band(ops, G_D, G_U, G_L, z, po, 1, i, a, b)
+        gw = _band(ops, G_D, G_L, G_U, z, wo, 1, i, a, b)
+        mv = _band(ops, M_D, M_O, M_O, z, vo, 1, i, a, b)
+        kw = _band(ops, K_D, K_O, K_O, z, wo, 1, i, a, b)
+        aphi = _band(ops, A_D, A_O, A_O, z, po, 1, i, a, b)
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * gtp + h * ops[LOAD, i] * force)
         if rotary:
-            rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
+            rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, a, b)
             rhs[2 * i + 1] = ops[FREE_PHI, i] * (rpsi - h * aphi + h * gw) * cp
         else:
             rhs[2 * i + 1] = ops[FREE_PHI, i] * (-h * aphi + h * gw) * cp
@@ -194,9 +202,9 @@ def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
         for i in range(n):
             a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
             vi, pi = rhs[2 * i], rhs[2 * i + 1] * cp
-            kv = ops[K_D, i] * vi + ops[K_O, a] * rhs[2 * a] + ops[K_O, i] * rhs[2 * b]
-            gv = ops[G_D, i] * vi + ops[G_L, a] * rhs[2 * a] + ops[G_U, i] * rhs[2 * b]
-            ap = (ops[A_D, i] * rhs[2 * i + 1] + ops[A_O, a] * rhs[2 * a + 1] + ops[A_O, i] * rhs[2 * b + 1]) * cp
+            kv = _band(ops, K_D, K_O, K_O, rhs, 0, 2, i, a, b)
+            gv = _band(ops, G_D, G_L, G_U, rhs, 0, 2, i, a, b)
+            ap = _band(ops, A_D, A_O, A_O, rhs, 1, 2, i, a, b) * cp
             damping += vi * kv - 2.0 * pi * gv + pi * ap
         damping *= eta
     for k in range(r):
@@ -226,11 +234,11 @@ def _energy(ops, z, n):
     e = 0.0
     for i in range(n):
         a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
-        mv = ops[M_D, i] * z[vo + i] + ops[M_O, a] * z[vo + a] + ops[M_O, i] * z[vo + b]
-        rpsi = ops[R_D, i] * z[so + i] + ops[R_O, a] * z[so + a] + ops[R_O, i] * z[so + b]
-        kw = ops[K_D, i] * z[wo + i] + ops[K_O, a] * z[wo + a] + ops[K_O, i] * z[wo + b]
-        gw = ops[G_D, i] * z[wo + i] + ops[G_L, a] * z[wo + a] + ops[G_U, i] * z[wo + b]
-        aphi = ops[A_D, i] * z[po + i] + ops[A_O, a] * z[po + a] + ops[A_O, i] * z[po + b]
+        mv = _band(ops, M_D, M_O, M_O, z, vo, 1, i, a, b)
+        rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, a, b)
+        kw = _band(ops, K_D, K_O, K_O, z, wo, 1, i, a, b)
+        gw = _band(ops, G_D, G_L, G_U, z, wo, 1, i, a, b)
+        aphi = _band(ops, A_D, A_O, A_O, z, po, 1, i, a, b)
         e += z[vo + i] * mv + z[so + i] * rpsi + z[wo + i] * kw - 2.0 * z[po + i] * gw + z[po + i] * aphi
     return 0.5 * e
 

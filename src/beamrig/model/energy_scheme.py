@@ -51,10 +51,12 @@ then x = y − hF_c tanh(V̄/v_s) S⁻¹e.
 
 The ideal case (R = 0, η = 0): ξ = φ̄ − φⁿ and the second row is the constraint
 A φ̄ = G w̄ (no rotary inertia: φ follows w), kept exactly because it is linear; so
-φⁿ = A⁻¹G wⁿ at every level when it holds initially (φ⁰ = ``phi_of_w`` w⁰), ψⁿ is
-its rate A⁻¹G vⁿ (read by nothing: R ψ = 0; the kernel skips R's products), and the
-plant's energy E = ½vᵀMv + ½(wᵀK1w − 2φᵀGw + φᵀAφ) (:meth:`EnergyScheme.storage`) is
-V_h to round-off.
+φⁿ = A⁻¹G wⁿ at every level when it holds initially (φ⁰ = ``phi_of_w`` w⁰; 7e-15 off
+after 4000 paper steps), ``tip_rotation`` is the element solution's φ(0), and the
+energy E = ½vᵀMv + ½(wᵀK1w − 2φᵀGw + φᵀAφ) (:meth:`EnergyScheme.storage`) is V_h
+to round-off (2e-14 of ½vᵀMv + ½wᵀK1w).  ψ is not physical then: it follows A⁻¹G vⁿ
+only to the solve's round-off over h (1e-8 relative after 4000 paper steps), and
+nothing reads it (the kernel skips R ψ when R = 0, ½ψᵀRψ is 0).
 """
 
 from __future__ import annotations

@@ -121,6 +121,15 @@ def _band(ops, diag, left, right, x, offset, stride, i, a, b):
             + ops[right, i] * x[offset + stride * b])
 
 
+@numba.njit(cache=True, inline="always")
+def _products(ops, z, n, i):
+    """Entry i of Mv, K1w, Gw, Gᵀφ and Aφ for the state z = (w, v, φ, ψ): what the step and E read."""
+    a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
+    return (_band(ops, M_D, M_O, M_O, z, n, 1, i, a, b), _band(ops, K_D, K_O, K_O, z, 0, 1, i, a, b),
+            _band(ops, G_D, G_L, G_U, z, 0, 1, i, a, b), _band(ops, G_D, G_U, G_L, z, 2 * n, 1, i, a, b),
+            _band(ops, A_D, A_O, A_O, z, 2 * n, 1, i, a, b))
+
+
 @numba.njit(cache=True)
 def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
     """One midpoint step of z = (w, v, φ, ψ) (4N) into ``out`` with ``command`` given to the drive.
@@ -148,15 +157,10 @@ def _energy_step(ops, chol, vec, modal, par, drive, z, out, command):
     drive[D_MEAN] = force
     mc, mt = 3 * n, 3 * n + 1  # modal: c, scratch columns
     for i in range(n):
-        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
-        gtp = _band(ops, G_D, G_U, G_L, z, po, 1, i, a, b)
-        gw = _band(ops, G_D, G_L, G_U, z, wo, 1, i, a, b)
-        mv = _band(ops, M_D, M_O, M_O, z, vo, 1, i, a, b)
-        kw = _band(ops, K_D, K_O, K_O, z, wo, 1, i, a, b)
-        aphi = _band(ops, A_D, A_O, A_O, z, po, 1, i, a, b)
+        mv, kw, gw, gtp, aphi = _products(ops, z, n, i)
         rhs[2 * i] = ops[FREE_V, i] * (mv - h * kw + h * gtp + h * ops[LOAD, i] * force)
         if rotary:
-            rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, a, b)
+            rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1)
             rhs[2 * i + 1] = ops[FREE_PHI, i] * (rpsi - h * aphi + h * gw) * cp
         else:
             rhs[2 * i + 1] = ops[FREE_PHI, i] * (-h * aphi + h * gw) * cp
@@ -235,12 +239,8 @@ def _energy(ops, z, n):
     wo, vo, po, so = 0, n, 2 * n, 3 * n
     e = 0.0
     for i in range(n):
-        a, b = i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1
-        mv = _band(ops, M_D, M_O, M_O, z, vo, 1, i, a, b)
-        rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, a, b)
-        kw = _band(ops, K_D, K_O, K_O, z, wo, 1, i, a, b)
-        gw = _band(ops, G_D, G_L, G_U, z, wo, 1, i, a, b)
-        aphi = _band(ops, A_D, A_O, A_O, z, po, 1, i, a, b)
+        mv, kw, gw, _, aphi = _products(ops, z, n, i)
+        rpsi = _band(ops, R_D, R_O, R_O, z, so, 1, i, i - 1 if i > 0 else n - 1, i + 1 if i < n - 1 else n - 1)
         e += z[vo + i] * mv + z[so + i] * rpsi + z[wo + i] * kw - 2.0 * z[po + i] * gw + z[po + i] * aphi
     return 0.5 * e
 

@@ -120,6 +120,10 @@ def test_a_faulted_1khz_run_is_the_machines_only_when_cyclictest_woke_past_the_w
     assert bench_rig.fault_cause(_run("SENSOR_TIMEOUT", 25_000)) == "machine"  # > 20 ms watchdog
     assert bench_rig.fault_cause(_run("SENSOR_TIMEOUT", 3_100)) == "rig"  # the case
     assert bench_rig.fault_cause(_run("SYNC_TIMEOUT")) == "rig"  # nothing excuses it
+    # a watchdog times the gap between two cycles: one period plus the lateness (19.8 ms, measured)
+    assert bench_rig.fault_cause(_run("SYNC_TIMEOUT", 19_800)) == "machine"
+    assert bench_rig.fault_cause(_run("SYNC_TIMEOUT", 18_900)) == "rig"
+    assert bench_rig.fault_cause({**_run("SYNC_TIMEOUT", 18_900), "rate_hz": 500.0}) == "machine"
 
 
 def test_a_cia402_run_is_judged_against_the_drives_rpdo_deadline():
@@ -130,7 +134,7 @@ def test_a_cia402_run_is_judged_against_the_drives_rpdo_deadline():
     cia402 = {**_run("DRIVE_FAULT", 6_600), "drive": "cia402"}
     assert bench_rig.watchdog_us(cia402) == 5_000.0 and bench_rig.fault_cause(cia402) == "machine"
     assert bench_rig.fault_cause(_run("DRIVE_FAULT", 6_600)) == "rig"
-    assert bench_rig.fault_cause({**_run("DRIVE_FAULT", 4_000), "drive": "cia402"}) == "rig"
+    assert bench_rig.fault_cause({**_run("DRIVE_FAULT", 3_900), "drive": "cia402"}) == "rig"
 
 
 def test_stall_lines_name_each_thread_and_its_longest_stalls():

@@ -271,14 +271,21 @@ def _stall_recorder_cost() -> dict[str, float]:
 
 
 def fault_cause(s: dict) -> str | None:
-    """Who caused a faulted run: ``machine`` when cyclictest in the same run woke later than
-    the drive's watchdog (:func:`watchdog_us`: any periodic thread would have missed it),
+    """Who caused a faulted run: ``machine`` when cyclictest in the same run woke so late that
+    the gap between two of its cycles, one period plus that lateness, exceeded the drive's
+    watchdog (:func:`watchdog_us`: any periodic thread at this rate would have missed it),
     ``rig`` when it did not (the rig's own processes were late), None for a clean run.
     A faulted run without cyclictest beside it counts as ``rig``: nothing excuses it."""
     if s["fault"] is None:
         return None
     ct = s.get("cyclictest")
-    return "machine" if ct is not None and ct["max_us"] > watchdog_us(s) else "rig"
+    return "machine" if ct is not None and worst_gap_us(s) > watchdog_us(s) else "rig"
+
+
+def worst_gap_us(s: dict) -> float:
+    """cyclictest's longest gap between two cycles in the run ``s``: its period plus its worst
+    wake-up (a watchdog times the gap between frames, not the lateness)."""
+    return 1e6 / s.get("rate_hz", 1000.0) + s["cyclictest"]["max_us"]
 
 
 def watchdog_us(s: dict) -> float:
@@ -303,11 +310,12 @@ def _machine(out: dict, name: str, s: dict) -> None:
         return
     out[f"faulted_1khz_{name}_machine_stall"] = float(cause == "machine")
     limit_ms = watchdog_us(s) / 1e3
-    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late (> the {limit_ms:g} ms "
-           "watchdog): the machine stalled" if cause == "machine" else
+    gap = "" if ct is None else f" (a {worst_gap_us(s) / 1e3:.1f} ms gap between two of its cycles)"
+    why = (f"cyclictest in the same run woke {ct['max_us'] / 1e3:.1f} ms late{gap}, beyond the {limit_ms:g} ms "
+           "watchdog: the machine stalled" if cause == "machine" else
            "cyclictest " + ("unavailable" if ct is None else
-                            f"max {ct['max_us'] / 1e3:.1f} ms, within the {limit_ms:g} ms watchdog: not the "
-                            "machine's wake-up latency, the rig's own processes were late"))
+                            f"max {ct['max_us'] / 1e3:.1f} ms{gap}, within the {limit_ms:g} ms watchdog: not "
+                            "the machine's wake-up latency, the rig's own processes were late"))
     print(f"bench: 1 kHz {name} run faulted: {s['fault']}: {s['fault_message']}; {why}", file=sys.stderr)
     for line in stall_lines(s):
         print(f"bench:   {line}", file=sys.stderr)

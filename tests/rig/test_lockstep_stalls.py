@@ -160,3 +160,57 @@ def test_the_plant_says_it_serves_only_after_its_realtime_entry(monkeypatch):
     started = time.monotonic()
     with PlantThread(rig_cfg(), unique_bus()) as plant:
         assert plant.node.serving.is_set() and time.monotonic() - started >= entry_s
+
+
+#: 4 periods at 50 Hz: beyond both drives' deadlines below (60 ms native, 40 ms CiA 402), within the
+#: controller's sensor timeout (5 cycles)
+PLANT_STALL_S = 0.08
+
+
+class SelfStallingPlant(PlantNode):
+    """Stops reading the bus for PLANT_STALL_S right after the command of cycle STALL_CYCLE
+    (its own process descheduled) while the controller goes on sending: the next frame it
+    reads is a SYNC, the command behind it comes after."""
+
+    stalled = False
+    _due = False
+
+    def _handle(self, msg, wall_s):
+        super()._handle(msg, wall_s)
+        cia402 = self.cfg.rig.cia402
+        commands = {F.FORCE_COMMAND.can_id, *([0x200 + cia402.node_id] if cia402 is not None else [])}
+        self._due = self._cycle >= STALL_CYCLE and msg.arbitration_id in commands and not self.stalled
+
+    def _receive(self, timeout):
+        if self._due:
+            self._due, self.stalled = False, True
+            time.sleep(PLANT_STALL_S)
+        return super()._receive(timeout)
+
+
+@pytest.mark.quiet  # wall-clock timing: runs alone under -n 2 (tests/conftest.py)
+@pytest.mark.parametrize("drive", ["beamrig", "cia402"])
+def test_a_drive_judges_its_master_by_when_the_frames_came_not_by_its_own_stall(drive):
+    """A real drive stamps a frame when it arrives; the simulated one must not blame the
+    controller for the time its own process was away (the CiA 402 drive checks its RPDO
+    deadline at each SYNC, before the RPDO queued behind it is read)."""
+    import threading
+
+    from beamrig.protocol.bus import open_bus
+    from beamrig.rig.controller import ControllerNode
+    from tests.rig.live import unique_bus
+
+    cfg = realtime_cfg(f"rig.drive={drive}", *(["rig.cia402.command_timeout_ms=40"] if drive == "cia402" else []))
+    bus = unique_bus()
+    with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as control_bus:
+        plant = SelfStallingPlant(cfg, plant_bus, mode="realtime", watchdog="wall")
+        thread = threading.Thread(target=plant.run, daemon=True)
+        thread.start()
+        try:
+            summary = ControllerNode(cfg, control_bus, duration_s=1.5).run().to_json()
+        finally:
+            plant.stop()
+            thread.join(5.0)
+    assert plant.stalled
+    assert plant.summary()["drive_fault"] == "NONE", plant.event_lines
+    assert summary["fault"] is None, summary["fault_message"]

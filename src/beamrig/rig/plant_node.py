@@ -145,6 +145,7 @@ class PlantNode(BusNode):
         self._stop = threading.Event()
         self._lock = threading.Lock()  # realtime: model stepping vs sampling
         self._cycle = 0  #: the last followed, usable SYNC's cycle
+        self._judged_s = 0.0  #: the latest monotonic time the drive was given (run(): frames at their arrival)
         self._next_heartbeat_s = 0.0
         self._parent = ParentWatch.from_environment()
         self.stats = PlantStats()
@@ -453,14 +454,16 @@ class PlantNode(BusNode):
                     break
                 self._heartbeats(now)
                 msg = self._receive(poll_s)
-                # Handle everything queued before judging the peer: a stall of this
-                # process (it is a simulation on a general-purpose OS) must not look
+                # Handle everything queued before judging the peer, each frame at its arrival
+                # on the bus (as a drive stamps it), not when this process got to it: a stall
+                # of this process (it is a simulation on a general-purpose OS) must not look
                 # like a silent controller to the drive's watchdog.
+                epoch_offset_s = time.time() - time.monotonic()
                 while msg is not None:
-                    self._handle(msg, time.monotonic())
+                    self._handle(msg, self._arrival_s(msg, epoch_offset_s))
                     serving.items += 1
                     msg = self._receive(0.0)
-                now = time.monotonic()
+                now = self._judged_s = max(self._judged_s, time.monotonic())
                 self.sender.flush_delayed(now)
                 self._supervise(self.drive_time(now))  # the watchdog runs, SYNC or not
         except Exception as exc:  # noqa: BLE001 - the guard of the serving thread
@@ -477,6 +480,17 @@ class PlantNode(BusNode):
             self.stats.bus_errors = self.send_errors + self.receive_errors
             self.eventlog.flush()
         return self.stats
+
+    def _arrival_s(self, msg: can.Message, epoch_offset_s: float) -> float:
+        """When ``msg`` reached the bus, on the monotonic clock: its bus timestamp (python-can's:
+        the kernel's receive time, or the virtual bus's send time; seconds since the epoch)
+        shifted by ``epoch_offset_s``, never later than now and never before a time the drive
+        was already given (the drive's clock does not run back)."""
+        now = time.monotonic()
+        stamp = msg.timestamp
+        arrival = min(now, stamp - epoch_offset_s) if stamp else now
+        self._judged_s = max(self._judged_s, arrival)
+        return self._judged_s
 
     def stall_report(self) -> list[dict[str, object]]:
         """``rig.stall_record_ms``: the serving and model threads' late iterations (after :meth:`run`)."""

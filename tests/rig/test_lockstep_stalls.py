@@ -214,3 +214,19 @@ def test_a_drive_judges_its_master_by_when_the_frames_came_not_by_its_own_stall(
     assert plant.stalled
     assert plant.summary()["drive_fault"] == "NONE", plant.event_lines
     assert summary["fault"] is None, summary["fault_message"]
+
+
+def test_a_frame_is_judged_at_its_bus_timestamp_when_that_is_the_epochs_clock():
+    import can
+
+    plant = PlantNode(realtime_cfg(), None, mode="realtime", watchdog="wall")
+    offset = time.time() - time.monotonic()
+    now = time.monotonic()
+    stamped = plant._arrival_s(can.Message(timestamp=time.time() - 0.05), offset)
+    assert now - 0.06 < stamped < now - 0.04  # came 50 ms ago: judged then
+    # an adapter's own clock (seconds since it powered up) or no stamp: judged now
+    assert plant._arrival_s(can.Message(timestamp=12.5), offset) >= now
+    assert plant._arrival_s(can.Message(timestamp=0.0), offset) >= now
+    # never back: an older stamp after a newer one is judged at the newer time
+    later = plant._arrival_s(can.Message(timestamp=time.time() - 0.2), offset)
+    assert later >= now

@@ -74,6 +74,8 @@ __all__ = ["PlantNode", "PlantStats"]
 _SYNC, _ESTOP, _COMMAND, _HEARTBEAT = (
     F.FrameKind.SYNC, F.FrameKind.ESTOP, F.FrameKind.FORCE_COMMAND, F.FrameKind.HEARTBEAT)
 _CONTROLLER_HEARTBEAT = F.HEARTBEAT[F.Node.CONTROLLER].can_id
+#: a frame's bus timestamp is taken as its arrival only within this of now (else an adapter's own clock)
+_STAMP_WINDOW_S = 60.0
 
 
 @dataclass
@@ -485,10 +487,12 @@ class PlantNode(BusNode):
         """When ``msg`` reached the bus, on the monotonic clock: its bus timestamp (python-can's:
         the kernel's receive time, or the virtual bus's send time; seconds since the epoch)
         shifted by ``epoch_offset_s``, never later than now and never before a time the drive
-        was already given (the drive's clock does not run back)."""
+        was already given (the drive's clock does not run back).  Now when the frame has no
+        such stamp (none, or an adapter's own clock: not within a minute of the epoch's now)."""
         now = time.monotonic()
-        stamp = msg.timestamp
-        arrival = min(now, stamp - epoch_offset_s) if stamp else now
+        arrival = msg.timestamp - epoch_offset_s
+        if not now - _STAMP_WINDOW_S <= arrival <= now:
+            arrival = now
         self._judged_s = max(self._judged_s, arrival)
         return self._judged_s
 

@@ -58,14 +58,16 @@ class StallingController(ControllerNode):
         super()._advance(phase, cycle)
 
 
-def _run(cfg, *, plant=PlantNode, controller=ControllerNode, **plant_kwargs):
+def _run(cfg, *, plant=PlantNode, controller=ControllerNode, all_ids=False, **plant_kwargs):
+    """``all_ids``: buses without the protocol's filters (a CiA 402 drive's CANopen IDs)."""
     import threading
 
     from beamrig.protocol.bus import open_bus
     from tests.rig.live import unique_bus
 
     bus = unique_bus()
-    with open_bus(bus) as plant_bus, open_bus(bus) as control_bus:
+    filters = {"filters": None} if all_ids else {}
+    with open_bus(bus, **filters) as plant_bus, open_bus(bus, **filters) as control_bus:
         node = plant(cfg, plant_bus, **plant_kwargs)
         thread = threading.Thread(target=node.run, daemon=True)
         thread.start()
@@ -194,23 +196,8 @@ def test_a_drive_judges_its_master_by_when_the_frames_came_not_by_its_own_stall(
     """A real drive stamps a frame when it arrives; the simulated one must not blame the
     controller for the time its own process was away (the CiA 402 drive checks its RPDO
     deadline at each SYNC, before the RPDO queued behind it is read)."""
-    import threading
-
-    from beamrig.protocol.bus import open_bus
-    from beamrig.rig.controller import ControllerNode
-    from tests.rig.live import unique_bus
-
     cfg = realtime_cfg(f"rig.drive={drive}", *(["rig.cia402.command_timeout_ms=40"] if drive == "cia402" else []))
-    bus = unique_bus()
-    with open_bus(bus, filters=None) as plant_bus, open_bus(bus, filters=None) as control_bus:
-        plant = SelfStallingPlant(cfg, plant_bus, mode="realtime", watchdog="wall")
-        thread = threading.Thread(target=plant.run, daemon=True)
-        thread.start()
-        try:
-            summary = ControllerNode(cfg, control_bus, duration_s=1.5).run().to_json()
-        finally:
-            plant.stop()
-            thread.join(5.0)
+    summary, plant = _run(cfg, plant=SelfStallingPlant, all_ids=True, mode="realtime", watchdog="wall")
     assert plant.stalled
     assert plant.summary()["drive_fault"] == "NONE", plant.event_lines
     assert summary["fault"] is None, summary["fault_message"]

@@ -299,7 +299,6 @@ def fill_ops(ops: np.ndarray, tridiagonals: dict[int, np.ndarray], g: np.ndarray
     return ops
 
 
-
 @dataclass(frozen=True)
 class Effects:
     """What the plant adds to the ideal beam, in model units; the defaults: nothing (the ideal scheme)."""

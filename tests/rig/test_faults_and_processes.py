@@ -112,6 +112,22 @@ def test_sensor_dropout_is_a_sensor_timeout_and_the_drive_ends_disabled():
     assert node.stats.count < 5.0 * 50  # stopped early
 
 
+def test_replies_a_cycle_late_are_late_samples_not_a_sensor_timeout():
+    """Half the plant's replies come 1.3 periods after their SYNC (a host that slows the
+    plant): each is a usable sample one cycle old (PROTOCOL.md §8), so no timeout counts, and
+    the verdict names the late samples.  Before the timeouts counted sample ages, five such
+    cycles in a row (p = 0.24 each) were a SENSOR_TIMEOUT or a status timeout."""
+    from beamrig.rig.verdict import judge
+
+    cfg = realtime_cfg()
+    summary, node, plant = run_pair(cfg, duration_s=4.0,
+                                    plant_kwargs={"faults": FaultPlan(delay=0.5, delay_s=1.3 / 50, seed=3)})
+    assert summary["fault"] is None, summary["fault_message"]
+    assert summary["sensor_misses"] > 0.4 * summary["cycles"]
+    reasons = judge(summary, cfg.rig.max_missed_fraction).reasons
+    assert any("without their tip and encoder samples in time" in r for r in reasons), reasons
+
+
 def test_corrupted_repeated_and_foreign_frames_are_rejected_and_the_run_completes():
     cfg = rig_cfg()
 

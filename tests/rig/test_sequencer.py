@@ -3,7 +3,7 @@
 import pytest
 
 from beamrig.protocol import frames as F
-from beamrig.rig.intake import ALL_FRAMES, BASE, DUPLICATE_WARN_CYCLES, STATUS, TIP, Intake
+from beamrig.rig.intake import ALL_FRAMES, BASE, DUPLICATE_WARN_CYCLES, LATE_REPLY_CYCLES, STATUS, TIP, Intake
 from beamrig.rig.phase import Phase
 from beamrig.rig.sequencer import STOP_CYCLES, PhaseSequencer
 from beamrig.rig.supervisor import CycleState, Limits
@@ -124,16 +124,66 @@ def _intake():
                   lockstep=False, busy_poll=False), node, state
 
 
+def _close(intake, got):
+    intake.cycle += 1
+    intake.close_cycle(got)
+
+
 def test_the_cycle_tally_counts_missing_samples_lost_frames_and_status_age():
     intake, _, state = _intake()
-    intake.close_cycle(ALL_FRAMES)
+    _close(intake, ALL_FRAMES)
     assert state.sampling and state.missing == 0 and state.status_age == 0
-    intake.close_cycle(TIP | STATUS)
-    intake.close_cycle(BASE)
-    assert state.missing == 2 and state.status_age == 1
+    _close(intake, TIP | STATUS)
+    assert state.missing == 1 and state.status_age == 0
+    _close(intake, BASE)
+    assert state.missing == 1 and state.status_age == 1  # the newest tip sample is one cycle old
     assert intake.counters.sensor_misses == 2 and intake.counters.frames_lost == 3
-    intake.close_cycle(TIP | BASE)
+    _close(intake, TIP | BASE)
     assert state.missing == 0 and state.status_age == 2
+
+
+def _reply(intake, frame, answers):
+    """A usable reply of ``frame`` to SYNC ``answers``, as the plant encodes it."""
+    import can
+
+    from beamrig.protocol.codec import Encoder
+
+    encoder = Encoder(F.Node.TIP_SENSOR if frame is F.TIP_SENSOR else F.Node.DRIVE)
+    data = {F.TIP_SENSOR: lambda: encoder.encode_tip_sensor(0.001, 0.0, answers),
+            F.BASE_ENCODER: lambda: encoder.encode_base_encoder(0.0, 0.0, answers),
+            F.DRIVE_STATUS: lambda: encoder.encode_drive_status(F.DriveState.ENABLED, F.FaultCode.NONE, 0.0,
+                                                                armed=True, cycle=answers)}[frame]()
+    return intake.dispatch(can.Message(arbitration_id=frame.can_id, data=data, is_extended_id=False))
+
+
+def test_a_late_reply_counts_its_own_age_not_a_missing_sample():
+    """PROTOCOL.md §8: the timeouts count cycles without a usable reply. A reply to the SYNC
+    before (a plant slowed by its host) is one: the sample is one cycle old, not missing."""
+    intake, _, state = _intake()
+    frames = (F.TIP_SENSOR, F.BASE_ENCODER, F.DRIVE_STATUS)
+    intake.cycle = 1
+    assert [_reply(intake, f, 1) for f in frames] == [TIP, BASE, STATUS]
+    intake.close_cycle(ALL_FRAMES)
+    for cycle in range(2, 60):  # every reply comes during the next cycle
+        intake.cycle = cycle
+        assert [_reply(intake, f, cycle - 1) for f in frames] == [0, 0, 0]  # not this cycle's
+        intake.close_cycle(0)
+        assert state.missing == 1 and state.status_age == 1
+    assert intake.counters.sensor_misses == 58 and not state.timed_out
+
+
+def test_a_reply_older_than_the_late_bound_does_not_refresh_the_sample():
+    intake, _, state = _intake()
+    intake.cycle = 1
+    _reply(intake, F.TIP_SENSOR, 1), _reply(intake, F.BASE_ENCODER, 1)
+    intake.close_cycle(TIP | BASE)
+    stale = LATE_REPLY_CYCLES + 1
+    for cycle in range(2, 2 + 25):
+        intake.cycle = cycle
+        if cycle > stale:
+            _reply(intake, F.TIP_SENSOR, cycle - stale), _reply(intake, F.BASE_ENCODER, cycle - stale)
+        intake.close_cycle(0)
+    assert state.missing == 25 and state.timed_out  # only the sample of cycle 1 counted
 
 
 def test_repeated_frames_in_a_row_are_counted_and_warned_once():

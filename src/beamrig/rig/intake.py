@@ -28,7 +28,8 @@ from .sync_clock import LOCKSTEP_STALL_S
 from .supervisor import CycleState
 from .events import EventName
 
-__all__ = ["ALL_FRAMES", "BASE", "Counters", "DUPLICATE_WARN_CYCLES", "Intake", "STATUS", "TIP"]
+__all__ = ["ALL_FRAMES", "BASE", "Counters", "DUPLICATE_WARN_CYCLES", "Intake", "LATE_REPLY_CYCLES", "STATUS",
+           "TIP"]
 
 TIP, BASE, STATUS = 1, 2, 4  #: the frames each cycle waits for (bits of ``got``)
 ALL_FRAMES = TIP | BASE | STATUS
@@ -39,6 +40,11 @@ ALL_FRAMES = TIP | BASE | STATUS
 #: frame never makes 10 cycles in a row).
 DUPLICATE_WARN_CYCLES = 3
 _QUEUED_MAX = 8  #: frames taken from the queue after the collect window (a cycle has ≤ 6)
+#: A usable reply to one of the last this many SYNCs before the current one still shows its
+#: sender answering (PROTOCOL.md §8): it keeps the sensor and status timeouts from counting,
+#: as the age of what it carries (an older one updates the values only).  A host that slows
+#: the plant 2–3× for 20 ms makes its replies 0.6–1.4 ms late (docs/timing.md): age 1.
+LATE_REPLY_CYCLES = 2
 _FRAME_BITS = {F.FrameKind.TIP_SENSOR: TIP, F.FrameKind.BASE_ENCODER: BASE, F.FrameKind.DRIVE_STATUS: STATUS}
 _USABLE_CODE = tuple(FrameStatus(c) in USABLE if c < len(FrameStatus) else False for c in range(8))
 _REPEATED_CODE = int(FrameStatus.REPEATED)
@@ -118,6 +124,9 @@ class Intake:
         self._own_ids = own.ids
         self._consumed = frozenset(F.consumed_ids(F.Node.CONTROLLER)) | drive.ids | own.ids
         self.cycle = 0  #: the SYNC cycle whose replies complete a cycle
+        #: the newest SYNC cycle a usable reply answered, by TIP, BASE, STATUS bit (0: none yet):
+        #: the sample ages the timeouts count (:meth:`close_cycle`)
+        self.answered = {TIP: 0, BASE: 0, STATUS: 0}
         self._collect_ns = collect_ns
         self._lockstep = lockstep
         self._busy = busy_poll
@@ -278,8 +287,11 @@ class Intake:
             return 0
         # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4, SYNC): a late
         # reply to an earlier SYNC updates the values but does not complete this cycle.
-        current = (code >> 3) & 0xF == self.cycle & 0xF
+        age = (self.cycle - (code >> 3)) & 0xF  # the SYNCs sent since the one it answers
+        current = age == 0
         self._taken[kind] = data
+        if age <= LATE_REPLY_CYCLES:
+            self._answer(_CYCLE_BITS[stream], self.cycle - age)
         if kind is _TIP_SENSOR:
             state.w0_m, state.phi0_rad = values.item(_V_W0), values.item(_V_PHI0)
             if code & 0x80:
@@ -302,7 +314,17 @@ class Intake:
         if got:
             self.counters.frames_ok += 1
             state.base_m, state.base_mps = drive.base_m, drive.base_mps
+            # a CiA 402 TPDO carries no counter: it answers the SYNC last sent
+            for bit in (BASE, STATUS):
+                if got & bit:
+                    self._answer(bit, self.cycle)
         return got
+
+    def _answer(self, bit: int, cycle: int) -> None:
+        """A usable reply of kind ``bit`` answered SYNC ``cycle``."""
+        answered = self.answered
+        if cycle > answered[bit]:
+            answered[bit] = cycle
 
     def _saturated(self, kind: F.FrameKind) -> None:
         """A sensor at its range (a ``_saturated`` flag): latched for the supervisor (PROTOCOL.md §8)."""
@@ -329,18 +351,29 @@ class Intake:
     # ------------------------------------------------------------------ the cycle's tally
 
     def close_cycle(self, got: int) -> None:
-        """Count the cycle's frames into the state: fresh samples, lost frames, status age,
-        repeated frames (a warning on a burst; the fault is the supervisor's)."""
-        state, counters = self.state, self.counters
-        if got & (TIP | BASE) == TIP | BASE:
-            state.missing = 0
-            state.sampling = True
-        else:
-            state.missing += 1
-            counters.sensor_misses += 1
+        """Count the cycle's frames (``got``: :meth:`collect`'s bits) into the state: the
+        samples' and the status's age (``missing``, ``status_age``: SYNCs since the newest one
+        a usable reply answered, late ones within :data:`LATE_REPLY_CYCLES` included), the
+        cycles whose own replies missed (``sensor_misses``), lost frames, repeated frames (a
+        warning on a burst; the faults are the supervisor's)."""
+        state, counters, answered, cycle = self.state, self.counters, self.answered, self.cycle
+        for bit in (TIP, BASE, STATUS):  # (dispatch has credited them already, on a live bus)
+            if got & bit and answered[bit] < cycle:
+                answered[bit] = cycle
+        if got & (TIP | BASE) != TIP | BASE:
+            counters.sensor_misses += 1  # this cycle's own replies did not come in time
         if got != ALL_FRAMES:
             counters.frames_lost += (not got & TIP) + (not got & BASE) + (not got & STATUS)
-        state.status_age = 0 if got & STATUS else state.status_age + 1
+        # the timeouts count the age of the newest answered SYNC (0: this cycle's), not the
+        # cycles whose own replies missed the window: a late reply shows a live sender
+        sample = min(answered[TIP], answered[BASE])
+        if sample:
+            state.sampling = True
+            state.missing = cycle - sample
+        else:
+            state.missing += 1
+        status = answered[STATUS]
+        state.status_age = cycle - status if status else state.status_age + 1
         foreign = self.foreign
         if foreign.end_cycle():  # established: the supervisor's SECOND_MASTER rule
             state.second_master = (f"{foreign.frames} frames on master IDs this controller did not send "

@@ -1,7 +1,8 @@
 """A run's verdict: ``ok`` only when nothing went wrong, else ``degraded`` with the reasons.
 
 A fault is not the only way a run fails: a loop that missed or overran more than
-``rig.max_missed_fraction`` of its cycles did not run at its rate, a plant whose
+``rig.max_missed_fraction`` of its cycles did not run at its rate (nor did one whose
+samples came late in as many), a plant whose
 energy grew was not damped, a log that failed lost the run's record.  Each rule below
 reads the run's summary (the dict ``beamrig control``/``demo``/``simulate`` print) and returns a
 reason, or None; rules are registered with :func:`rule`, so a new way to fail is one
@@ -90,6 +91,18 @@ def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
     if fraction >= limit:
         return (f"{summary['overruns']} of {cycles} cycles overran ({fraction:.2%}, "
                 f"rig.max_missed_fraction {limit:.2%})")
+    return None
+
+
+@rule
+def _late_samples(summary: Mapping[str, Any], limit: float) -> str | None:
+    # a late reply keeps the sensor timeout from counting (rig/intake.py, LATE_REPLY_CYCLES),
+    # so a sensor or plant that answers late for good is no fault: it is this
+    cycles = summary.get("cycles", 0)
+    fraction = summary.get("sensor_misses", 0) / cycles if cycles else 0.0
+    if fraction >= limit:
+        return (f"{summary['sensor_misses']} of {cycles} cycles without their tip and encoder samples "
+                f"in time ({fraction:.2%}, rig.max_missed_fraction {limit:.2%})")
     return None
 
 

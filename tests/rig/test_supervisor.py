@@ -120,6 +120,29 @@ def test_a_watched_rule_is_skipped_and_an_unwatched_one_called():
     assert calls == [0, 3, 3]
 
 
+def _every_rule_in_order(state):
+    """The reference: every rule that guards the phase called in table order, no skipping."""
+    for rule in RULES:
+        if state.phase <= rule.until and (fault := rule.check(state)) is not None:
+            return fault
+    return None
+
+
+def test_the_supervisor_agrees_with_calling_every_rule_on_random_states():
+    """The healthy-cycle shortcut (one attrgetter of the watched fields) and the skipping of
+    watched rules at rest give the reference's fault, on states with any rules broken."""
+    import random
+
+    rng = random.Random(23)
+    for _ in range(3000):
+        broken = rng.sample(BROKEN, rng.choice((0, 0, 1, 1, 2, 3)))
+        fields = {k: v for _, f, _, _ in broken for k, v in f.items()}
+        state = _state(phase=rng.choice(list(Phase)), **fields)
+        if rng.random() < 0.2:
+            state.sampling = False
+        assert supervise(state) == _every_rule_in_order(state), (state.phase, fields)
+
+
 def test_the_first_rule_in_the_table_is_the_cause():
     both = _state(missing=25, bus_failure="bus receive failed 3 times in a row")
     assert supervise(both).code is F.FaultCode.INTERNAL  # the bus is why the samples stopped

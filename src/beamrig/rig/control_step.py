@@ -19,6 +19,7 @@ at the median after a 1 ms sleep).  Both observers keep ŵ in rows CUR/PREV with
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -207,6 +208,11 @@ class ControlStep:
         io[WIRE_LIMIT_N] = F.FORCE_LIMIT_N
         io[FINITE] = 1.0
         self._io = io
+        #: the fused kernel with this step's arrays bound (they never change: reset and live
+        #: tuning write into them): ``fused(w0_m, phi0_rad, base_m, wt0_mps, active)`` → U in N,
+        #: the call the live loop makes (a C-level partial: no Python frame of its own)
+        self.fused: Callable[[float, float, float, float, bool], float] = functools.partial(
+            self._step, *self._arrays, *self._law_arrays, io)
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -232,7 +238,7 @@ class ControlStep:
         ``wt0_mps`` is NaN unless the tip velocity is measured; ``active`` False
         (drive not enabled, or stopping) commands exactly 0 and resets the slew limit.
         """
-        u_n = self._step(*self._arrays, *self._law_arrays, self._io, w0_m, phi0_rad, base_m, wt0_mps, active)
+        u_n = self.fused(w0_m, phi0_rad, base_m, wt0_mps, active)
         if not self._deferred:
             self.update_energy()
         return u_n

@@ -305,7 +305,7 @@ class ControllerNode(BusNode):
         was_running = self.status.phase is _RUNNING
         excite = self.excitation
         base = state.base_m - state.reference_m  # the law and the observer act on W − W_ref
-        compute(state.w0_m, state.phi0_rad, base, state.wt0_mps, was_running and excite is None)
+        compute.fused(state.w0_m, state.phi0_rad, base, state.wt0_mps, was_running and excite is None)
         if excite is not None and was_running:  # an identification run: the law is off
             compute.override(excite(cycle - self.sequencer.run_start_cycle - 1, base))
         self._supervise()

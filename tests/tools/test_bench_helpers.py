@@ -165,3 +165,15 @@ def test_repeated_metrics_are_medians_and_fault_flags_counts():
                                   {"compute_p99_us": 30.0, "faulted_1khz_udp": 0.0},
                                   {"compute_p99_us": 12.0, "faulted_1khz_udp": 1.0}])
     assert out == {"compute_p99_us": 12.0, "faulted_1khz_udp": 2.0}
+
+
+def test_each_repeat_prints_its_targets_faults_and_late_samples():
+    """``--repeat``: the targets are "in N consecutive runs", so each set's values are printed."""
+    import rig as bench_rig  # tools/benchmarks/rig.py
+
+    runs = {"virtual": {"fault": None, "sensor_misses": 3}, "udp": {"fault": "SENSOR_TIMEOUT", "sensor_misses": 40}}
+    line = bench_rig._set_line(runs, {"loop_compute_p99_us": 17.12, "missed_cycle_fraction_1khz": 0.00013,
+                                "cyclictest_max_us": 5.0})
+    assert line.startswith("loop_compute_p99_us 17.12, missed_cycle_fraction_1khz 0.00013; faulted 1 of 2; "
+                           "sensor misses virtual 3, udp 40; load ")
+    assert "cyclictest" not in line

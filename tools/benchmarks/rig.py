@@ -333,6 +333,8 @@ def _one_khz_set() -> dict[str, dict]:
 
 def _one_khz_metrics(runs: dict[str, dict]) -> dict[str, float]:
     out: dict[str, float] = {}
+    for name, s in runs.items():  # cycles whose own replies came late: samples held, no fault (rig/intake.py)
+        out[f"sensor_misses_1khz_{name}"] = float(s["sensor_misses"])
     udp_rt = runs["udp_rt"]
     out["udp_rt_settings_applied"] = float(sum("set" in line.split(":")[-1] for line in udp_rt["realtime"]))
     for name in ("virtual", "udp", "udp_rt"):
@@ -376,6 +378,19 @@ def attribute_faults(repeats: list[dict[str, dict]]) -> dict[str, float]:
     return out
 
 
+#: the 1 kHz set's target metrics printed per set under ``--repeat``
+PER_SET = ("loop_compute_p99_us", "missed_cycle_fraction_1khz", "sensor_to_command_p99_us")
+
+
+def _set_line(runs: dict[str, dict], metrics: dict[str, float]) -> str:
+    """One repeat's target metrics, faults, late-sample cycles and the load, for ``--repeat``."""
+    values = ", ".join(f"{key} {metrics[key]:.4g}" for key in PER_SET if key in metrics)
+    faulted = sum(s["fault"] is not None for s in runs.values())
+    misses = ", ".join(f"{kind} {s['sensor_misses']}" for kind, s in runs.items())
+    return (f"{values}; faulted {faulted} of {len(runs)}; sensor misses {misses}; "
+            f"load {os.getloadavg()[0]:.2f}")
+
+
 def _median_over(repeats: list[dict[str, float]]) -> dict[str, float]:
     """Each metric's median over the repeats that have it; ``faulted_*`` summed (a count)."""
     import statistics
@@ -388,12 +403,15 @@ def _median_over(repeats: list[dict[str, float]]) -> dict[str, float]:
 def run(repeat: int = 1) -> dict[str, float]:
     """The 1 kHz set ``repeat`` times (medians of its metrics, faults counted and attributed),
     then the rate sweep, the allocation counts and the wire time once."""
-    repeats = []
+    repeats, metrics = [], []
     for index in range(repeat):
         if repeat > 1:
             print(f"bench: rig: 1 kHz set {index + 1} of {repeat}", file=sys.stderr, flush=True)
         repeats.append(_one_khz_set())
-    out = _median_over([_one_khz_metrics(runs) for runs in repeats])
+        metrics.append(_one_khz_metrics(repeats[-1]))
+        if repeat > 1:  # the targets are "in N consecutive runs": each run's, beside the medians
+            print(f"bench: rig: set {index + 1}: {_set_line(repeats[-1], metrics[-1])}", file=sys.stderr, flush=True)
+    out = _median_over(metrics)
     out.update(attribute_faults(repeats))
     best, failed_in_a_row, machine = 0.0, 0, {}
     for rate in SWEEP_HZ:  # each rate after cyclictest alone: would the machine itself miss as many?

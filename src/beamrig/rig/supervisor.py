@@ -82,8 +82,8 @@ class CycleState:
     drive_fault_detail: str = ""  #: the backend's more-on-the-fault text (set on FAULT)
     # frame bookkeeping of the cycles so far
     sampling: bool = False  #: a fresh sample has come (the sensor timeout counts after it)
-    missing: int = 0  #: cycles in a row without fresh tip + encoder samples
-    status_age: int = 0  #: cycles since the last DRIVE_STATUS
+    missing: int = 0  #: the tip + encoder sample's age: SYNCs since the newest one both answered (rig/intake.py)
+    status_age: int = 0  #: SYNCs since the newest one a DRIVE_STATUS answered
     duplicate_cycles: int = 0  #: cycles in a row with a repeated cycle frame
     disabled_cycles: int = 0  #: RUNNING cycles in a row with a fresh drive status not ENABLED
     second_master: str = ""  #: what the intake saw of another master, once established (rig/masters.py)

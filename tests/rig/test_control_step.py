@@ -38,3 +38,25 @@ def test_fused_step_equals_observer_then_law():
         flags_seen |= fused.flags
     np.testing.assert_array_equal(fused.observer.shape, obs.shape)
     assert flags_seen & PassivityLaw.SLEW_LIMITED
+
+
+def test_the_bound_kernel_keeps_the_arrays_reset_and_live_tuning_write_into():
+    """``ControlStep.fused`` binds the observer's and the law's arrays once: every way they
+    change (reset, the gains, c̃0) must write into those arrays, never replace them."""
+    from beamrig.laws import law_arrays
+
+    for sets in ([], ["control.law=lqr", "control.lqr.modes=2", "plant.damping.modal_ratio=0.005",
+                      "sim.scheme=energy"]):
+        step = ControlStep(rig_config(config.load(CONFIGS / "paper-observer.yaml", sets)))
+        bound = step.fused.args
+
+        def current(step=step):
+            return (*step.observer.arrays, *law_arrays(step.law), step._io)
+
+        assert all(a is b for a, b in zip(bound, current(), strict=True))
+        step(0.01, 0.0, 0.001, math.nan, True)
+        step.reset()
+        if step.law_name == "passivity":  # (the LQR law refuses live gains)
+            step.law.set_gains(c0=0.5, c1=0.7)
+            step.observer.set_c0_tilde(2.0)
+        assert all(a is b for a, b in zip(bound, current(), strict=True)), sets

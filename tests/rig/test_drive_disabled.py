@@ -57,3 +57,26 @@ def test_a_cia402_drive_that_leaves_operation_enabled_without_a_fault_is_drive_d
     summary, node, plant, _ = run_loop(rig_cfg("rig.drive=cia402"), duration_s=5.0, before=before)
     assert summary["fault"] == "DRIVE_DISABLED", summary["fault_message"]
     assert plant.drive.sim.force_n == 0.0
+
+
+def test_a_drive_disabled_while_its_status_comes_a_cycle_late_is_still_drive_disabled():
+    """Every DRIVE_STATUS 1.3 periods after its SYNC: the status is never this cycle's (its age
+    stays 1, no status timeout), and the rule still counts the cycles whose newest status is
+    not ENABLED. Counting only this cycle's statuses, such a drive ran on DISABLED unnoticed."""
+    from beamrig.rig.faults import FaultPlan
+    from tests.rig.live import realtime_cfg, run_pair
+
+    marks = {}
+
+    def during(node, plant):
+        def disable():
+            marks["cycle"] = node._cycle
+            plant.drive.machine.state = F.DriveState.DISABLED
+            plant.drive.machine.force_n = 0.0
+        _after_running(node, disable)
+
+    late = FaultPlan(delay=1.0, delay_s=1.3 / 50, only_ids=frozenset({F.DRIVE_STATUS.can_id}))
+    summary, node, plant = run_pair(realtime_cfg(), duration_s=5.0, during=during, plant_kwargs={"faults": late})
+    assert "cycle" in marks, "the drive was never RUNNING"
+    assert summary["fault"] == "DRIVE_DISABLED", summary["fault_message"]
+    assert node.state.status_age >= 1  # the statuses were late throughout

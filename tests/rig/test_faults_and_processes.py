@@ -123,9 +123,10 @@ def test_replies_a_cycle_late_are_late_samples_not_a_sensor_timeout():
     summary, node, plant = run_pair(cfg, duration_s=4.0,
                                     plant_kwargs={"faults": FaultPlan(delay=0.5, delay_s=1.3 / 50, seed=3)})
     assert summary["fault"] is None, summary["fault_message"]
-    assert summary["sensor_misses"] > 0.4 * summary["cycles"]
+    assert summary["held_samples"] > 0.4 * summary["cycles"]
     reasons = judge(summary, cfg.rig.max_missed_fraction).reasons
-    assert any("without their tip and encoder samples in time" in r for r in reasons), reasons
+    assert any("cycles ran on a held sample, their tip and encoder replies late or lost" in r
+               for r in reasons), reasons
 
 
 def test_corrupted_repeated_and_foreign_frames_are_rejected_and_the_run_completes():

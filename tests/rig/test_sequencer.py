@@ -1,8 +1,10 @@
 """The phase sequencer and the intake's cycle tally on hand-made states: no bus."""
 
+import can
 import pytest
 
 from beamrig.protocol import frames as F
+from beamrig.protocol.codec import Encoder
 from beamrig.rig.intake import ALL_FRAMES, BASE, DUPLICATE_WARN_CYCLES, LATE_REPLY_CYCLES, STATUS, TIP, Intake
 from beamrig.rig.phase import Phase
 from beamrig.rig.sequencer import STOP_CYCLES, PhaseSequencer
@@ -142,18 +144,18 @@ def test_the_cycle_tally_counts_missing_samples_lost_frames_and_status_age():
     assert state.missing == 0 and state.status_age == 2
 
 
-def _reply(intake, frame, answers):
+def _message(frame, answers, w0_m=0.001):
     """A usable reply of ``frame`` to SYNC ``answers``, as the plant encodes it."""
-    import can
-
-    from beamrig.protocol.codec import Encoder
-
     encoder = Encoder(F.Node.TIP_SENSOR if frame is F.TIP_SENSOR else F.Node.DRIVE)
-    data = {F.TIP_SENSOR: lambda: encoder.encode_tip_sensor(0.001, 0.0, answers),
+    data = {F.TIP_SENSOR: lambda: encoder.encode_tip_sensor(w0_m, 0.0, answers),
             F.BASE_ENCODER: lambda: encoder.encode_base_encoder(0.0, 0.0, answers),
             F.DRIVE_STATUS: lambda: encoder.encode_drive_status(F.DriveState.ENABLED, F.FaultCode.NONE, 0.0,
                                                                 armed=True, cycle=answers)}[frame]()
-    return intake.dispatch(can.Message(arbitration_id=frame.can_id, data=data, is_extended_id=False))
+    return can.Message(arbitration_id=frame.can_id, data=data, is_extended_id=False)
+
+
+def _reply(intake, frame, answers):
+    return intake.dispatch(_message(frame, answers))
 
 
 def test_a_late_reply_counts_its_own_age_not_a_missing_sample():
@@ -210,3 +212,57 @@ def test_enable_waits_for_rig_arming_s_of_samples():
     assert drive.requests == [F.DriveRequest.ENABLE]
     short = PhaseSequencer(drive, lambda *e: None, rate_hz=1000.0, duration_s=0.1, arming_s=0.2)
     assert short.enable_timeout_cycles == 200 + 3 * F.ARM_CYCLES  # the arming fits in the enable timeout
+
+
+def test_a_reply_that_may_be_sixteen_syncs_old_is_not_credited_as_late():
+    """The alive counter counts modulo 16: once the held sample is 14 cycles old, a reply
+    reading one or two SYNCs late may be 17 or 18 old, so only an on-time reply refreshes it."""
+    intake, _, state = _intake()
+    intake.cycle = 1
+    _reply(intake, F.TIP_SENSOR, 1), _reply(intake, F.BASE_ENCODER, 1)
+    intake.close_cycle(TIP | BASE)
+    for cycle in range(2, 16):  # a 14-cycle silence
+        intake.cycle = cycle
+        intake.close_cycle(0)
+    intake.cycle = 16
+    _reply(intake, F.TIP_SENSOR, 15), _reply(intake, F.BASE_ENCODER, 15)  # reads 1 late: or 17?
+    intake.close_cycle(0)
+    assert state.missing == 15  # not credited
+    intake.cycle = 17
+    assert [_reply(intake, F.TIP_SENSOR, 17), _reply(intake, F.BASE_ENCODER, 17)] == [TIP, BASE]
+    intake.close_cycle(TIP | BASE)
+    assert state.missing == 0
+
+
+def test_a_drained_reply_is_late_against_the_cycle_it_is_counted_in():
+    """drain() runs before the next SYNC: a reply to SYNC k−2 drained then is three SYNCs
+    before the cycle the tally closes, k+1, beyond LATE_REPLY_CYCLES; one to k−1 is two."""
+    intake, _, state = _intake()
+    intake.cycle = 1
+    _reply(intake, F.TIP_SENSOR, 1), _reply(intake, F.BASE_ENCODER, 1)
+    intake.close_cycle(TIP | BASE)
+    for cycle in range(2, 11):
+        intake.cycle = cycle
+        intake.close_cycle(0)
+    queue: list = []
+    intake._receive = lambda timeout: queue.pop(0) if queue else None
+    queue += [_message(F.TIP_SENSOR, 8), _message(F.BASE_ENCODER, 8)]  # SYNC 10 was the last sent
+    intake.drain()
+    intake.cycle = 11
+    intake.close_cycle(0)
+    assert state.missing == 10  # still the sample of cycle 1
+    queue += [_message(F.TIP_SENSOR, 10), _message(F.BASE_ENCODER, 10)]
+    intake.drain()
+    intake.cycle = 12
+    intake.close_cycle(0)
+    assert state.missing == 2  # SYNC 10's, two before cycle 12
+
+
+def test_a_reply_older_than_the_one_held_does_not_replace_its_values():
+    """Frames reordered on the way (a delayed one behind a newer one): the newer sample stays."""
+    intake, _, state = _intake()
+    intake.cycle = 5
+    _reply(intake, F.TIP_SENSOR, 5)
+    held = state.w0_m
+    assert intake.dispatch(_message(F.TIP_SENSOR, 4, w0_m=0.004)) == 0
+    assert state.w0_m == held == 0.001 and intake.counters.frames_ok == 2

@@ -23,6 +23,8 @@ def test_a_clean_run_is_ok():
     ({"fault": "SENSOR_TIMEOUT", "fault_message": "no frames"}, "FAULT SENSOR_TIMEOUT: no frames"),
     ({"missed_cycles": 20, "missed_cycle_fraction": 20 / 1020}, "missed 20 cycles (1.96%"),
     ({"overruns": 10}, "10 of 1000 cycles overran (1.00%"),  # at the limit: not below it
+    ({"held_samples": 10}, "10 of 1000 cycles ran on a held sample, their tip and encoder replies late or lost "
+                           "(1.00%"),  # late replies are no fault (rig/intake.py): a run full of them is this
     ({"plant": {"energy_initial": 0.0247, "energy_final": 0.0699}}, "the plant's energy grew"),
     ({"log_failure": "log write failed: No space left on device"}, "log failed: log write failed"),
 ])
@@ -33,7 +35,7 @@ def test_each_way_to_fail_is_degraded_with_its_reason(change, reason):
 
 
 def test_below_the_limit_is_ok_and_the_limit_is_the_configs():
-    few = {**OK, "overruns": 9, "missed_cycles": 9, "missed_cycle_fraction": 9 / 1009}
+    few = {**OK, "overruns": 9, "missed_cycles": 9, "missed_cycle_fraction": 9 / 1009, "held_samples": 9}
     assert judge(few, 0.01).ok
     assert not judge(few, 0.005).ok
 

@@ -350,8 +350,9 @@ class ControllerNode(BusNode):
         state.phase = self.status.phase
         state.non_finite = not self.compute.finite
         state.bus_failure = self.bus_failure(state.timed_out) if self._rx_failures else None
-        # RUNNING cycles whose fresh drive status is not ENABLED (the DRIVE_DISABLED rule)
-        state.disabled_cycles = (state.disabled_cycles + 1 if state.phase is _RUNNING and state.status_age == 0
+        # RUNNING cycles in a row whose newest drive status is not ENABLED (the DRIVE_DISABLED
+        # rule): a status one cycle late still says so; no status at all is the status timeout
+        state.disabled_cycles = (state.disabled_cycles + 1 if state.phase is _RUNNING
                                  and state.drive_state is not _ENABLED else 0)
         if state.drive_state is _FAULT:
             state.drive_fault_detail = self.drive.fault_detail()
@@ -423,6 +424,7 @@ class ControllerNode(BusNode):
             missed_cycles=skipped, missed_cycle_fraction=skipped / max(1, stats.count + skipped),
             overruns=stats.overruns, frames_ok=counters.frames_ok, frames_lost=counters.frames_lost,
             frames_bad=counters.frames_bad, sensor_misses=counters.sensor_misses,
+            held_samples=counters.held_samples,
             duplicate_frames=counters.duplicates, foreign_master_frames=intake.foreign.frames,
             late_commands=self.late_commands,
             lockstep=self.cfg.rig.lockstep, lockstep_waits=intake.lockstep_waits,

@@ -45,6 +45,10 @@ _QUEUED_MAX = 8  #: frames taken from the queue after the collect window (a cycl
 #: as the age of what it carries (an older one updates the values only).  A host that slows
 #: the plant 2–3× for 20 ms makes its replies 0.6–1.4 ms late (docs/timing.md): age 1.
 LATE_REPLY_CYCLES = 2
+#: A late reply is credited only while the held sample is younger than this: the alive
+#: counter counts modulo 16, so beyond it a reply 16 SYNCs older would read as a late one
+#: (an on-time reply reads as its own cycle's, as it always did).
+_ALIAS_FREE = 16 - LATE_REPLY_CYCLES
 _FRAME_BITS = {F.FrameKind.TIP_SENSOR: TIP, F.FrameKind.BASE_ENCODER: BASE, F.FrameKind.DRIVE_STATUS: STATUS}
 _USABLE_CODE = tuple(FrameStatus(c) in USABLE if c < len(FrameStatus) else False for c in range(8))
 _REPEATED_CODE = int(FrameStatus.REPEATED)
@@ -64,6 +68,8 @@ class Counters:
     frames_lost: int = 0  #: expected cycle frames (tip, encoder, status) that missed their cycle
     frames_bad: int = 0  #: frames rejected: CRC, length, counter, range, error frames
     sensor_misses: int = 0  #: cycles without both a fresh tip and a fresh encoder sample
+    #: of those, the cycles after the first sample: the observer ran on a held (older) sample
+    held_samples: int = 0
     duplicates: int = 0  #: REPEATED cycle frames (a second sender, or a duplicating one)
     conflicts: int = 0  #: of those, with a payload that differs from the one taken
 
@@ -127,6 +133,8 @@ class Intake:
         #: the newest SYNC cycle a usable reply answered, by TIP, BASE, STATUS bit (0: none yet):
         #: the sample ages the timeouts count (:meth:`close_cycle`)
         self.answered = {TIP: 0, BASE: 0, STATUS: 0}
+        self._draining = 0  #: 1 in :meth:`drain`: the cycle the tally closes next is self.cycle + 1
+        self._held = {TIP: 0, BASE: 0, STATUS: 0}  #: the SYNC whose reply's values are held, by bit
         self._collect_ns = collect_ns
         self._lockstep = lockstep
         self._busy = busy_poll
@@ -150,9 +158,13 @@ class Intake:
         for a cycle is decided by its alive counter (:meth:`dispatch`).
         """
         node = self.node
-        while (msg := self._receive(0.0)) is not None or 0 < node.rx_failing < 2:
-            if msg is not None:
-                self.dispatch(msg)
+        self._draining = 1
+        try:
+            while (msg := self._receive(0.0)) is not None or 0 < node.rx_failing < 2:
+                if msg is not None:
+                    self.dispatch(msg)
+        finally:
+            self._draining = 0
 
     def collect(self, deadline_ns: int) -> tuple[int, int]:
         """Receive this cycle's frames, until all are in or the collect deadline passes.
@@ -287,11 +299,17 @@ class Intake:
             return 0
         # A SYNC reply's alive counter is its cycle mod 16 (PROTOCOL.md §4, SYNC): a late
         # reply to an earlier SYNC updates the values but does not complete this cycle.
-        age = (self.cycle - (code >> 3)) & 0xF  # the SYNCs sent since the one it answers
+        bit = _CYCLE_BITS[stream]
+        age = (self.cycle - (code >> 3)) & 0xF  # SYNCs sent after the one it answers
+        answers = self.cycle - age
+        if answers < self._held[bit]:  # older than the values held (frames reordered): not taken
+            if code & 0x80:
+                self._saturated(kind)
+            return 0
+        self._held[bit] = answers
         current = age == 0
         self._taken[kind] = data
-        if age <= LATE_REPLY_CYCLES:
-            self._answer(_CYCLE_BITS[stream], self.cycle - age)
+        self._answer(bit, answers)
         if kind is _TIP_SENSOR:
             state.w0_m, state.phi0_rad = values.item(_V_W0), values.item(_V_PHI0)
             if code & 0x80:
@@ -321,9 +339,14 @@ class Intake:
         return got
 
     def _answer(self, bit: int, cycle: int) -> None:
-        """A usable reply of kind ``bit`` answered SYNC ``cycle``."""
+        """A usable reply of kind ``bit`` answered SYNC ``cycle``: the sample's age for the
+        timeouts, when it is this cycle's, or at most :data:`LATE_REPLY_CYCLES` older than
+        the cycle the tally closes next and not ambiguous modulo 16 (:data:`_ALIAS_FREE`)."""
         answered = self.answered
-        if cycle > answered[bit]:
+        closing = self.cycle + self._draining
+        late = closing - cycle
+        if cycle > answered[bit] and (late == 0 or (late <= LATE_REPLY_CYCLES
+                                                    and closing - answered[bit] < _ALIAS_FREE)):
             answered[bit] = cycle
 
     def _saturated(self, kind: F.FrameKind) -> None:
@@ -362,6 +385,8 @@ class Intake:
                 answered[bit] = cycle
         if got & (TIP | BASE) != TIP | BASE:
             counters.sensor_misses += 1  # this cycle's own replies did not come in time
+            if state.sampling:
+                counters.held_samples += 1
         if got != ALL_FRAMES:
             counters.frames_lost += (not got & TIP) + (not got & BASE) + (not got & STATUS)
         # the timeouts count the age of the newest answered SYNC (0: this cycle's), not the

@@ -107,6 +107,9 @@ class ControllerSummary(JsonSummary):
     law: str = "passivity"  #: ``control.law`` of the run
     #: ``rig.stall_record_ms``: the loop's late cycles (rig/stall_recorder.py's Stall.to_json)
     stalls: list[dict[str, Any]] = field(default_factory=list)
+    #: cycles after the first sample whose tip and encoder replies missed their window: the
+    #: observer ran on a held sample (late replies keep the timeouts from counting: rig/intake.py)
+    held_samples: int = 0
 
     @property
     def ok(self) -> bool:

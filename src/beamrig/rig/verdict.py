@@ -95,14 +95,14 @@ def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
 
 
 @rule
-def _late_samples(summary: Mapping[str, Any], limit: float) -> str | None:
+def _held_samples(summary: Mapping[str, Any], limit: float) -> str | None:
     # a late reply keeps the sensor timeout from counting (rig/intake.py, LATE_REPLY_CYCLES),
     # so a sensor or plant that answers late for good is no fault: it is this
     cycles = summary.get("cycles", 0)
-    fraction = summary.get("sensor_misses", 0) / cycles if cycles else 0.0
+    fraction = summary.get("held_samples", 0) / cycles if cycles else 0.0
     if fraction >= limit:
-        return (f"{summary['sensor_misses']} of {cycles} cycles without their tip and encoder samples "
-                f"in time ({fraction:.2%}, rig.max_missed_fraction {limit:.2%})")
+        return (f"{summary['held_samples']} of {cycles} cycles ran on a held sample, their tip and "
+                f"encoder replies late or lost ({fraction:.2%}, rig.max_missed_fraction {limit:.2%})")
     return None
 
 

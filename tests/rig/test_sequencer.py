@@ -215,23 +215,43 @@ def test_enable_waits_for_rig_arming_s_of_samples():
 
 
 def test_a_reply_that_may_be_sixteen_syncs_old_is_not_credited_as_late():
-    """The alive counter counts modulo 16: once the held sample is 14 cycles old, a reply
-    reading one or two SYNCs late may be 17 or 18 old, so only an on-time reply refreshes it."""
+    """The alive counter counts modulo 16: a reply read as one SYNC late may be 17 late, one
+    read as on time 16 late. When the older reading is still newer than the values held (the
+    sender skipped 15 SYNCs or more), it is held as the older one and credited nothing: such
+    a gap ends in the sensor timeout."""
     intake, _, state = _intake()
     intake.cycle = 1
     _reply(intake, F.TIP_SENSOR, 1), _reply(intake, F.BASE_ENCODER, 1)
     intake.close_cycle(TIP | BASE)
-    for cycle in range(2, 16):  # a 14-cycle silence
+    for cycle in range(2, 20):  # silent
         intake.cycle = cycle
         intake.close_cycle(0)
-    intake.cycle = 16
-    _reply(intake, F.TIP_SENSOR, 15), _reply(intake, F.BASE_ENCODER, 15)  # reads 1 late: or 17?
+    intake.cycle = 20
+    _reply(intake, F.TIP_SENSOR, 3), _reply(intake, F.BASE_ENCODER, 3)  # reads as 19: or 3?
     intake.close_cycle(0)
-    assert state.missing == 15  # not credited
-    intake.cycle = 17
-    assert [_reply(intake, F.TIP_SENSOR, 17), _reply(intake, F.BASE_ENCODER, 17)] == [TIP, BASE]
+    assert state.missing == 19  # not credited
+    intake.cycle = 21
+    assert [_reply(intake, F.TIP_SENSOR, 21), _reply(intake, F.BASE_ENCODER, 21)] == [0, 0]  # or 5?
+    intake.close_cycle(0)
+    assert state.missing == 20 and state.timed_out
+
+
+def test_the_late_replies_after_a_plant_stall_are_credited():
+    """A plant stalled 16 ms answers the queued SYNCs in a burst, oldest first: the held sample
+    (SYNC k−16) fixes each reply's reading, so the newest ones are credited as late ones (the
+    bench's udp runs ended SENSOR_TIMEOUT when they were not)."""
+    intake, _, state = _intake()
+    intake.cycle = 10
+    _reply(intake, F.TIP_SENSOR, 10), _reply(intake, F.BASE_ENCODER, 10)
     intake.close_cycle(TIP | BASE)
-    assert state.missing == 0
+    for cycle in range(11, 27):  # the plant stalls: SYNC 11..26 unanswered
+        intake.cycle = cycle
+        intake.close_cycle(0)
+    intake.cycle = 27
+    for answers in range(11, 27):  # the burst, in the cycle after SYNC 26; SYNC 11's reads as 27's
+        assert _reply(intake, F.TIP_SENSOR, answers) == _reply(intake, F.BASE_ENCODER, answers) == 0
+    intake.close_cycle(0)
+    assert state.missing == 1 and not state.timed_out
 
 
 def test_a_drained_reply_is_late_against_the_cycle_it_is_counted_in():

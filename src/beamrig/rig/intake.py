@@ -45,10 +45,8 @@ _QUEUED_MAX = 8  #: frames taken from the queue after the collect window (a cycl
 #: as the age of what it carries (an older one updates the values only).  A host that slows
 #: the plant 2–3× for 20 ms makes its replies 0.6–1.4 ms late (docs/timing.md): age 1.
 LATE_REPLY_CYCLES = 2
-#: A late reply is credited only while the held sample is younger than this: the alive
-#: counter counts modulo 16, so beyond it a reply 16 SYNCs older would read as a late one
-#: (an on-time reply reads as its own cycle's, as it always did).
-_ALIAS_FREE = 16 - LATE_REPLY_CYCLES
+#: The alive counter's modulus: a reply read as answering SYNC j may answer j − 16.
+_MODULUS = 16
 _FRAME_BITS = {F.FrameKind.TIP_SENSOR: TIP, F.FrameKind.BASE_ENCODER: BASE, F.FrameKind.DRIVE_STATUS: STATUS}
 _USABLE_CODE = tuple(FrameStatus(c) in USABLE if c < len(FrameStatus) else False for c in range(8))
 _REPEATED_CODE = int(FrameStatus.REPEATED)
@@ -302,14 +300,22 @@ class Intake:
         bit = _CYCLE_BITS[stream]
         age = (self.cycle - (code >> 3)) & 0xF  # SYNCs sent after the one it answers
         answers = self.cycle - age
-        if answers < self._held[bit]:  # older than the values held (frames reordered): not taken
+        held = self._held[bit]
+        if answers < held:  # older than the values held (frames reordered): not taken
             if code & 0x80:
                 self._saturated(kind)
             return 0
-        self._held[bit] = answers
-        current = age == 0
         self._taken[kind] = data
-        self._answer(bit, answers)
+        if held and answers - _MODULUS > held:
+            # it may answer a SYNC 16 older, still newer than the values held (the sender
+            # skipped 15 or more): held as the older one, the values newer either way, no
+            # credit, and it completes no cycle (a gap that long ends in the timeout)
+            self._held[bit] = answers - _MODULUS
+            current = False
+        else:
+            self._held[bit] = answers
+            self._answer(bit, answers)
+            current = age == 0
         if kind is _TIP_SENSOR:
             state.w0_m, state.phi0_rad = values.item(_V_W0), values.item(_V_PHI0)
             if code & 0x80:
@@ -340,13 +346,10 @@ class Intake:
 
     def _answer(self, bit: int, cycle: int) -> None:
         """A usable reply of kind ``bit`` answered SYNC ``cycle``: the sample's age for the
-        timeouts, when it is this cycle's, or at most :data:`LATE_REPLY_CYCLES` older than
-        the cycle the tally closes next and not ambiguous modulo 16 (:data:`_ALIAS_FREE`)."""
+        timeouts, when it is at most :data:`LATE_REPLY_CYCLES` older than the cycle the tally
+        closes next."""
         answered = self.answered
-        closing = self.cycle + self._draining
-        late = closing - cycle
-        if cycle > answered[bit] and (late == 0 or (late <= LATE_REPLY_CYCLES
-                                                    and closing - answered[bit] < _ALIAS_FREE)):
+        if cycle > answered[bit] and self.cycle + self._draining - cycle <= LATE_REPLY_CYCLES:
             answered[bit] = cycle
 
     def _saturated(self, kind: F.FrameKind) -> None:

@@ -255,8 +255,8 @@ def test_the_late_replies_after_a_plant_stall_are_credited():
 
 
 def test_a_drained_reply_is_late_against_the_cycle_it_is_counted_in():
-    """drain() runs before the next SYNC: a reply to SYNC k−2 drained then is three SYNCs
-    before the cycle the tally closes, k+1, beyond LATE_REPLY_CYCLES; one to k−1 is two."""
+    """drain() runs before the next SYNC, k+1: a reply drained then is one SYNC later against
+    the cycle the tally closes than against the last SYNC sent, k."""
     intake, _, state = _intake()
     intake.cycle = 1
     _reply(intake, F.TIP_SENSOR, 1), _reply(intake, F.BASE_ENCODER, 1)
@@ -266,16 +266,18 @@ def test_a_drained_reply_is_late_against_the_cycle_it_is_counted_in():
         intake.close_cycle(0)
     queue: list = []
     intake._receive = lambda timeout: queue.pop(0) if queue else None
-    queue += [_message(F.TIP_SENSOR, 8), _message(F.BASE_ENCODER, 8)]  # SYNC 10 was the last sent
+    too_old = 10 - LATE_REPLY_CYCLES  # LATE_REPLY_CYCLES before SYNC 10, the last sent: one more before 11
+    queue += [_message(F.TIP_SENSOR, too_old), _message(F.BASE_ENCODER, too_old)]
     intake.drain()
     intake.cycle = 11
     intake.close_cycle(0)
     assert state.missing == 10  # still the sample of cycle 1
-    queue += [_message(F.TIP_SENSOR, 10), _message(F.BASE_ENCODER, 10)]
+    oldest = 12 - LATE_REPLY_CYCLES  # drained before SYNC 12: LATE_REPLY_CYCLES before it
+    queue += [_message(F.TIP_SENSOR, oldest), _message(F.BASE_ENCODER, oldest)]
     intake.drain()
     intake.cycle = 12
     intake.close_cycle(0)
-    assert state.missing == 2  # SYNC 10's, two before cycle 12
+    assert state.missing == LATE_REPLY_CYCLES
 
 
 def test_a_reply_older_than_the_one_held_does_not_replace_its_values():

@@ -40,11 +40,13 @@ ALL_FRAMES = TIP | BASE | STATUS
 #: frame never makes 10 cycles in a row).
 DUPLICATE_WARN_CYCLES = 3
 _QUEUED_MAX = 8  #: frames taken from the queue after the collect window (a cycle has ≤ 6)
-#: A usable reply to one of the last this many SYNCs before the current one still shows its
-#: sender answering (PROTOCOL.md §8): it keeps the sensor and status timeouts from counting,
-#: as the age of what it carries (an older one updates the values only).  A host that slows
-#: the plant 2–3× for 20 ms makes its replies 0.6–1.4 ms late (docs/timing.md): age 1.
-LATE_REPLY_CYCLES = 2
+#: A usable reply to one of the last this many SYNCs before the cycle it is counted in still
+#: shows its sender answering (PROTOCOL.md §8): it keeps the sensor and status timeouts from
+#: counting, as the age of what it carries (an older one updates the values only).  A host that
+#: slows the plant 2–3× for 20 ms makes its replies 0.6–1.4 ms late (docs/timing.md), and one
+#: that misses its window is drained at the next cycle's start, one cycle later again (the
+#: benches without a rig fault judged drained replies this leniently: docs/timing.md).
+LATE_REPLY_CYCLES = 3
 #: The alive counter's modulus: a reply read as answering SYNC j may answer j − 16.
 _MODULUS = 16
 _FRAME_BITS = {F.FrameKind.TIP_SENSOR: TIP, F.FrameKind.BASE_ENCODER: BASE, F.FrameKind.DRIVE_STATUS: STATUS}

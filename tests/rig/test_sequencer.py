@@ -127,7 +127,10 @@ def _intake():
 
 
 def _close(intake, got):
+    """Cycle ``intake.cycle + 1`` with this cycle's replies of the ``got`` bits dispatched."""
     intake.cycle += 1
+    frames = {TIP: F.TIP_SENSOR, BASE: F.BASE_ENCODER, STATUS: F.DRIVE_STATUS}
+    assert sum(_reply(intake, frame, intake.cycle) for bit, frame in frames.items() if got & bit) == got
     intake.close_cycle(got)
 
 

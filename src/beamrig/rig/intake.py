@@ -384,10 +384,8 @@ class Intake:
         a usable reply answered, late ones within :data:`LATE_REPLY_CYCLES` included), the
         cycles whose own replies missed (``sensor_misses``), lost frames, repeated frames (a
         warning on a burst; the faults are the supervisor's)."""
+        # (a reply that set a bit of ``got`` was credited to this cycle when it was dispatched)
         state, counters, answered, cycle = self.state, self.counters, self.answered, self.cycle
-        for bit in (TIP, BASE, STATUS):  # (dispatch has credited them already, on a live bus)
-            if got & bit and answered[bit] < cycle:
-                answered[bit] = cycle
         if got & (TIP | BASE) != TIP | BASE:
             counters.sensor_misses += 1  # this cycle's own replies did not come in time
             if state.sampling:

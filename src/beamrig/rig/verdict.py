@@ -84,26 +84,26 @@ def _missed(summary: Mapping[str, Any], limit: float) -> str | None:
     return None
 
 
+def _cycles_that(summary: Mapping[str, Any], key: str, limit: float, what: str) -> str | None:
+    """A reason when the count ``key`` is at least ``limit`` of the run's cycles."""
+    cycles = summary.get("cycles", 0)
+    fraction = summary.get(key, 0) / cycles if cycles else 0.0
+    if fraction >= limit:
+        return f"{summary[key]} of {cycles} cycles {what} ({fraction:.2%}, rig.max_missed_fraction {limit:.2%})"
+    return None
+
+
 @rule
 def _overruns(summary: Mapping[str, Any], limit: float) -> str | None:
-    cycles = summary.get("cycles", 0)
-    fraction = summary.get("overruns", 0) / cycles if cycles else 0.0
-    if fraction >= limit:
-        return (f"{summary['overruns']} of {cycles} cycles overran ({fraction:.2%}, "
-                f"rig.max_missed_fraction {limit:.2%})")
-    return None
+    return _cycles_that(summary, "overruns", limit, "overran")
 
 
 @rule
 def _held_samples(summary: Mapping[str, Any], limit: float) -> str | None:
     # a late reply keeps the sensor timeout from counting (rig/intake.py, LATE_REPLY_CYCLES),
     # so a sensor or plant that answers late for good is no fault: it is this
-    cycles = summary.get("cycles", 0)
-    fraction = summary.get("held_samples", 0) / cycles if cycles else 0.0
-    if fraction >= limit:
-        return (f"{summary['held_samples']} of {cycles} cycles ran on a held sample, their tip and "
-                f"encoder replies late or lost ({fraction:.2%}, rig.max_missed_fraction {limit:.2%})")
-    return None
+    return _cycles_that(summary, "held_samples", limit,
+                        "ran on a held sample, their tip and encoder replies late or lost")
 
 
 @rule
